@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(lbl VERSION 0.1.0 DESCRIPTION "Lattice-Boltzmann light transport in participating media" LANGUAGES CXX)
+
+option(LBL_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
+option(LBL_BUILD_EXAMPLES "Build the example tools" ${PROJECT_IS_TOP_LEVEL})
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+include(cmake/lblDependencies.cmake)
+
+# The library: headers only.
+add_library(lbl INTERFACE)
+add_library(lbl::lbl ALIAS lbl)
+target_compile_features(lbl INTERFACE cxx_std_20)
+target_include_directories(lbl INTERFACE
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(lbl INTERFACE Eigen3::Eigen xsimd OpenMP::OpenMP_CXX)
+
+# Warnings for our own targets (examples, tests, benchmarks).
+add_library(lbl_warnings INTERFACE)
+target_compile_options(lbl_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+install(TARGETS lbl EXPORT lblTargets)
+install(DIRECTORY include/lbl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(LBL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/lbl)
+install(EXPORT lblTargets NAMESPACE lbl:: DESTINATION ${LBL_CMAKE_DIR})
+configure_package_config_file(cmake/lblConfig.cmake.in ${PROJECT_BINARY_DIR}/lblConfig.cmake
+    INSTALL_DESTINATION ${LBL_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/lblConfigVersion.cmake COMPATIBILITY SameMinorVersion
+    ARCH_INDEPENDENT)
+install(FILES ${PROJECT_BINARY_DIR}/lblConfig.cmake ${PROJECT_BINARY_DIR}/lblConfigVersion.cmake
+    cmake/lblDependencies.cmake
+    DESTINATION ${LBL_CMAKE_DIR})
+
+if(LBL_BUILD_EXAMPLES)
+    add_subdirectory(examples)
+endif()
+if(LBL_BUILD_TESTS)
+    enable_testing()
+    add_subdirectory(tests)
+endif()

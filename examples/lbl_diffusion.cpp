@@ -1,0 +1,121 @@
+// lbl-diffusion: runs a pulse on D1Q2 or D3Q19 and compares the diffusion
+// coefficient measured from its variance growth with formula (5) or (8) and
+// with the Green-Kubo value computed from the collision's Lambda.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <omp.h>
+
+#include <lbl/lattice.hpp>
+
+namespace {
+
+struct Options {
+    std::string model = "d3q19";
+    std::optional<double> rho, sigma_s, sigma_a, g;
+    std::optional<long long> size_flag, steps_flag;
+    long long size = 0, steps = 0;
+    std::string layout = "soa", precision = "float";
+    int threads = 0;
+};
+
+template <class Collision>
+int run(const Options& o, const Collision& collision, double formula) {
+    using D = typename Collision::descriptor;
+    const long long n = o.size;
+    const lbl::Extents extents = D::d == 1 ? lbl::Extents{n, 1, 1} : lbl::Extents{n, n, n};
+    const double numeric = lbl::analysis::diffusion_numeric(collision);
+    const double spread = std::sqrt(2.0 * numeric * static_cast<double>(o.steps));
+    if (5.0 * spread > 0.5 * static_cast<double>(n))
+        std::fprintf(stderr,
+                     "lbl-diffusion: warning: the pulse (sd %.3g sites after %lld steps) reaches the lattice edges "
+                     "(%lld sites); wrap-around biases D_measured. Use a larger --size or fewer --steps.\n",
+                     spread, o.steps, n);
+    auto measure = [&]<class L, class T>() {
+        return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps);
+    };
+    const auto start = std::chrono::steady_clock::now();
+    lbl::analysis::PulseMeasurement m;
+    if (o.layout == "aos" && o.precision == "float") m = measure.template operator()<lbl::layout::AoS, float>();
+    else if (o.layout == "aos") m = measure.template operator()<lbl::layout::AoS, double>();
+    else if (o.precision == "float") m = measure.template operator()<lbl::layout::SoA, float>();
+    else m = measure.template operator()<lbl::layout::SoA, double>();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+    std::printf("D_measured=%.9g D_formula=%.9g D_numeric=%.9g\n", m.mean_diffusion, formula, numeric);
+    std::fprintf(stderr,
+                 "lbl-diffusion: %s %lld^%d sites, %lld steps, %s %s: %.3f s, relative error vs Green-Kubo %.2e, "
+                 "mass drift %.2e\n",
+                 std::string(D::name).c_str(), n, D::d, o.steps, o.layout.c_str(), o.precision.c_str(), seconds,
+                 std::abs(m.mean_diffusion - numeric) / numeric, std::abs(m.mass_end - m.mass_start) / m.mass_start);
+    return 0;
+}
+
+int dispatch(Options o) {
+    if (o.model == "d1q2") {
+        if (o.sigma_s || o.sigma_a || o.g)
+            throw std::invalid_argument("--sigma-s, --sigma-a and --g apply to --model d3q19 only");
+        o.size = o.size_flag.value_or(4096);
+        o.steps = o.steps_flag.value_or(2000);
+    } else {
+        if (o.rho) throw std::invalid_argument("--rho applies to --model d1q2 only");
+        o.size = o.size_flag.value_or(64);
+        o.steps = o.steps_flag.value_or(60);
+    }
+    lbl::require_positive("--size", o.size);
+    if (o.steps < 2) throw std::invalid_argument("--steps = " + std::to_string(o.steps) + " must be at least 2");
+
+    if (o.model == "d1q2") {
+        const lbl::collision::TwoStream<lbl::D1Q2> c(o.rho.value_or(0.5));
+        return run(o, c, lbl::analysis::diffusion_formula(c));
+    }
+    const lbl::ScatteringCoefficients s{o.sigma_s.value_or(0.9), o.sigma_a.value_or(0.1)};
+    if (o.g) {
+        // Formula (8) is for the isotropic model; the anisotropic one is checked against Green-Kubo alone.
+        const lbl::collision::SeedAnisotropic<lbl::D3Q19> c(s, lbl::phase::HenyeyGreenstein(*o.g));
+        return run(o, c, std::nan(""));
+    }
+    const lbl::collision::SeedIsotropic<lbl::D3Q19> c(s);
+    return run(o, c, lbl::analysis::diffusion_formula(c));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"Measure the diffusion limit of a lattice model from a pulse, against formula (5)/(8) and Green-Kubo."};
+    Options o;
+    app.add_option("--model", o.model, "d1q2 (two-stream, eq. 1) or d3q19 (seed model, eqs. 6-7)")
+        ->check(CLI::IsMember({"d1q2", "d3q19"}))
+        ->capture_default_str();
+    app.add_option("--rho", o.rho, "D1Q2 continuing fraction, in (0, 1) [0.5]");
+    app.add_option("--sigma-s", o.sigma_s, "D3Q19 scattering per step, sigma_s >= 0 [0.9]");
+    app.add_option("--sigma-a", o.sigma_a, "D3Q19 absorption per step, sigma_a >= 0, sigma_t in (0, 2) [0.1]");
+    app.add_option("--g", o.g, "D3Q19 Henyey-Greenstein asymmetry in (-1, 1) (anisotropic model)");
+    app.add_option("--size", o.size_flag, "sites per edge [4096 for d1q2, 64 for d3q19]");
+    app.add_option("--steps", o.steps_flag, "steps; D is measured between steps/2 and steps [2000, 60]");
+    app.add_option("--layout", o.layout, "aos or soa")->check(CLI::IsMember({"aos", "soa"}))->capture_default_str();
+    app.add_option("--precision", o.precision, "float or double")
+        ->check(CLI::IsMember({"float", "double"}))
+        ->capture_default_str();
+    app.add_option("--threads", o.threads, "OpenMP threads (0: all)")->check(CLI::NonNegativeNumber);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        app.exit(e);
+        return 2;
+    }
+    if (o.threads > 0) omp_set_num_threads(o.threads);
+    try {
+        return dispatch(o);
+    } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "lbl-diffusion: error: %s\n", e.what());
+        return 2;
+    }
+}

@@ -1,0 +1,43 @@
+// lbl-phase: what the Henyey-Greenstein phase becomes on a lattice. For each g,
+// the discrete mean cosine of the column-normalised redistribution per source
+// direction class, and the Green-Kubo D of the seed's anisotropic model.
+#include <cstdio>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include <lbl/lattice.hpp>
+
+int main(int argc, char** argv) {
+    CLI::App app{"Discrete mean cosine of the lattice Henyey-Greenstein phase (D3Q19, seed normalisation)."};
+    std::vector<double> gs{-0.9, -0.5, 0.0, 0.3, 0.5, 0.7, 0.85, 0.9, 0.95, 0.99};
+    double sigma_s = 0.9, sigma_a = 0.1;
+    app.add_option("--g", gs, "asymmetry values in (-1, 1)");
+    app.add_option("--sigma-s", sigma_s, "scattering per step for the D column")->capture_default_str();
+    app.add_option("--sigma-a", sigma_a, "absorption per step for the D column")->capture_default_str();
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        app.exit(e);
+        return 2;
+    }
+    try {
+        std::printf("| g | discrete g, axial source | discrete g, diagonal source | D (Green-Kubo), sigma_s=%g sigma_a=%g |\n",
+                    sigma_s, sigma_a);
+        std::printf("|---|---|---|---|\n");
+        for (double g : gs) {
+            const lbl::phase::HenyeyGreenstein hg(g);
+            const lbl::collision::SeedAnisotropic<lbl::D3Q19> c({sigma_s, sigma_a}, hg);
+            std::printf("| %g | %.6f | %.6f | %.6f |\n", g,
+                        lbl::analysis::discrete_mean_cosine<lbl::D3Q19>(hg, lbl::DirectionClass::axial),
+                        lbl::analysis::discrete_mean_cosine<lbl::D3Q19>(hg, lbl::DirectionClass::diagonal),
+                        lbl::analysis::diffusion_numeric(c));
+        }
+    } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "lbl-phase: error: %s\n", e.what());
+        return 2;
+    }
+    return 0;
+}

@@ -1,0 +1,77 @@
+#pragma once
+// The seed's per-step scattering and absorption coefficients (lattice units),
+// and the update matrix Lambda of equations (6)-(7) generalised to any phase:
+//   Lambda_00 = 0,   Lambda_0j = sigma_a,   Lambda_i0 = w_i,
+//   Lambda_ij = sigma_s P_ij + delta_ij (1 - sigma_t)   (i, j moving),
+//   P_ij = w_i p(n_i.n_j) / sum_k w_k p(n_k.n_j)   (columns of P sum to 1).
+// Every column of Lambda sums to one: photons are conserved; absorbed light is
+// parked in the rest direction and re-emitted isotropically next step.
+//
+// In the site update the rest direction is written last as
+//   f_0' = f_0 + (S - S'),   S, S' = sum of the moving populations before and after,
+// which is the rest row of Lambda in exact arithmetic and keeps the site's
+// photon count exact in any precision: rounded weights (sum of float(1/12),
+// float(1/24) is 1 + 3e-8) would otherwise drift the total by that much every
+// step. At density 0 the moving populations are unchanged, so f_0 is too.
+#include <array>
+
+#include "lbl/collision/collision.hpp"
+#include "lbl/core/validate.hpp"
+
+namespace lbl {
+
+struct ScatteringCoefficients {
+    double sigma_s = 0.0;
+    double sigma_a = 0.0;
+
+    [[nodiscard]] double sigma_t() const { return sigma_s + sigma_a; }
+
+    void validate() const {
+        require_in_range("sigma_s", sigma_s, Range{0.0, 2.0, Bound::closed, Bound::open});
+        require_in_range("sigma_a", sigma_a, Range{0.0, 2.0, Bound::closed, Bound::open});
+        require_in_range("sigma_t = sigma_s + sigma_a", sigma_t(),
+                         Range{0.0, 2.0, Bound::open, Bound::open});
+    }
+};
+
+/// Sum of the moving populations f_1 .. f_{q-1}, in a fixed order.
+template <class V, std::size_t Q>
+V moving_sum(const std::array<V, Q>& f) {
+    V s = f[1];
+    for (std::size_t j = 2; j < Q; ++j) s = s + f[j];
+    return s;
+}
+
+/// Column-normalised redistribution matrix P over the moving directions (rest row/column zero).
+template <Descriptor D, class Phase>
+Matrix<D> phase_redistribution(const Phase& phase) {
+    Matrix<D> p = Matrix<D>::Zero();
+    for (int j = 0; j < D::q; ++j) {
+        if (direction_class<D>[j] == DirectionClass::rest) continue;
+        if constexpr (Phase::isotropic) {
+            for (int i = 0; i < D::q; ++i) p(i, j) = D::weight[i];
+        } else {
+            double norm = 0.0;
+            for (int k = 0; k < D::q; ++k)
+                if (D::weight[k] > 0.0) norm += D::weight[k] * phase(cosine<D>(k, j));
+            for (int i = 0; i < D::q; ++i)
+                if (D::weight[i] > 0.0) p(i, j) = D::weight[i] * phase(cosine<D>(i, j)) / norm;
+        }
+    }
+    return p;
+}
+
+template <Descriptor D, class Phase>
+    requires has_rest<D>
+Matrix<D> seed_lambda(const ScatteringCoefficients& s, const Phase& phase) {
+    Matrix<D> m = s.sigma_s * phase_redistribution<D>(phase);
+    for (int i = 1; i < D::q; ++i) {
+        m(0, i) = s.sigma_a;
+        m(i, 0) = D::weight[i];
+        m(i, i) += 1.0 - s.sigma_t();
+    }
+    m(0, 0) = 0.0;
+    return m;
+}
+
+}  // namespace lbl

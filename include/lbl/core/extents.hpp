@@ -1,0 +1,45 @@
+#pragma once
+// Lattice size and per-axis boundary kind.
+#include <array>
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+
+#include "lbl/core/validate.hpp"
+
+namespace lbl {
+
+struct Extents {
+    long long nx = 1, ny = 1, nz = 1;
+
+    [[nodiscard]] std::size_t sites() const {
+        return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz);
+    }
+    [[nodiscard]] long long operator[](int axis) const { return axis == 0 ? nx : axis == 1 ? ny : nz; }
+    [[nodiscard]] std::size_t site(long long x, long long y, long long z) const {
+        return static_cast<std::size_t>((z * ny + y) * nx + x);
+    }
+    void validate() const {
+        require_positive("nx", nx);
+        require_positive("ny", ny);
+        require_positive("nz", nz);
+        constexpr long long limit = 1LL << 40;
+        if (nx > limit / ny / nz)
+            throw std::invalid_argument("lattice " + std::to_string(nx) + " x " + std::to_string(ny) +
+                                        " x " + std::to_string(nz) + " has more than 2^40 sites");
+    }
+};
+
+/// periodic: what leaves one face enters the opposite one.
+/// open: what leaves is lost; what enters is the lattice's inflow for that direction.
+enum class BoundaryKind { periodic, open };
+
+struct Boundaries {
+    std::array<BoundaryKind, 3> axis{BoundaryKind::periodic, BoundaryKind::periodic, BoundaryKind::periodic};
+
+    static Boundaries periodic() { return {}; }
+    static Boundaries open() { return {{BoundaryKind::open, BoundaryKind::open, BoundaryKind::open}}; }
+    [[nodiscard]] bool is_periodic(int a) const { return axis[a] == BoundaryKind::periodic; }
+};
+
+}  // namespace lbl

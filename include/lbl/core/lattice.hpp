@@ -1,0 +1,101 @@
+#pragma once
+// The population field of a lattice: two buffers (current and next) of
+// nx x ny x nz sites x q directions in a chosen layout, the boundary kind per
+// axis and the inflow per direction for open faces.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <concepts>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "lbl/core/extents.hpp"
+#include "lbl/core/validate.hpp"
+#include "lbl/descriptor/descriptor.hpp"
+#include "lbl/layout/layout.hpp"
+#include "lbl/layout/soa.hpp"
+
+namespace lbl {
+
+template <Descriptor D, Layout L = layout::SoA, std::floating_point T = float>
+class Lattice {
+public:
+    using descriptor = D;
+    using layout_type = L;
+    using value_type = T;
+    static constexpr int q = D::q;
+
+    explicit Lattice(Extents extents, Boundaries boundaries = Boundaries::periodic())
+        : extents_((extents.validate(), extents)),
+          boundaries_(boundaries),
+          current_(L::template buffer_size<q>(extents.sites()), T(0)),
+          next_(current_.size(), T(0)) {
+        for (int a = D::d; a < 3; ++a)
+            if (extents_[a] != 1 && !boundaries_.is_periodic(a))
+                throw std::invalid_argument(std::string(D::name) + " has no velocity along axis " +
+                                            std::to_string(a) + ", so that axis must be periodic");
+    }
+
+    [[nodiscard]] const Extents& extents() const { return extents_; }
+    [[nodiscard]] const Boundaries& boundaries() const { return boundaries_; }
+    [[nodiscard]] std::size_t sites() const { return extents_.sites(); }
+    [[nodiscard]] std::size_t site(long long x, long long y, long long z) const { return extents_.site(x, y, z); }
+
+    [[nodiscard]] std::size_t index(std::size_t site, int i) const { return L::template index<q>(site, i, sites()); }
+    [[nodiscard]] T& operator()(std::size_t site, int i) { return current_[index(site, i)]; }
+    [[nodiscard]] T operator()(std::size_t site, int i) const { return current_[index(site, i)]; }
+
+    /// Photon density of a site, u = sum_i f_i (accumulated in double).
+    [[nodiscard]] double site_density(std::size_t site) const {
+        double u = 0.0;
+        for (int i = 0; i < q; ++i) u += static_cast<double>((*this)(site, i));
+        return u;
+    }
+    [[nodiscard]] std::vector<double> site_densities() const {
+        std::vector<double> u(sites());
+        for (std::size_t s = 0; s < u.size(); ++s) u[s] = site_density(s);
+        return u;
+    }
+    /// Total photon count, summed in double.
+    [[nodiscard]] double total() const {
+        double sum = 0.0;
+        for (T v : current_) sum += static_cast<double>(v);
+        return sum;
+    }
+
+    void fill(T value) { std::fill(current_.begin(), current_.end(), value); }
+
+    /// Set all q populations of one site.
+    void set_site(std::size_t site, const std::array<double, q>& f) {
+        for (int i = 0; i < q; ++i) (*this)(site, i) = static_cast<T>(f[i]);
+    }
+
+    /// Value entering the lattice in direction i through any open face.
+    void set_inflow(int i, double value) {
+        require_in_range("inflow[" + std::to_string(i) + "]", value, Range{0.0, infinity});
+        inflow_.at(static_cast<std::size_t>(i)) = static_cast<T>(value);
+    }
+    [[nodiscard]] const std::array<T, q>& inflow() const { return inflow_; }
+
+    [[nodiscard]] std::span<const T> populations() const { return current_; }
+    [[nodiscard]] std::span<T> populations() { return current_; }
+    [[nodiscard]] std::span<T> next_populations() { return next_; }
+
+    /// Make the buffer just written the current one (the ping-pong of the seed).
+    void swap_buffers() {
+        current_.swap(next_);
+        ++steps_;
+    }
+    [[nodiscard]] long long steps() const { return steps_; }
+
+private:
+    Extents extents_;
+    Boundaries boundaries_;
+    std::vector<T> current_;
+    std::vector<T> next_;
+    std::array<T, q> inflow_{};
+    long long steps_ = 0;
+};
+
+}  // namespace lbl

@@ -1,0 +1,36 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_executable(lbl-tests
+    main.cpp
+    test_descriptor.cpp
+    test_third_descriptor.cpp
+    test_collision.cpp
+    test_validation.cpp
+    test_diffusion.cpp
+    test_lattice.cpp)
+target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_warnings Catch2::Catch2)
+catch_discover_tests(lbl-tests)
+
+# The command-line tool: its one-line output, and exit status 2 on bad input.
+set(LBL_EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect.cmake)
+function(lbl_cli_test name status regex)
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"
+        "-DCOMMAND=$<TARGET_FILE:lbl-diffusion>;${ARGN}" -P ${LBL_EXPECT})
+endfunction()
+lbl_cli_test(cli.d1q2 0 "^D_measured=[0-9.e+-]+ D_formula=1\\.5 D_numeric=1\\.5\n" --model d1q2 --rho 0.75 --size 1024 --steps 400)
+lbl_cli_test(cli.d3q19 0 "^D_measured=0\\.22[0-9]+ D_formula=0\\.22727272[0-9]* D_numeric=0\\.22727272[0-9]*\n"
+    --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)
+lbl_cli_test(cli.bad_rho 2 "rho = 1\\.5 is outside the valid range \\(0, 1\\)" --model d1q2 --rho 1.5)
+lbl_cli_test(cli.bad_sigma_t 2 "sigma_t = sigma_s \\+ sigma_a = 2\\.5 is outside the valid range \\(0, 2\\)"
+    --model d3q19 --sigma-s 1.5 --sigma-a 1)
+lbl_cli_test(cli.negative_sigma 2 "sigma_a = -0\\.1 is outside the valid range \\[0, 2\\)" --model d3q19 --sigma-a=-0.1)
+lbl_cli_test(cli.nan_g 2 "g = nan is not a number" --model d3q19 --g nan)
+lbl_cli_test(cli.bad_size 2 "--size = 0 must be positive" --model d3q19 --size 0)
+lbl_cli_test(cli.wrong_flag 2 "--rho applies to --model d1q2 only" --model d3q19 --rho 0.5)
+lbl_cli_test(cli.unknown_model 2 "--model: d3q27 not in" --model d3q27)
+
+# A project outside this tree finds the installed package and runs.
+add_test(NAME consumer.find_package COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)

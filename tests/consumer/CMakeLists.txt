@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.25)
+project(lbl_consumer LANGUAGES CXX)
+find_package(lbl 0.1 CONFIG REQUIRED)
+add_executable(lbl-consumer main.cpp)
+target_link_libraries(lbl-consumer PRIVATE lbl::lbl)

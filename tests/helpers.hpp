@@ -1,0 +1,43 @@
+#pragma once
+// Small helpers shared by the tests: deterministic random fields and runs.
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include <lbl/lattice.hpp>
+
+namespace lbl::test {
+
+template <class Lat>
+void fill_random(Lat& lattice, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (std::size_t s = 0; s < lattice.sites(); ++s)
+        for (int i = 0; i < Lat::q; ++i) lattice(s, i) = static_cast<typename Lat::value_type>(u(rng));
+}
+
+template <class T = float>
+DensityField<T> random_density(Extents e, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<T> v(e.sites());
+    for (auto& x : v) x = static_cast<T>(u(rng));
+    return DensityField<T>(e, std::move(v));
+}
+
+/// Populations in layout-independent order (site-major, direction-minor).
+template <class Lat>
+std::vector<typename Lat::value_type> canonical(const Lat& lattice) {
+    std::vector<typename Lat::value_type> out;
+    out.reserve(lattice.sites() * Lat::q);
+    for (std::size_t s = 0; s < lattice.sites(); ++s)
+        for (int i = 0; i < Lat::q; ++i) out.push_back(lattice(s, i));
+    return out;
+}
+
+template <class T>
+bool bitwise_equal(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+}  // namespace lbl::test
