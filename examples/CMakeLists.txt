@@ -7,3 +7,6 @@ add_executable(lbl-phase lbl_phase.cpp)
 target_link_libraries(lbl-phase PRIVATE lbl::lbl lbl_warnings CLI11::CLI11)
 
 install(TARGETS lbl-diffusion lbl-phase RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(lbl-quickstart quickstart.cpp)
+target_link_libraries(lbl-quickstart PRIVATE lbl::lbl lbl_warnings)

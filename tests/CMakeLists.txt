@@ -34,3 +34,7 @@ lbl_cli_test(cli.unknown_model 2 "--model: d3q27 not in" --model d3q27)
 add_test(NAME consumer.find_package COMMAND ${CMAKE_COMMAND}
     -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+
+# The README's example builds and runs.
+add_test(NAME examples.quickstart COMMAND lbl-quickstart)
+set_tests_properties(examples.quickstart PROPERTIES PASS_REGULAR_EXPRESSION "Green-Kubo")
