@@ -13,6 +13,8 @@
 
 #include <lbl/lattice.hpp>
 
+#include "tool.hpp"
+
 namespace {
 
 struct Options {
@@ -103,19 +105,7 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"float", "double"}))
         ->capture_default_str();
     app.add_option("--threads", o.threads, "OpenMP threads (0: all)")->check(CLI::NonNegativeNumber);
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::CallForHelp& e) {
-        return app.exit(e);
-    } catch (const CLI::ParseError& e) {
-        app.exit(e);
-        return 2;
-    }
+    if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     if (o.threads > 0) omp_set_num_threads(o.threads);
-    try {
-        return dispatch(o);
-    } catch (const std::invalid_argument& e) {
-        std::fprintf(stderr, "lbl-diffusion: error: %s\n", e.what());
-        return 2;
-    }
+    return lbl::tool::run("lbl-diffusion", [&] { return dispatch(o); });
 }

@@ -8,6 +8,8 @@
 
 #include <lbl/lattice.hpp>
 
+#include "tool.hpp"
+
 int main(int argc, char** argv) {
     CLI::App app{"Discrete mean cosine of the lattice Henyey-Greenstein phase (D3Q19, seed normalisation)."};
     std::vector<double> gs{-0.9, -0.5, 0.0, 0.3, 0.5, 0.7, 0.85, 0.9, 0.95, 0.99};
@@ -15,15 +17,9 @@ int main(int argc, char** argv) {
     app.add_option("--g", gs, "asymmetry values in (-1, 1)");
     app.add_option("--sigma-s", sigma_s, "scattering per step for the D column")->capture_default_str();
     app.add_option("--sigma-a", sigma_a, "absorption per step for the D column")->capture_default_str();
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::CallForHelp& e) {
-        return app.exit(e);
-    } catch (const CLI::ParseError& e) {
-        app.exit(e);
-        return 2;
-    }
-    try {
+    if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
+    return lbl::tool::run("lbl-phase", [&] {
+        for (double g : gs) lbl::collision::SeedAnisotropic<lbl::D3Q19>({sigma_s, sigma_a}, lbl::phase::HenyeyGreenstein(g));
         std::printf("| g | discrete g, axial source | discrete g, diagonal source | D (Green-Kubo), sigma_s=%g sigma_a=%g |\n",
                     sigma_s, sigma_a);
         std::printf("|---|---|---|---|\n");
@@ -35,9 +31,6 @@ int main(int argc, char** argv) {
                         lbl::analysis::discrete_mean_cosine<lbl::D3Q19>(hg, lbl::DirectionClass::diagonal),
                         lbl::analysis::diffusion_numeric(c));
         }
-    } catch (const std::invalid_argument& e) {
-        std::fprintf(stderr, "lbl-phase: error: %s\n", e.what());
-        return 2;
-    }
-    return 0;
+        return 0;
+    });
 }
