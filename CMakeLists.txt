@@ -18,9 +18,24 @@ target_include_directories(lbl INTERFACE
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(lbl INTERFACE Eigen3::Eigen xsimd OpenMP::OpenMP_CXX)
 
-# Warnings for our own targets (examples, tests, benchmarks).
-add_library(lbl_warnings INTERFACE)
-target_compile_options(lbl_warnings INTERFACE -Wall -Wextra -Wpedantic)
+# Flags for our own targets (examples, tests, benchmarks): warnings; no
+# implicit contraction of a*b+c into FMA, so that the scalar and SIMD
+# instantiations of a kernel round alike (the kernels call fma explicitly where
+# it pays); and the instruction set the SIMD kernels are compiled for. The default, AVX2 + FMA,
+# runs on any x86-64 CPU from 2013 on; "native" tunes for the build machine
+# (AVX-512 where it has it; the binary then needs such a CPU); "generic" is
+# baseline x86-64 (SSE2). Users of the installed headers choose their own flags.
+set(LBL_SIMD_ARCH "avx2" CACHE STRING "Instruction set of lbl's own binaries: avx2, native or generic")
+set_property(CACHE LBL_SIMD_ARCH PROPERTY STRINGS avx2 native generic)
+add_library(lbl_project_options INTERFACE)
+target_compile_options(lbl_project_options INTERFACE -Wall -Wextra -Wpedantic -ffp-contract=off)
+if(LBL_SIMD_ARCH STREQUAL "avx2")
+    target_compile_options(lbl_project_options INTERFACE -mavx2 -mfma)
+elseif(LBL_SIMD_ARCH STREQUAL "native")
+    target_compile_options(lbl_project_options INTERFACE -march=native)
+elseif(NOT LBL_SIMD_ARCH STREQUAL "generic")
+    message(FATAL_ERROR "LBL_SIMD_ARCH = ${LBL_SIMD_ARCH}: expected avx2, native or generic")
+endif()
 
 install(TARGETS lbl EXPORT lblTargets)
 install(DIRECTORY include/lbl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,12 +1,12 @@
 find_package(CLI11 REQUIRED)
 
 add_executable(lbl-diffusion lbl_diffusion.cpp)
-target_link_libraries(lbl-diffusion PRIVATE lbl::lbl lbl_warnings CLI11::CLI11)
+target_link_libraries(lbl-diffusion PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
 
 add_executable(lbl-phase lbl_phase.cpp)
-target_link_libraries(lbl-phase PRIVATE lbl::lbl lbl_warnings CLI11::CLI11)
+target_link_libraries(lbl-phase PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
 
 install(TARGETS lbl-diffusion lbl-phase RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(lbl-quickstart quickstart.cpp)
-target_link_libraries(lbl-quickstart PRIVATE lbl::lbl lbl_warnings)
+target_link_libraries(lbl-quickstart PRIVATE lbl::lbl lbl_project_options)

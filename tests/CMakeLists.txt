@@ -8,8 +8,9 @@ add_executable(lbl-tests
     test_collision.cpp
     test_validation.cpp
     test_diffusion.cpp
-    test_lattice.cpp)
-target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_warnings Catch2::Catch2)
+    test_lattice.cpp
+    test_simd.cpp)
+target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2)
 catch_discover_tests(lbl-tests)
 
 # The command-line tool: its one-line output, and exit status 2 on bad input.

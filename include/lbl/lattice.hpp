@@ -11,6 +11,7 @@
 #include "lbl/descriptor/descriptor.hpp"
 
 #include "lbl/layout/aos.hpp"
+#include "lbl/layout/aosoa.hpp"
 #include "lbl/layout/layout.hpp"
 #include "lbl/layout/soa.hpp"
 
@@ -23,6 +24,7 @@
 #include "lbl/collision/seed_isotropic.hpp"
 #include "lbl/collision/two_stream.hpp"
 
+#include "lbl/backend/cpu/simd.hpp"
 #include "lbl/backend/cpu/stream_collide.hpp"
 
 #include "lbl/analysis/diffusion.hpp"

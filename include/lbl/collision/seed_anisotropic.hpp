@@ -37,7 +37,7 @@ public:
         std::array<V, q> out;
         for (int i = 1; i < q; ++i) {
             V s = constant<V>(omega_[i][0]) * f[0];
-            for (int j = 1; j < q; ++j) s = s + constant<V>(omega_[i][j]) * f[j];
+            for (int j = 1; j < q; ++j) s = lbl::fma(constant<V>(omega_[i][j]), f[j], s);
             out[i] = f[i] + density * s;
         }
         out[0] = f[0] + (moving - moving_sum(out));

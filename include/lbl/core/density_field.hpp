@@ -14,6 +14,8 @@ namespace lbl {
 template <std::floating_point T = float>
 class DensityField {
 public:
+    using value_type = T;
+
     DensityField(Extents extents, std::vector<T> values) : extents_(extents), values_(std::move(values)) {
         extents_.validate();
         if (values_.size() != extents_.sites()) {
@@ -38,6 +40,7 @@ public:
     [[nodiscard]] const Extents& extents() const { return extents_; }
     [[nodiscard]] T operator[](std::size_t site) const { return values_[site]; }
     [[nodiscard]] const std::vector<T>& values() const { return values_; }
+    [[nodiscard]] const T* data() const { return values_.data(); }
 
 private:
     Extents extents_;

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <xsimd/memory/xsimd_aligned_allocator.hpp>
+
 #include "lbl/core/extents.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/descriptor/descriptor.hpp"
@@ -25,11 +27,14 @@ public:
     using layout_type = L;
     using value_type = T;
     static constexpr int q = D::q;
+    using mapping_type = typename L::template mapping<q>;
+    using buffer_type = std::vector<T, xsimd::aligned_allocator<T, 64>>;
 
     explicit Lattice(Extents extents, Boundaries boundaries = Boundaries::periodic())
         : extents_((extents.validate(), extents)),
           boundaries_(boundaries),
-          current_(L::template buffer_size<q>(extents.sites()), T(0)),
+          mapping_(extents_),
+          current_(mapping_.size(), T(0)),
           next_(current_.size(), T(0)) {
         for (int a = D::d; a < 3; ++a)
             if (extents_[a] != 1 && !boundaries_.is_periodic(a))
@@ -42,7 +47,8 @@ public:
     [[nodiscard]] std::size_t sites() const { return extents_.sites(); }
     [[nodiscard]] std::size_t site(long long x, long long y, long long z) const { return extents_.site(x, y, z); }
 
-    [[nodiscard]] std::size_t index(std::size_t site, int i) const { return L::template index<q>(site, i, sites()); }
+    [[nodiscard]] const mapping_type& mapping() const { return mapping_; }
+    [[nodiscard]] std::size_t index(std::size_t site, int i) const { return mapping_(site, i); }
     [[nodiscard]] T& operator()(std::size_t site, int i) { return current_[index(site, i)]; }
     [[nodiscard]] T operator()(std::size_t site, int i) const { return current_[index(site, i)]; }
 
@@ -60,11 +66,15 @@ public:
     /// Total photon count, summed in double.
     [[nodiscard]] double total() const {
         double sum = 0.0;
-        for (T v : current_) sum += static_cast<double>(v);
+        for (std::size_t s = 0; s < sites(); ++s) sum += site_density(s);
         return sum;
     }
 
-    void fill(T value) { std::fill(current_.begin(), current_.end(), value); }
+    /// Every population of every site set to `value`.
+    void fill(T value) {
+        for (std::size_t s = 0; s < sites(); ++s)
+            for (int i = 0; i < q; ++i) (*this)(s, i) = value;
+    }
 
     /// Set all q populations of one site.
     void set_site(std::size_t site, const std::array<double, q>& f) {
@@ -92,8 +102,9 @@ public:
 private:
     Extents extents_;
     Boundaries boundaries_;
-    std::vector<T> current_;
-    std::vector<T> next_;
+    mapping_type mapping_;
+    buffer_type current_;
+    buffer_type next_;
     std::array<T, q> inflow_{};
     long long steps_ = 0;
 };

@@ -1,7 +1,10 @@
 #pragma once
-// The per-site update is written once, generic over its value type V. It only
-// needs V's arithmetic and a way to turn a model coefficient into a V; scalar
-// types get that here, SIMD batches and the symbolic GLSL type specialise it.
+// The per-site update is written once, generic over its value type V. A V is
+// one site (a float or double) or several neighbouring sites at once (a SIMD
+// batch); the symbolic GLSL type is a third kind. Besides V's arithmetic the
+// kernels need only what value_traits<V> gives: a coefficient as a V, the
+// number of lanes, and loads and stores of consecutive lanes.
+#include <cmath>
 #include <concepts>
 
 namespace lbl {
@@ -12,7 +15,21 @@ struct value_traits;
 template <std::floating_point V>
 struct value_traits<V> {
     using scalar_type = V;
+    static constexpr int lanes = 1;
     static constexpr V constant(double c) { return static_cast<V>(c); }
+    /// a * b + c, fused where the target has FMA (as the SIMD batches are).
+    static V fma(const V& a, const V& b, const V& c) {
+#ifdef __FMA__
+        return std::fma(a, b, c);
+#else
+        return a * b + c;
+#endif
+    }
+    static V load(const V* p) { return *p; }
+    static V load_aligned(const V* p) { return *p; }
+    static void store(V* p, const V& v) { *p = v; }
+    /// Lanes [0, k) from a, the rest from b (one lane: a when k > 0).
+    static V blend_first(int k, const V& a, const V& b) { return k > 0 ? a : b; }
 };
 
 /// A model coefficient as a value of the kernel's type (a literal in generated code).
@@ -20,5 +37,14 @@ template <class V>
 constexpr V constant(double c) {
     return value_traits<V>::constant(c);
 }
+
+/// a * b + c in the kernel's type: one rounding on targets with FMA.
+template <class V>
+V fma(const V& a, const V& b, const V& c) {
+    return value_traits<V>::fma(a, b, c);
+}
+
+template <class V>
+inline constexpr int lanes = value_traits<V>::lanes;
 
 }  // namespace lbl
