@@ -23,9 +23,9 @@ lbl_cli_test(cli.d1q2 0 "^D_measured=[0-9.e+-]+ D_formula=1\\.5 D_numeric=1\\.5\
 lbl_cli_test(cli.d3q19 0 "^D_measured=0\\.22[0-9]+ D_formula=0\\.22727272[0-9]* D_numeric=0\\.22727272[0-9]*\n"
     --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)
 lbl_cli_test(cli.bad_rho 2 "rho = 1\\.5 is outside the valid range \\(0, 1\\)" --model d1q2 --rho 1.5)
-lbl_cli_test(cli.bad_sigma_t 2 "sigma_t = sigma_s \\+ sigma_a = 2\\.5 is outside the valid range \\(0, 2\\)"
-    --model d3q19 --sigma-s 1.5 --sigma-a 1)
-lbl_cli_test(cli.negative_sigma 2 "sigma_a = -0\\.1 is outside the valid range \\[0, 2\\)" --model d3q19 --sigma-a=-0.1)
+lbl_cli_test(cli.bad_sigma_t 2 "sigma_t = sigma_s \\+ sigma_a = 2\\.2 is outside the valid range \\(0, 2\\)"
+    --model d3q19 --sigma-s 1.7 --sigma-a 0.5)
+lbl_cli_test(cli.negative_sigma 2 "sigma_a = -0\\.1 is outside the valid range \\[0, 1\\)" --model d3q19 --sigma-a=-0.1)
 lbl_cli_test(cli.nan_g 2 "g = nan is not a number" --model d3q19 --g nan)
 lbl_cli_test(cli.bad_size 2 "--size = 0 must be positive" --model d3q19 --size 0)
 lbl_cli_test(cli.wrong_flag 2 "--rho applies to --model d1q2 only" --model d3q19 --rho 0.5)

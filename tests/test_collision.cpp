@@ -58,7 +58,7 @@ TEST_CASE("seed isotropic Lambda is equations (6)-(7)", "[collision]") {
 
 TEST_CASE("seed anisotropic columns conserve energy and match the per-site update", "[collision]") {
     for (double g : {-0.9, -0.3, 0.5, 0.9, 0.99}) {
-        const collision::SeedAnisotropic<D3Q19> c({1.1, 0.3}, phase::HenyeyGreenstein(g));
+        const collision::SeedAnisotropic<D3Q19> c({0.8, 0.3}, phase::HenyeyGreenstein(g));
         const Matrix<D3Q19> m = c.lambda();
         for (int j = 0; j < 19; ++j) CHECK(m.col(j).sum() == Approx(1.0).epsilon(1e-14));
         check_collide_matches_lambda(c, 3);

@@ -20,6 +20,12 @@ TEST_CASE("bad parameters throw invalid_argument naming parameter, value and ran
     CHECK_THROWS_WITH(SI({0.0, 0.0}), Contains("sigma_t = sigma_s + sigma_a = 0"));
     CHECK_THROWS_WITH(SI({nan, 0.1}), Contains("sigma_s = nan"));
     CHECK_THROWS_WITH(SI({0.5, HUGE_VAL}), Contains("sigma_a = inf"));
+    CHECK_THROWS_WITH(SI({0.2, 1.2}), Contains("sigma_a = 1.2 is outside the valid range [0, 1)"));
+    using HG = collision::SeedAnisotropic<D3Q19>;
+    CHECK_THROWS_WITH(HG({1.5, 0.1}, phase::HenyeyGreenstein(-0.9)),
+                      Contains("sigma_s = 1.5, sigma_a = 0.1, g = -0.9") && Contains("unstable"));
+    CHECK_NOTHROW(HG({1.5, 0.1}, phase::HenyeyGreenstein(0.9)));
+    CHECK_NOTHROW(HG({0.9, 0.1}, phase::HenyeyGreenstein(-0.9)));
     CHECK_NOTHROW(SI({1.9, 0.0}));
 
     CHECK_THROWS_WITH(phase::HenyeyGreenstein(1.0), Contains("g = 1") && Contains("(-1, 1)"));

@@ -4,8 +4,12 @@
 //   f <- f + density * Omega f,   Omega = Lambda - I   (the seed's scaling).
 #include <array>
 #include <concepts>
+#include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 #include "lbl/descriptor/descriptor.hpp"
 
@@ -27,6 +31,24 @@ template <Collision C>
 Matrix<typename C::descriptor> lambda_at_density(const C& c, double density) {
     using M = Matrix<typename C::descriptor>;
     return M::Identity() + density * (c.lambda() - M::Identity());
+}
+
+}  // namespace lbl
+
+namespace lbl {
+
+/// Refuses a Lambda with an eigenvalue outside the unit circle: its uniform
+/// mode would grow without bound. `parameters` names the offending settings.
+template <int Q>
+void require_bounded_spectrum(const Eigen::Matrix<double, Q, Q>& lambda, const std::string& parameters) {
+    const Eigen::VectorXcd eigenvalues = Eigen::EigenSolver<Eigen::MatrixXd>(lambda, false).eigenvalues();
+    double radius = 0.0;
+    for (const auto& ev : eigenvalues) radius = std::max(radius, std::abs(ev));
+    if (radius <= 1.0 + 1e-9) return;
+    std::ostringstream s;
+    s << parameters << ": the update matrix has an eigenvalue of modulus " << radius
+      << " > 1, so the model is unstable (reduce sigma_s or |g|)";
+    throw std::invalid_argument(s.str());
 }
 
 }  // namespace lbl

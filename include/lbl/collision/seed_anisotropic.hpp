@@ -21,6 +21,8 @@ public:
 
     SeedAnisotropic(ScatteringCoefficients s, Phase phase) : s_(s), phase_(phase) {
         s_.validate();
+        require_bounded_spectrum<q>(lambda(), "sigma_s = " + format_value(s.sigma_s) + ", sigma_a = " +
+                                                  format_value(s.sigma_a) + ", g = " + format_value(phase.g()));
         const Matrix<D> omega = lambda() - Matrix<D>::Identity();
         for (int i = 0; i < q; ++i)
             for (int j = 0; j < q; ++j) omega_[i][j] = omega(i, j);

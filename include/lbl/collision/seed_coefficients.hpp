@@ -9,10 +9,10 @@
 //
 // In the site update the rest direction is written last as
 //   f_0' = f_0 + (S - S'),   S, S' = sum of the moving populations before and after,
-// which is the rest row of Lambda in exact arithmetic and keeps the site's
-// photon count exact in any precision: rounded weights (sum of float(1/12),
-// float(1/24) is 1 + 3e-8) would otherwise drift the total by that much every
-// step. At density 0 the moving populations are unchanged, so f_0 is too.
+// which is the rest row of Lambda in exact arithmetic. It removes the bias of
+// rounded coefficients (in float 12 fl(1/12) = 1 + 2^-25, a drift of the total
+// by that much each step); what remains is the rounding of the sums. At
+// density 0 the moving populations are unchanged, and so is f_0.
 #include <array>
 
 #include "lbl/collision/collision.hpp"
@@ -28,7 +28,8 @@ struct ScatteringCoefficients {
 
     void validate() const {
         require_in_range("sigma_s", sigma_s, Range{0.0, 2.0, Bound::closed, Bound::open});
-        require_in_range("sigma_a", sigma_a, Range{0.0, 2.0, Bound::closed, Bound::open});
+        // The exchange between rest and moving populations decays by -sigma_a per step.
+        require_in_range("sigma_a", sigma_a, Range{0.0, 1.0, Bound::closed, Bound::open});
         require_in_range("sigma_t = sigma_s + sigma_a", sigma_t(),
                          Range{0.0, 2.0, Bound::open, Bound::open});
     }
