@@ -3,6 +3,7 @@ project(lbl VERSION 0.1.0 DESCRIPTION "Lattice-Boltzmann light transport in part
 
 option(LBL_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(LBL_BUILD_EXAMPLES "Build the example tools" ${PROJECT_IS_TOP_LEVEL})
+option(LBL_BUILD_BENCHMARKS "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -55,4 +56,7 @@ endif()
 if(LBL_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)
+endif()
+if(LBL_BUILD_BENCHMARKS)
+    add_subdirectory(benchmarks)
 endif()

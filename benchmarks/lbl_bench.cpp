@@ -1,0 +1,129 @@
+// Layout microbenchmarks of the CPU step: every layout x collision x
+// {scalar, SIMD} x {1, all threads} at 64^3 and 128^3, beside two ceilings
+// measured in the same run: the stream-only kernel (the same access pattern,
+// no collision) and a STREAM-style copy of the same number of bytes.
+//
+// Counters: MLUPS (million site updates per second) and GB/s from the bytes a
+// site update moves: 19 populations read and written, plus the density read
+// (collisions) -- 2 * 19 * 4 + 4 = 156 bytes in float.
+//
+//   lbl-bench [--smoke] [google benchmark flags, e.g. --benchmark_format=json]
+#include <algorithm>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <lbl/lattice.hpp>
+
+namespace {
+
+using namespace lbl;
+using Real = float;
+
+const collision::SeedIsotropic<D3Q19> isotropic({0.9, 0.1});
+const collision::SeedAnisotropic<D3Q19> henyey_greenstein({0.9, 0.1}, phase::HenyeyGreenstein(0.8));
+const collision::Streaming<D3Q19> streaming{};
+
+DensityField<Real> cloud_density(Extents e) {
+    std::vector<Real> v(e.sites());
+    for (std::size_t s = 0; s < v.size(); ++s) v[s] = static_cast<Real>((s * 2654435761u % 1000) / 1000.0);
+    return DensityField<Real>(e, std::move(v));
+}
+
+void set_counters(benchmark::State& state, std::size_t sites, double bytes_per_site, int threads) {
+    const double updates = static_cast<double>(sites) * static_cast<double>(state.iterations());
+    state.counters["MLUPS"] = benchmark::Counter(updates * 1e-6, benchmark::Counter::kIsRate);
+    state.counters["GB/s"] = benchmark::Counter(updates * bytes_per_site * 1e-9, benchmark::Counter::kIsRate);
+    state.counters["threads"] = threads;
+    state.counters["bytes_per_site"] = bytes_per_site;
+}
+
+template <class Exec, class L, class C>
+void step(benchmark::State& state, const C& collision, bool with_density) {
+    const long long n = state.range(0);
+    const int threads = static_cast<int>(state.range(1));
+    omp_set_num_threads(threads);
+    const Extents e{n, n, n};
+    Lattice<D3Q19, L, Real> lattice(e, Boundaries::open());
+    lattice.fill(Real(1) / 19);
+    lattice.set_inflow(5, 1.0);
+    const auto density = cloud_density(e);
+    for (auto _ : state) {
+        if (with_density) cpu::stream_collide<Exec>(lattice, collision, density);
+        else cpu::stream_collide<Exec>(lattice, collision);
+        benchmark::DoNotOptimize(lattice.populations().data());
+        benchmark::ClobberMemory();
+    }
+    set_counters(state, e.sites(), (2.0 * 19 + (with_density ? 1 : 0)) * sizeof(Real), threads);
+}
+
+// STREAM-style copy: b = a over the bytes of one population buffer, counted as read + write.
+void stream_copy(benchmark::State& state) {
+    const long long n = state.range(0);
+    const int threads = static_cast<int>(state.range(1));
+    omp_set_num_threads(threads);
+    const std::size_t count = static_cast<std::size_t>(n * n * n) * 19;
+    std::vector<Real, xsimd::aligned_allocator<Real, 64>> a(count, Real(1)), b(count, Real(0));
+    for (auto _ : state) {
+        const long long chunks = 1024;
+#pragma omp parallel for schedule(static)
+        for (long long c = 0; c < chunks; ++c) {
+            const std::size_t lo = count * c / chunks, hi = count * (c + 1) / chunks;
+            std::memcpy(b.data() + lo, a.data() + lo, (hi - lo) * sizeof(Real));
+        }
+        benchmark::DoNotOptimize(b.data());
+        benchmark::ClobberMemory();
+        std::swap(a, b);
+    }
+    set_counters(state, static_cast<std::size_t>(n * n * n), 2.0 * 19 * sizeof(Real), threads);
+}
+
+template <class L>
+void register_layout(const std::string& layout, const std::vector<long long>& sizes, const std::vector<int>& threads) {
+    auto add = [&](const std::string& name, auto fn) {
+        auto* b = benchmark::RegisterBenchmark(name.c_str(), fn);
+        for (long long n : sizes)
+            for (int t : threads) b->Args({n, t});
+        b->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+    };
+    add("stream_only/" + layout + "/simd", [](benchmark::State& s) { step<cpu::simd, L>(s, streaming, false); });
+    add("stream_only/" + layout + "/scalar", [](benchmark::State& s) { step<cpu::scalar, L>(s, streaming, false); });
+    add("step/" + layout + "/isotropic/simd", [](benchmark::State& s) { step<cpu::simd, L>(s, isotropic, true); });
+    add("step/" + layout + "/isotropic/scalar", [](benchmark::State& s) { step<cpu::scalar, L>(s, isotropic, true); });
+    add("step/" + layout + "/hg/simd", [](benchmark::State& s) { step<cpu::simd, L>(s, henyey_greenstein, true); });
+    add("step/" + layout + "/hg/scalar", [](benchmark::State& s) { step<cpu::scalar, L>(s, henyey_greenstein, true); });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    bool smoke = false;
+    std::vector<char*> args;
+    for (int i = 0; i < argc; ++i) {
+        if (std::strcmp(argv[i], "--smoke") == 0) smoke = true;
+        else args.push_back(argv[i]);
+    }
+    const std::vector<long long> sizes = smoke ? std::vector<long long>{8} : std::vector<long long>{64, 128};
+    const int all = omp_get_num_procs();
+    const std::vector<int> threads = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
+
+    auto* copy = benchmark::RegisterBenchmark("stream_copy", stream_copy);
+    for (long long n : sizes)
+        for (int t : threads) copy->Args({n, t});
+    copy->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+    register_layout<layout::SoA>("SoA", sizes, threads);
+    register_layout<layout::AoS>("AoS", sizes, threads);
+    register_layout<layout::AoSoA<lanes<xsimd::batch<Real>>>>("AoSoA", sizes, threads);
+
+    std::string min_time = "--benchmark_min_time=0.000001";
+    if (smoke) args.push_back(min_time.data());
+    int count = static_cast<int>(args.size());
+    benchmark::Initialize(&count, args.data());
+    if (benchmark::ReportUnrecognizedArguments(count, args.data())) return 2;
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}
