@@ -86,8 +86,8 @@ TEST_CASE("HG with g = 0 is the isotropic model", "[collision]") {
         cpu::stream_collide(b, hg, density);
     }
     double worst = 0.0;
-    for (std::size_t k = 0; k < a.populations().size(); ++k)
-        worst = std::max(worst, std::abs(a.populations()[k] - b.populations()[k]) / std::abs(a.populations()[k]));
+    const auto ca = test::canonical(a), cb = test::canonical(b);
+    for (std::size_t k = 0; k < ca.size(); ++k) worst = std::max(worst, std::abs(ca[k] - cb[k]) / std::abs(ca[k]));
     CHECK(worst < 1e-13);
 }
 

@@ -88,6 +88,7 @@ public:
     }
     [[nodiscard]] const std::array<T, q>& inflow() const { return inflow_; }
 
+    /// The raw buffers, in the layout's order, including row padding and halo.
     [[nodiscard]] std::span<const T> populations() const { return current_; }
     [[nodiscard]] std::span<T> populations() { return current_; }
     [[nodiscard]] std::span<T> next_populations() { return next_; }

@@ -12,22 +12,25 @@ struct AoS {
     template <int Q>
     class mapping {
     public:
-        explicit mapping(const Extents& e) : sites_(e.sites()) {}
-        [[nodiscard]] std::size_t size() const { return sites_ * Q; }
+        explicit mapping(const Extents& e) : rows_(e) {}
+        [[nodiscard]] std::size_t size() const { return rows_.padded_sites() * Q; }
         [[nodiscard]] std::size_t operator()(std::size_t site, int i) const {
-            return site * Q + static_cast<std::size_t>(i);
+            return rows_.position(site) * Q + static_cast<std::size_t>(i);
+        }
+        [[nodiscard]] std::size_t index(std::size_t row, long long x, int i) const {
+            return rows_.position(row, x) * Q + static_cast<std::size_t>(i);
         }
         template <class V, class T>
-        V load(const T* buffer, std::size_t site, int i) const {
-            return detail::load_lanes<V>(buffer + (*this)(site, i), [](int l) { return std::size_t(l) * Q; });
+        V load(const T* buffer, std::size_t row, long long x, int i) const {
+            return detail::load_lanes<V>(buffer + index(row, x, i), [](int l) { return std::size_t(l) * Q; });
         }
         template <class V, class T>
-        void store(T* buffer, std::size_t site, int i, const V& v) const {
-            detail::store_lanes<V>(buffer + (*this)(site, i), [](int l) { return std::size_t(l) * Q; }, v);
+        void store(T* buffer, std::size_t row, long long x, int i, const V& v) const {
+            detail::store_lanes<V>(buffer + index(row, x, i), [](int l) { return std::size_t(l) * Q; }, v);
         }
 
     private:
-        std::size_t sites_;
+        RowGeometry rows_;
     };
 };
 

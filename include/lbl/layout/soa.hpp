@@ -1,33 +1,39 @@
 #pragma once
 // Structure of arrays: one contiguous array per direction (direction-major),
 // so the populations of consecutive sites are adjacent: SIMD access is one
-// unaligned load or store.
+// load or store. Consecutive direction arrays are skewed by two cache lines so
+// that the 2q streams of a step do not fall into the same cache sets.
 #include "lbl/layout/layout.hpp"
 
 namespace lbl::layout {
 
 struct SoA {
     static constexpr std::string_view name = "SoA";
+    static constexpr std::size_t skew = 32;  ///< sites between direction arrays beyond the lattice
 
     template <int Q>
     class mapping {
     public:
-        explicit mapping(const Extents& e) : sites_(e.sites()) {}
-        [[nodiscard]] std::size_t size() const { return sites_ * Q; }
+        explicit mapping(const Extents& e) : rows_(e), stride_(rows_.padded_sites() + skew) {}
+        [[nodiscard]] std::size_t size() const { return stride_ * Q; }
         [[nodiscard]] std::size_t operator()(std::size_t site, int i) const {
-            return static_cast<std::size_t>(i) * sites_ + site;
+            return static_cast<std::size_t>(i) * stride_ + rows_.position(site);
+        }
+        [[nodiscard]] std::size_t index(std::size_t row, long long x, int i) const {
+            return static_cast<std::size_t>(i) * stride_ + rows_.position(row, x);
         }
         template <class V, class T>
-        V load(const T* buffer, std::size_t site, int i) const {
-            return value_traits<V>::load(buffer + (*this)(site, i));
+        V load(const T* buffer, std::size_t row, long long x, int i) const {
+            return value_traits<V>::load(buffer + index(row, x, i));
         }
         template <class V, class T>
-        void store(T* buffer, std::size_t site, int i, const V& v) const {
-            value_traits<V>::store(buffer + (*this)(site, i), v);
+        void store(T* buffer, std::size_t row, long long x, int i, const V& v) const {
+            value_traits<V>::store(buffer + index(row, x, i), v);
         }
 
     private:
-        std::size_t sites_;
+        RowGeometry rows_;
+        std::size_t stride_;
     };
 };
 

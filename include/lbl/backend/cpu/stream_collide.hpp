@@ -6,11 +6,11 @@
 //
 // One kernel serves every value type V: a row is walked in groups of
 // lanes<V> consecutive sites (one site for a scalar, a SIMD batch otherwise).
-// Groups whose sources all lie inside the lattice load whole vectors through
-// the layout; groups at a face, and the last partial group of a row, fetch
-// lane by lane with the boundary rules. Every site is computed from the other
-// buffer only, so rows run in parallel and the result depends neither on the
-// thread count nor on the layout.
+// Pulls across the x faces read the row halo, filled before the step; pulls
+// across the y and z faces pick the wrapped row or the inflow per row. So
+// every group is plain vector loads, one collision, plain vector stores. Every
+// site is computed from the other buffer only, so rows run in parallel and the
+// result depends neither on the thread count nor on the layout.
 #include <algorithm>
 #include <array>
 #include <type_traits>
@@ -56,14 +56,37 @@ V density_of(const Density& density, std::size_t site0, int valid) {
 /// Below this many sites a step runs on one thread: forking costs more than it saves.
 inline constexpr std::size_t parallel_threshold = 4096;
 
+/// Writes the x halo of every row of the current buffer: the sites x = -1 and x = nx that the
+/// x-moving directions pull from hold the periodic image or the inflow.
+template <Descriptor D, Layout L, std::floating_point T>
+void fill_x_halo(Lattice<D, L, T>& lattice) {
+    const Extents e = lattice.extents();
+    const auto& map = lattice.mapping();
+    T* cur = lattice.populations().data();
+    const bool periodic = lattice.boundaries().is_periodic(0);
+    const auto inflow = lattice.inflow();
+    const long long rows = e.ny * e.nz;
+#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+    for (long long r = 0; r < rows; ++r) {
+        const auto row = static_cast<std::size_t>(r);
+        for (int i = 0; i < D::q; ++i) {
+            const int cx = detail::velocity<D>(i, 0);
+            if (cx == 0) continue;
+            const long long halo = cx > 0 ? -1 : e.nx;       // where the pull of x = 0 or x = nx - 1 reads
+            const long long image = cx > 0 ? e.nx - 1 : 0;   // its periodic image
+            cur[map.index(row, halo, i)] = periodic ? cur[map.index(row, image, i)] : inflow[i];
+        }
+    }
+}
+
 template <class Exec = simd, Descriptor D, Layout L, std::floating_point T, Collision C,
           class Density = UniformDensity>
     requires std::is_same_v<typename C::descriptor, D>
 void stream_collide(Lattice<D, L, T>& lattice, const C& collision, const Density& density = {}) {
     using V = typename Exec::template value<T>;
-    using traits = value_traits<V>;
     constexpr int q = D::q;
     constexpr int W = lanes<V>;
+    static_assert(W <= static_cast<int>(RowGeometry::max_lanes), "SIMD groups wider than the row padding");
 
     const Extents e = lattice.extents();
     if constexpr (!std::is_same_v<Density, UniformDensity>) {
@@ -71,31 +94,20 @@ void stream_collide(Lattice<D, L, T>& lattice, const C& collision, const Density
         if (de.nx != e.nx || de.ny != e.ny || de.nz != e.nz)
             throw std::invalid_argument("density field size does not match the lattice size");
     }
+    fill_x_halo(lattice);
     const Boundaries b = lattice.boundaries();
     const auto& map = lattice.mapping();
     const T* cur = lattice.populations().data();
     T* next = lattice.next_populations().data();
-    const std::array<T, q> inflow = lattice.inflow();
+    std::array<V, q> inflow;
+    for (int i = 0; i < q; ++i) inflow[i] = V(lattice.inflow()[i]);
     const long long rows = e.ny * e.nz;
-    const std::size_t sites = e.sites();
 
-    // Source of direction i for the site at x in a row whose source row starts at `row_start`
-    // (-1: outside): the population index, or -1 for inflow.
-    auto source_index = [&](long long row_start, long long x, int i) -> long long {
-        if (row_start < 0) return -1;
-        long long sx = x - detail::velocity<D>(i, 0);
-        if (sx < 0 || sx >= e.nx) {
-            if (!b.is_periodic(0)) return -1;
-            sx = detail::wrap(sx, e.nx);
-        }
-        return static_cast<long long>(map(static_cast<std::size_t>(row_start + sx), i));
-    };
-
-#pragma omp parallel for schedule(static) if (sites >= parallel_threshold)
-    for (long long row = 0; row < rows; ++row) {
-        const long long y = row % e.ny;
-        const long long z = row / e.ny;
-        // Site index of (0, y - c_y, z - c_z) per direction, or -1 when that row lies outside.
+#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+    for (long long r = 0; r < rows; ++r) {
+        const long long y = r % e.ny;
+        const long long z = r / e.ny;
+        // Source row of each direction, or -1 when it lies outside an open face.
         std::array<long long, q> source_row;
         for (int i = 0; i < q; ++i) {
             long long sy = y - detail::velocity<D>(i, 1);
@@ -107,40 +119,21 @@ void stream_collide(Lattice<D, L, T>& lattice, const C& collision, const Density
             if (sz < 0 || sz >= e.nz) {
                 if (b.is_periodic(2)) sz = detail::wrap(sz, e.nz); else outside = true;
             }
-            source_row[i] = outside ? -1 : static_cast<long long>(e.site(0, sy, sz));
+            source_row[i] = outside ? -1 : sz * e.ny + sy;
         }
-        const std::size_t row_site = e.site(0, y, z);
+        const auto row = static_cast<std::size_t>(r);
+        const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
 
+        // Whole groups throughout: the last, partial one reads and writes the row padding.
         for (long long x0 = 0; x0 < e.nx; x0 += W) {
-            const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
-            const std::size_t site0 = row_site + static_cast<std::size_t>(x0);
             std::array<V, q> f;
-            for (int i = 0; i < q; ++i) {
-                const long long sx0 = x0 - detail::velocity<D>(i, 0);
-                if (valid == W && source_row[i] >= 0 && sx0 >= 0 && sx0 + W <= e.nx) {
-                    f[i] = map.template load<V>(cur, static_cast<std::size_t>(source_row[i] + sx0), i);
-                } else {
-                    alignas(64) std::array<T, W> lane{};
-                    for (int l = 0; l < valid; ++l) {
-                        const long long s = source_index(source_row[i], x0 + l, i);
-                        lane[l] = s < 0 ? inflow[i] : cur[s];
-                    }
-                    f[i] = traits::load_aligned(lane.data());
-                }
-            }
-            const V d = density_of<V>(density, site0, valid);
-
-            collision.collide(f, d);
-
-            for (int i = 0; i < q; ++i) {
-                if (valid == W) {
-                    map.template store<V>(next, site0, i, f[i]);
-                } else {
-                    alignas(64) std::array<T, W> lane;
-                    if constexpr (W == 1) lane[0] = f[i]; else f[i].store_aligned(lane.data());
-                    for (int l = 0; l < valid; ++l) next[map(site0 + l, i)] = lane[l];
-                }
-            }
+            for (int i = 0; i < q; ++i)
+                f[i] = source_row[i] < 0 ? inflow[i]
+                                         : map.template load<V>(cur, static_cast<std::size_t>(source_row[i]),
+                                                                x0 - detail::velocity<D>(i, 0), i);
+            const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
+            collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
+            for (int i = 0; i < q; ++i) map.template store<V>(next, row, x0, i, f[i]);
         }
     }
     lattice.swap_buffers();
