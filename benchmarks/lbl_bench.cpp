@@ -66,7 +66,7 @@ void stream_copy(benchmark::State& state) {
     const int threads = static_cast<int>(state.range(1));
     omp_set_num_threads(threads);
     const std::size_t count = static_cast<std::size_t>(n * n * n) * 19;
-    std::vector<Real, xsimd::aligned_allocator<Real, 64>> a(count, Real(1)), b(count, Real(0));
+    Buffer<Real> a(count, Real(1)), b(count, Real(0));
     for (auto _ : state) {
         const long long chunks = 1024;
 #pragma omp parallel for schedule(static)

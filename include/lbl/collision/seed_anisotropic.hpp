@@ -4,6 +4,9 @@
 // With the isotropic phase (or HG at g = 0) it is equations (6)-(7) again.
 // The site update is a dense product over the moving directions; the rest
 // direction takes what they gave up (seed_coefficients.hpp).
+#include <algorithm>
+#include <type_traits>
+
 #include "lbl/collision/seed_coefficients.hpp"
 #include "lbl/core/value.hpp"
 #include "lbl/phase/henyey_greenstein.hpp"
@@ -25,7 +28,10 @@ public:
                                                   format_value(s.sigma_a) + ", g = " + format_value(phase.g()));
         const Matrix<D> omega = lambda() - Matrix<D>::Identity();
         for (int i = 0; i < q; ++i)
-            for (int j = 0; j < q; ++j) omega_[i][j] = omega(i, j);
+            for (int j = 0; j < q; ++j) {
+                omega_[i][j] = omega(i, j);
+                omega_float_[i][j] = static_cast<float>(omega(i, j));
+            }
     }
 
     [[nodiscard]] const ScatteringCoefficients& coefficients() const { return s_; }
@@ -35,21 +41,39 @@ public:
 
     template <class V>
     void collide(std::array<V, q>& f, const V& density) const {
+        // Coefficients already in the kernel's precision: the product is q^2 broadcasts and FMAs.
+        using S = typename value_traits<V>::scalar_type;
+        const auto& omega = coefficients<S>();
         const V moving = moving_sum(f);
         std::array<V, q> out;
-        for (int i = 1; i < q; ++i) {
-            V s = constant<V>(omega_[i][0]) * f[0];
-            for (int j = 1; j < q; ++j) s = lbl::fma(constant<V>(omega_[i][j]), f[j], s);
-            out[i] = f[i] + density * s;
-        }
+        // Rows in blocks: `block` independent FMA chains in flight hide the FMA latency
+        // and fit the SIMD registers; each row still sums over j in order.
+        constexpr int block = 6;
+        unroll<(q - 1 + block - 1) / block>([&](auto b) {
+            constexpr int i0 = 1 + b * block;
+            constexpr int n = std::min(block, q - i0);
+            std::array<V, n> s;
+            unroll<n>([&](auto k) { s[k] = V(omega[i0 + k][0]) * f[0]; });
+            unroll<q - 1>([&](auto j) {
+                unroll<n>([&](auto k) { s[k] = lbl::fma(V(omega[i0 + k][j + 1]), f[j + 1], s[k]); });
+            });
+            unroll<n>([&](auto k) { out[i0 + k] = f[i0 + k] + density * s[k]; });
+        });
         out[0] = f[0] + (moving - moving_sum(out));
         f = out;
     }
 
 private:
+    template <class S>
+    const auto& coefficients() const {
+        if constexpr (std::is_same_v<S, float>) return omega_float_;
+        else return omega_;
+    }
+
     ScatteringCoefficients s_;
     Phase phase_;
     std::array<std::array<double, q>, q> omega_{};
+    std::array<std::array<float, q>, q> omega_float_{};
 };
 
 }  // namespace lbl::collision

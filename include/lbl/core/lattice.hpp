@@ -10,8 +10,7 @@
 #include <string>
 #include <vector>
 
-#include <xsimd/memory/xsimd_aligned_allocator.hpp>
-
+#include "lbl/core/buffer.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/descriptor/descriptor.hpp"
@@ -28,7 +27,7 @@ public:
     using value_type = T;
     static constexpr int q = D::q;
     using mapping_type = typename L::template mapping<q>;
-    using buffer_type = std::vector<T, xsimd::aligned_allocator<T, 64>>;
+    using buffer_type = Buffer<T>;
 
     explicit Lattice(Extents extents, Boundaries boundaries = Boundaries::periodic())
         : extents_((extents.validate(), extents)),

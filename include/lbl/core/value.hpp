@@ -6,6 +6,7 @@
 // number of lanes, and loads and stores of consecutive lanes.
 #include <cmath>
 #include <concepts>
+#include <utility>
 
 namespace lbl {
 
@@ -46,5 +47,14 @@ V fma(const V& a, const V& b, const V& c) {
 
 template <class V>
 inline constexpr int lanes = value_traits<V>::lanes;
+
+/// Calls body(std::integral_constant<int, k>) for k = 0 .. N-1, unrolled: kernels index
+/// small arrays of values by constants so that they stay in registers.
+template <int N, class Body>
+constexpr void unroll(Body&& body) {
+    [&]<int... k>(std::integer_sequence<int, k...>) {
+        (body(std::integral_constant<int, k>{}), ...);
+    }(std::make_integer_sequence<int, N>{});
+}
 
 }  // namespace lbl
