@@ -61,6 +61,9 @@ void step(benchmark::State& state, const C& collision, bool with_density) {
 }
 
 // STREAM-style copy: b = a over the bytes of one population buffer, counted as read + write.
+// `memcpy` (the C library's, which may bypass the read-for-ownership of the destination) or
+// `loop` (SIMD loads and ordinary stores, as the kernels do).
+template <bool library>
 void stream_copy(benchmark::State& state) {
     const long long n = state.range(0);
     const int threads = static_cast<int>(state.range(1));
@@ -72,7 +75,14 @@ void stream_copy(benchmark::State& state) {
 #pragma omp parallel for schedule(static)
         for (long long c = 0; c < chunks; ++c) {
             const std::size_t lo = count * c / chunks, hi = count * (c + 1) / chunks;
-            std::memcpy(b.data() + lo, a.data() + lo, (hi - lo) * sizeof(Real));
+            if constexpr (library) {
+                std::memcpy(b.data() + lo, a.data() + lo, (hi - lo) * sizeof(Real));
+            } else {
+                using V = xsimd::batch<Real>;
+                std::size_t k = lo;
+                for (; k + V::size <= hi; k += V::size) V::load_unaligned(a.data() + k).store_unaligned(b.data() + k);
+                for (; k < hi; ++k) b[k] = a[k];
+            }
         }
         benchmark::DoNotOptimize(b.data());
         benchmark::ClobberMemory();
@@ -110,10 +120,14 @@ int main(int argc, char** argv) {
     const int all = omp_get_num_procs();
     const std::vector<int> threads = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
 
-    auto* copy = benchmark::RegisterBenchmark("stream_copy", stream_copy);
-    for (long long n : sizes)
-        for (int t : threads) copy->Args({n, t});
-    copy->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+    using Fn = void (*)(benchmark::State&);
+    for (auto [name, fn] : {std::pair<const char*, Fn>{"stream_copy", stream_copy<true>},
+                            std::pair<const char*, Fn>{"stream_copy_loop", stream_copy<false>}}) {
+        auto* copy = benchmark::RegisterBenchmark(name, fn);
+        for (long long n : sizes)
+            for (int t : threads) copy->Args({n, t});
+        copy->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+    }
     register_layout<layout::SoA>("SoA", sizes, threads);
     register_layout<layout::AoS>("AoS", sizes, threads);
     register_layout<layout::AoSoA<lanes<xsimd::batch<Real>>>>("AoSoA", sizes, threads);

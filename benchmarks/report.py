@@ -1,0 +1,142 @@
+#!/usr/bin/env python3
+"""Turns lbl-bench JSON output into the tables of docs/performance.md.
+
+    lbl-bench --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
+              --benchmark_format=json > bench.json
+    benchmarks/report.py bench.json [--update docs/performance.md]
+
+Without --update the markdown is printed. With it, the text between the
+markers '<!-- lbl-bench:begin -->' and '<!-- lbl-bench:end -->' is replaced.
+Rates are medians over the repetitions when there are several.
+"""
+import argparse
+import json
+import re
+import sys
+
+BEGIN, END = "<!-- lbl-bench:begin -->", "<!-- lbl-bench:end -->"
+SEED_STEPS = 6600  # steps to steady state of the seed's 128^3 run: L^2 / (pi^2 D), L = 128, D = 0.25
+
+
+def load(path):
+    with open(path) as f:
+        data = json.load(f)
+    rows = {}
+    aggregated = any(b.get("run_type") == "aggregate" for b in data["benchmarks"])
+    for b in data["benchmarks"]:
+        if aggregated and b.get("aggregate_name") != "median":
+            continue
+        name = b.get("run_name", b["name"])
+        m = re.match(r"(.*)/n:(\d+)/threads:(\d+)", name)
+        if not m:
+            continue
+        kind, n, threads = m.group(1), int(m.group(2)), int(m.group(3))
+        rows[(kind, n, threads)] = {
+            "ms": b["real_time"] if b.get("time_unit") == "ms" else b["real_time"] * 1e-6,
+            "MLUPS": b["MLUPS"],
+            "GBs": b["GB/s"],
+        }
+    return data.get("context", {}), rows
+
+
+def table(context, rows):
+    out = []
+    sizes = sorted({k[1] for k in rows})
+    threads = sorted({k[2] for k in rows})
+    out.append(f"Machine: {context.get('num_cpus', '?')} CPUs at {context.get('mhz_per_cpu', '?')} MHz "
+               f"(as reported by Google Benchmark), run on {context.get('date', '?')}. "
+               f"float populations, D3Q19, open lattice with a density field; bytes per site update: "
+               f"156 for collisions (19 read, 19 written, density), 152 for the stream-only kernel.")
+    out.append("")
+    out.append("| kernel | layout | code | n^3 | threads | ms/step | MLUPS | GB/s | / stream-only | / copy |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|")
+    for n in sizes:
+        for t in threads:
+            copy = rows.get(("stream_copy", n, t))
+            if copy:
+                out.append(f"| STREAM-style copy (memcpy) | | | {n} | {t} | {copy['ms']:.2f} | {copy['MLUPS']:.1f} | "
+                           f"{copy['GBs']:.2f} | | 1.00 |")
+            loop = rows.get(("stream_copy_loop", n, t))
+            if loop and copy:
+                out.append(f"| STREAM-style copy (SIMD loop) | | | {n} | {t} | {loop['ms']:.2f} | "
+                           f"{loop['MLUPS']:.1f} | {loop['GBs']:.2f} | | {loop['GBs'] / copy['GBs']:.2f} |")
+            for layout in ("SoA", "AoS", "AoSoA"):
+                for kernel in ("stream_only", "isotropic", "hg"):
+                    for code in ("simd", "scalar"):
+                        key = (f"stream_only/{layout}/{code}" if kernel == "stream_only"
+                               else f"step/{layout}/{kernel}/{code}", n, t)
+                        r = rows.get(key)
+                        if not r:
+                            continue
+                        ceiling = rows.get((f"stream_only/{layout}/{code}", n, t))
+                        vs_stream = f"{r['GBs'] / ceiling['GBs']:.2f}" if ceiling and kernel != "stream_only" else ""
+                        vs_copy = f"{r['GBs'] / copy['GBs']:.2f}" if copy else ""
+                        label = {"stream_only": "stream-only", "isotropic": "isotropic", "hg": "HG"}[kernel]
+                        out.append(f"| {label} | {layout} | {code} | {n} | {t} | {r['ms']:.2f} | {r['MLUPS']:.1f} | "
+                                   f"{r['GBs']:.2f} | {vs_stream} | {vs_copy} |")
+    return out
+
+
+def targets(rows):
+    out = []
+    n = max(k[1] for k in rows)
+    t_all = max(k[2] for k in rows)
+
+    def get(kind, threads=t_all):
+        return rows.get((kind, n, threads))
+
+    copy = get("stream_copy")
+    best = max(("SoA", "AoS", "AoSoA"), key=lambda l: get(f"step/{l}/isotropic/simd")["GBs"]
+               if get(f"step/{l}/isotropic/simd") else 0)
+    iso = get(f"step/{best}/isotropic/simd")
+    iso1 = get(f"step/{best}/isotropic/simd", 1)
+    so = get(f"stream_only/{best}/simd")
+    best_hg = max(("SoA", "AoS", "AoSoA"), key=lambda l: get(f"step/{l}/hg/simd")["GBs"]
+                  if get(f"step/{l}/hg/simd") else 0)
+    hg = get(f"step/{best_hg}/hg/simd")
+    hg_so = get(f"stream_only/{best_hg}/simd")
+    out.append(f"| target ({n}^3, {t_all} threads unless stated) | measured | goal |")
+    out.append("|---|---|---|")
+    out.append(f"| isotropic, best layout ({best}), SIMD / stream-only | {iso['GBs'] / so['GBs']:.2f} | >= 0.85 |")
+    out.append(f"| isotropic, best layout ({best}), SIMD / STREAM copy | {iso['GBs'] / copy['GBs']:.2f} | >= 0.60 |")
+    out.append(f"| HG, best layout ({best_hg}), SIMD / stream-only | {hg['GBs'] / hg_so['GBs']:.2f} | >= 0.70 |")
+    for layout in ("SoA", "AoS", "AoSoA"):
+        for t in sorted({k[2] for k in rows}):
+            s, c = get(f"step/{layout}/hg/simd", t), get(f"step/{layout}/hg/scalar", t)
+            if s and c:
+                out.append(f"| HG SIMD / scalar, {layout}, {t} thread(s) | {s['MLUPS'] / c['MLUPS']:.2f} | >= 3 |")
+    if iso1 and t_all > 1:
+        out.append(f"| isotropic {best} SIMD, {t_all} threads / 1 thread | {iso['MLUPS'] / iso1['MLUPS']:.2f} | >= 1.7 |")
+    step = iso["ms"]
+    out.append("")
+    out.append(f"One {n}^3 isotropic step with a density field ({best}, SIMD, {t_all} threads): {step:.1f} ms. "
+               f"The seed's {n}^3 lighting run to steady state, about {SEED_STEPS} steps (L^2 / (pi^2 D) for "
+               f"L = 128, D = 0.25), projects to {SEED_STEPS * step / 1000:.0f} s, against the seed's 30 minutes "
+               f"on one CPU and 58 seconds on a 2006 GPU.")
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("json")
+    ap.add_argument("--update", metavar="MARKDOWN")
+    args = ap.parse_args()
+    context, rows = load(args.json)
+    if not rows:
+        sys.exit(f"{args.json}: no lbl-bench results")
+    text = "\n".join(targets(rows) + [""] + table(context, rows))
+    if not args.update:
+        print(text)
+        return
+    with open(args.update) as f:
+        doc = f.read()
+    if BEGIN not in doc or END not in doc:
+        sys.exit(f"{args.update}: markers {BEGIN} and {END} not found")
+    head, rest = doc.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    with open(args.update, "w") as f:
+        f.write(head + BEGIN + "\n" + text + "\n" + END + tail)
+
+
+if __name__ == "__main__":
+    main()
