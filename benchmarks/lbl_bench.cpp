@@ -9,6 +9,7 @@
 //
 //   lbl-bench [--smoke] [google benchmark flags, e.g. --benchmark_format=json]
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -41,6 +42,34 @@ void set_counters(benchmark::State& state, std::size_t sites, double bytes_per_s
     state.counters["bytes_per_site"] = bytes_per_site;
 }
 
+// Copies `count` values of a into b with all threads (the STREAM copy kernel).
+template <bool library>
+void copy_buffer(const Real* a, Real* b, std::size_t count) {
+    const long long chunks = 1024;
+#pragma omp parallel for schedule(static)
+    for (long long c = 0; c < chunks; ++c) {
+        const std::size_t lo = count * c / chunks, hi = count * (c + 1) / chunks;
+        if constexpr (library) {
+            std::memcpy(b + lo, a + lo, (hi - lo) * sizeof(Real));
+        } else {
+            using V = xsimd::batch<Real>;
+            std::size_t k = lo;
+            for (; k + V::size <= hi; k += V::size) V::load_unaligned(a + k).store_unaligned(b + k);
+            for (; k < hi; ++k) b[k] = a[k];
+        }
+    }
+}
+
+double seconds_of(auto&& work) {
+    const auto start = std::chrono::steady_clock::now();
+    work();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// One step of the kernel per iteration, timed alone; beside it, on the same lattice and
+// threads, one step of the stream-only kernel (same layout and code) and a copy of the
+// same bytes, so that the ratios to both ceilings come from the same moments of a shared,
+// noisy machine.
 template <class Exec, class L, class C>
 void step(benchmark::State& state, const C& collision, bool with_density) {
     const long long n = state.range(0);
@@ -51,18 +80,30 @@ void step(benchmark::State& state, const C& collision, bool with_density) {
     lattice.fill(Real(1) / 19);
     lattice.set_inflow(5, 1.0);
     const auto density = cloud_density(e);
+    const std::size_t copy_count = e.sites() * 19;
+    Buffer<Real> a(copy_count, Real(1)), b(copy_count, Real(0));
+    double kernel = 0.0, stream = 0.0, copy = 0.0;
     for (auto _ : state) {
-        if (with_density) cpu::stream_collide<Exec>(lattice, collision, density);
-        else cpu::stream_collide<Exec>(lattice, collision);
-        benchmark::DoNotOptimize(lattice.populations().data());
-        benchmark::ClobberMemory();
+        const double t = seconds_of([&] {
+            if (with_density) cpu::stream_collide<Exec>(lattice, collision, density);
+            else cpu::stream_collide<Exec>(lattice, collision);
+            benchmark::ClobberMemory();
+        });
+        state.SetIterationTime(t);
+        kernel += t;
+        stream += seconds_of([&] { cpu::stream_collide<Exec>(lattice, streaming); });
+        copy += seconds_of([&] { copy_buffer<true>(a.data(), b.data(), copy_count); });
+        benchmark::DoNotOptimize(b.data());
     }
-    set_counters(state, e.sites(), (2.0 * 19 + (with_density ? 1 : 0)) * sizeof(Real), threads);
+    const double bytes = (2.0 * 19 + (with_density ? 1 : 0)) * sizeof(Real);
+    set_counters(state, e.sites(), bytes, threads);
+    // Ratios of effective bandwidth: kernel bytes per kernel time over ceiling bytes per ceiling time.
+    state.counters["vs_stream_only"] = (bytes / kernel) / (2.0 * 19 * sizeof(Real) / stream);
+    state.counters["vs_copy"] = (bytes / kernel) / (2.0 * 19 * sizeof(Real) / copy);
 }
 
 // STREAM-style copy: b = a over the bytes of one population buffer, counted as read + write.
-// `memcpy` (the C library's, which may bypass the read-for-ownership of the destination) or
-// `loop` (SIMD loads and ordinary stores, as the kernels do).
+// `memcpy` (the C library's) or `loop` (SIMD loads and ordinary stores, as the kernels do).
 template <bool library>
 void stream_copy(benchmark::State& state) {
     const long long n = state.range(0);
@@ -71,19 +112,7 @@ void stream_copy(benchmark::State& state) {
     const std::size_t count = static_cast<std::size_t>(n * n * n) * 19;
     Buffer<Real> a(count, Real(1)), b(count, Real(0));
     for (auto _ : state) {
-        const long long chunks = 1024;
-#pragma omp parallel for schedule(static)
-        for (long long c = 0; c < chunks; ++c) {
-            const std::size_t lo = count * c / chunks, hi = count * (c + 1) / chunks;
-            if constexpr (library) {
-                std::memcpy(b.data() + lo, a.data() + lo, (hi - lo) * sizeof(Real));
-            } else {
-                using V = xsimd::batch<Real>;
-                std::size_t k = lo;
-                for (; k + V::size <= hi; k += V::size) V::load_unaligned(a.data() + k).store_unaligned(b.data() + k);
-                for (; k < hi; ++k) b[k] = a[k];
-            }
-        }
+        copy_buffer<library>(a.data(), b.data(), count);
         benchmark::DoNotOptimize(b.data());
         benchmark::ClobberMemory();
         std::swap(a, b);
@@ -97,7 +126,7 @@ void register_layout(const std::string& layout, const std::vector<long long>& si
         auto* b = benchmark::RegisterBenchmark(name.c_str(), fn);
         for (long long n : sizes)
             for (int t : threads) b->Args({n, t});
-        b->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+        b->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseManualTime();
     };
     add("stream_only/" + layout + "/simd", [](benchmark::State& s) { step<cpu::simd, L>(s, streaming, false); });
     add("stream_only/" + layout + "/scalar", [](benchmark::State& s) { step<cpu::scalar, L>(s, streaming, false); });

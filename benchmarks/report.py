@@ -7,7 +7,9 @@
 
 Without --update the markdown is printed. With it, the text between the
 markers '<!-- lbl-bench:begin -->' and '<!-- lbl-bench:end -->' is replaced.
-Rates are medians over the repetitions when there are several.
+Rates are medians over the repetitions when there are several. The ratios
+to the ceilings are measured inside each benchmark: every kernel step is
+followed by a stream-only step and a copy of the same bytes, timed apart.
 """
 import argparse
 import json
@@ -35,6 +37,8 @@ def load(path):
             "ms": b["real_time"] if b.get("time_unit") == "ms" else b["real_time"] * 1e-6,
             "MLUPS": b["MLUPS"],
             "GBs": b["GB/s"],
+            "vs_stream": b.get("vs_stream_only"),
+            "vs_copy": b.get("vs_copy"),
         }
     return data.get("context", {}), rows
 
@@ -48,7 +52,7 @@ def table(context, rows):
                f"float populations, D3Q19, open lattice with a density field; bytes per site update: "
                f"156 for collisions (19 read, 19 written, density), 152 for the stream-only kernel.")
     out.append("")
-    out.append("| kernel | layout | code | n^3 | threads | ms/step | MLUPS | GB/s | / stream-only | / copy |")
+    out.append("| kernel | layout | code | n^3 | threads | ms/step | MLUPS | GB/s | / stream-only beside | / copy beside |")
     out.append("|---|---|---|---|---|---|---|---|---|---|")
     for n in sizes:
         for t in threads:
@@ -68,9 +72,8 @@ def table(context, rows):
                         r = rows.get(key)
                         if not r:
                             continue
-                        ceiling = rows.get((f"stream_only/{layout}/{code}", n, t))
-                        vs_stream = f"{r['GBs'] / ceiling['GBs']:.2f}" if ceiling and kernel != "stream_only" else ""
-                        vs_copy = f"{r['GBs'] / copy['GBs']:.2f}" if copy else ""
+                        vs_stream = f"{r['vs_stream']:.2f}" if kernel != "stream_only" else ""
+                        vs_copy = f"{r['vs_copy']:.2f}"
                         label = {"stream_only": "stream-only", "isotropic": "isotropic", "hg": "HG"}[kernel]
                         out.append(f"| {label} | {layout} | {code} | {n} | {t} | {r['ms']:.2f} | {r['MLUPS']:.1f} | "
                                    f"{r['GBs']:.2f} | {vs_stream} | {vs_copy} |")
@@ -85,21 +88,18 @@ def targets(rows):
     def get(kind, threads=t_all):
         return rows.get((kind, n, threads))
 
-    copy = get("stream_copy")
     best = max(("SoA", "AoS", "AoSoA"), key=lambda l: get(f"step/{l}/isotropic/simd")["GBs"]
                if get(f"step/{l}/isotropic/simd") else 0)
     iso = get(f"step/{best}/isotropic/simd")
     iso1 = get(f"step/{best}/isotropic/simd", 1)
-    so = get(f"stream_only/{best}/simd")
     best_hg = max(("SoA", "AoS", "AoSoA"), key=lambda l: get(f"step/{l}/hg/simd")["GBs"]
                   if get(f"step/{l}/hg/simd") else 0)
     hg = get(f"step/{best_hg}/hg/simd")
-    hg_so = get(f"stream_only/{best_hg}/simd")
     out.append(f"| target ({n}^3, {t_all} threads unless stated) | measured | goal |")
     out.append("|---|---|---|")
-    out.append(f"| isotropic, best layout ({best}), SIMD / stream-only | {iso['GBs'] / so['GBs']:.2f} | >= 0.85 |")
-    out.append(f"| isotropic, best layout ({best}), SIMD / STREAM copy | {iso['GBs'] / copy['GBs']:.2f} | >= 0.60 |")
-    out.append(f"| HG, best layout ({best_hg}), SIMD / stream-only | {hg['GBs'] / hg_so['GBs']:.2f} | >= 0.70 |")
+    out.append(f"| isotropic, best layout ({best}), SIMD / stream-only | {iso['vs_stream']:.2f} | >= 0.85 |")
+    out.append(f"| isotropic, best layout ({best}), SIMD / STREAM copy | {iso['vs_copy']:.2f} | >= 0.60 |")
+    out.append(f"| HG, best layout ({best_hg}), SIMD / stream-only | {hg['vs_stream']:.2f} | >= 0.70 |")
     for layout in ("SoA", "AoS", "AoSoA"):
         for t in sorted({k[2] for k in rows}):
             s, c = get(f"step/{layout}/hg/simd", t), get(f"step/{layout}/hg/scalar", t)
