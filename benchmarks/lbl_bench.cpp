@@ -1,5 +1,6 @@
-// Layout microbenchmarks of the CPU step: every layout x collision x
-// {scalar, SIMD} x {1, all threads} at 64^3 and 128^3, beside two ceilings
+// Layout microbenchmarks of the CPU step: every layout x streaming pattern
+// (two buffers, in place) x collision x {scalar, SIMD} x {1, all threads}
+// at 64^3 and 128^3, beside two ceilings
 // measured in the same run: the stream-only kernel (the same access pattern,
 // no collision) and a STREAM-style copy of the same number of bytes.
 //
@@ -66,17 +67,17 @@ double seconds_of(auto&& work) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-// One step of the kernel per iteration, timed alone; beside it, on the same lattice and
-// threads, one step of the stream-only kernel (same layout and code) and a copy of the
-// same bytes, so that the ratios to both ceilings come from the same moments of a shared,
-// noisy machine.
-template <class Exec, class L, class C>
+// Two steps of the kernel per iteration (a whole even-odd cycle of in-place streaming), timed
+// alone; beside them, on the same lattice and threads, two steps of the stream-only kernel
+// (same layout, pattern and code) and two copies of the same bytes, so that the ratios to
+// both ceilings come from the same moments of a shared, noisy machine. Times are per step.
+template <class Exec, class L, class S, class C>
 void step(benchmark::State& state, const C& collision, bool with_density) {
     const long long n = state.range(0);
     const int threads = static_cast<int>(state.range(1));
     omp_set_num_threads(threads);
     const Extents e{n, n, n};
-    Lattice<D3Q19, L, Real> lattice(e, Boundaries::open());
+    Lattice<D3Q19, L, Real, S> lattice(e, Boundaries::open());
     lattice.fill(Real(1) / 19);
     lattice.set_inflow(5, 1.0);
     const auto density = cloud_density(e);
@@ -85,14 +86,16 @@ void step(benchmark::State& state, const C& collision, bool with_density) {
     double kernel = 0.0, stream = 0.0, copy = 0.0;
     for (auto _ : state) {
         const double t = seconds_of([&] {
-            if (with_density) cpu::stream_collide<Exec>(lattice, collision, density);
-            else cpu::stream_collide<Exec>(lattice, collision);
+            for (int k = 0; k < 2; ++k) {
+                if (with_density) cpu::stream_collide<Exec>(lattice, collision, density);
+                else cpu::stream_collide<Exec>(lattice, collision);
+            }
             benchmark::ClobberMemory();
-        });
+        }) / 2;
         state.SetIterationTime(t);
         kernel += t;
-        stream += seconds_of([&] { cpu::stream_collide<Exec>(lattice, streaming); });
-        copy += seconds_of([&] { copy_buffer<true>(a.data(), b.data(), copy_count); });
+        stream += seconds_of([&] { for (int k = 0; k < 2; ++k) cpu::stream_collide<Exec>(lattice, streaming); }) / 2;
+        copy += seconds_of([&] { for (int k = 0; k < 2; ++k) copy_buffer<true>(a.data(), b.data(), copy_count); }) / 2;
         benchmark::DoNotOptimize(b.data());
     }
     const double bytes = (2.0 * 19 + (with_density ? 1 : 0)) * sizeof(Real);
@@ -120,7 +123,7 @@ void stream_copy(benchmark::State& state) {
     set_counters(state, static_cast<std::size_t>(n * n * n), 2.0 * 19 * sizeof(Real), threads);
 }
 
-template <class L>
+template <class L, class S>
 void register_layout(const std::string& layout, const std::vector<long long>& sizes, const std::vector<int>& threads) {
     auto add = [&](const std::string& name, auto fn) {
         auto* b = benchmark::RegisterBenchmark(name.c_str(), fn);
@@ -128,12 +131,12 @@ void register_layout(const std::string& layout, const std::vector<long long>& si
             for (int t : threads) b->Args({n, t});
         b->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseManualTime();
     };
-    add("stream_only/" + layout + "/simd", [](benchmark::State& s) { step<cpu::simd, L>(s, streaming, false); });
-    add("stream_only/" + layout + "/scalar", [](benchmark::State& s) { step<cpu::scalar, L>(s, streaming, false); });
-    add("step/" + layout + "/isotropic/simd", [](benchmark::State& s) { step<cpu::simd, L>(s, isotropic, true); });
-    add("step/" + layout + "/isotropic/scalar", [](benchmark::State& s) { step<cpu::scalar, L>(s, isotropic, true); });
-    add("step/" + layout + "/hg/simd", [](benchmark::State& s) { step<cpu::simd, L>(s, henyey_greenstein, true); });
-    add("step/" + layout + "/hg/scalar", [](benchmark::State& s) { step<cpu::scalar, L>(s, henyey_greenstein, true); });
+    add("stream_only/" + layout + "/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, streaming, false); });
+    add("stream_only/" + layout + "/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, streaming, false); });
+    add("step/" + layout + "/isotropic/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, isotropic, true); });
+    add("step/" + layout + "/isotropic/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, isotropic, true); });
+    add("step/" + layout + "/hg/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, henyey_greenstein, true); });
+    add("step/" + layout + "/hg/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, henyey_greenstein, true); });
 }
 
 }  // namespace
@@ -157,9 +160,13 @@ int main(int argc, char** argv) {
             for (int t : threads) copy->Args({n, t});
         copy->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
     }
-    register_layout<layout::SoA>("SoA", sizes, threads);
-    register_layout<layout::AoS>("AoS", sizes, threads);
-    register_layout<layout::AoSoA<lanes<xsimd::batch<Real>>>>("AoSoA", sizes, threads);
+    using AoSoA = layout::AoSoA<lanes<xsimd::batch<Real>>>;
+    register_layout<layout::SoA, streaming::two_buffer>("SoA", sizes, threads);
+    register_layout<layout::AoS, streaming::two_buffer>("AoS", sizes, threads);
+    register_layout<AoSoA, streaming::two_buffer>("AoSoA", sizes, threads);
+    register_layout<layout::SoA, streaming::in_place>("SoA-AA", sizes, threads);
+    register_layout<layout::AoS, streaming::in_place>("AoS-AA", sizes, threads);
+    register_layout<AoSoA, streaming::in_place>("AoSoA-AA", sizes, threads);
 
     std::string min_time = "--benchmark_min_time=0.000001";
     if (smoke) args.push_back(min_time.data());

@@ -17,6 +17,7 @@ import re
 import sys
 
 BEGIN, END = "<!-- lbl-bench:begin -->", "<!-- lbl-bench:end -->"
+LAYOUTS = ("SoA", "AoS", "AoSoA", "SoA-AA", "AoS-AA", "AoSoA-AA")  # -AA: in-place streaming
 SEED_STEPS = 6600  # steps to steady state of the seed's 128^3 run: L^2 / (pi^2 D), L = 128, D = 0.25
 
 
@@ -64,7 +65,7 @@ def table(context, rows):
             if loop and copy:
                 out.append(f"| STREAM-style copy (SIMD loop) | | | {n} | {t} | {loop['ms']:.2f} | "
                            f"{loop['MLUPS']:.1f} | {loop['GBs']:.2f} | | {loop['GBs'] / copy['GBs']:.2f} |")
-            for layout in ("SoA", "AoS", "AoSoA"):
+            for layout in LAYOUTS:
                 for kernel in ("stream_only", "isotropic", "hg"):
                     for code in ("simd", "scalar"):
                         key = (f"stream_only/{layout}/{code}" if kernel == "stream_only"
@@ -88,11 +89,11 @@ def targets(rows):
     def get(kind, threads=t_all):
         return rows.get((kind, n, threads))
 
-    best = max(("SoA", "AoS", "AoSoA"), key=lambda l: get(f"step/{l}/isotropic/simd")["GBs"]
+    best = max(LAYOUTS, key=lambda l: get(f"step/{l}/isotropic/simd")["GBs"]
                if get(f"step/{l}/isotropic/simd") else 0)
     iso = get(f"step/{best}/isotropic/simd")
     iso1 = get(f"step/{best}/isotropic/simd", 1)
-    best_hg = max(("SoA", "AoS", "AoSoA"), key=lambda l: get(f"step/{l}/hg/simd")["GBs"]
+    best_hg = max(LAYOUTS, key=lambda l: get(f"step/{l}/hg/simd")["GBs"]
                   if get(f"step/{l}/hg/simd") else 0)
     hg = get(f"step/{best_hg}/hg/simd")
     out.append(f"| target ({n}^3, {t_all} threads unless stated) | measured | goal |")
@@ -100,7 +101,7 @@ def targets(rows):
     out.append(f"| isotropic, best layout ({best}), SIMD / stream-only | {iso['vs_stream']:.2f} | >= 0.85 |")
     out.append(f"| isotropic, best layout ({best}), SIMD / STREAM copy | {iso['vs_copy']:.2f} | >= 0.60 |")
     out.append(f"| HG, best layout ({best_hg}), SIMD / stream-only | {hg['vs_stream']:.2f} | >= 0.70 |")
-    for layout in ("SoA", "AoS", "AoSoA"):
+    for layout in LAYOUTS:
         for t in sorted({k[2] for k in rows}):
             s, c = get(f"step/{layout}/hg/simd", t), get(f"step/{layout}/hg/scalar", t)
             if s and c:

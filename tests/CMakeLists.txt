@@ -9,7 +9,8 @@ add_executable(lbl-tests
     test_validation.cpp
     test_diffusion.cpp
     test_lattice.cpp
-    test_simd.cpp)
+    test_simd.cpp
+    test_in_place.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2)
 catch_discover_tests(lbl-tests)
 

@@ -15,6 +15,8 @@
 #include "lbl/layout/layout.hpp"
 #include "lbl/layout/soa.hpp"
 
+#include "lbl/streaming/streaming.hpp"
+
 #include "lbl/phase/henyey_greenstein.hpp"
 #include "lbl/phase/isotropic.hpp"
 

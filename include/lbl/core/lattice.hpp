@@ -1,12 +1,14 @@
 #pragma once
-// The population field of a lattice: two buffers (current and next) of
-// nx x ny x nz sites x q directions in a chosen layout, the boundary kind per
-// axis and the inflow per direction for open faces.
+// The population field of a lattice: nx x ny x nz sites x q directions in a
+// chosen layout, in two buffers (current and next) or one (in-place
+// streaming), the boundary kind per axis and the inflow per direction for
+// open faces.
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <concepts>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -16,15 +18,19 @@
 #include "lbl/descriptor/descriptor.hpp"
 #include "lbl/layout/layout.hpp"
 #include "lbl/layout/soa.hpp"
+#include "lbl/streaming/streaming.hpp"
 
 namespace lbl {
 
-template <Descriptor D, Layout L = layout::SoA, std::floating_point T = float>
+template <Descriptor D, Layout L = layout::SoA, std::floating_point T = float,
+          streaming::Pattern S = streaming::two_buffer>
 class Lattice {
 public:
     using descriptor = D;
     using layout_type = L;
     using value_type = T;
+    using streaming_pattern = S;
+    static constexpr bool in_place = std::is_same_v<S, streaming::in_place>;
     static constexpr int q = D::q;
     using mapping_type = typename L::template mapping<q>;
     using buffer_type = Buffer<T>;
@@ -34,7 +40,7 @@ public:
           boundaries_(boundaries),
           mapping_(extents_),
           current_(mapping_.size(), T(0)),
-          next_(current_.size(), T(0)) {
+          next_(in_place ? 0 : current_.size(), T(0)) {
         for (int a = D::d; a < 3; ++a)
             if (extents_[a] != 1 && !boundaries_.is_periodic(a))
                 throw std::invalid_argument(std::string(D::name) + " has no velocity along axis " +
@@ -47,14 +53,26 @@ public:
     [[nodiscard]] std::size_t site(long long x, long long y, long long z) const { return extents_.site(x, y, z); }
 
     [[nodiscard]] const mapping_type& mapping() const { return mapping_; }
-    [[nodiscard]] std::size_t index(std::size_t site, int i) const { return mapping_(site, i); }
+    /// Buffer index of the post-collision population f_i of a site. In place, it lives in slot
+    /// opp(i) and only between steps of even count: the odd ones hold streamed values.
+    [[nodiscard]] std::size_t index(std::size_t site, int i) const {
+        if constexpr (in_place) {
+            if (steps_ % 2 != 0)
+                throw std::logic_error("an in-place lattice holds its populations after an even number of steps; "
+                                       "site densities are available after every step");
+            return mapping_(site, D::opposite[i]);
+        } else {
+            return mapping_(site, i);
+        }
+    }
     [[nodiscard]] T& operator()(std::size_t site, int i) { return current_[index(site, i)]; }
     [[nodiscard]] T operator()(std::size_t site, int i) const { return current_[index(site, i)]; }
 
-    /// Photon density of a site, u = sum_i f_i (accumulated in double).
+    /// Photon density of a site, u = sum_i f_i (accumulated in double). In place after an odd
+    /// number t of steps it is the density streamed in for step t + 1 (see streaming.hpp).
     [[nodiscard]] double site_density(std::size_t site) const {
         double u = 0.0;
-        for (int i = 0; i < q; ++i) u += static_cast<double>((*this)(site, i));
+        for (int i = 0; i < q; ++i) u += static_cast<double>(current_[mapping_(site, i)]);
         return u;
     }
     [[nodiscard]] std::vector<double> site_densities() const {
@@ -92,9 +110,9 @@ public:
     [[nodiscard]] std::span<T> populations() { return current_; }
     [[nodiscard]] std::span<T> next_populations() { return next_; }
 
-    /// Make the buffer just written the current one (the ping-pong of the seed).
+    /// Make the buffer just written the current one (the ping-pong of the seed); in place, count the step.
     void swap_buffers() {
-        current_.swap(next_);
+        if constexpr (!in_place) current_.swap(next_);
         ++steps_;
     }
     [[nodiscard]] long long steps() const { return steps_; }

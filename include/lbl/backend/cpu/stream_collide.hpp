@@ -19,6 +19,7 @@
 #include "lbl/collision/collision.hpp"
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/lattice.hpp"
+#include "lbl/streaming/streaming.hpp"
 
 namespace lbl {
 
@@ -56,13 +57,34 @@ V density_of(const Density& density, std::size_t site0, int valid) {
 /// Below this many sites a step runs on one thread: forking costs more than it saves.
 inline constexpr std::size_t parallel_threshold = 4096;
 
-/// Writes the x halo of every row of the current buffer: the sites x = -1 and x = nx that the
-/// x-moving directions pull from hold the periodic image or the inflow.
-template <Descriptor D, Layout L, std::floating_point T>
-void fill_x_halo(Lattice<D, L, T>& lattice) {
+/// Rows of the neighbours of row (y, z) along +-c_i (sign -1: the sources a pull reads, +1: the
+/// destinations a push writes), wrapped on periodic faces, -1 outside an open one.
+template <Descriptor D>
+std::array<long long, D::q> neighbour_rows(const Extents& e, const Boundaries& b, long long y, long long z, int sign) {
+    std::array<long long, D::q> rows;
+    for (int i = 0; i < D::q; ++i) {
+        long long ny = y + sign * detail::velocity<D>(i, 1);
+        long long nz = z + sign * detail::velocity<D>(i, 2);
+        bool outside = false;
+        if (ny < 0 || ny >= e.ny) {
+            if (b.is_periodic(1)) ny = detail::wrap(ny, e.ny); else outside = true;
+        }
+        if (nz < 0 || nz >= e.nz) {
+            if (b.is_periodic(2)) nz = detail::wrap(nz, e.nz); else outside = true;
+        }
+        rows[i] = outside ? -1 : nz * e.ny + ny;
+    }
+    return rows;
+}
+
+/// Writes the x halo of every row: the sites x = -1 and x = nx that the pulls of direction i
+/// from x = 0 and x = nx - 1 read (in buffer slot slot(i)) hold the periodic image or the inflow.
+template <class Lat, class Slot>
+void fill_x_halo(Lat& lattice, Slot slot) {
+    using D = typename Lat::descriptor;
     const Extents e = lattice.extents();
     const auto& map = lattice.mapping();
-    T* cur = lattice.populations().data();
+    auto* cur = lattice.populations().data();
     const bool periodic = lattice.boundaries().is_periodic(0);
     const auto inflow = lattice.inflow();
     const long long rows = e.ny * e.nz;
@@ -72,70 +94,168 @@ void fill_x_halo(Lattice<D, L, T>& lattice) {
         for (int i = 0; i < D::q; ++i) {
             const int cx = detail::velocity<D>(i, 0);
             if (cx == 0) continue;
-            const long long halo = cx > 0 ? -1 : e.nx;       // where the pull of x = 0 or x = nx - 1 reads
-            const long long image = cx > 0 ? e.nx - 1 : 0;   // its periodic image
-            cur[map.index(row, halo, i)] = periodic ? cur[map.index(row, image, i)] : inflow[i];
+            const long long halo = cx > 0 ? -1 : e.nx;
+            const long long image = cx > 0 ? e.nx - 1 : 0;
+            cur[map.index(row, halo, slot(i))] = periodic ? cur[map.index(row, image, slot(i))] : inflow[i];
         }
     }
 }
 
-template <class Exec = simd, Descriptor D, Layout L, std::floating_point T, Collision C,
-          class Density = UniformDensity>
-    requires std::is_same_v<typename C::descriptor, D>
-void stream_collide(Lattice<D, L, T>& lattice, const C& collision, const Density& density = {}) {
-    using V = typename Exec::template value<T>;
-    constexpr int q = D::q;
-    constexpr int W = lanes<V>;
-    static_assert(W <= static_cast<int>(RowGeometry::max_lanes), "SIMD groups wider than the row padding");
+namespace detail {
 
-    const Extents e = lattice.extents();
+template <class Density>
+void check_density_extents(const Density& density, const Extents& e) {
     if constexpr (!std::is_same_v<Density, UniformDensity>) {
         const Extents de = density.extents();
         if (de.nx != e.nx || de.ny != e.ny || de.nz != e.nz)
             throw std::invalid_argument("density field size does not match the lattice size");
     }
-    fill_x_halo(lattice);
+}
+
+template <class V, class Lat>
+std::array<V, Lat::q> inflow_values(const Lat& lattice) {
+    std::array<V, Lat::q> inflow;
+    for (int i = 0; i < Lat::q; ++i) inflow[i] = V(lattice.inflow()[i]);
+    return inflow;
+}
+
+/// The two-buffer step: pull from the current buffer, collide, write the next one.
+template <class V, class Lat, class C, class Density>
+void pull_step(Lat& lattice, const C& collision, const Density& density) {
+    using D = typename Lat::descriptor;
+    constexpr int q = D::q;
+    constexpr int W = lanes<V>;
+    const Extents e = lattice.extents();
+    fill_x_halo(lattice, [](int i) { return i; });
     const Boundaries b = lattice.boundaries();
     const auto& map = lattice.mapping();
-    const T* cur = lattice.populations().data();
-    T* next = lattice.next_populations().data();
-    std::array<V, q> inflow;
-    for (int i = 0; i < q; ++i) inflow[i] = V(lattice.inflow()[i]);
+    const auto* cur = lattice.populations().data();
+    auto* next = lattice.next_populations().data();
+    const auto inflow = inflow_values<V>(lattice);
     const long long rows = e.ny * e.nz;
 
 #pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
     for (long long r = 0; r < rows; ++r) {
-        const long long y = r % e.ny;
-        const long long z = r / e.ny;
-        // Source row of each direction, or -1 when it lies outside an open face.
-        std::array<long long, q> source_row;
-        for (int i = 0; i < q; ++i) {
-            long long sy = y - detail::velocity<D>(i, 1);
-            long long sz = z - detail::velocity<D>(i, 2);
-            bool outside = false;
-            if (sy < 0 || sy >= e.ny) {
-                if (b.is_periodic(1)) sy = detail::wrap(sy, e.ny); else outside = true;
-            }
-            if (sz < 0 || sz >= e.nz) {
-                if (b.is_periodic(2)) sz = detail::wrap(sz, e.nz); else outside = true;
-            }
-            source_row[i] = outside ? -1 : sz * e.ny + sy;
-        }
+        const auto source_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, -1);
         const auto row = static_cast<std::size_t>(r);
         const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
-
         // Whole groups throughout: the last, partial one reads and writes the row padding.
         for (long long x0 = 0; x0 < e.nx; x0 += W) {
             std::array<V, q> f;
             for (int i = 0; i < q; ++i)
                 f[i] = source_row[i] < 0 ? inflow[i]
                                          : map.template load<V>(cur, static_cast<std::size_t>(source_row[i]),
-                                                                x0 - detail::velocity<D>(i, 0), i);
+                                                                x0 - lbl::detail::velocity<D>(i, 0), i);
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
             collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
             for (int i = 0; i < q; ++i) map.template store<V>(next, row, x0, i, f[i]);
         }
     }
+}
+
+/// In place, from an even step count: read the swapped slots of r - c_i (what streams into r),
+/// collide, write slot i of r + c_i (streaming the result). Then fold what was pushed into the
+/// x halo back across a periodic face, and give sites on open faces their inflow.
+template <class V, class Lat, class C, class Density>
+void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& density) {
+    using D = typename Lat::descriptor;
+    using T = typename Lat::value_type;
+    constexpr int q = D::q;
+    constexpr int W = lanes<V>;
+    const Extents e = lattice.extents();
+    fill_x_halo(lattice, [](int i) { return D::opposite[i]; });
+    const Boundaries b = lattice.boundaries();
+    const auto& map = lattice.mapping();
+    T* buffer = lattice.populations().data();
+    const auto inflow = inflow_values<V>(lattice);
+    const long long rows = e.ny * e.nz;
+
+#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+    for (long long r = 0; r < rows; ++r) {
+        const auto source_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, -1);
+        const auto target_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, +1);
+        const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
+        for (long long x0 = 0; x0 < e.nx; x0 += W) {
+            std::array<V, q> f;
+            for (int i = 0; i < q; ++i)
+                f[i] = source_row[i] < 0 ? inflow[i]
+                                         : map.template load<V>(buffer, static_cast<std::size_t>(source_row[i]),
+                                                                x0 - lbl::detail::velocity<D>(i, 0), D::opposite[i]);
+            const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
+            collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
+            for (int i = 0; i < q; ++i) {
+                if (target_row[i] < 0) continue;  // leaves through an open face
+                const auto row = static_cast<std::size_t>(target_row[i]);
+                const long long x = x0 + lbl::detail::velocity<D>(i, 0);
+                if (valid == W) {
+                    map.template store<V>(buffer, row, x, i, f[i]);
+                } else {  // lanes past the row end would land on real sites
+                    alignas(64) std::array<T, W> lane;
+                    if constexpr (W == 1) lane[0] = f[i]; else f[i].store_aligned(lane.data());
+                    for (int l = 0; l < valid; ++l) buffer[map.index(row, x + l, i)] = lane[l];
+                }
+            }
+        }
+    }
+
+#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+    for (long long r = 0; r < rows; ++r) {
+        const auto row = static_cast<std::size_t>(r);
+        const long long y = r % e.ny, z = r / e.ny;
+        for (int i = 0; i < q; ++i) {
+            const int c[3] = {lbl::detail::velocity<D>(i, 0), lbl::detail::velocity<D>(i, 1), lbl::detail::velocity<D>(i, 2)};
+            if (c[0] != 0 && b.is_periodic(0)) {  // pushed past one face, enters through the other
+                const long long halo = c[0] > 0 ? e.nx : -1, image = c[0] > 0 ? 0 : e.nx - 1;
+                buffer[map.index(row, image, i)] = buffer[map.index(row, halo, i)];
+            }
+            const T in = lattice.inflow()[i];
+            if (c[0] != 0 && !b.is_periodic(0)) buffer[map.index(row, c[0] > 0 ? 0 : e.nx - 1, i)] = in;
+            const bool face_y = c[1] != 0 && !b.is_periodic(1) && y == (c[1] > 0 ? 0 : e.ny - 1);
+            const bool face_z = c[2] != 0 && !b.is_periodic(2) && z == (c[2] > 0 ? 0 : e.nz - 1);
+            if (face_y || face_z)
+                for (long long x = 0; x < e.nx; ++x) buffer[map.index(row, x, i)] = in;
+        }
+    }
+}
+
+/// In place, from an odd step count: collide each site where it is and write its slots swapped.
+template <class V, class Lat, class C, class Density>
+void in_place_local_step(Lat& lattice, const C& collision, const Density& density) {
+    using D = typename Lat::descriptor;
+    constexpr int q = D::q;
+    constexpr int W = lanes<V>;
+    const Extents e = lattice.extents();
+    const auto& map = lattice.mapping();
+    auto* buffer = lattice.populations().data();
+    const long long rows = e.ny * e.nz;
+
+#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+    for (long long r = 0; r < rows; ++r) {
+        const auto row = static_cast<std::size_t>(r);
+        const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
+        for (long long x0 = 0; x0 < e.nx; x0 += W) {  // a partial group's extra lanes stay in the padding
+            std::array<V, q> f;
+            for (int i = 0; i < q; ++i) f[i] = map.template load<V>(buffer, row, x0, i);
+            const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
+            collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
+            for (int i = 0; i < q; ++i) map.template store<V>(buffer, row, x0, D::opposite[i], f[i]);
+        }
+    }
+}
+
+}  // namespace detail
+
+/// One lattice step: stream and collide every site, with the lattice's streaming pattern.
+template <class Exec = simd, Descriptor D, Layout L, std::floating_point T, streaming::Pattern S, Collision C,
+          class Density = UniformDensity>
+    requires std::is_same_v<typename C::descriptor, D>
+void stream_collide(Lattice<D, L, T, S>& lattice, const C& collision, const Density& density = {}) {
+    using V = typename Exec::template value<T>;
+    static_assert(lanes<V> <= static_cast<int>(RowGeometry::max_lanes), "SIMD groups wider than the row padding");
+    detail::check_density_extents(density, lattice.extents());
+    if constexpr (std::is_same_v<S, streaming::two_buffer>) detail::pull_step<V>(lattice, collision, density);
+    else if (lattice.steps() % 2 == 0) detail::in_place_neighbour_step<V>(lattice, collision, density);
+    else detail::in_place_local_step<V>(lattice, collision, density);
     lattice.swap_buffers();
 }
 
