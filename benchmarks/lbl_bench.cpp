@@ -27,7 +27,7 @@ using Real = float;
 
 const collision::SeedIsotropic<D3Q19> isotropic({0.9, 0.1});
 const collision::SeedAnisotropic<D3Q19> henyey_greenstein({0.9, 0.1}, phase::HenyeyGreenstein(0.8));
-const collision::Streaming<D3Q19> streaming{};
+const collision::Vacuum<D3Q19> vacuum{};
 
 DensityField<Real> cloud_density(Extents e) {
     std::vector<Real> v(e.sites());
@@ -94,7 +94,7 @@ void step(benchmark::State& state, const C& collision, bool with_density) {
         }) / 2;
         state.SetIterationTime(t);
         kernel += t;
-        stream += seconds_of([&] { for (int k = 0; k < 2; ++k) cpu::stream_collide<Exec>(lattice, streaming); }) / 2;
+        stream += seconds_of([&] { for (int k = 0; k < 2; ++k) cpu::stream_collide<Exec>(lattice, vacuum); }) / 2;
         copy += seconds_of([&] { for (int k = 0; k < 2; ++k) copy_buffer<true>(a.data(), b.data(), copy_count); }) / 2;
         benchmark::DoNotOptimize(b.data());
     }
@@ -123,6 +123,25 @@ void stream_copy(benchmark::State& state) {
     set_counters(state, static_cast<std::size_t>(n * n * n), 2.0 * 19 * sizeof(Real), threads);
 }
 
+// The site update alone, on values held in registers: the compute ceiling of a collision
+// (MLUPS per thread; no memory traffic), to tell a compute-bound kernel from a memory-bound one.
+template <class Exec, class C>
+void collide_only(benchmark::State& state, const C& collision) {
+    using V = typename Exec::template value<Real>;
+    std::array<V, 19> f;
+    for (int i = 0; i < 19; ++i) f[i] = V(Real(0.05) * Real(i + 1));
+    const V density(Real(0.7));
+    const long long groups = 1 << 16;
+    for (auto _ : state) {
+        for (long long g = 0; g < groups; ++g) {
+            collision.collide(f, density);
+            benchmark::DoNotOptimize(f);
+        }
+    }
+    state.counters["MLUPS"] = benchmark::Counter(static_cast<double>(state.iterations()) * groups * lanes<V> * 1e-6,
+                                                 benchmark::Counter::kIsRate);
+}
+
 template <class L, class S>
 void register_layout(const std::string& layout, const std::vector<long long>& sizes, const std::vector<int>& threads) {
     auto add = [&](const std::string& name, auto fn) {
@@ -131,8 +150,8 @@ void register_layout(const std::string& layout, const std::vector<long long>& si
             for (int t : threads) b->Args({n, t});
         b->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseManualTime();
     };
-    add("stream_only/" + layout + "/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, streaming, false); });
-    add("stream_only/" + layout + "/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, streaming, false); });
+    add("stream_only/" + layout + "/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, vacuum, false); });
+    add("stream_only/" + layout + "/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, vacuum, false); });
     add("step/" + layout + "/isotropic/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, isotropic, true); });
     add("step/" + layout + "/isotropic/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, isotropic, true); });
     add("step/" + layout + "/hg/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, henyey_greenstein, true); });
@@ -160,6 +179,15 @@ int main(int argc, char** argv) {
             for (int t : threads) copy->Args({n, t});
         copy->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
     }
+    for (auto* b : {benchmark::RegisterBenchmark("collide_only/isotropic/simd",
+                                                 [](benchmark::State& s) { collide_only<cpu::simd>(s, isotropic); }),
+                    benchmark::RegisterBenchmark("collide_only/isotropic/scalar",
+                                                 [](benchmark::State& s) { collide_only<cpu::scalar>(s, isotropic); }),
+                    benchmark::RegisterBenchmark("collide_only/hg/simd",
+                                                 [](benchmark::State& s) { collide_only<cpu::simd>(s, henyey_greenstein); }),
+                    benchmark::RegisterBenchmark("collide_only/hg/scalar",
+                                                 [](benchmark::State& s) { collide_only<cpu::scalar>(s, henyey_greenstein); })})
+        b->Unit(benchmark::kMillisecond);
     using AoSoA = layout::AoSoA<lanes<xsimd::batch<Real>>>;
     register_layout<layout::SoA, streaming::two_buffer>("SoA", sizes, threads);
     register_layout<layout::AoS, streaming::two_buffer>("AoS", sizes, threads);

@@ -3,9 +3,10 @@
 
     lbl-bench --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
               --benchmark_format=json > bench.json
-    benchmarks/report.py bench.json [--update docs/performance.md]
+    benchmarks/report.py bench.json [more.json ...] [--update docs/performance.md]
 
-Without --update the markdown is printed. With it, the text between the
+Later files replace the rows of earlier ones (e.g. a full run, then the target
+rows again with more repetitions). Without --update the markdown is printed. With it, the text between the
 markers '<!-- lbl-bench:begin -->' and '<!-- lbl-bench:end -->' is replaced.
 Rates are medians over the repetitions when there are several. The ratios
 to the ceilings are measured inside each benchmark: every kernel step is
@@ -31,6 +32,9 @@ def load(path):
             continue
         name = b.get("run_name", b["name"])
         m = re.match(r"(.*)/n:(\d+)/threads:(\d+)", name)
+        if name.startswith("collide_only/"):
+            rows[(name.split("/real_time")[0], 0, 1)] = {"MLUPS": b["MLUPS"]}
+            continue
         if not m:
             continue
         kind, n, threads = m.group(1), int(m.group(2)), int(m.group(3))
@@ -46,7 +50,7 @@ def load(path):
 
 def table(context, rows):
     out = []
-    sizes = sorted({k[1] for k in rows})
+    sizes = sorted({k[1] for k in rows if k[1] > 0})
     threads = sorted({k[2] for k in rows})
     out.append(f"Machine: {context.get('num_cpus', '?')} CPUs at {context.get('mhz_per_cpu', '?')} MHz "
                f"(as reported by Google Benchmark), run on {context.get('date', '?')}. "
@@ -84,6 +88,7 @@ def table(context, rows):
 def targets(rows):
     out = []
     n = max(k[1] for k in rows)
+    compute = {k[0].split("/", 1)[1]: v["MLUPS"] for k, v in rows.items() if k[0].startswith("collide_only/")}
     t_all = max(k[2] for k in rows)
 
     def get(kind, threads=t_all):
@@ -108,6 +113,10 @@ def targets(rows):
                 out.append(f"| HG SIMD / scalar, {layout}, {t} thread(s) | {s['MLUPS'] / c['MLUPS']:.2f} | >= 3 |")
     if iso1 and t_all > 1:
         out.append(f"| isotropic {best} SIMD, {t_all} threads / 1 thread | {iso['MLUPS'] / iso1['MLUPS']:.2f} | >= 1.7 |")
+    if compute:
+        out.append("")
+        out.append("Compute ceiling, the site update alone on values in registers (MLUPS per thread): " +
+                   ", ".join(f"{k} {v:.0f}" for k, v in sorted(compute.items())) + ".")
     step = iso["ms"]
     out.append("")
     out.append(f"One {n}^3 isotropic step with a density field ({best}, SIMD, {t_all} threads): {step:.1f} ms. "
@@ -119,12 +128,16 @@ def targets(rows):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("json")
+    ap.add_argument("json", nargs="+")
     ap.add_argument("--update", metavar="MARKDOWN")
     args = ap.parse_args()
-    context, rows = load(args.json)
-    if not rows:
-        sys.exit(f"{args.json}: no lbl-bench results")
+    context, rows = {}, {}
+    for path in args.json:
+        more_context, more_rows = load(path)
+        if not more_rows:
+            sys.exit(f"{path}: no lbl-bench results")
+        context = more_context or context
+        rows.update(more_rows)
     text = "\n".join(targets(rows) + [""] + table(context, rows))
     if not args.update:
         print(text)

@@ -24,7 +24,7 @@
 #include "lbl/collision/seed_anisotropic.hpp"
 #include "lbl/collision/seed_coefficients.hpp"
 #include "lbl/collision/seed_isotropic.hpp"
-#include "lbl/collision/streaming.hpp"
+#include "lbl/collision/vacuum.hpp"
 #include "lbl/collision/two_stream.hpp"
 
 #include "lbl/backend/cpu/simd.hpp"

@@ -1,5 +1,6 @@
 #pragma once
-// Pure streaming (a vacuum): Lambda = I, the site update leaves f unchanged.
+// A vacuum: no scattering, no absorption. Lambda = I, the site update leaves f
+// unchanged, and a step is pure streaming.
 // It is the stream-only ceiling of the benchmarks: the same access pattern as
 // any collision, no arithmetic.
 #include "lbl/collision/collision.hpp"
@@ -7,7 +8,7 @@
 namespace lbl::collision {
 
 template <Descriptor D>
-class Streaming {
+class Vacuum {
 public:
     using descriptor = D;
     static constexpr int q = D::q;
