@@ -119,6 +119,19 @@ std::array<V, Lat::q> inflow_values(const Lat& lattice) {
     return inflow;
 }
 
+/// The populations streaming into the group of sites x0 .. x0 + lanes<V> - 1 of a row: direction i
+/// from buffer slot slot(i) of its source row at x0 - c_ix, or the inflow where that row is outside.
+template <class V, Descriptor D, class Map, class T, class Slot>
+std::array<V, D::q> gather(const Map& map, const T* buffer, const std::array<long long, D::q>& source_row,
+                           long long x0, const std::array<V, D::q>& inflow, Slot slot) {
+    std::array<V, D::q> f;
+    for (int i = 0; i < D::q; ++i)
+        f[i] = source_row[i] < 0 ? inflow[i]
+                                 : map.template load<V>(buffer, static_cast<std::size_t>(source_row[i]),
+                                                        x0 - lbl::detail::velocity<D>(i, 0), slot(i));
+    return f;
+}
+
 /// The two-buffer step: pull from the current buffer, collide, write the next one.
 template <class V, class Lat, class C, class Density>
 void pull_step(Lat& lattice, const C& collision, const Density& density) {
@@ -141,11 +154,7 @@ void pull_step(Lat& lattice, const C& collision, const Density& density) {
         const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
         // Whole groups throughout: the last, partial one reads and writes the row padding.
         for (long long x0 = 0; x0 < e.nx; x0 += W) {
-            std::array<V, q> f;
-            for (int i = 0; i < q; ++i)
-                f[i] = source_row[i] < 0 ? inflow[i]
-                                         : map.template load<V>(cur, static_cast<std::size_t>(source_row[i]),
-                                                                x0 - lbl::detail::velocity<D>(i, 0), i);
+            auto f = gather<V, D>(map, cur, source_row, x0, inflow, [](int i) { return i; });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
             collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
             for (int i = 0; i < q; ++i) map.template store<V>(next, row, x0, i, f[i]);
@@ -176,11 +185,7 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
         const auto target_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, +1);
         const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
         for (long long x0 = 0; x0 < e.nx; x0 += W) {
-            std::array<V, q> f;
-            for (int i = 0; i < q; ++i)
-                f[i] = source_row[i] < 0 ? inflow[i]
-                                         : map.template load<V>(buffer, static_cast<std::size_t>(source_row[i]),
-                                                                x0 - lbl::detail::velocity<D>(i, 0), D::opposite[i]);
+            auto f = gather<V, D>(map, buffer, source_row, x0, inflow, [](int i) { return D::opposite[i]; });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
             collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
             for (int i = 0; i < q; ++i) {
@@ -203,7 +208,8 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
         const auto row = static_cast<std::size_t>(r);
         const long long y = r % e.ny, z = r / e.ny;
         for (int i = 0; i < q; ++i) {
-            const int c[3] = {lbl::detail::velocity<D>(i, 0), lbl::detail::velocity<D>(i, 1), lbl::detail::velocity<D>(i, 2)};
+            const int c[3] = {lbl::detail::velocity<D>(i, 0), lbl::detail::velocity<D>(i, 1),
+                              lbl::detail::velocity<D>(i, 2)};
             if (c[0] != 0 && b.is_periodic(0)) {  // pushed past one face, enters through the other
                 const long long halo = c[0] > 0 ? e.nx : -1, image = c[0] > 0 ? 0 : e.nx - 1;
                 buffer[map.index(row, image, i)] = buffer[map.index(row, halo, i)];
