@@ -40,3 +40,11 @@ add_test(NAME consumer.find_package COMMAND ${CMAKE_COMMAND}
 # The README's example builds and runs.
 add_test(NAME examples.quickstart COMMAND lbl-quickstart)
 set_tests_properties(examples.quickstart PROPERTIES PASS_REGULAR_EXPRESSION "Green-Kubo")
+
+# GLSL generation, checked with the glslang reference compiler.
+find_package(Threads REQUIRED)
+find_package(glslang CONFIG REQUIRED)
+add_executable(lbl-glsl-tests main.cpp test_glsl.cpp)
+target_link_libraries(lbl-glsl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2
+    glslang::glslang glslang::glslang-default-resource-limits)
+catch_discover_tests(lbl-glsl-tests TEST_PREFIX "glsl: ")

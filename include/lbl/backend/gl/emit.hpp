@@ -1,0 +1,115 @@
+#pragma once
+// Prints a collision's site update as a GLSL function, by running the same
+// collide<V> the CPU kernels run with V = glsl::Expr:
+//
+//   void collide(inout float f[q], float density)
+//
+// Each recorded operation reachable from the outputs becomes one statement;
+// shared subexpressions are computed once; coefficients are float literals.
+#include <array>
+#include <charconv>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+#include "lbl/backend/gl/expression.hpp"
+#include "lbl/collision/collision.hpp"
+
+namespace lbl::glsl {
+
+/// A float literal GLSL reads back as the same float: nine significant digits, always a '.' or 'e'.
+inline std::string float_literal(double v) {
+    char buffer[32];
+    const auto r = std::to_chars(buffer, buffer + sizeof buffer, static_cast<float>(v), std::chars_format::general, 9);
+    std::string s(buffer, r.ptr);
+    if (s.find_first_of(".en") == std::string::npos) s += ".0";
+    return s;
+}
+
+/// The recorded site update of a collision: its graph, the q output nodes and the input slots
+/// (0 .. q-1 the populations, q the density).
+template <int Q>
+struct SiteUpdate {
+    Graph graph;
+    std::array<int, Q> outputs{};
+};
+
+template <Collision C>
+SiteUpdate<C::descriptor::q> record(const C& collision) {
+    constexpr int q = C::descriptor::q;
+    SiteUpdate<q> update;
+    Recording recording(update.graph);
+    std::array<Expr, q> f;
+    for (int i = 0; i < q; ++i) f[i] = Expr::input(i);
+    collision.collide(f, Expr::input(q));
+    for (int i = 0; i < q; ++i) update.outputs[i] = f[i].id();
+    return update;
+}
+
+/// Evaluates a recorded update in double with the CPU's arithmetic (lbl::fma): the check that
+/// the graph is the CPU kernel's computation.
+template <int Q>
+std::array<double, Q> evaluate(const SiteUpdate<Q>& update, const std::type_identity_t<std::array<double, Q>>& f,
+                               double density) {
+    std::vector<double> value(static_cast<std::size_t>(update.graph.size()));
+    for (int id = 0; id < update.graph.size(); ++id) {
+        const Node& n = update.graph[id];
+        auto v = [&](int k) { return value[static_cast<std::size_t>(k)]; };
+        double& out = value[static_cast<std::size_t>(id)];
+        switch (n.op) {
+            case Op::literal: out = n.value; break;
+            case Op::input: out = n.input < Q ? f[static_cast<std::size_t>(n.input)] : density; break;
+            case Op::add: out = v(n.a) + v(n.b); break;
+            case Op::sub: out = v(n.a) - v(n.b); break;
+            case Op::mul: out = v(n.a) * v(n.b); break;
+            case Op::fma: out = lbl::fma(v(n.a), v(n.b), v(n.c)); break;
+        }
+    }
+    std::array<double, Q> result;
+    for (int i = 0; i < Q; ++i) result[i] = value[static_cast<std::size_t>(update.outputs[i])];
+    return result;
+}
+
+/// GLSL source of `void <name>(inout float f[q], float density)`.
+template <int Q>
+std::string glsl_function(const SiteUpdate<Q>& update, std::string_view name = "collide") {
+    const Graph& g = update.graph;
+    std::vector<char> used(static_cast<std::size_t>(g.size()), 0);
+    for (int id : update.outputs) used[static_cast<std::size_t>(id)] = 1;
+    for (int id = g.size() - 1; id >= 0; --id) {  // operands always precede their users
+        if (!used[static_cast<std::size_t>(id)]) continue;
+        for (int k : {g[id].a, g[id].b, g[id].c})
+            if (k >= 0) used[static_cast<std::size_t>(k)] = 1;
+    }
+    auto ref = [&](int id) -> std::string {
+        const Node& n = g[id];
+        if (n.op == Op::literal) return float_literal(n.value);
+        if (n.op == Op::input && n.input == Q) return "density";
+        std::string name(1, n.op == Op::input ? 'f' : 't');
+        name += std::to_string(n.op == Op::input ? n.input : id);
+        return name;
+    };
+    std::ostringstream s;
+    s << "void " << name << "(inout float f[" << Q << "], float density) {\n";
+    for (int i = 0; i < Q; ++i) s << "    float f" << i << " = f[" << i << "];\n";
+    for (int id = 0; id < g.size(); ++id) {
+        const Node& n = g[id];
+        if (!used[static_cast<std::size_t>(id)] || n.op == Op::literal || n.op == Op::input) continue;
+        s << "    float t" << id << " = ";
+        switch (n.op) {
+            case Op::add: s << ref(n.a) << " + " << ref(n.b); break;
+            case Op::sub: s << ref(n.a) << " - " << ref(n.b); break;
+            case Op::mul: s << ref(n.a) << " * " << ref(n.b); break;
+            case Op::fma: s << "fma(" << ref(n.a) << ", " << ref(n.b) << ", " << ref(n.c) << ")"; break;
+            default: break;
+        }
+        s << ";\n";
+    }
+    for (int i = 0; i < Q; ++i) s << "    f[" << i << "] = " << ref(update.outputs[i]) << ";\n";
+    s << "}\n";
+    return s.str();
+}
+
+}  // namespace lbl::glsl

@@ -1,0 +1,128 @@
+#pragma once
+// The symbolic value type: instantiating a collision's collide<V> with
+// glsl::Expr records its arithmetic as an expression graph instead of
+// computing it, and the graph is printed as GLSL (emit.hpp). Coefficients
+// arrive as literals, so a shader carries the scene's constants, not buffers.
+//
+// The graph is hash-consed (one node per distinct expression, so common
+// subexpressions are shared) and folds the identities x*0, x*1, x+0, x-0 and
+// operations on two literals. It is recorded on the thread's current Graph,
+// set by a Recording scope.
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "lbl/core/value.hpp"
+
+namespace lbl::glsl {
+
+enum class Op { literal, input, add, sub, mul, fma };
+
+struct Node {
+    Op op;
+    double value = 0.0;  // literal
+    int input = -1;      // input slot
+    int a = -1, b = -1, c = -1;
+};
+
+class Graph {
+public:
+    int add(const Node& n) {
+        const auto key = std::make_tuple(static_cast<int>(n.op), n.value, n.input, n.a, n.b, n.c);
+        if (auto it = index_.find(key); it != index_.end()) return it->second;
+        nodes_.push_back(n);
+        const int id = static_cast<int>(nodes_.size()) - 1;
+        index_.emplace(key, id);
+        return id;
+    }
+    [[nodiscard]] const Node& operator[](int id) const { return nodes_.at(static_cast<std::size_t>(id)); }
+    [[nodiscard]] int size() const { return static_cast<int>(nodes_.size()); }
+
+private:
+    std::vector<Node> nodes_;
+    std::map<std::tuple<int, double, int, int, int, int>, int> index_;
+};
+
+namespace detail {
+inline thread_local Graph* current = nullptr;
+inline Graph& graph() {
+    if (!current) throw std::logic_error("glsl::Expr used outside a glsl::Recording scope");
+    return *current;
+}
+}  // namespace detail
+
+/// Makes `graph` the one that expressions built on this thread are recorded on.
+class Recording {
+public:
+    explicit Recording(Graph& graph) : previous_(detail::current) { detail::current = &graph; }
+    ~Recording() { detail::current = previous_; }
+    Recording(const Recording&) = delete;
+    Recording& operator=(const Recording&) = delete;
+
+private:
+    Graph* previous_;
+};
+
+class Expr {
+public:
+    Expr() : Expr(0.0) {}
+    Expr(double literal) : id_(detail::graph().add({Op::literal, literal})) {}  // NOLINT: like a scalar
+    static Expr input(int slot) { return from(detail::graph().add({Op::input, 0.0, slot})); }
+    static Expr from(int id) {
+        Expr e(0.0);
+        e.id_ = id;
+        return e;
+    }
+
+    [[nodiscard]] int id() const { return id_; }
+    [[nodiscard]] const Node& node() const { return detail::graph()[id_]; }
+    [[nodiscard]] bool is_literal(double v) const { return node().op == Op::literal && node().value == v; }
+    [[nodiscard]] bool is_literal() const { return node().op == Op::literal; }
+
+    friend Expr operator+(const Expr& x, const Expr& y) {
+        if (x.is_literal() && y.is_literal()) return Expr(x.node().value + y.node().value);
+        if (x.is_literal(0.0)) return y;
+        if (y.is_literal(0.0)) return x;
+        return from(detail::graph().add({Op::add, 0.0, -1, x.id_, y.id_}));
+    }
+    friend Expr operator-(const Expr& x, const Expr& y) {
+        if (x.is_literal() && y.is_literal()) return Expr(x.node().value - y.node().value);
+        if (y.is_literal(0.0)) return x;
+        return from(detail::graph().add({Op::sub, 0.0, -1, x.id_, y.id_}));
+    }
+    friend Expr operator*(const Expr& x, const Expr& y) {
+        if (x.is_literal() && y.is_literal()) return Expr(x.node().value * y.node().value);
+        if (x.is_literal(0.0) || y.is_literal(0.0)) return Expr(0.0);
+        if (x.is_literal(1.0)) return y;
+        if (y.is_literal(1.0)) return x;
+        return from(detail::graph().add({Op::mul, 0.0, -1, x.id_, y.id_}));
+    }
+
+private:
+    int id_ = -1;
+};
+
+inline Expr fma(const Expr& x, const Expr& y, const Expr& z) {
+    if (x.is_literal(0.0) || y.is_literal(0.0)) return z;
+    if (z.is_literal(0.0)) return x * y;
+    return Expr::from(detail::graph().add({Op::fma, 0.0, -1, x.id(), y.id(), z.id()}));
+}
+
+}  // namespace lbl::glsl
+
+namespace lbl {
+
+template <>
+struct value_traits<glsl::Expr> {
+    using scalar_type = double;  // coefficients are recorded in full precision, printed as literals
+    static constexpr int lanes = 1;
+    static glsl::Expr constant(double c) { return glsl::Expr(c); }
+    static glsl::Expr fma(const glsl::Expr& a, const glsl::Expr& b, const glsl::Expr& c) {
+        return glsl::fma(a, b, c);
+    }
+};
+
+}  // namespace lbl

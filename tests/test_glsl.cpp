@@ -1,0 +1,118 @@
+// The GLSL of a collision comes from the same collide<V> the CPU runs: recorded
+// with the symbolic type, the graph computes exactly what collide<double> does,
+// and the printed function compiles with glslang. A collision defined here, in
+// a test file, gets its shader the same way, with no GL code touched.
+#include <catch2/catch.hpp>
+
+#include <lbl/backend/gl/emit.hpp>
+#include <lbl/backend/gl/glslang_check.hpp>
+
+#include <sstream>
+
+#include "helpers.hpp"
+
+using namespace lbl;
+
+namespace {
+
+// A policy the library does not have: each moving direction keeps a fraction `keep`, and the
+// rest is shared equally by its two neighbours in the order of the descriptor.
+template <Descriptor D>
+struct RingMixing {
+    using descriptor = D;
+    static constexpr int q = D::q;
+    double keep = 0.6;
+
+    [[nodiscard]] Matrix<D> lambda() const {
+        Matrix<D> m = Matrix<D>::Zero();
+        m(0, 0) = 1.0;
+        for (int j = 1; j < q; ++j) {
+            m(j, j) = keep;
+            m(1 + (j % (q - 1)), j) += (1 - keep) / 2;
+            m(1 + ((j + q - 3) % (q - 1)), j) += (1 - keep) / 2;
+        }
+        return m;
+    }
+    template <class V>
+    void collide(std::array<V, q>& f, const V& density) const {
+        std::array<V, q> out = f;
+        for (int i = 1; i < q; ++i) {
+            const V from_neighbours = constant<V>((1 - keep) / 2) * (f[1 + (i % (q - 1))] + f[1 + ((i + q - 3) % (q - 1))]);
+            out[i] = f[i] + density * (from_neighbours - constant<V>(1 - keep) * f[i]);
+        }
+        f = out;
+    }
+};
+static_assert(Collision<RingMixing<D3Q19>>);
+
+template <class C>
+void check_same_arithmetic(const C& collision) {
+    constexpr int q = C::descriptor::q;
+    const auto update = glsl::record(collision);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int trial = 0; trial < 20; ++trial) {
+        std::array<double, q> f;
+        for (auto& v : f) v = u(rng);
+        const double density = u(rng);
+        const auto symbolic = glsl::evaluate(update, f, density);
+        collision.collide(f, density);
+        for (int i = 0; i < q; ++i) CHECK(symbolic[i] == f[i]);  // bit for bit
+    }
+}
+
+template <int Q>
+std::string compute_shader(const glsl::SiteUpdate<Q>& update) {
+    std::ostringstream s;
+    s << "#version 430\nlayout(local_size_x = 64) in;\n"
+      << "layout(std430, binding = 0) buffer Populations { float populations[]; };\n"
+      << "layout(std430, binding = 1) readonly buffer Density { float density_field[]; };\n"
+      << glsl::glsl_function(update) << "void main() {\n"
+      << "    uint site = gl_GlobalInvocationID.x;\n"
+      << "    float f[" << Q << "];\n"
+      << "    for (int i = 0; i < " << Q << "; ++i) f[i] = populations[site * " << Q << "u + uint(i)];\n"
+      << "    collide(f, density_field[site]);\n"
+      << "    for (int i = 0; i < " << Q << "; ++i) populations[site * " << Q << "u + uint(i)] = f[i];\n"
+      << "}\n";
+    return s.str();
+}
+
+}  // namespace
+
+TEST_CASE("the recorded site update is the CPU's arithmetic, bit for bit", "[glsl]") {
+    check_same_arithmetic(collision::TwoStream<D1Q2>(0.7));
+    check_same_arithmetic(collision::SeedIsotropic<D3Q19>({0.9, 0.1}));
+    check_same_arithmetic(collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.8)));
+    check_same_arithmetic(RingMixing<D3Q19>{});
+}
+
+TEST_CASE("every generated collide function compiles with glslang", "[glsl]") {
+    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(glsl::record(collision::TwoStream<D1Q2>(0.7))),
+                                           glsl::Stage::compute));
+    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(glsl::record(collision::SeedIsotropic<D3Q19>({0.9, 0.1}))),
+                                           glsl::Stage::compute));
+    const auto hg = glsl::record(collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.8)));
+    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(hg), glsl::Stage::compute));
+    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(glsl::record(RingMixing<D3Q19>{})), glsl::Stage::compute));
+}
+
+TEST_CASE("generated GLSL is compact: shared terms once, constants as literals", "[glsl]") {
+    const auto iso = glsl::record(collision::SeedIsotropic<D3Q19>({0.9, 0.1}));
+    const std::string source = glsl::glsl_function(iso);
+    CHECK(source.find("0.0833333358") != std::string::npos);  // fl(1/12), the axial weight
+    CHECK(source.find("0.0416666679") != std::string::npos);  // fl(1/24), the diagonal weight
+    // O(q) isotropic update: a few statements per direction, not q per direction.
+    CHECK(std::count(source.begin(), source.end(), '\n') < 8 * 19);
+}
+
+TEST_CASE("a shader that does not compile is reported with its numbered source", "[glsl]") {
+    try {
+        glsl::check_with_glslang("#version 430\nlayout(local_size_x = 1) in;\nvoid main() { float x = y; }\n",
+                                 glsl::Stage::compute);
+        FAIL("expected a ShaderError");
+    } catch (const glsl::ShaderError& e) {
+        const std::string what = e.what();
+        CHECK(what.find("'y' : undeclared identifier") != std::string::npos);
+        CHECK(what.find("   3  void main() { float x = y; }") != std::string::npos);
+    }
+}
