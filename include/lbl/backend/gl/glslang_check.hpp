@@ -11,21 +11,9 @@
 #include <glslang/Public/ResourceLimits.h>
 #include <glslang/Public/ShaderLang.h>
 
+#include "lbl/backend/gl/glsl_source.hpp"
+
 namespace lbl::glsl {
-
-/// The source with line numbers, as error messages show it.
-inline std::string numbered(const std::string& source) {
-    std::istringstream in(source);
-    std::ostringstream out;
-    std::string line;
-    for (int n = 1; std::getline(in, line); ++n) out << (n < 10 ? "   " : n < 100 ? "  " : n < 1000 ? " " : "") << n << "  " << line << '\n';
-    return out.str();
-}
-
-class ShaderError : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
-};
 
 enum class Stage { compute, fragment, vertex };
 

@@ -1,0 +1,94 @@
+// The GL runtime: a compute shader built around the generated collide function
+// runs on OSMesa and computes what the CPU computes.
+#include <catch2/catch.hpp>
+
+#include <lbl/backend/gl/context.hpp>
+#include <lbl/backend/gl/emit.hpp>
+
+#include <optional>
+#include <sstream>
+
+#include "helpers.hpp"
+
+using namespace lbl;
+
+namespace {
+
+template <class C>
+void check_site_update_on_gl(const gl::Context& context, const C& collision) {
+    constexpr int q = C::descriptor::q;
+    const int sites = 1000;  // not a multiple of the work-group size
+    std::mt19937 rng(12);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<float> populations(static_cast<std::size_t>(sites) * q), density(sites);
+    for (auto& v : populations) v = u(rng);
+    for (auto& v : density) v = u(rng);
+
+    std::ostringstream source;
+    source << "#version 430\nlayout(local_size_x = 64) in;\n"
+           << "layout(std430, binding = 0) buffer Populations { float populations[]; };\n"
+           << "layout(std430, binding = 1) readonly buffer Density { float density_field[]; };\n"
+           << glsl::glsl_function(glsl::record(collision)) << "void main() {\n"
+           << "    uint site = gl_GlobalInvocationID.x;\n"
+           << "    if (site >= " << sites << "u) return;\n"
+           << "    float f[" << q << "];\n"
+           << "    for (int i = 0; i < " << q << "; ++i) f[i] = populations[site * " << q << "u + uint(i)];\n"
+           << "    collide(f, density_field[site]);\n"
+           << "    for (int i = 0; i < " << q << "; ++i) populations[site * " << q << "u + uint(i)] = f[i];\n"
+           << "}\n";
+    const gl::ComputeProgram program(context, source.str());
+    const gl::StorageBuffer f_buffer(context, populations), d_buffer(context, density);
+    f_buffer.bind(0);
+    d_buffer.bind(1);
+    program.dispatch((sites + 63) / 64);
+    const std::vector<float> result = f_buffer.read();
+
+    double worst = 0.0;
+    for (int s = 0; s < sites; ++s) {
+        std::array<float, q> f;
+        for (int i = 0; i < q; ++i) f[i] = populations[static_cast<std::size_t>(s) * q + i];
+        collision.collide(f, density[s]);
+        double scale = 0.0;
+        for (float v : f) scale += v;
+        for (int i = 0; i < q; ++i)
+            worst = std::max(worst, std::abs(double(result[static_cast<std::size_t>(s) * q + i]) - f[i]) / scale);
+    }
+    INFO("largest difference relative to the site density: " << worst);
+    CHECK(worst < 1e-6);
+}
+
+}  // namespace
+
+TEST_CASE("generated collide functions run on OSMesa and match the CPU", "[gl]") {
+    std::optional<gl::Context> context;
+    try {
+        context.emplace(gl::Context::osmesa());
+    } catch (const gl::Unavailable& e) {
+        WARN("GL tests skipped: " << e.what());
+        return;
+    }
+    INFO(context->version() << " on " << context->renderer());
+    check_site_update_on_gl(*context, collision::TwoStream<D1Q2>(0.7));
+    check_site_update_on_gl(*context, collision::SeedIsotropic<D3Q19>({0.9, 0.1}));
+    check_site_update_on_gl(*context, collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.8)));
+}
+
+TEST_CASE("a shader the driver rejects is reported with its numbered source", "[gl]") {
+    std::optional<gl::Context> context;
+    try {
+        context.emplace(gl::Context::osmesa());
+    } catch (const gl::Unavailable& e) {
+        WARN("GL tests skipped: " << e.what());
+        return;
+    }
+    try {
+        gl::ComputeProgram program(*context, "#version 430\nlayout(local_size_x = 1) in;\nvoid main() { y = 1.0; }\n");
+        FAIL("expected a ShaderError");
+    } catch (const glsl::ShaderError& e) {
+        CHECK(std::string(e.what()).find("   3  void main() { y = 1.0; }") != std::string::npos);
+    }
+    // A buffer past the implementation's limit is refused before anything is allocated.
+    const std::size_t too_many = static_cast<std::size_t>(context->max_storage_block() / 4 + 1);
+    const std::vector<float> big(too_many);
+    CHECK_THROWS_WITH(gl::StorageBuffer(*context, big), Catch::Matchers::Contains("exceeds the GL limit"));
+}
