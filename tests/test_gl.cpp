@@ -4,6 +4,8 @@
 
 #include <lbl/backend/gl/context.hpp>
 #include <lbl/backend/gl/emit.hpp>
+#include <lbl/backend/gl/glslang_check.hpp>
+#include <lbl/backend/gl/stream_collide.hpp>
 
 #include <optional>
 #include <sstream>
@@ -91,4 +93,55 @@ TEST_CASE("a shader the driver rejects is reported with its numbered source", "[
     const std::size_t too_many = static_cast<std::size_t>(context->max_storage_block() / 4 + 1);
     const std::vector<float> big(too_many);
     CHECK_THROWS_WITH(gl::StorageBuffer(*context, big), Catch::Matchers::Contains("exceeds the GL limit"));
+}
+
+namespace {
+
+template <class L, class C>
+void check_steps_match_cpu(const gl::Context& context, const C& collision, Extents e, Boundaries b) {
+    using D = typename C::descriptor;
+    Lattice<D, layout::SoA, float> cpu(e, b);
+    test::fill_random(cpu, 21);
+    for (int i = 0; i < D::q; ++i) cpu.set_inflow(i, 0.02 * (i + 1));
+    const auto density = test::random_density<float>(e, 22);
+    glsl::check_with_glslang(glsl::stream_collide_shader<L>(collision, e, b, true), glsl::Stage::compute);
+    gl::Solver<L, C> gpu(context, collision, cpu, &density);
+    for (int t = 0; t < 100; ++t) cpu::stream_collide(cpu, collision, density);
+    gpu.step(100);
+    Lattice<D, layout::SoA, float> back(e, b);
+    gpu.download(back);
+    double worst = 0.0;
+    for (std::size_t s = 0; s < e.sites(); ++s) {
+        const double scale = cpu.site_density(s);
+        for (int i = 0; i < D::q; ++i) worst = std::max(worst, std::abs(double(back(s, i)) - cpu(s, i)) / scale);
+    }
+    INFO(L::name << " " << e.nx << " x " << e.ny << " x " << e.nz << ": largest difference " << worst);
+    CHECK(worst < 1e-5);
+}
+
+}  // namespace
+
+TEST_CASE("100 GL compute steps match the CPU backend", "[gl]") {
+    std::optional<gl::Context> context;
+    try {
+        context.emplace(gl::Context::osmesa());
+    } catch (const gl::Unavailable& e) {
+        WARN("GL tests skipped: " << e.what());
+        return;
+    }
+    Boundaries mixed = Boundaries::open();
+    mixed.axis[1] = BoundaryKind::periodic;
+    const collision::SeedIsotropic<D3Q19> iso({0.9, 0.1});
+    const collision::SeedAnisotropic<D3Q19> hg({0.9, 0.1}, phase::HenyeyGreenstein(0.7));
+    for (const Boundaries& b : {Boundaries::periodic(), Boundaries::open(), mixed}) {
+        check_steps_match_cpu<layout::SoA>(*context, iso, Extents{12, 10, 9}, b);
+        check_steps_match_cpu<layout::AoS>(*context, hg, Extents{12, 10, 9}, b);
+    }
+    const collision::TwoStream<D1Q2> ts(0.7);
+    Boundaries open_x;
+    open_x.axis[0] = BoundaryKind::open;
+    for (const Boundaries& b : {Boundaries::periodic(), open_x}) {
+        check_steps_match_cpu<layout::SoA>(*context, ts, Extents{301, 1, 1}, b);
+        check_steps_match_cpu<layout::AoS>(*context, ts, Extents{301, 1, 1}, b);
+    }
 }

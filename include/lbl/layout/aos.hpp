@@ -2,12 +2,26 @@
 // Array of structures: the q populations of a site are adjacent, as in the
 // seed's textures (all directional densities of a site together). SIMD access
 // to consecutive sites is a strided gather.
+#include <string>
+
 #include "lbl/layout/layout.hpp"
 
 namespace lbl::layout {
 
 struct AoS {
     static constexpr std::string_view name = "AoS";
+
+    /// Unpadded index of the GPU buffers, in C++ and as GLSL (of `uint site` and `int i`).
+    template <int Q>
+    static constexpr std::size_t flat_index(std::size_t site, int i, std::size_t /*sites*/) {
+        return site * Q + static_cast<std::size_t>(i);
+    }
+    static std::string glsl_flat_index(int q, std::size_t /*sites*/) {
+        std::string s = "site * ";
+        s += std::to_string(q);
+        s += "u + uint(i)";
+        return s;
+    }
 
     template <int Q>
     class mapping {

@@ -3,6 +3,8 @@
 // so the populations of consecutive sites are adjacent: SIMD access is one
 // load or store. Consecutive direction arrays are skewed by two cache lines so
 // that the 2q streams of a step do not fall into the same cache sets.
+#include <string>
+
 #include "lbl/layout/layout.hpp"
 
 namespace lbl::layout {
@@ -10,6 +12,18 @@ namespace lbl::layout {
 struct SoA {
     static constexpr std::string_view name = "SoA";
     static constexpr std::size_t skew = 32;  ///< sites between direction arrays beyond the lattice
+
+    /// Unpadded index of the GPU buffers, in C++ and as GLSL (of `uint site` and `int i`).
+    template <int Q>
+    static constexpr std::size_t flat_index(std::size_t site, int i, std::size_t sites) {
+        return static_cast<std::size_t>(i) * sites + site;
+    }
+    static std::string glsl_flat_index(int /*q*/, std::size_t sites) {
+        std::string s = "uint(i) * ";
+        s += std::to_string(sites);
+        s += "u + site";
+        return s;
+    }
 
     template <int Q>
     class mapping {

@@ -36,7 +36,8 @@ struct Functions {
     X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog) X(PFNGLDELETEPROGRAMPROC, DeleteProgram)              \
     X(PFNGLUSEPROGRAMPROC, UseProgram) X(PFNGLGENBUFFERSPROC, GenBuffers)                                  \
     X(PFNGLDELETEBUFFERSPROC, DeleteBuffers) X(PFNGLBINDBUFFERPROC, BindBuffer)                            \
-    X(PFNGLBUFFERDATAPROC, BufferData) X(PFNGLGETBUFFERSUBDATAPROC, GetBufferSubData)                      \
+    X(PFNGLBUFFERDATAPROC, BufferData) X(PFNGLBUFFERSUBDATAPROC, BufferSubData)                            \
+    X(PFNGLGETBUFFERSUBDATAPROC, GetBufferSubData)                      \
     X(PFNGLBINDBUFFERBASEPROC, BindBufferBase) X(PFNGLDISPATCHCOMPUTEPROC, DispatchCompute)                \
     X(PFNGLMEMORYBARRIERPROC, MemoryBarrier) X(PFNGLFINISHPROC, Finish)
 #define LBL_GL_DECLARE(type, name) type name = nullptr;
@@ -143,12 +144,13 @@ public:
     ComputeProgram& operator=(const ComputeProgram&) = delete;
     ~ComputeProgram() { gl_->DeleteProgram(program_); }
 
-    /// Runs groups_x work groups and waits until their writes are visible.
+    /// Runs groups_x work groups; their writes are visible to the next dispatch and to reads.
     void dispatch(unsigned groups_x) const {
         gl_->UseProgram(program_);
         gl_->DispatchCompute(groups_x, 1, 1);
         gl_->MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
     }
+    void finish() const { gl_->Finish(); }
 
 private:
     std::string shader_log(GLuint shader) const {
@@ -178,6 +180,11 @@ public:
     ~StorageBuffer() { gl_->DeleteBuffers(1, &buffer_); }
 
     void bind(unsigned binding) const { gl_->BindBufferBase(GL_SHADER_STORAGE_BUFFER, binding, buffer_); }
+    void write(std::span<const float> data) const {
+        if (data.size() != size_) throw std::invalid_argument("buffer write of the wrong size");
+        gl_->BindBuffer(GL_SHADER_STORAGE_BUFFER, buffer_);
+        gl_->BufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(data.size_bytes()), data.data());
+    }
     [[nodiscard]] std::vector<float> read() const {
         std::vector<float> out(size_);
         gl_->BindBuffer(GL_SHADER_STORAGE_BUFFER, buffer_);

@@ -1,0 +1,81 @@
+#pragma once
+// The lattice step on the GL backend: the generated compute shader, two
+// storage buffers swapped each step (the seed's ping-pong), the inflow and the
+// density as buffers. Populations move to and from a CPU Lattice of any layout.
+#include <array>
+#include <chrono>
+#include <optional>
+#include <vector>
+
+#include "lbl/backend/gl/context.hpp"
+#include "lbl/backend/gl/stream_collide_shader.hpp"
+#include "lbl/core/density_field.hpp"
+#include "lbl/core/lattice.hpp"
+
+namespace lbl::gl {
+
+template <Layout L, Collision C>
+class Solver {
+public:
+    using D = typename C::descriptor;
+    static constexpr int q = D::q;
+
+    /// `density`, if given, is copied to the GPU; the lattice supplies extents, boundaries and inflow.
+    template <class Lat>
+    Solver(const Context& context, const C& collision, const Lat& lattice,
+           const DensityField<float>* density = nullptr)
+        : context_(&context),
+          extents_(lattice.extents()),
+          program_(context, glsl::stream_collide_shader<L>(collision, extents_, lattice.boundaries(), density)),
+          current_(context, std::vector<float>(extents_.sites() * q)),
+          next_(context, std::vector<float>(extents_.sites() * q)),
+          inflow_(context, std::vector<float>(lattice.inflow().begin(), lattice.inflow().end())) {
+        if (density) density_.emplace(context, density->values());
+        upload(lattice);
+    }
+
+    template <class Lat>
+    void upload(const Lat& lattice) {
+        std::vector<float> flat(extents_.sites() * q);
+        for (std::size_t s = 0; s < extents_.sites(); ++s)
+            for (int i = 0; i < q; ++i) flat[L::template flat_index<q>(s, i, extents_.sites())] = float(lattice(s, i));
+        current().write(flat);
+    }
+
+    template <class Lat>
+    void download(Lat& lattice) const {
+        const std::vector<float> flat = current().read();
+        for (std::size_t s = 0; s < extents_.sites(); ++s)
+            for (int i = 0; i < q; ++i)
+                lattice(s, i) = static_cast<typename Lat::value_type>(flat[L::template flat_index<q>(s, i, extents_.sites())]);
+    }
+
+    /// Runs `steps` steps; returns the seconds the GPU took (to the end of the last one).
+    double step(int steps = 1) {
+        const auto start = std::chrono::steady_clock::now();
+        const unsigned groups = static_cast<unsigned>((extents_.sites() + glsl::group_size - 1) / glsl::group_size);
+        inflow_.bind(2);
+        if (density_) density_->bind(3);
+        for (int t = 0; t < steps; ++t) {
+            current().bind(0);
+            next().bind(1);
+            program_.dispatch(groups);
+            flip_ = !flip_;
+        }
+        program_.finish();
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+
+private:
+    const StorageBuffer& current() const { return flip_ ? next_ : current_; }
+    const StorageBuffer& next() const { return flip_ ? current_ : next_; }
+
+    const Context* context_;
+    Extents extents_;
+    ComputeProgram program_;
+    StorageBuffer current_, next_, inflow_;
+    std::optional<StorageBuffer> density_;
+    bool flip_ = false;
+};
+
+}  // namespace lbl::gl

@@ -1,0 +1,50 @@
+#pragma once
+// The compute shader of one stream-collide step: the scaffolding in
+// shaders/stream_collide.comp with the scene's constants (extents, boundary
+// kinds, velocities, layout index arithmetic) as literals and the collision's
+// generated site update. Density and inflow stay buffers.
+#include <sstream>
+#include <string>
+
+#include "lbl/backend/gl/emit.hpp"
+#include "lbl/backend/gl/shader_templates.hpp"
+#include "lbl/core/extents.hpp"
+#include "lbl/layout/layout.hpp"
+
+namespace lbl::glsl {
+
+inline constexpr int group_size = 64;
+
+/// Replaces every {{key}} of `text` by `value`.
+inline void substitute(std::string& text, const std::string& key, const std::string& value) {
+    const std::string mark = "{{" + key + "}}";
+    for (std::size_t at = text.find(mark); at != std::string::npos; at = text.find(mark, at + value.size()))
+        text.replace(at, mark.size(), value);
+}
+
+template <class L, Collision C>
+std::string stream_collide_shader(const C& collision, const Extents& e, const Boundaries& b, bool with_density) {
+    using D = typename C::descriptor;
+    std::string s(templates::stream_collide);
+    std::ostringstream velocities;
+    for (int i = 0; i < D::q; ++i) {
+        velocities << (i ? ", " : "") << "ivec3(";
+        for (int a = 0; a < 3; ++a) velocities << (a ? ", " : "") << (a < D::d ? D::c[i][a] : 0);
+        velocities << ")";
+    }
+    substitute(s, "GROUP_SIZE", std::to_string(group_size));
+    substitute(s, "Q", std::to_string(D::q));
+    substitute(s, "NX", std::to_string(e.nx));
+    substitute(s, "NY", std::to_string(e.ny));
+    substitute(s, "NZ", std::to_string(e.nz));
+    for (int a = 0; a < 3; ++a) substitute(s, std::string("PERIODIC_") + "XYZ"[a], b.is_periodic(a) ? "true" : "false");
+    substitute(s, "VELOCITIES", velocities.str());
+    substitute(s, "LAYOUT_INDEX", L::glsl_flat_index(D::q, e.sites()));
+    substitute(s, "DENSITY_BUFFER",
+         with_density ? "layout(std430, binding = 3) readonly buffer Density { float density[]; };" : "");
+    substitute(s, "DENSITY_AT_SITE", with_density ? "density[site]" : "1.0");
+    substitute(s, "COLLIDE", glsl_function(record(collision)));
+    return s;
+}
+
+}  // namespace lbl::glsl
