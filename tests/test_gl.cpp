@@ -16,6 +16,16 @@ using namespace lbl;
 
 namespace {
 
+// An OSMesa context, or none (and a warning) where GL is unavailable.
+std::optional<gl::Context> osmesa_or_skip() {
+    try {
+        return gl::Context::osmesa();
+    } catch (const gl::Unavailable& e) {
+        WARN("GL tests skipped: " << e.what());
+        return std::nullopt;
+    }
+}
+
 template <class C>
 void check_site_update_on_gl(const gl::Context& context, const C& collision) {
     constexpr int q = C::descriptor::q;
@@ -62,13 +72,8 @@ void check_site_update_on_gl(const gl::Context& context, const C& collision) {
 }  // namespace
 
 TEST_CASE("generated collide functions run on OSMesa and match the CPU", "[gl]") {
-    std::optional<gl::Context> context;
-    try {
-        context.emplace(gl::Context::osmesa());
-    } catch (const gl::Unavailable& e) {
-        WARN("GL tests skipped: " << e.what());
-        return;
-    }
+    const auto context = osmesa_or_skip();
+    if (!context) return;
     INFO(context->version() << " on " << context->renderer());
     check_site_update_on_gl(*context, collision::TwoStream<D1Q2>(0.7));
     check_site_update_on_gl(*context, collision::SeedIsotropic<D3Q19>({0.9, 0.1}));
@@ -76,13 +81,8 @@ TEST_CASE("generated collide functions run on OSMesa and match the CPU", "[gl]")
 }
 
 TEST_CASE("a shader the driver rejects is reported with its numbered source", "[gl]") {
-    std::optional<gl::Context> context;
-    try {
-        context.emplace(gl::Context::osmesa());
-    } catch (const gl::Unavailable& e) {
-        WARN("GL tests skipped: " << e.what());
-        return;
-    }
+    const auto context = osmesa_or_skip();
+    if (!context) return;
     try {
         gl::ComputeProgram program(*context, "#version 430\nlayout(local_size_x = 1) in;\nvoid main() { y = 1.0; }\n");
         FAIL("expected a ShaderError");
@@ -122,13 +122,8 @@ void check_steps_match_cpu(const gl::Context& context, const C& collision, Exten
 }  // namespace
 
 TEST_CASE("100 GL compute steps match the CPU backend", "[gl]") {
-    std::optional<gl::Context> context;
-    try {
-        context.emplace(gl::Context::osmesa());
-    } catch (const gl::Unavailable& e) {
-        WARN("GL tests skipped: " << e.what());
-        return;
-    }
+    const auto context = osmesa_or_skip();
+    if (!context) return;
     Boundaries mixed = Boundaries::open();
     mixed.axis[1] = BoundaryKind::periodic;
     const collision::SeedIsotropic<D3Q19> iso({0.9, 0.1});
