@@ -2,6 +2,10 @@ find_package(CLI11 REQUIRED)
 
 add_executable(lbl-diffusion lbl_diffusion.cpp)
 target_link_libraries(lbl-diffusion PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
+if(TARGET lbl::gl)
+    target_link_libraries(lbl-diffusion PRIVATE lbl::gl)
+    target_compile_definitions(lbl-diffusion PRIVATE LBL_WITH_GL=1)
+endif()
 
 add_executable(lbl-phase lbl_phase.cpp)
 target_link_libraries(lbl-phase PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)

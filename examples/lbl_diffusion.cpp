@@ -12,6 +12,9 @@
 #include <omp.h>
 
 #include <lbl/lattice.hpp>
+#if LBL_WITH_GL
+#include <lbl/backend/gl/stream_collide.hpp>
+#endif
 
 #include "tool.hpp"
 
@@ -22,7 +25,7 @@ struct Options {
     std::optional<double> rho, sigma_s, sigma_a, g;
     std::optional<long long> size_flag, steps_flag;
     long long size = 0, steps = 0;
-    std::string layout = "soa", precision = "float";
+    std::string layout = "soa", precision = "float", backend = "cpu";
     int threads = 0;
 };
 
@@ -39,7 +42,20 @@ int run(const Options& o, const Collision& collision, double formula) {
                      "(%lld sites); wrap-around biases D_measured. Use a larger --size or fewer --steps.\n",
                      spread, o.steps, n);
     auto measure = [&]<class L, class T>() {
-        return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps);
+        if (o.backend == "cpu") return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps);
+#if LBL_WITH_GL
+        if constexpr (std::is_same_v<T, float>) {
+            const auto context = lbl::gl::Context::osmesa();
+            std::fprintf(stderr, "lbl-diffusion: GL %s on %s\n", context.version().c_str(), context.renderer().c_str());
+            return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps,
+                                                          [&](auto& lattice, long long steps) {
+                                                              lbl::gl::Solver<L, Collision> gpu(context, collision, lattice);
+                                                              gpu.step(static_cast<int>(steps));
+                                                              gpu.download(lattice);
+                                                          });
+        }
+#endif
+        throw std::logic_error("unreachable: the backend was checked with the flags");
     };
     const auto start = std::chrono::steady_clock::now();
     lbl::analysis::PulseMeasurement m;
@@ -51,9 +67,10 @@ int run(const Options& o, const Collision& collision, double formula) {
 
     std::printf("D_measured=%.9g D_formula=%.9g D_numeric=%.9g\n", m.mean_diffusion, formula, numeric);
     std::fprintf(stderr,
-                 "lbl-diffusion: %s %lld^%d sites, %lld steps, %s %s: %.3f s, relative error vs Green-Kubo %.2e, "
+                 "lbl-diffusion: %s %lld^%d sites, %lld steps, %s %s %s: %.3f s, relative error vs Green-Kubo %.2e, "
                  "mass drift %.2e\n",
-                 std::string(D::name).c_str(), n, D::d, o.steps, o.layout.c_str(), o.precision.c_str(), seconds,
+                 std::string(D::name).c_str(), n, D::d, o.steps, o.backend.c_str(), o.layout.c_str(),
+                 o.precision.c_str(), seconds,
                  std::abs(m.mean_diffusion - numeric) / numeric, std::abs(m.mass_end - m.mass_start) / m.mass_start);
     return 0;
 }
@@ -70,6 +87,14 @@ int dispatch(Options o) {
         o.steps = o.steps_flag.value_or(60);
     }
     lbl::require_positive("--size", o.size);
+    if (o.backend == "gl") {
+#if !LBL_WITH_GL
+        throw std::invalid_argument("this build has no GL backend (OSMesa was not found when it was configured); "
+                                    "use --backend cpu");
+#endif
+        if (o.precision != "float")
+            throw std::invalid_argument("--backend gl computes in float; --precision double needs --backend cpu");
+    }
     if (o.steps < 2) throw std::invalid_argument("--steps = " + std::to_string(o.steps) + " must be at least 2");
 
     if (o.model == "d1q2") {
@@ -105,6 +130,9 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"float", "double"}))
         ->capture_default_str();
     app.add_option("--threads", o.threads, "OpenMP threads (0: all)")->check(CLI::NonNegativeNumber);
+    app.add_option("--backend", o.backend, "cpu, or gl (generated compute shaders on OSMesa)")
+        ->check(CLI::IsMember({"cpu", "gl"}))
+        ->capture_default_str();
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     if (o.threads > 0) omp_set_num_threads(o.threads);
     return lbl::tool::run("lbl-diffusion", [&] { return dispatch(o); });

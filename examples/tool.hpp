@@ -23,7 +23,8 @@ inline std::optional<int> parse(CLI::App& app, int argc, char** argv) {
     return std::nullopt;
 }
 
-/// Runs the tool's body; an invalid parameter is printed as "<tool>: error: ..." with exit status 2.
+/// Runs the tool's body. An invalid parameter is printed as "<tool>: error: ..." with exit
+/// status 2; any other failure (no GL, a shader the driver rejects) the same way with status 1.
 template <class Body>
 int run(std::string_view name, Body&& body) {
     try {
@@ -31,6 +32,9 @@ int run(std::string_view name, Body&& body) {
     } catch (const std::invalid_argument& e) {
         std::fprintf(stderr, "%.*s: error: %s\n", static_cast<int>(name.size()), name.data(), e.what());
         return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%.*s: error: %s\n", static_cast<int>(name.size()), name.data(), e.what());
+        return 1;
     }
 }
 

@@ -31,6 +31,11 @@ lbl_cli_test(cli.nan_g 2 "g = nan is not a number" --model d3q19 --g nan)
 lbl_cli_test(cli.bad_size 2 "--size = 0 must be positive" --model d3q19 --size 0)
 lbl_cli_test(cli.wrong_flag 2 "--rho applies to --model d1q2 only" --model d3q19 --rho 0.5)
 lbl_cli_test(cli.unknown_model 2 "--model: d3q27 not in" --model d3q27)
+if(TARGET lbl::gl)
+    lbl_cli_test(cli.gl_d3q19 0 "^D_measured=0\\.22[0-9]+ D_formula=0\\.22727272[0-9]* D_numeric=0\\.22727272[0-9]*\n"
+        --backend gl --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)
+    lbl_cli_test(cli.gl_double 2 "--backend gl computes in float" --backend gl --precision double)
+endif()
 
 # A project outside this tree finds the installed package and runs.
 add_test(NAME consumer.find_package COMMAND ${CMAKE_COMMAND}

@@ -140,3 +140,25 @@ TEST_CASE("100 GL compute steps match the CPU backend", "[gl]") {
         check_steps_match_cpu<layout::AoS>(*context, ts, Extents{301, 1, 1}, b);
     }
 }
+
+TEST_CASE("the D measured on the GL path agrees with formulas (5) and (8)", "[gl][diffusion]") {
+    const auto context = osmesa_or_skip();
+    if (!context) return;
+    auto on_gl = [&](const auto& collision) {
+        return [&](auto& lattice, long long steps) {
+            gl::Solver<layout::SoA, std::decay_t<decltype(collision)>> gpu(*context, collision, lattice);
+            gpu.step(static_cast<int>(steps));
+            gpu.download(lattice);
+        };
+    };
+    for (double rho : {0.2, 0.8}) {
+        const collision::TwoStream<D1Q2> c(rho);
+        const auto m = analysis::measure_diffusion<layout::SoA, float>(c, Extents{2048}, 300, 900, on_gl(c));
+        CHECK(std::abs(m.mean_diffusion - analysis::diffusion_formula(c)) / analysis::diffusion_formula(c) < 0.005);
+    }
+    for (const ScatteringCoefficients s : {ScatteringCoefficients{0.9, 0.1}, ScatteringCoefficients{1.5, 0.1}}) {
+        const collision::SeedIsotropic<D3Q19> c(s);
+        const auto m = analysis::measure_diffusion<layout::SoA, float>(c, Extents{1024, 1, 1}, 100, 400, on_gl(c));
+        CHECK(std::abs(m.mean_diffusion - analysis::diffusion_formula(c)) / analysis::diffusion_formula(c) < 0.005);
+    }
+}

@@ -95,8 +95,9 @@ double pulse_variance(const Lat& lattice, int axis, long long centre) {
 /// and measures D from the variance growth along every axis longer than one site. The lattice
 /// should hold the pulse (sqrt(2 D t2) << n / 2) and t1 should outlast the flux correlations.
 /// An N x 1 x 1 periodic lattice measures D_xx exactly as a cube does, at a fraction of the cost.
-template <Layout L, std::floating_point T, Collision C>
-PulseMeasurement measure_diffusion(const C& collision, Extents extents, long long t1, long long t2) {
+/// `advance(lattice, steps)` runs the steps on any backend; by default the CPU's.
+template <Layout L, std::floating_point T, Collision C, class Advance>
+PulseMeasurement measure_diffusion(const C& collision, Extents extents, long long t1, long long t2, Advance advance) {
     using D = typename C::descriptor;
     require_positive("t1", t1);
     if (t2 <= t1) throw std::invalid_argument("t2 = " + std::to_string(t2) + " must exceed t1 = " + std::to_string(t1));
@@ -110,11 +111,9 @@ PulseMeasurement measure_diffusion(const C& collision, Extents extents, long lon
     PulseMeasurement m;
     m.mass_start = lattice.total();
     std::array<double, 3> var1{};
-    for (long long t = 0; t < t2; ++t) {
-        if (t == t1)
-            for (int a = 0; a < D::d; ++a) var1[a] = pulse_variance(lattice, a, centre[a]);
-        cpu::stream_collide(lattice, collision);
-    }
+    advance(lattice, t1);
+    for (int a = 0; a < D::d; ++a) var1[a] = pulse_variance(lattice, a, centre[a]);
+    advance(lattice, t2 - t1);
     int axes = 0;
     for (int a = 0; a < D::d; ++a) {
         if (extents[a] == 1) continue;
@@ -125,6 +124,13 @@ PulseMeasurement measure_diffusion(const C& collision, Extents extents, long lon
     if (axes > 0) m.mean_diffusion /= axes;
     m.mass_end = lattice.total();
     return m;
+}
+
+template <Layout L, std::floating_point T, Collision C>
+PulseMeasurement measure_diffusion(const C& collision, Extents extents, long long t1, long long t2) {
+    return measure_diffusion<L, T>(collision, extents, t1, t2, [&](auto& lattice, long long steps) {
+        for (long long t = 0; t < steps; ++t) cpu::stream_collide(lattice, collision);
+    });
 }
 
 }  // namespace lbl::analysis
