@@ -25,7 +25,7 @@ struct Options {
     std::optional<double> rho, sigma_s, sigma_a, g;
     std::optional<long long> size_flag, steps_flag;
     long long size = 0, steps = 0;
-    std::string layout = "soa", precision = "float", backend = "cpu";
+    std::string layout = "soa", precision = "float", backend = "cpu", gl_platform = "osmesa";
     int threads = 0;
 };
 
@@ -45,7 +45,7 @@ int run(const Options& o, const Collision& collision, double formula) {
         if (o.backend == "cpu") return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps);
 #if LBL_WITH_GL
         if constexpr (std::is_same_v<T, float>) {
-            const auto context = lbl::gl::Context::osmesa();
+            const auto context = lbl::gl::Context::create(o.gl_platform);
             std::fprintf(stderr, "lbl-diffusion: GL %s on %s\n", context.version().c_str(), context.renderer().c_str());
             return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps,
                                                           [&](auto& lattice, long long steps) {
@@ -132,6 +132,9 @@ int main(int argc, char** argv) {
     app.add_option("--threads", o.threads, "OpenMP threads (0: all)")->check(CLI::NonNegativeNumber);
     app.add_option("--backend", o.backend, "cpu, or gl (generated compute shaders on OSMesa)")
         ->check(CLI::IsMember({"cpu", "gl"}))
+        ->capture_default_str();
+    app.add_option("--gl", o.gl_platform, "GL context for --backend gl: osmesa (software) or egl (headless device)")
+        ->check(CLI::IsMember({"osmesa", "egl"}))
         ->capture_default_str();
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     if (o.threads > 0) omp_set_num_threads(o.threads);

@@ -162,3 +162,17 @@ TEST_CASE("the D measured on the GL path agrees with formulas (5) and (8)", "[gl
         CHECK(std::abs(m.mean_diffusion - analysis::diffusion_formula(c)) / analysis::diffusion_formula(c) < 0.005);
     }
 }
+
+TEST_CASE("the EGL device platform runs the same step", "[gl][egl]") {
+    std::optional<gl::Context> context;
+    try {
+        context.emplace(gl::Context::egl());
+    } catch (const gl::Unavailable& e) {
+        WARN("EGL test skipped: " << e.what());
+        return;
+    }
+    INFO(context->version() << " on " << context->renderer());
+    check_steps_match_cpu<layout::SoA>(*context, collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.7)),
+                                       Extents{12, 10, 9}, Boundaries::open());
+    CHECK_THROWS_WITH(gl::Context::create("wayland"), Catch::Matchers::Contains("not one of osmesa, egl"));
+}

@@ -1,8 +1,9 @@
 #pragma once
 // A headless OpenGL 4.3+ context for compute shaders, and the few GL objects
 // the GPU path uses: programs, shader storage buffers, dispatch and readback.
-// The context comes from OSMesa (Mesa's llvmpipe: GL 4.5 core on any CPU).
-// Needs the lbl::gl target (OSMesa).
+// The context comes from OSMesa (Mesa's llvmpipe: GL 4.5 core on any CPU), or
+// from EGL's device platform (headless; a hardware device, an NVIDIA GPU say,
+// is preferred to Mesa's software one). Needs the lbl::gl target.
 #include <chrono>
 #include <cstddef>
 #include <span>
@@ -12,6 +13,10 @@
 
 #include <GL/glcorearb.h>
 #include <GL/osmesa.h>
+#if LBL_GL_WITH_EGL
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#endif
 
 #include "lbl/backend/gl/glsl_source.hpp"
 
@@ -54,25 +59,92 @@ struct Functions {
     }
 };
 
-/// An OSMesa GL 4.5 core context, current on the thread that created it.
+/// A GL 4.5 core context, current on the thread that created it.
 class Context {
 public:
-    static Context osmesa() { return Context(); }
+    /// Mesa's off-screen renderer: always software (llvmpipe).
+    static Context osmesa() {
+        Context c;
+        const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE,
+                                  OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 4,
+                                  OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
+        c.osmesa_ = OSMesaCreateContextAttribs(attributes, nullptr);
+        if (!c.osmesa_) throw Unavailable("OSMesa could not create an OpenGL 4.5 core context");
+        c.surface_.resize(4 * 4 * 4);
+        if (!OSMesaMakeCurrent(c.osmesa_, c.surface_.data(), GL_UNSIGNED_BYTE, 4, 4))
+            throw Unavailable("OSMesa could not make its context current");
+        c.finish_loading([](const char* name) { return OSMesaGetProcAddress(name); });
+        return c;
+    }
 
-    Context(Context&& other) noexcept { *this = std::move(other); }
+    /// EGL's device platform, headless: the first hardware device, else Mesa's software device.
+    static Context egl() {
+#if LBL_GL_WITH_EGL
+        auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+        auto query_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
+        auto platform_display =
+            reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+        if (!query_devices || !query_string || !platform_display)
+            throw Unavailable("EGL has no device platform (EGL_EXT_device_enumeration, EGL_EXT_platform_device)");
+        EGLDeviceEXT devices[16];
+        EGLint count = 0;
+        if (!query_devices(16, devices, &count) || count == 0) throw Unavailable("EGL found no device");
+        int chosen = 0;
+        for (int d = 0; d < count; ++d) {
+            const char* extensions = query_string(devices[d], EGL_EXTENSIONS);
+            if (!extensions || std::string(extensions).find("EGL_MESA_device_software") == std::string::npos) {
+                chosen = d;
+                break;
+            }
+        }
+        Context c;
+        c.display_ = platform_display(EGL_PLATFORM_DEVICE_EXT, devices[chosen], nullptr);
+        EGLint major = 0, minor = 0;
+        if (c.display_ == EGL_NO_DISPLAY || !eglInitialize(c.display_, &major, &minor))
+            throw Unavailable("EGL could not initialise device " + std::to_string(chosen) + " of " +
+                              std::to_string(count));
+        if (!eglBindAPI(EGL_OPENGL_API)) throw Unavailable("EGL has no desktop OpenGL");
+        const EGLint config_attributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+        EGLConfig config = nullptr;
+        EGLint configs = 0;
+        eglChooseConfig(c.display_, config_attributes, &config, 1, &configs);
+        const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
+                                             EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                             EGL_NONE};
+        c.egl_ = eglCreateContext(c.display_, configs ? config : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, context_attributes);
+        if (c.egl_ == EGL_NO_CONTEXT) throw Unavailable("EGL could not create an OpenGL 4.5 core context");
+        if (!eglMakeCurrent(c.display_, EGL_NO_SURFACE, EGL_NO_SURFACE, c.egl_))
+            throw Unavailable("EGL could not make a surfaceless context current");
+        c.finish_loading([](const char* name) { return eglGetProcAddress(name); });
+        return c;
+#else
+        throw Unavailable("this build has no EGL (libEGL was not found when it was configured)");
+#endif
+    }
+
+    /// "osmesa" or "egl".
+    static Context create(const std::string& platform) {
+        if (platform == "osmesa") return osmesa();
+        if (platform == "egl") return egl();
+        throw std::invalid_argument("GL platform '" + platform + "' is not one of osmesa, egl");
+    }
+
+    Context(Context&& other) noexcept { swap(other); }
     Context& operator=(Context&& other) noexcept {
-        std::swap(context_, other.context_);
-        std::swap(surface_, other.surface_);
-        std::swap(gl_, other.gl_);
-        std::swap(version_, other.version_);
-        std::swap(renderer_, other.renderer_);
-        std::swap(max_storage_block_, other.max_storage_block_);
+        swap(other);
         return *this;
     }
     Context(const Context&) = delete;
     Context& operator=(const Context&) = delete;
     ~Context() {
-        if (context_) OSMesaDestroyContext(context_);
+        if (osmesa_) OSMesaDestroyContext(osmesa_);
+#if LBL_GL_WITH_EGL
+        if (egl_ != EGL_NO_CONTEXT) {
+            eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+            eglDestroyContext(display_, egl_);
+        }
+        if (display_ != EGL_NO_DISPLAY) eglTerminate(display_);
+#endif
     }
 
     [[nodiscard]] const Functions& gl() const { return gl_; }
@@ -82,16 +154,24 @@ public:
     [[nodiscard]] long long max_storage_block() const { return max_storage_block_; }
 
 private:
-    Context() {
-        const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE,
-                                  OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 4,
-                                  OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
-        context_ = OSMesaCreateContextAttribs(attributes, nullptr);
-        if (!context_) throw Unavailable("OSMesa could not create an OpenGL 4.5 core context");
-        surface_.resize(4 * 4 * 4);
-        if (!OSMesaMakeCurrent(context_, surface_.data(), GL_UNSIGNED_BYTE, 4, 4))
-            throw Unavailable("OSMesa could not make its context current");
-        gl_.load([](const char* name) { return OSMesaGetProcAddress(name); });
+    Context() = default;
+
+    void swap(Context& other) noexcept {
+        std::swap(osmesa_, other.osmesa_);
+        std::swap(surface_, other.surface_);
+#if LBL_GL_WITH_EGL
+        std::swap(display_, other.display_);
+        std::swap(egl_, other.egl_);
+#endif
+        std::swap(gl_, other.gl_);
+        std::swap(version_, other.version_);
+        std::swap(renderer_, other.renderer_);
+        std::swap(max_storage_block_, other.max_storage_block_);
+    }
+
+    template <class Loader>
+    void finish_loading(Loader get) {
+        gl_.load(get);
         version_ = reinterpret_cast<const char*>(gl_.GetString(GL_VERSION));
         renderer_ = reinterpret_cast<const char*>(gl_.GetString(GL_RENDERER));
         GLint major = 0, minor = 0, block = 0;
@@ -103,8 +183,12 @@ private:
         max_storage_block_ = block;
     }
 
-    OSMesaContext context_ = nullptr;
+    OSMesaContext osmesa_ = nullptr;
     std::vector<unsigned char> surface_;
+#if LBL_GL_WITH_EGL
+    EGLDisplay display_ = EGL_NO_DISPLAY;
+    EGLContext egl_ = EGL_NO_CONTEXT;
+#endif
     Functions gl_;
     std::string version_, renderer_;
     long long max_storage_block_ = 0;
