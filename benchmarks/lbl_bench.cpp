@@ -10,6 +10,8 @@
 //
 //   lbl-bench [--smoke] [google benchmark flags, e.g. --benchmark_format=json]
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <chrono>
 #include <cstring>
 #include <string>
@@ -19,6 +21,9 @@
 #include <omp.h>
 
 #include <lbl/lattice.hpp>
+#if LBL_WITH_GL
+#include <lbl/backend/gl/stream_collide.hpp>
+#endif
 
 namespace {
 
@@ -142,6 +147,33 @@ void collide_only(benchmark::State& state, const C& collision) {
                                                  benchmark::Counter::kIsRate);
 }
 
+#if LBL_WITH_GL
+std::string gl_platform = "osmesa";
+
+// The generated compute step on a GL device (llvmpipe on a CPU-only machine): MLUPS and GB/s of
+// the GPU part alone, timed to glFinish.
+template <class L, class C>
+void gl_step(benchmark::State& state, const C& collision) {
+    const long long n = state.range(0);
+    const Extents e{n, n, n};
+    Lattice<D3Q19, layout::SoA, Real> lattice(e, Boundaries::open());
+    lattice.fill(Real(1) / 19);
+    lattice.set_inflow(5, 1.0);
+    const auto density = cloud_density(e);
+    try {
+        static const gl::Context context = gl::Context::create(gl_platform);
+        state.SetLabel(context.renderer());
+        gl::Solver<L, C> gpu(context, collision, lattice, &density);
+        gpu.step(2);
+        for (auto _ : state) state.SetIterationTime(gpu.step(2) / 2);
+    } catch (const std::exception& e) {
+        state.SkipWithError(e.what());
+        return;
+    }
+    set_counters(state, e.sites(), (2.0 * 19 + 1) * sizeof(Real), 0);
+}
+#endif
+
 template <class L, class S>
 void register_layout(const std::string& layout, const std::vector<long long>& sizes, const std::vector<int>& threads) {
     auto add = [&](const std::string& name, auto fn) {
@@ -162,11 +194,28 @@ void register_layout(const std::string& layout, const std::vector<long long>& si
 
 int main(int argc, char** argv) {
     bool smoke = false;
+    std::vector<long long> gl_sizes{64};
     std::vector<char*> args;
     for (int i = 0; i < argc; ++i) {
         if (std::strcmp(argv[i], "--smoke") == 0) smoke = true;
+#if LBL_WITH_GL
+        else if (std::strncmp(argv[i], "--gl=", 5) == 0) gl_platform = argv[i] + 5;
+        else if (std::strncmp(argv[i], "--gl-sizes=", 11) == 0) {
+            gl_sizes.clear();
+            for (const char* p = argv[i] + 11; *p;) {
+                char* end = nullptr;
+                gl_sizes.push_back(std::strtoll(p, &end, 10));
+                if (end == p || gl_sizes.back() <= 0) {
+                    std::fprintf(stderr, "lbl-bench: error: --gl-sizes wants positive sizes, e.g. 128,256\n");
+                    return 2;
+                }
+                p = *end == ',' ? end + 1 : end;
+            }
+        }
+#endif
         else args.push_back(argv[i]);
     }
+    if (smoke) gl_sizes = {8};
     const std::vector<long long> sizes = smoke ? std::vector<long long>{8} : std::vector<long long>{64, 128};
     const int all = omp_get_num_procs();
     const std::vector<int> threads = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
@@ -188,6 +237,17 @@ int main(int argc, char** argv) {
                     benchmark::RegisterBenchmark("collide_only/hg/scalar",
                                                  [](benchmark::State& s) { collide_only<cpu::scalar>(s, henyey_greenstein); })})
         b->Unit(benchmark::kMillisecond);
+#if LBL_WITH_GL
+    for (auto* b : {benchmark::RegisterBenchmark("gl_step/SoA/isotropic",
+                                                 [](benchmark::State& s) { gl_step<layout::SoA>(s, isotropic); }),
+                    benchmark::RegisterBenchmark("gl_step/SoA/hg",
+                                                 [](benchmark::State& s) { gl_step<layout::SoA>(s, henyey_greenstein); }),
+                    benchmark::RegisterBenchmark("gl_step/AoS/isotropic",
+                                                 [](benchmark::State& s) { gl_step<layout::AoS>(s, isotropic); })}) {
+        for (long long n : gl_sizes) b->Args({n, 0});
+        b->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseManualTime();
+    }
+#endif
     using AoSoA = layout::AoSoA<lanes<xsimd::batch<Real>>>;
     register_layout<layout::SoA, streaming::two_buffer>("SoA", sizes, threads);
     register_layout<layout::AoS, streaming::two_buffer>("AoS", sizes, threads);
