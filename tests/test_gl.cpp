@@ -69,6 +69,28 @@ void check_site_update_on_gl(const gl::Context& context, const C& collision) {
     CHECK(worst < 1e-6);
 }
 
+// A collision that exists only in this file: moving directions relax towards their mean,
+// the rest direction is untouched. Its shader comes from the same generator, no GL code added.
+template <Descriptor D>
+struct RelaxToMean {
+    using descriptor = D;
+    static constexpr int q = D::q;
+    double rate = 0.4;
+    [[nodiscard]] Matrix<D> lambda() const {
+        Matrix<D> m = Matrix<D>::Identity();
+        for (int i = 1; i < q; ++i)
+            for (int j = 1; j < q; ++j) m(i, j) = (i == j ? 1.0 - rate : 0.0) + rate / (q - 1);
+        return m;
+    }
+    template <class V>
+    void collide(std::array<V, q>& f, const V& density) const {
+        V mean = f[1];
+        for (int j = 2; j < q; ++j) mean = mean + f[j];
+        mean = mean * constant<V>(1.0 / (q - 1));
+        for (int i = 1; i < q; ++i) f[i] = f[i] + density * constant<V>(rate) * (mean - f[i]);
+    }
+};
+
 }  // namespace
 
 TEST_CASE("generated collide functions run on OSMesa and match the CPU", "[gl]") {
@@ -175,4 +197,13 @@ TEST_CASE("the EGL device platform runs the same step", "[gl][egl]") {
     check_steps_match_cpu<layout::SoA>(*context, collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.7)),
                                        Extents{12, 10, 9}, Boundaries::open());
     CHECK_THROWS_WITH(gl::Context::create("wayland"), Catch::Matchers::Contains("not one of osmesa, egl"));
+}
+
+TEST_CASE("a collision defined in a test file runs as a generated shader", "[gl]") {
+    const auto context = osmesa_or_skip();
+    if (!context) return;
+    check_site_update_on_gl(*context, RelaxToMean<D3Q19>{});
+    Boundaries mixed = Boundaries::periodic();
+    mixed.axis[2] = BoundaryKind::open;
+    check_steps_match_cpu<layout::SoA>(*context, RelaxToMean<D3Q19>{}, Extents{9, 8, 7}, mixed);
 }
