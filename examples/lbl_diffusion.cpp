@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -26,6 +27,7 @@ struct Options {
     std::optional<long long> size_flag, steps_flag;
     long long size = 0, steps = 0;
     std::string layout = "soa", precision = "float", backend = "cpu", gl_platform = "osmesa";
+    std::string dump_shaders;
     int threads = 0;
 };
 
@@ -45,6 +47,13 @@ int run(const Options& o, const Collision& collision, double formula) {
         if (o.backend == "cpu") return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps);
 #if LBL_WITH_GL
         if constexpr (std::is_same_v<T, float>) {
+            if (!o.dump_shaders.empty()) {
+                const std::string path = o.dump_shaders + "/stream_collide.comp";
+                std::ofstream out(path);
+                out << lbl::glsl::stream_collide_shader<L>(collision, extents, lbl::Boundaries::periodic(), false);
+                if (!out.flush()) throw std::runtime_error("could not write " + path);
+                std::fprintf(stderr, "lbl-diffusion: wrote %s\n", path.c_str());
+            }
             const auto context = lbl::gl::Context::create(o.gl_platform);
             std::fprintf(stderr, "lbl-diffusion: GL %s on %s\n", context.version().c_str(), context.renderer().c_str());
             return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps,
@@ -94,6 +103,8 @@ int dispatch(Options o) {
 #endif
         if (o.precision != "float")
             throw std::invalid_argument("--backend gl computes in float; --precision double needs --backend cpu");
+    } else if (!o.dump_shaders.empty()) {
+        throw std::invalid_argument("--dump-shaders needs --backend gl");
     }
     if (o.steps < 2) throw std::invalid_argument("--steps = " + std::to_string(o.steps) + " must be at least 2");
 
@@ -133,6 +144,8 @@ int main(int argc, char** argv) {
     app.add_option("--backend", o.backend, "cpu, or gl (generated compute shaders on OSMesa)")
         ->check(CLI::IsMember({"cpu", "gl"}))
         ->capture_default_str();
+    app.add_option("--dump-shaders", o.dump_shaders, "with --backend gl: write the generated shader into this folder")
+        ->check(CLI::ExistingDirectory);
     app.add_option("--gl", o.gl_platform, "GL context for --backend gl: osmesa (software) or egl (headless device)")
         ->check(CLI::IsMember({"osmesa", "egl"}))
         ->capture_default_str();

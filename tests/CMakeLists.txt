@@ -35,6 +35,8 @@ if(TARGET lbl::gl)
     lbl_cli_test(cli.gl_d3q19 0 "^D_measured=0\\.22[0-9]+ D_formula=0\\.22727272[0-9]* D_numeric=0\\.22727272[0-9]*\n"
         --backend gl --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)
     lbl_cli_test(cli.gl_double 2 "--backend gl computes in float" --backend gl --precision double)
+    lbl_cli_test(cli.gl_dump_shaders 0 "wrote .*stream_collide\\.comp"
+        --backend gl --size 8 --steps 4 --dump-shaders ${CMAKE_CURRENT_BINARY_DIR})
 endif()
 
 # A project outside this tree finds the installed package and runs.
