@@ -55,7 +55,7 @@ if(TARGET PkgConfig::OSMESA)
     # The GLSL scaffolding of shaders/, embedded as string constants.
     set(LBL_SHADER_HEADER ${PROJECT_BINARY_DIR}/generated/lbl/backend/gl/shader_templates.hpp)
     set(shader_text "#pragma once\n// Generated from shaders/ by CMake.\n#include <string_view>\n\nnamespace lbl::glsl::templates {\n")
-    foreach(shader stream_collide.comp)
+    foreach(shader stream_collide.comp seed_texture.frag fullscreen.vert)
         file(READ ${PROJECT_SOURCE_DIR}/shaders/${shader} body)
         string(REGEX REPLACE "\\..*$" "" id ${shader})
         string(APPEND shader_text "inline constexpr std::string_view ${id} = R\"lbl(${body})lbl\";\n")

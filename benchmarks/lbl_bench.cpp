@@ -22,6 +22,7 @@
 
 #include <lbl/lattice.hpp>
 #if LBL_WITH_GL
+#include <lbl/backend/gl/seed_texture.hpp>
 #include <lbl/backend/gl/stream_collide.hpp>
 #endif
 
@@ -172,6 +173,28 @@ void gl_step(benchmark::State& state, const C& collision) {
     }
     set_counters(state, e.sites(), (2.0 * 19 + 1) * sizeof(Real), 0);
 }
+
+// The seed's fragment-shader mapping: RGBA32F textures, four sites per texel.
+template <class C>
+void gl_texture_step(benchmark::State& state, const C& collision) {
+    const long long n = state.range(0);
+    const Extents e{n, n, n};
+    Lattice<D3Q19, layout::SoA, Real> lattice(e, Boundaries::open());
+    lattice.fill(Real(1) / 19);
+    lattice.set_inflow(5, 1.0);
+    const auto density = cloud_density(e);
+    try {
+        static const gl::Context context = gl::Context::create(gl_platform);
+        state.SetLabel(context.renderer());
+        gl::SeedTextureSolver<C> gpu(context, collision, lattice, density);
+        gpu.step(2);
+        for (auto _ : state) state.SetIterationTime(gpu.step(2) / 2);
+    } catch (const std::exception& e) {
+        state.SkipWithError(e.what());
+        return;
+    }
+    set_counters(state, e.sites(), (2.0 * 19 + 1) * sizeof(Real), 0);
+}
 #endif
 
 template <class L, class S>
@@ -243,7 +266,11 @@ int main(int argc, char** argv) {
                     benchmark::RegisterBenchmark("gl_step/SoA/hg",
                                                  [](benchmark::State& s) { gl_step<layout::SoA>(s, henyey_greenstein); }),
                     benchmark::RegisterBenchmark("gl_step/AoS/isotropic",
-                                                 [](benchmark::State& s) { gl_step<layout::AoS>(s, isotropic); })}) {
+                                                 [](benchmark::State& s) { gl_step<layout::AoS>(s, isotropic); }),
+                    benchmark::RegisterBenchmark("gl_texture_step/isotropic",
+                                                 [](benchmark::State& s) { gl_texture_step(s, isotropic); }),
+                    benchmark::RegisterBenchmark("gl_texture_step/hg",
+                                                 [](benchmark::State& s) { gl_texture_step(s, henyey_greenstein); })}) {
         for (long long n : gl_sizes) b->Args({n, 0});
         b->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseManualTime();
     }

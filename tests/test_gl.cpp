@@ -5,6 +5,7 @@
 #include <lbl/backend/gl/context.hpp>
 #include <lbl/backend/gl/emit.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
+#include <lbl/backend/gl/seed_texture.hpp>
 #include <lbl/backend/gl/stream_collide.hpp>
 
 #include <optional>
@@ -206,4 +207,39 @@ TEST_CASE("a collision defined in a test file runs as a generated shader", "[gl]
     Boundaries mixed = Boundaries::periodic();
     mixed.axis[2] = BoundaryKind::open;
     check_steps_match_cpu<layout::SoA>(*context, RelaxToMean<D3Q19>{}, Extents{9, 8, 7}, mixed);
+}
+
+TEST_CASE("the seed's fragment-shader texture path matches the CPU", "[gl][texture]") {
+    const auto context = osmesa_or_skip();
+    if (!context) return;
+    const collision::SeedIsotropic<D3Q19> iso({0.9, 0.1});
+    const collision::SeedAnisotropic<D3Q19> hg({0.9, 0.1}, phase::HenyeyGreenstein(0.7));
+    auto check = [&](const auto& collision, Boundaries b) {
+        const Extents e{8, 8, 8};
+        Lattice<D3Q19, layout::SoA, float> cpu(e, b);
+        test::fill_random(cpu, 31);
+        for (int i = 0; i < 19; ++i) cpu.set_inflow(i, 0.02 * (i + 1));
+        const auto density = test::random_density<float>(e, 32);
+        const std::string source = glsl::seed_texture_shader(collision, 8, b, true);
+        glsl::check_with_glslang(source, glsl::Stage::fragment);
+        glsl::check_with_glslang(std::string(glsl::templates::fullscreen), glsl::Stage::vertex);
+        gl::SeedTextureSolver<std::decay_t<decltype(collision)>> gpu(*context, collision, cpu, density);
+        gpu.step(100);
+        for (int t = 0; t < 100; ++t) cpu::stream_collide(cpu, collision, density);
+        cpu::stream_collide(cpu, collision::Vacuum<D3Q19>{});  // the seed stores the streamed state
+        Lattice<D3Q19, layout::SoA, float> back(e, b);
+        gpu.download(back);
+        double worst = 0.0;
+        for (std::size_t s = 0; s < e.sites(); ++s)
+            for (int i = 0; i < 19; ++i)
+                worst = std::max(worst, std::abs(double(back(s, i)) - cpu(s, i)) / std::max(cpu.site_density(s), 1e-3));
+        INFO("largest difference " << worst);
+        CHECK(worst < 1e-5);
+    };
+    check(iso, Boundaries::periodic());
+    check(hg, Boundaries::open());
+    Lattice<D3Q19, layout::SoA, float> odd(Extents{6, 6, 6});
+    CHECK_THROWS_WITH(gl::SeedTextureSolver<collision::SeedIsotropic<D3Q19>>(
+                          *context, iso, odd, test::random_density<float>(Extents{6, 6, 6}, 1)),
+                      Catch::Matchers::Contains("N divisible by 4"));
 }

@@ -44,7 +44,17 @@ struct Functions {
     X(PFNGLBUFFERDATAPROC, BufferData) X(PFNGLBUFFERSUBDATAPROC, BufferSubData)                            \
     X(PFNGLGETBUFFERSUBDATAPROC, GetBufferSubData)                      \
     X(PFNGLBINDBUFFERBASEPROC, BindBufferBase) X(PFNGLDISPATCHCOMPUTEPROC, DispatchCompute)                \
-    X(PFNGLMEMORYBARRIERPROC, MemoryBarrier) X(PFNGLFINISHPROC, Finish)
+    X(PFNGLMEMORYBARRIERPROC, MemoryBarrier) X(PFNGLFINISHPROC, Finish)                                   \
+    X(PFNGLGENTEXTURESPROC, GenTextures) X(PFNGLDELETETEXTURESPROC, DeleteTextures)                       \
+    X(PFNGLBINDTEXTUREPROC, BindTexture) X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                \
+    X(PFNGLTEXPARAMETERIPROC, TexParameteri) X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                     \
+    X(PFNGLGETTEXIMAGEPROC, GetTexImage) X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                     \
+    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers) X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)       \
+    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                                                \
+    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)                                            \
+    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays) X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)       \
+    X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray) X(PFNGLDRAWARRAYSPROC, DrawArrays)                       \
+    X(PFNGLVIEWPORTPROC, Viewport)
 #define LBL_GL_DECLARE(type, name) type name = nullptr;
     LBL_GL_FUNCTIONS(LBL_GL_DECLARE)
 #undef LBL_GL_DECLARE
@@ -194,56 +204,73 @@ private:
     long long max_storage_block_ = 0;
 };
 
-/// A linked compute program. Compile and link errors throw ShaderError with the driver's log
-/// and the line-numbered source.
-class ComputeProgram {
+/// A linked program from one or more stages. Compile and link errors throw ShaderError with the
+/// driver's log and the line-numbered source of the stage at fault.
+class Program {
 public:
-    ComputeProgram(const Context& context, const std::string& source) : gl_(&context.gl()) {
-        const GLuint shader = gl_->CreateShader(GL_COMPUTE_SHADER);
-        const char* text = source.c_str();
-        gl_->ShaderSource(shader, 1, &text, nullptr);
-        gl_->CompileShader(shader);
-        GLint ok = 0;
-        gl_->GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-        if (!ok) {
-            const std::string log = shader_log(shader);
-            gl_->DeleteShader(shader);
-            throw glsl::ShaderError("the GL driver did not compile the generated shader:\n" + log + "\n" +
-                                    glsl::numbered(source));
-        }
+    struct Stage {
+        GLenum type;
+        std::string source;
+    };
+
+    Program(const Context& context, const std::vector<Stage>& stages) : gl_(&context.gl()) {
         program_ = gl_->CreateProgram();
-        gl_->AttachShader(program_, shader);
+        std::vector<GLuint> shaders;
+        for (const Stage& stage : stages) {
+            const GLuint shader = gl_->CreateShader(stage.type);
+            const char* text = stage.source.c_str();
+            gl_->ShaderSource(shader, 1, &text, nullptr);
+            gl_->CompileShader(shader);
+            GLint ok = 0;
+            gl_->GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+            if (!ok) {
+                GLchar log[4096] = {};
+                gl_->GetShaderInfoLog(shader, sizeof log, nullptr, log);
+                gl_->DeleteShader(shader);
+                for (GLuint other : shaders) gl_->DeleteShader(other);
+                gl_->DeleteProgram(program_);
+                throw glsl::ShaderError("the GL driver did not compile the generated shader:\n" + std::string(log) +
+                                        "\n" + glsl::numbered(stage.source));
+            }
+            gl_->AttachShader(program_, shader);
+            shaders.push_back(shader);
+        }
         gl_->LinkProgram(program_);
-        gl_->DeleteShader(shader);
+        for (GLuint shader : shaders) gl_->DeleteShader(shader);
+        GLint ok = 0;
         gl_->GetProgramiv(program_, GL_LINK_STATUS, &ok);
         if (!ok) {
             GLchar log[4096] = {};
             gl_->GetProgramInfoLog(program_, sizeof log, nullptr, log);
             gl_->DeleteProgram(program_);
             throw glsl::ShaderError("the GL driver did not link the generated shader:\n" + std::string(log) + "\n" +
-                                    glsl::numbered(source));
+                                    glsl::numbered(stages.back().source));
         }
     }
-    ComputeProgram(const ComputeProgram&) = delete;
-    ComputeProgram& operator=(const ComputeProgram&) = delete;
-    ~ComputeProgram() { gl_->DeleteProgram(program_); }
+    Program(const Program&) = delete;
+    Program& operator=(const Program&) = delete;
+    ~Program() { gl_->DeleteProgram(program_); }
+
+    void use() const { gl_->UseProgram(program_); }
+    void finish() const { gl_->Finish(); }
+
+protected:
+    const Functions* gl_;
+    GLuint program_ = 0;
+};
+
+/// A compute program.
+class ComputeProgram : public Program {
+public:
+    ComputeProgram(const Context& context, const std::string& source)
+        : Program(context, {{GL_COMPUTE_SHADER, source}}) {}
 
     /// Runs groups_x work groups; their writes are visible to the next dispatch and to reads.
     void dispatch(unsigned groups_x) const {
-        gl_->UseProgram(program_);
+        use();
         gl_->DispatchCompute(groups_x, 1, 1);
         gl_->MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
     }
-    void finish() const { gl_->Finish(); }
-
-private:
-    std::string shader_log(GLuint shader) const {
-        GLchar log[4096] = {};
-        gl_->GetShaderInfoLog(shader, sizeof log, nullptr, log);
-        return log;
-    }
-    const Functions* gl_;
-    GLuint program_ = 0;
 };
 
 /// A shader storage buffer of floats bound to a binding point.
