@@ -10,8 +10,12 @@ add_executable(lbl-tests
     test_diffusion.cpp
     test_lattice.cpp
     test_simd.cpp
-    test_in_place.cpp)
+    test_in_place.cpp
+    test_io.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2)
+# Real volume files for the I/O tests, beside the checkout.
+set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
+target_compile_definitions(lbl-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
 catch_discover_tests(lbl-tests)
 
 # The command-line tool: its one-line output, and exit status 2 on bad input.

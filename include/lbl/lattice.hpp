@@ -32,3 +32,5 @@
 
 #include "lbl/analysis/diffusion.hpp"
 #include "lbl/analysis/phase_moments.hpp"
+
+#include "lbl/io/mitsuba_vol.hpp"
