@@ -34,3 +34,4 @@
 #include "lbl/analysis/phase_moments.hpp"
 
 #include "lbl/io/mitsuba_vol.hpp"
+#include "lbl/scene/cloud_generator.hpp"

@@ -1,0 +1,63 @@
+#include <catch2/catch.hpp>
+
+#include <lbl/scene/cloud_generator.hpp>
+
+using namespace lbl;
+
+TEST_CASE("the automaton's transitions spread sideways and up, never down", "[cloud]") {
+    scene::CloudAutomaton a(Extents{16, 16, 16});
+    std::fill(a.hum.begin(), a.hum.end(), 1);
+    a.act[a.extents.site(8, 8, 8)] = 1;
+    for (int t = 0; t < 10; ++t) a.step();
+    bool below = false, above = false, side = false;
+    for (long long z = 0; z < 16; ++z)
+        for (long long y = 0; y < 16; ++y)
+            for (long long x = 0; x < 16; ++x) {
+                if (!a.cld[a.extents.site(x, y, z)]) continue;
+                below = below || z < 8;
+                above = above || z > 8;
+                side = side || (z == 8 && x != 8);
+            }
+    CHECK_FALSE(below);
+    CHECK(above);
+    CHECK(side);
+    // hum is used up where the transition passed, cld keeps it.
+    CHECK_FALSE(a.hum[a.extents.site(8, 8, 8)]);
+    CHECK(a.cld[a.extents.site(8, 8, 8)]);
+}
+
+TEST_CASE("generated clouds are deterministic, in [0, 1], and shaped by the ellipsoids", "[cloud]") {
+    scene::CloudParameters p;
+    p.extents = Extents{32, 32, 24};
+    p.p_act = 0.01;
+    const auto a = scene::generate_cloud(p);
+    const auto b = scene::generate_cloud(p);
+    CHECK(a.values() == b.values());
+    p.seed = 2;
+    CHECK(scene::generate_cloud(p).values() != a.values());
+    const auto [lo, hi] = std::minmax_element(a.values().begin(), a.values().end());
+    CHECK(*lo >= 0.0f);
+    CHECK(*hi == 1.0f);
+    // Dense near the ellipsoid's centre, empty in the corners far outside it.
+    double centre = 0.0, corner = 0.0;
+    for (long long z = 10; z < 14; ++z)
+        for (long long y = 14; y < 18; ++y)
+            for (long long x = 14; x < 18; ++x) centre += a[p.extents.site(x, y, z)];
+    for (long long z = 0; z < 3; ++z)
+        for (long long y = 0; y < 3; ++y)
+            for (long long x = 0; x < 3; ++x) corner += a[p.extents.site(x, y, z)];
+    CHECK(centre > 0.0);
+    CHECK(corner == 0.0);
+}
+
+TEST_CASE("cloud parameters are validated", "[cloud][validation]") {
+    scene::CloudParameters p;
+    p.p_hum = 1.5;
+    CHECK_THROWS_WITH(scene::generate_cloud(p), Catch::Matchers::Contains("p_hum = 1.5"));
+    p = {};
+    p.ellipsoids[0].radii[1] = 0.0;
+    CHECK_THROWS_WITH(scene::generate_cloud(p), Catch::Matchers::Contains("ellipsoid radius = 0"));
+    p = {};
+    p.time_window = 100;
+    CHECK_THROWS_WITH(scene::generate_cloud(p), Catch::Matchers::Contains("time_window = 100"));
+}
