@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <chrono>
+#include <memory>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -151,10 +152,10 @@ void collide_only(benchmark::State& state, const C& collision) {
 #if LBL_WITH_GL
 std::string gl_platform = "osmesa";
 
-// The generated compute step on a GL device (llvmpipe on a CPU-only machine): MLUPS and GB/s of
-// the GPU part alone, timed to glFinish.
-template <class L, class C>
-void gl_step(benchmark::State& state, const C& collision) {
+// A GL step (llvmpipe on a CPU-only machine): MLUPS and GB/s of the GPU part alone, timed to
+// glFinish. make_solver(context, lattice, density) builds the compute or the seed's texture path.
+template <class MakeSolver>
+void gl_benchmark(benchmark::State& state, MakeSolver make_solver) {
     const long long n = state.range(0);
     const Extents e{n, n, n};
     Lattice<D3Q19, layout::SoA, Real> lattice(e, Boundaries::open());
@@ -164,9 +165,9 @@ void gl_step(benchmark::State& state, const C& collision) {
     try {
         static const gl::Context context = gl::Context::create(gl_platform);
         state.SetLabel(context.renderer());
-        gl::Solver<L, C> gpu(context, collision, lattice, &density);
-        gpu.step(2);
-        for (auto _ : state) state.SetIterationTime(gpu.step(2) / 2);
+        auto gpu = make_solver(context, lattice, density);
+        gpu->step(2);
+        for (auto _ : state) state.SetIterationTime(gpu->step(2) / 2);
     } catch (const std::exception& e) {
         state.SkipWithError(e.what());
         return;
@@ -174,26 +175,20 @@ void gl_step(benchmark::State& state, const C& collision) {
     set_counters(state, e.sites(), (2.0 * 19 + 1) * sizeof(Real), 0);
 }
 
+// The generated compute step.
+template <class L, class C>
+void gl_step(benchmark::State& state, const C& collision) {
+    gl_benchmark(state, [&](const gl::Context& context, const auto& lattice, const auto& density) {
+        return std::make_unique<gl::Solver<L, C>>(context, collision, lattice, &density);
+    });
+}
+
 // The seed's fragment-shader mapping: RGBA32F textures, four sites per texel.
 template <class C>
 void gl_texture_step(benchmark::State& state, const C& collision) {
-    const long long n = state.range(0);
-    const Extents e{n, n, n};
-    Lattice<D3Q19, layout::SoA, Real> lattice(e, Boundaries::open());
-    lattice.fill(Real(1) / 19);
-    lattice.set_inflow(5, 1.0);
-    const auto density = cloud_density(e);
-    try {
-        static const gl::Context context = gl::Context::create(gl_platform);
-        state.SetLabel(context.renderer());
-        gl::SeedTextureSolver<C> gpu(context, collision, lattice, density);
-        gpu.step(2);
-        for (auto _ : state) state.SetIterationTime(gpu.step(2) / 2);
-    } catch (const std::exception& e) {
-        state.SkipWithError(e.what());
-        return;
-    }
-    set_counters(state, e.sites(), (2.0 * 19 + 1) * sizeof(Real), 0);
+    gl_benchmark(state, [&](const gl::Context& context, const auto& lattice, const auto& density) {
+        return std::make_unique<gl::SeedTextureSolver<C>>(context, collision, lattice, density);
+    });
 }
 #endif
 

@@ -26,16 +26,10 @@ template <Collision C>
 std::string seed_texture_shader(const C& collision, long long n, const Boundaries& b, bool with_density) {
     using D = typename C::descriptor;
     std::string s(templates::seed_texture);
-    std::ostringstream velocities;
-    for (int i = 0; i < D::q; ++i) {
-        velocities << (i ? ", " : "") << "ivec3(";
-        for (int a = 0; a < 3; ++a) velocities << (a ? ", " : "") << (a < D::d ? D::c[i][a] : 0);
-        velocities << ")";
-    }
     substitute(s, "Q", std::to_string(D::q));
     substitute(s, "N", std::to_string(n));
     for (int a = 0; a < 3; ++a) substitute(s, std::string("PERIODIC_") + "XYZ"[a], b.is_periodic(a) ? "true" : "false");
-    substitute(s, "VELOCITIES", velocities.str());
+    substitute(s, "VELOCITIES", velocities_literal<D>());
     substitute(s, "DENSITY_AT_SOURCE", with_density ? "density[s.x + N * (s.y + N * s.z)]" : "1.0");
     substitute(s, "COLLIDE", glsl_function(record(collision)));
     return s;

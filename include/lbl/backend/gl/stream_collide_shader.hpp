@@ -22,23 +22,29 @@ inline void substitute(std::string& text, const std::string& key, const std::str
         text.replace(at, mark.size(), value);
 }
 
-template <class L, Collision C>
-std::string stream_collide_shader(const C& collision, const Extents& e, const Boundaries& b, bool with_density) {
-    using D = typename C::descriptor;
-    std::string s(templates::stream_collide);
+/// The descriptor's velocities as the elements of a GLSL ivec3 array.
+template <Descriptor D>
+std::string velocities_literal() {
     std::ostringstream velocities;
     for (int i = 0; i < D::q; ++i) {
         velocities << (i ? ", " : "") << "ivec3(";
         for (int a = 0; a < 3; ++a) velocities << (a ? ", " : "") << (a < D::d ? D::c[i][a] : 0);
         velocities << ")";
     }
+    return velocities.str();
+}
+
+template <class L, Collision C>
+std::string stream_collide_shader(const C& collision, const Extents& e, const Boundaries& b, bool with_density) {
+    using D = typename C::descriptor;
+    std::string s(templates::stream_collide);
     substitute(s, "GROUP_SIZE", std::to_string(group_size));
     substitute(s, "Q", std::to_string(D::q));
     substitute(s, "NX", std::to_string(e.nx));
     substitute(s, "NY", std::to_string(e.ny));
     substitute(s, "NZ", std::to_string(e.nz));
     for (int a = 0; a < 3; ++a) substitute(s, std::string("PERIODIC_") + "XYZ"[a], b.is_periodic(a) ? "true" : "false");
-    substitute(s, "VELOCITIES", velocities.str());
+    substitute(s, "VELOCITIES", velocities_literal<D>());
     substitute(s, "LAYOUT_INDEX", L::glsl_flat_index(D::q, e.sites()));
     substitute(s, "DENSITY_BUFFER",
          with_density ? "layout(std430, binding = 3) readonly buffer Density { float density[]; };" : "");
