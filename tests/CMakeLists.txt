@@ -12,7 +12,8 @@ add_executable(lbl-tests
     test_simd.cpp
     test_in_place.cpp
     test_io.cpp
-    test_cloud.cpp)
+    test_cloud.cpp
+    test_scene.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")

@@ -80,6 +80,18 @@ public:
         for (std::size_t s = 0; s < u.size(); ++s) u[s] = site_density(s);
         return u;
     }
+    /// Site densities in site order, summed direction by direction along rows (fast in every layout).
+    void site_densities(std::vector<float>& out) const {
+        out.assign(sites(), 0.0f);
+        const long long nx = extents_.nx, rows = extents_.ny * extents_.nz;
+#pragma omp parallel for schedule(static) if (sites() >= 4096)
+        for (long long row = 0; row < rows; ++row) {
+            float* u = out.data() + row * nx;
+            for (int i = 0; i < q; ++i)
+                for (long long x = 0; x < nx; ++x)
+                    u[x] += static_cast<float>(current_[mapping_.index(std::size_t(row), x, i)]);
+        }
+    }
     /// Total photon count, summed in double.
     [[nodiscard]] double total() const {
         double sum = 0.0;

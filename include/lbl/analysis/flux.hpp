@@ -1,0 +1,75 @@
+#pragma once
+// The photon budget of one step of a lattice with open faces, each term
+// measured on its own: what enters through the faces (the inflow times the
+// sites it reaches), what leaves (the post-collision populations pointing out
+// of the lattice), and what the collision removes (site by site, applied to the
+// streamed populations). At steady state inflow = outflow + absorbed.
+#include <array>
+
+#include "lbl/backend/cpu/stream_collide.hpp"
+#include "lbl/collision/collision.hpp"
+#include "lbl/core/lattice.hpp"
+
+namespace lbl::analysis {
+
+struct FluxBalance {
+    double inflow = 0.0;    ///< per step
+    double outflow = 0.0;   ///< per step
+    double absorbed = 0.0;  ///< per step
+    double total = 0.0;     ///< photons in the lattice
+
+    /// inflow - outflow - absorbed: the change of the total per step.
+    [[nodiscard]] double imbalance() const { return inflow - outflow - absorbed; }
+};
+
+/// The budget of the step that follows the lattice's current state (in place: after an even step count).
+template <class Lat, Collision C, class Density = UniformDensity>
+FluxBalance flux_balance(const Lat& lattice, const C& collision, const Density& density = {}) {
+    using D = typename Lat::descriptor;
+    constexpr int q = D::q;
+    const Extents& e = lattice.extents();
+    const Boundaries& b = lattice.boundaries();
+    FluxBalance r;
+    auto outside = [&](const std::array<long long, 3>& p, int a) { return p[a] < 0 || p[a] >= e[a]; };
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x) {
+                const std::size_t s = e.site(x, y, z);
+                std::array<double, q> g{};
+                for (int i = 0; i < q; ++i) {
+                    const double f = static_cast<double>(lattice(s, i));
+                    r.total += f;
+                    // Leaving: the neighbour downstream is past an open face.
+                    std::array<long long, 3> down{x, y, z}, up{x, y, z};
+                    for (int a = 0; a < D::d; ++a) {
+                        down[a] += D::c[i][a];
+                        up[a] -= D::c[i][a];
+                    }
+                    bool leaves = false, enters = false;
+                    for (int a = 0; a < 3; ++a) {
+                        if (b.is_periodic(a)) {
+                            down[a] = (down[a] % e[a] + e[a]) % e[a];
+                            up[a] = (up[a] % e[a] + e[a]) % e[a];
+                        } else {
+                            leaves = leaves || outside(down, a);
+                            enters = enters || outside(up, a);
+                        }
+                    }
+                    if (leaves) r.outflow += f;
+                    if (enters) {
+                        g[i] = static_cast<double>(lattice.inflow()[i]);
+                        r.inflow += g[i];
+                    } else {
+                        g[i] = static_cast<double>(lattice(e.site(up[0], up[1], up[2]), i));
+                    }
+                }
+                double before = 0.0, after = 0.0;
+                for (double v : g) before += v;
+                collision.collide(g, static_cast<double>(cpu::density_of<double>(density, s, 1)));
+                for (double v : g) after += v;
+                r.absorbed += before - after;
+            }
+    return r;
+}
+
+}  // namespace lbl::analysis

@@ -1,0 +1,28 @@
+#pragma once
+// A CPU lattice as a scene::Stepper: advance n steps, read the site densities.
+#include <vector>
+
+#include "lbl/backend/cpu/stream_collide.hpp"
+
+namespace lbl::cpu {
+
+template <class Exec, class Lat, class C, class Density = UniformDensity>
+class Stepper {
+public:
+    Stepper(Lat& lattice, const C& collision, const Density& density = {})
+        : lattice_(&lattice), collision_(collision), density_(&density) {}
+
+    void advance(long long steps) {
+        for (long long t = 0; t < steps; ++t) stream_collide<Exec>(*lattice_, collision_, *density_);
+    }
+    void density(std::vector<float>& rho) const { lattice_->site_densities(rho); }
+    [[nodiscard]] std::size_t sites() const { return lattice_->sites(); }
+    [[nodiscard]] Lat& lattice() { return *lattice_; }
+
+private:
+    Lat* lattice_;
+    C collision_;
+    const Density* density_;
+};
+
+}  // namespace lbl::cpu

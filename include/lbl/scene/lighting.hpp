@@ -1,0 +1,131 @@
+#pragma once
+// Lighting a scene: the lattice iterated to steady state under the sun and
+// sky inflow, and the sun's uncollided light, from which the renderer takes
+// the exactly computed single scattering's place (render/renderer.hpp).
+//
+// The scene picks the kernel: the isotropic O(q) update or the anisotropic
+// product by its phase, a density field or none. Backends (CPU here, GL in
+// backend/gl/lighting.hpp) provide a Stepper for a collision, a density and an
+// inflow; the rest is shared.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "lbl/backend/cpu/stepper.hpp"
+#include "lbl/collision/seed_anisotropic.hpp"
+#include "lbl/collision/seed_isotropic.hpp"
+#include "lbl/collision/uncollided.hpp"
+#include "lbl/core/lattice.hpp"
+#include "lbl/descriptor/d3q19.hpp"
+#include "lbl/layout/soa.hpp"
+#include "lbl/scene/scene.hpp"
+#include "lbl/scene/steady_state.hpp"
+#include "lbl/scene/sun.hpp"
+
+namespace lbl::scene {
+
+using LightingDescriptor = D3Q19;
+inline constexpr int lighting_q = LightingDescriptor::q;
+
+struct LightingSettings {
+    SteadyStateSettings steady;
+    bool uncollided = true;  ///< also solve for the sun's uncollided light
+};
+
+struct Illumination {
+    Extents extents;
+    std::vector<float> total;       ///< steady-state site density, sun and sky
+    std::vector<float> uncollided;  ///< the sun's light that reached each site without a collision
+    SteadyStateReport report;
+    long long uncollided_steps = 0;
+    double uncollided_seconds = 0.0;
+    std::string kernel;             ///< the kernel the scene chose
+
+    /// Light that has scattered at least once: total - uncollided (total if no uncollided field).
+    [[nodiscard]] std::vector<float> scattered() const {
+        std::vector<float> s = total;
+        if (uncollided.size() == s.size())
+            for (std::size_t i = 0; i < s.size(); ++i) s[i] -= uncollided[i];
+        return s;
+    }
+    [[nodiscard]] double mlups() const {
+        const double seconds = report.seconds + uncollided_seconds;
+        return seconds > 0 ? double(extents.sites()) * double(report.steps + uncollided_steps) / seconds / 1e6 : 0.0;
+    }
+};
+
+/// Calls fn(collision, density) with the kernel the scene needs.
+template <class Fn>
+decltype(auto) with_scene_kernel(const Scene& scene, Fn&& fn) {
+    const ScatteringCoefficients s = scene.medium.coefficients();
+    auto with_density = [&](const auto& collision) -> decltype(auto) {
+        if (scene.density) return fn(collision, *scene.density);
+        return fn(collision, UniformDensity{});
+    };
+    if (scene.medium.isotropic()) return with_density(collision::SeedIsotropic<LightingDescriptor>(s));
+    return with_density(collision::SeedAnisotropic<LightingDescriptor>(s, phase::HenyeyGreenstein(scene.medium.g)));
+}
+
+inline std::string kernel_name(const Scene& scene) {
+    std::string k = std::string(LightingDescriptor::name);
+    k += scene.medium.isotropic() ? " isotropic" : " Henyey-Greenstein";
+    k += scene.density ? ", density field" : ", homogeneous";
+    return k;
+}
+
+/// Steps after which the uncollided field is exact: no lattice path is longer.
+inline long long uncollided_steps(const Extents& e) {
+    const long long n = std::max({e.nx, e.ny, e.nz});
+    return n + n % 2;
+}
+
+/// The CPU backend: SoA, in-place streaming, SIMD, OpenMP over rows.
+struct CpuBackend {
+    template <class C, class Density, class Run>
+    decltype(auto) with_stepper(const Scene& scene, const C& collision, const Density& density,
+                                const std::array<double, lighting_q>& inflow, Run&& run) const {
+        Lattice<LightingDescriptor, layout::SoA, float, streaming::in_place> lattice(scene.extents, Boundaries::open());
+        for (int i = 0; i < lighting_q; ++i) lattice.set_inflow(i, inflow[i]);
+        cpu::Stepper<cpu::simd, decltype(lattice), C, Density> stepper(lattice, collision, density);
+        return run(stepper);
+    }
+    [[nodiscard]] static std::string name() { return "cpu"; }
+};
+
+template <class Backend>
+Illumination light_scene(const Scene& scene, const LightingSettings& settings, const Backend& backend) {
+    scene.validate();
+    settings.steady.validate();
+    Illumination result;
+    result.extents = scene.extents;
+    result.kernel = kernel_name(scene);
+    const auto inflow = sun_and_sky_inflow<LightingDescriptor>(scene.sun, scene.sky);
+    SteadyStateSettings steady = settings.steady;
+    // Light needs about one crossing to reach the far side; no residual before that means much.
+    steady.min_steps = std::max(steady.min_steps, std::min(steady.max_steps, uncollided_steps(scene.extents)));
+    with_scene_kernel(scene, [&](const auto& collision, const auto& density) {
+        result.report = backend.with_stepper(scene, collision, density, inflow, [&](auto& stepper) {
+            SteadyStateReport r = iterate_to_steady_state(stepper, steady, "lighting");
+            stepper.density(result.total);
+            return r;
+        });
+        if (!settings.uncollided) return 0;
+        Sun sun_only = scene.sun;
+        const auto sun_inflow = sun_and_sky_inflow<LightingDescriptor>(sun_only, 0.0);
+        const collision::Uncollided<LightingDescriptor> uncollided(scene.medium.coefficients());
+        const auto start = std::chrono::steady_clock::now();
+        result.uncollided_steps = uncollided_steps(scene.extents);
+        backend.with_stepper(scene, uncollided, density, sun_inflow, [&](auto& stepper) {
+            stepper.advance(result.uncollided_steps);
+            stepper.density(result.uncollided);
+            return 0;
+        });
+        result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        return 0;
+    });
+    return result;
+}
+
+}  // namespace lbl::scene

@@ -1,0 +1,53 @@
+#pragma once
+// A scene for the lattice: sites and their size, a medium, an optional
+// per-site density scaling Omega (none: homogeneous), a sun and a sky. Every
+// face is open; the sun and sky enter as inflow (sun.hpp).
+#include <cmath>
+#include <optional>
+#include <string>
+
+#include "lbl/collision/seed_coefficients.hpp"
+#include "lbl/core/density_field.hpp"
+#include "lbl/core/extents.hpp"
+#include "lbl/core/validate.hpp"
+#include "lbl/scene/sun.hpp"
+
+namespace lbl::scene {
+
+/// The seed's per-step coefficients and a Henyey-Greenstein asymmetry; g = 0 is isotropic.
+struct Medium {
+    double sigma_s = 0.9;
+    double sigma_a = 0.1;
+    double g = 0.0;
+
+    [[nodiscard]] bool isotropic() const { return g == 0.0; }
+    [[nodiscard]] ScatteringCoefficients coefficients() const { return {sigma_s, sigma_a}; }
+    void validate() const {
+        coefficients().validate();
+        require_in_range("g", g, Range{-1.0, 1.0, Bound::open, Bound::open});
+    }
+};
+
+struct Scene {
+    Extents extents{128, 128, 128};
+    double voxel_size = 1.0;                     ///< world length of one site, for output files and the camera
+    Medium medium;
+    std::optional<DensityField<float>> density;  ///< none: density 1 everywhere
+    Sun sun;
+    double sky = 0.0;                            ///< isotropic sky radiance entering every face
+
+    void validate() const {
+        extents.validate();
+        require_in_range("voxel size", voxel_size, Range{0.0, 1e30, Bound::open});
+        medium.validate();
+        sun.validate();
+        require_in_range("sky radiance", sky, Range{0.0, 1e30});
+        if (density) {
+            const Extents& d = density->extents();
+            if (d.nx != extents.nx || d.ny != extents.ny || d.nz != extents.nz)
+                throw std::invalid_argument("the density field's extents differ from the scene's");
+        }
+    }
+};
+
+}  // namespace lbl::scene

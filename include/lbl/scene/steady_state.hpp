@@ -1,0 +1,129 @@
+#pragma once
+// Iterating a lattice to its steady state.
+//
+// Residual: the relative L1 change of the site density per step, measured over
+// the last `check_interval` steps k,
+//   r_t = sum_x |rho_t(x) - rho_{t-k}(x)| / (k sum_x rho_t(x)).
+// Near steady state the error decays geometrically, e_t ~ a^t, and so does r;
+// the rate a, estimated from consecutive residuals, turns the residual into an
+// estimate of the remaining relative L1 error, e_t = r k a^k / (1 - a^k) (the
+// changes still to come, summed), and the steps still needed into an ETA. The run stops when r falls
+// below the tolerance or at the step limit.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <concepts>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "lbl/core/progress.hpp"
+#include "lbl/core/validate.hpp"
+
+namespace lbl::scene {
+
+/// Something that advances a lattice and reports its site densities (CPU or GL).
+template <class S>
+concept Stepper = requires(S& s, long long n, std::vector<float>& rho) {
+    s.advance(n);
+    s.density(rho);
+    { s.sites() } -> std::convertible_to<std::size_t>;
+};
+
+struct SteadyStateSettings {
+    double tolerance = 1e-5;     ///< residual to stop at
+    long long max_steps = 20000; ///< step limit
+    int check_interval = 10;     ///< steps between residual checks (even: in-place lattices)
+    long long min_steps = 0;     ///< at least this many (e.g. the lattice's crossing time)
+    int progress = -1;           ///< progress bar: -1 when stderr is a terminal, 0 off, 1 on
+
+    void validate() const {
+        require_in_range("tolerance", tolerance, Range{0.0, 1.0, Bound::open, Bound::open});
+        require_positive("max_steps", max_steps);
+        require_positive("check_interval", check_interval);
+        require_in_range("min_steps", double(min_steps), Range{0.0, double(max_steps)});
+    }
+};
+
+struct ResidualSample {
+    long long step;
+    double residual;
+    double seconds;
+};
+
+struct SteadyStateReport {
+    long long steps = 0;
+    double residual = std::numeric_limits<double>::quiet_NaN();
+    double rate = std::numeric_limits<double>::quiet_NaN();  ///< estimated error decay per step
+    double estimated_error = std::numeric_limits<double>::quiet_NaN();  ///< relative L1, to steady state
+    bool converged = false;
+    double seconds = 0.0;
+    std::vector<ResidualSample> history;
+};
+
+/// Relative L1 change per step between two density fields `steps` apart.
+inline double relative_change(const std::vector<float>& now, const std::vector<float>& before, long long steps) {
+    double diff = 0.0, total = 0.0;
+    const long long n = static_cast<long long>(now.size());
+#pragma omp parallel for reduction(+ : diff, total) schedule(static)
+    for (long long s = 0; s < n; ++s) {
+        diff += std::abs(double(now[std::size_t(s)]) - double(before[std::size_t(s)]));
+        total += std::abs(double(now[std::size_t(s)]));
+    }
+    if (!std::isfinite(diff) || !std::isfinite(total))
+        throw std::runtime_error("the lattice holds a non-finite density (NaN or Inf): the run diverged");
+    if (total == 0.0) return diff == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
+    return diff / (total * double(steps));
+}
+
+template <Stepper S>
+SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings& settings, const std::string& label = "steady state") {
+    settings.validate();
+    SteadyStateReport report;
+    ProgressBar bar(stderr, settings.progress);
+    const auto start = std::chrono::steady_clock::now();
+    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+
+    std::vector<float> before, now;
+    stepper.density(before);
+    double previous = std::numeric_limits<double>::quiet_NaN();
+    while (report.steps < settings.max_steps) {
+        const long long k = std::min<long long>(settings.check_interval, settings.max_steps - report.steps);
+        stepper.advance(k);
+        report.steps += k;
+        stepper.density(now);
+        report.residual = relative_change(now, before, k);
+        report.history.push_back({report.steps, report.residual, elapsed()});
+        // Rate per step from two residuals k apart; only meaningful while they fall.
+        if (previous > 0.0 && report.residual > 0.0 && report.residual < previous) {
+            report.rate = std::pow(report.residual / previous, 1.0 / double(k));
+            const double ak = std::pow(report.rate, double(k));
+            report.estimated_error = report.residual * double(k) * ak / (1.0 - ak);
+        }
+        previous = report.residual;
+        std::swap(before, now);
+        if (report.residual <= settings.tolerance && report.steps >= settings.min_steps) {
+            report.converged = true;
+            break;
+        }
+        if (bar.enabled()) {
+            double remaining = std::numeric_limits<double>::quiet_NaN();
+            if (report.rate > 0.0 && report.rate < 1.0)
+                remaining = std::max(0.0, std::log(settings.tolerance / report.residual) / std::log(report.rate));
+            const double per_step = elapsed() / double(report.steps);
+            const double fraction = std::isfinite(remaining) ? report.steps / (report.steps + remaining) : NAN;
+            char text[160];
+            std::snprintf(text, sizeof text, "%s: step %lld, residual %.2e (to %.0e), ETA %s", label.c_str(),
+                          report.steps, report.residual, settings.tolerance,
+                          format_duration(remaining * per_step).c_str());
+            bar.update(fraction, text);
+        }
+    }
+    bar.finish();
+    report.seconds = elapsed();
+    return report;
+}
+
+}  // namespace lbl::scene
