@@ -68,6 +68,40 @@ else()
     message(STATUS "OSMesa not found: the GL backend and its tests are not built")
 endif()
 
+# OpenVDB, optional: lbl::openvdb for the targets that read or write .vdb
+# files (include/lbl/io/openvdb.hpp). OpenVDB installs its find module beside
+# its libraries, not where CMake looks, and that module fails the whole
+# configuration when TBB or Boost.Iostreams is missing, so those are looked
+# for quietly first. A function keeps the module's variables out of ours.
+function(lbl_find_openvdb)
+    find_path(LBL_OPENVDB_MODULE_DIR FindOpenVDB.cmake
+        PATHS ${CMAKE_PREFIX_PATH} ${CMAKE_SYSTEM_PREFIX_PATH}
+        PATH_SUFFIXES lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB lib/cmake/OpenVDB lib64/cmake/OpenVDB
+        DOC "Folder of OpenVDB's FindOpenVDB.cmake")
+    if(NOT LBL_OPENVDB_MODULE_DIR)
+        return()
+    endif()
+    list(APPEND CMAKE_MODULE_PATH ${LBL_OPENVDB_MODULE_DIR})
+    find_package(TBB QUIET COMPONENTS tbb)
+    find_package(Boost QUIET COMPONENTS iostreams)
+    if(NOT TBB_FOUND OR NOT Boost_FOUND)
+        return()
+    endif()
+    find_package(OpenVDB QUIET)
+    if(NOT TARGET OpenVDB::openvdb)
+        return()
+    endif()
+    add_library(lbl_openvdb INTERFACE)
+    add_library(lbl::openvdb ALIAS lbl_openvdb)
+    target_link_libraries(lbl_openvdb INTERFACE lbl OpenVDB::openvdb)
+    # Our warning flags are for our code: OpenVDB's headers are system headers.
+    target_include_directories(lbl_openvdb SYSTEM INTERFACE ${OpenVDB_INCLUDE_DIRS})
+endfunction()
+lbl_find_openvdb()
+if(NOT TARGET lbl::openvdb)
+    message(STATUS "OpenVDB (with TBB and Boost.Iostreams) not found: lbl::openvdb and the .vdb tests are not built")
+endif()
+
 install(TARGETS lbl EXPORT lblTargets)
 install(DIRECTORY include/lbl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set(LBL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/lbl)

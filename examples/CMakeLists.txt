@@ -14,3 +14,16 @@ install(TARGETS lbl-diffusion lbl-phase RUNTIME DESTINATION ${CMAKE_INSTALL_BIND
 
 add_executable(lbl-quickstart quickstart.cpp)
 target_link_libraries(lbl-quickstart PRIVATE lbl::lbl lbl_project_options)
+
+# The main job: a cloud lit end to end. OpenVDB, where found, adds .vdb input and output.
+add_executable(lbl-cloud lbl_cloud.cpp)
+target_link_libraries(lbl-cloud PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
+if(TARGET lbl::gl)
+    target_link_libraries(lbl-cloud PRIVATE lbl::gl)
+    target_compile_definitions(lbl-cloud PRIVATE LBL_WITH_GL=1)
+endif()
+if(TARGET lbl::openvdb)
+    target_link_libraries(lbl-cloud PRIVATE lbl::openvdb)
+    target_compile_definitions(lbl-cloud PRIVATE LBL_WITH_OPENVDB=1)
+endif()
+install(TARGETS lbl-cloud RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -13,12 +13,22 @@ add_executable(lbl-tests
     test_in_place.cpp
     test_io.cpp
     test_cloud.cpp
-    test_scene.cpp)
+    test_scene.cpp
+    test_resample.cpp
+    test_render.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
 target_compile_definitions(lbl-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
 catch_discover_tests(lbl-tests)
+
+# The OpenVDB reader and writer, where OpenVDB is installed.
+if(TARGET lbl::openvdb)
+    add_executable(lbl-vdb-tests main.cpp test_openvdb.cpp)
+    target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2)
+    target_compile_definitions(lbl-vdb-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
+    catch_discover_tests(lbl-vdb-tests TEST_PREFIX "vdb: ")
+endif()
 
 # The command-line tool: its one-line output, and exit status 2 on bad input.
 set(LBL_EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect.cmake)
@@ -68,4 +78,14 @@ if(TARGET lbl::gl)
     target_link_libraries(lbl-gl-tests PRIVATE lbl::gl lbl_project_options Catch2::Catch2
         glslang::glslang glslang::glslang-default-resource-limits)
     catch_discover_tests(lbl-gl-tests TEST_PREFIX "gl: ")
+endif()
+
+# lbl-cloud end to end, and its refusals of bad input.
+if(TARGET lbl::openvdb AND TARGET lbl-cloud)
+    add_executable(lbl-cloud-tool-tests main.cpp test_cloud_tool.cpp)
+    target_link_libraries(lbl-cloud-tool-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2)
+    target_compile_definitions(lbl-cloud-tool-tests PRIVATE LBL_CLOUD_TOOL="$<TARGET_FILE:lbl-cloud>"
+        LBL_SHARED_DATA="${LBL_SHARED_DATA}")
+    add_dependencies(lbl-cloud-tool-tests lbl-cloud)
+    catch_discover_tests(lbl-cloud-tool-tests)
 endif()

@@ -61,3 +61,23 @@ TEST_CASE("cloud parameters are validated", "[cloud][validation]") {
     p.time_window = 100;
     CHECK_THROWS_WITH(scene::generate_cloud(p), Catch::Matchers::Contains("time_window = 100"));
 }
+
+TEST_CASE("a generated cloud never grows below its seeded base", "[cloud]") {
+    for (std::uint64_t seed : {1u, 7u}) {
+        scene::CloudParameters p = scene::cumulus(Extents{40, 40, 40}, seed);
+        const auto cloud = scene::generate_cloud(p);
+        // The base: the lowest cell any ellipsoid seeds (weight > 0); smoothing may reach r cells lower.
+        long long base = p.extents.nz, lowest = p.extents.nz;
+        for (long long z = 0; z < p.extents.nz; ++z)
+            for (long long y = 0; y < p.extents.ny; ++y)
+                for (long long x = 0; x < p.extents.nx; ++x) {
+                    if (scene::ellipsoid_weight(p, x, y, z) > 0.0) base = std::min(base, z);
+                    if (cloud[p.extents.site(x, y, z)] > 0.0f) lowest = std::min(lowest, z);
+                }
+        INFO("seed " << seed << ": base " << base << ", lowest cloud cell " << lowest);
+        REQUIRE(lowest < p.extents.nz);
+        CHECK(lowest >= base - p.smoothing_radius);
+        // The same seed gives the same cloud, bit for bit.
+        CHECK(scene::generate_cloud(p).values() == cloud.values());
+    }
+}

@@ -5,6 +5,7 @@
 #include <lbl/backend/gl/context.hpp>
 #include <lbl/backend/gl/emit.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
+#include <lbl/backend/gl/lighting.hpp>
 #include <lbl/backend/gl/seed_texture.hpp>
 #include <lbl/backend/gl/stream_collide.hpp>
 
@@ -242,4 +243,50 @@ TEST_CASE("the seed's fragment-shader texture path matches the CPU", "[gl][textu
     CHECK_THROWS_WITH(gl::SeedTextureSolver<collision::SeedIsotropic<D3Q19>>(
                           *context, iso, odd, test::random_density<float>(Extents{6, 6, 6}, 1)),
                       Catch::Matchers::Contains("N divisible by 4"));
+}
+
+TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
+    auto context = osmesa_or_skip();
+    if (!context) return;
+    const Extents e{16, 14, 18};
+    std::vector<float> v(e.sites());
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x) {
+                const double r2 = (x - 7.5) * (x - 7.5) + (y - 6.5) * (y - 6.5) + (z - 9) * (z - 9);
+                v[e.site(x, y, z)] = r2 < 36 ? float(1 - r2 / 36) : 0.0f;
+            }
+    scene::Scene sc;
+    sc.extents = e;
+    sc.density = DensityField<float>(e, v);
+    sc.sun = scene::Sun{{0.4, 0.3, -1}, 1};
+    sc.sky = 0.05;
+    scene::LightingSettings ls;
+    // The same number of steps on both, far past convergence: what differs is rounding, not stopping time.
+    ls.steady.tolerance = 1e-12;
+    ls.steady.max_steps = 1500;
+    ls.steady.progress = 0;
+    for (double g : {0.0, 0.6}) {
+        sc.medium.g = g;
+        const auto cpu = scene::light_scene(sc, ls, scene::CpuBackend{});
+        const auto gpu = scene::light_scene(sc, ls, gl::LightingBackend{&*context});
+        REQUIRE(cpu.report.residual < 1e-6);
+        REQUIRE(gpu.report.residual < 1e-6);
+        double peak = 0, worst = 0, worst_uncollided = 0;
+        for (std::size_t s = 0; s < e.sites(); ++s) {
+            peak = std::max(peak, double(cpu.total[s]));
+            worst = std::max(worst, std::abs(double(cpu.total[s]) - gpu.total[s]));
+            worst_uncollided = std::max(worst_uncollided, std::abs(double(cpu.uncollided[s]) - gpu.uncollided[s]));
+        }
+        double l1 = 0, sum = 0;
+        for (std::size_t s = 0; s < e.sites(); ++s) {
+            l1 += std::abs(double(cpu.total[s]) - gpu.total[s]);
+            sum += cpu.total[s];
+        }
+        CHECK(l1 <= 1e-4 * sum);
+        INFO("g = " << g << ": largest difference " << worst << " of a peak " << peak << " after " << cpu.report.steps
+                    << " (CPU) and " << gpu.report.steps << " (GL) steps");
+        CHECK(worst <= 1e-4 * peak);
+        CHECK(worst_uncollided <= 1e-5 * peak);
+    }
 }

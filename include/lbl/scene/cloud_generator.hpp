@@ -55,6 +55,18 @@ struct CloudParameters {
     }
 };
 
+/// A cumulus: a wide flat base and three towers rising from it, filling the
+/// lattice's middle; the default cloud of the lbl-cloud tool.
+inline CloudParameters cumulus(Extents extents, std::uint64_t seed = 1) {
+    CloudParameters p;
+    p.extents = extents;
+    p.seed = seed;
+    p.ellipsoids = {Ellipsoid{{0.50, 0.50, 0.34}, {0.40, 0.30, 0.12}}, Ellipsoid{{0.38, 0.46, 0.48}, {0.20, 0.20, 0.20}},
+                    Ellipsoid{{0.60, 0.54, 0.52}, {0.20, 0.19, 0.24}}, Ellipsoid{{0.50, 0.50, 0.64}, {0.14, 0.14, 0.16}}};
+    p.p_act = 0.005;
+    return p;
+}
+
 /// The automaton's state, exposed so that its rules can be tested on their own.
 struct CloudAutomaton {
     Extents extents;

@@ -1,0 +1,166 @@
+#pragma once
+// From a volume file's grid to a lattice density: the lattice size for a
+// wanted longest edge, resampling onto it, and the checks and scaling that
+// make the values a density in [0, 1].
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "lbl/core/extents.hpp"
+#include "lbl/io/mitsuba_vol.hpp"
+
+namespace lbl::io {
+
+/// The lattice with the source's aspect ratio whose longest edge is
+/// longest_edge; each other edge is n * longest_edge / longest source edge,
+/// rounded to nearest (halves up), and at least 1.
+inline Extents lattice_extents_for(const Extents& source, long long longest_edge) {
+    if (longest_edge <= 0)
+        throw std::invalid_argument("lattice longest edge = " + std::to_string(longest_edge) + " must be positive");
+    source.validate();
+    const long long longest_source = std::max({source.nx, source.ny, source.nz});
+    auto scaled = [&](long long n) {
+        if (n == longest_source) return longest_edge;
+        const double exact = static_cast<double>(n) * static_cast<double>(longest_edge) /
+                             static_cast<double>(longest_source);
+        return std::max(1LL, static_cast<long long>(std::floor(exact + 0.5)));
+    };
+    Extents target{scaled(source.nx), scaled(source.ny), scaled(source.nz)};
+    target.validate();
+    return target;
+}
+
+namespace detail {
+
+/// One output sample along an axis: the input cells it reads and their weights (summing to 1).
+struct Taps {
+    std::vector<long long> index;
+    std::vector<double> weight;
+};
+
+/// Both grids are cell-centred and cover the same interval: output cell i is
+/// [i, i + 1) * n_in / n_out in input cell units. Enlarging (or keeping the
+/// size) interpolates linearly between the two nearest input centres, the
+/// edge cells held constant outward; shrinking averages the input cells an
+/// output cell covers, weighted by overlap, so that a feature thinner than an
+/// output cell still adds its share instead of falling between samples.
+inline std::vector<Taps> axis_taps(long long n_in, long long n_out) {
+    std::vector<Taps> taps(static_cast<std::size_t>(n_out));
+    const double ratio = static_cast<double>(n_in) / static_cast<double>(n_out);
+    for (long long i = 0; i < n_out; ++i) {
+        Taps& t = taps[static_cast<std::size_t>(i)];
+        if (n_out >= n_in) {
+            const double u = std::clamp((static_cast<double>(i) + 0.5) * ratio - 0.5, 0.0, static_cast<double>(n_in - 1));
+            const long long i0 = std::min(static_cast<long long>(u), n_in - 1);
+            const long long i1 = std::min(i0 + 1, n_in - 1);
+            const double f = u - static_cast<double>(i0);
+            t.index = {i0, i1};
+            t.weight = {1.0 - f, f};
+        } else {
+            const double lo = static_cast<double>(i) * ratio, hi = static_cast<double>(i + 1) * ratio;
+            const long long first = static_cast<long long>(lo);
+            const long long last = std::min(static_cast<long long>(std::ceil(hi)), n_in);
+            for (long long j = first; j < last; ++j) {
+                const double overlap = std::min(hi, static_cast<double>(j + 1)) - std::max(lo, static_cast<double>(j));
+                if (overlap <= 0.0) continue;
+                t.index.push_back(j);
+                t.weight.push_back(overlap / ratio);
+            }
+        }
+    }
+    return taps;
+}
+
+/// Resamples along one axis of an x-fastest grid, the other two kept.
+inline std::vector<float> resample_axis(const std::vector<float>& in, const Extents& from, int axis, long long n_out) {
+    Extents to = from;
+    (axis == 0 ? to.nx : axis == 1 ? to.ny : to.nz) = n_out;
+    const std::vector<Taps> taps = axis_taps(from[axis], n_out);
+    // Distance between neighbours along the axis in the input.
+    const std::size_t in_stride = axis == 0   ? 1
+                                  : axis == 1 ? static_cast<std::size_t>(from.nx)
+                                              : static_cast<std::size_t>(from.nx * from.ny);
+    std::vector<float> out(to.sites());
+    for (long long z = 0; z < to.nz; ++z)
+        for (long long y = 0; y < to.ny; ++y)
+            for (long long x = 0; x < to.nx; ++x) {
+                const long long along = axis == 0 ? x : axis == 1 ? y : z;
+                // The input site with this output site's coordinates, along the axis at 0.
+                const std::size_t base = from.site(axis == 0 ? 0 : x, axis == 1 ? 0 : y, axis == 2 ? 0 : z);
+                const Taps& t = taps[static_cast<std::size_t>(along)];
+                double sum = 0.0;
+                for (std::size_t k = 0; k < t.index.size(); ++k)
+                    sum += t.weight[k] * static_cast<double>(in[base + static_cast<std::size_t>(t.index[k]) * in_stride]);
+                out[to.site(x, y, z)] = static_cast<float>(sum);
+            }
+    return out;
+}
+
+}  // namespace detail
+
+/// The single-channel volume src on a target x fastest grid over the same
+/// box: on each axis, linear interpolation where the target is at least as
+/// fine as the source (so trilinear when enlarging) and a box filter where it
+/// is coarser (detail::axis_taps). Both keep values within the source's
+/// range. Throws std::invalid_argument for more than one channel or a
+/// malformed volume.
+inline std::vector<float> resample(const GridVolume& src, Extents target) {
+    if (src.channels != 1)
+        throw std::invalid_argument("resample reads single-channel volumes; this one has " +
+                                    std::to_string(src.channels) + " channels");
+    src.extents.validate();
+    target.validate();
+    if (src.values.size() != src.extents.sites())
+        throw std::invalid_argument("volume has " + std::to_string(src.values.size()) + " values for " +
+                                    std::to_string(src.extents.sites()) + " voxels");
+    // The filter is separable: one axis at a time.
+    std::vector<float> values = src.values;
+    Extents at = src.extents;
+    for (int axis = 0; axis < 3; ++axis) {
+        if (at[axis] == target[axis]) continue;
+        values = detail::resample_axis(values, at, axis, target[axis]);
+        (axis == 0 ? at.nx : axis == 1 ? at.ny : at.nz) = target[axis];
+    }
+    return values;
+}
+
+/// Makes values (x fastest over extents) a density in [0, 1]. NaN, infinite
+/// and negative values are always refused, as are values above 1 unless
+/// normalize is set, in which case every value is divided by the maximum (the
+/// maximum becomes exactly 1). An all-zero volume is a valid, empty medium and
+/// comes back as it is, normalized or not. Errors are std::invalid_argument
+/// starting with source_name and naming the first bad voxel and its value.
+inline std::vector<float> prepare_density(std::vector<float> values, const Extents& extents, bool normalize,
+                                          const std::string& source_name) {
+    if (values.size() != extents.sites())
+        throw std::invalid_argument(source_name + ": " + std::to_string(values.size()) + " values for " +
+                                    std::to_string(extents.nx) + " x " + std::to_string(extents.ny) + " x " +
+                                    std::to_string(extents.nz) + " voxels");
+    auto voxel = [&](std::size_t i, float v) {
+        const long long s = static_cast<long long>(i);
+        std::ostringstream text;
+        text << source_name << ": density at voxel (" << s % extents.nx << ", " << s / extents.nx % extents.ny
+             << ", " << s / extents.nx / extents.ny << ") = " << v;
+        return text.str();
+    };
+    std::size_t max_at = 0;
+    for (std::size_t i = 0; i < values.size(); ++i) {
+        const float v = values[i];
+        if (!std::isfinite(v)) throw std::invalid_argument(voxel(i, v) + " is not a finite number");
+        if (v < 0.0f) throw std::invalid_argument(voxel(i, v) + " is negative; densities lie in [0, 1]");
+        if (v > values[max_at]) max_at = i;
+    }
+    const float max = values.empty() ? 0.0f : values[max_at];
+    if (max > 1.0f && !normalize)
+        throw std::invalid_argument(voxel(max_at, max) + ", the maximum, is above 1, the densest medium; "
+                                                         "--normalize divides every value by it");
+    if (normalize && max > 0.0f)
+        for (float& v : values) v /= max;
+    return values;
+}
+
+}  // namespace lbl::io

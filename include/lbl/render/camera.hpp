@@ -1,0 +1,74 @@
+#pragma once
+// A pinhole camera: a ray through any point of the image plane.
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "lbl/core/validate.hpp"
+
+namespace lbl::render {
+
+struct Ray {
+    Eigen::Vector3d origin;
+    Eigen::Vector3d direction;  ///< unit length
+};
+
+namespace detail {
+
+inline std::string format_vector(const Eigen::Vector3d& v) {
+    std::ostringstream s;
+    s << '(' << format_value(v.x()) << ", " << format_value(v.y()) << ", " << format_value(v.z()) << ')';
+    return s.str();
+}
+
+inline void require_finite(std::string_view name, const Eigen::Vector3d& v) {
+    if (v.allFinite()) return;
+    throw std::invalid_argument(std::string(name) + " = " + format_vector(v) + " is not finite");
+}
+
+}  // namespace detail
+
+struct Camera {
+    Eigen::Vector3d position{0, 0, 0}, target{1, 0, 0}, up{0, 0, 1};
+    double fov_y_degrees = 35;  ///< full vertical opening angle
+    int width = 640, height = 480;
+
+    void validate() const {
+        require_positive("camera width", width);
+        require_positive("camera height", height);
+        require_in_range("fov_y_degrees", fov_y_degrees, Range{0.0, 180.0, Bound::open, Bound::open});
+        detail::require_finite("camera position", position);
+        detail::require_finite("camera target", target);
+        detail::require_finite("camera up", up);
+        if (position == target)
+            throw std::invalid_argument("camera position and target are the same point " +
+                                        detail::format_vector(position) + "; the view direction is undefined");
+        // Relative test: the sine of the angle between up and the view direction.
+        const Eigen::Vector3d forward = (target - position).normalized();
+        const double up_norm = up.norm();
+        if (!(up_norm > 0) || forward.cross(up).norm() < 1e-9 * up_norm)
+            throw std::invalid_argument("camera up " + detail::format_vector(up) +
+                                        " is zero or parallel to the view direction " + detail::format_vector(forward));
+    }
+
+    /// Ray through image point (px, py): px in [0, width] from the left edge,
+    /// py in [0, height] from the top; a pixel's centre is (column + 0.5, row + 0.5).
+    [[nodiscard]] Ray ray(double px, double py) const {
+        const Eigen::Vector3d forward = (target - position).normalized();
+        const Eigen::Vector3d right = forward.cross(up).normalized();
+        const Eigen::Vector3d true_up = right.cross(forward);
+        const double tan_half = std::tan(fov_y_degrees * std::numbers::pi / 360.0);
+        const double aspect = double(width) / double(height);
+        const double sx = (2.0 * px / double(width) - 1.0) * tan_half * aspect;
+        const double sy = (1.0 - 2.0 * py / double(height)) * tan_half;
+        return {position, (forward + sx * right + sy * true_up).normalized()};
+    }
+};
+
+}  // namespace lbl::render

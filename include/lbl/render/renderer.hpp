@@ -1,0 +1,423 @@
+#pragma once
+// A ray marcher over the lattice's cell-centred volume: the image of a cloud lit
+// by the sun and by the light field the lattice solver computed.
+//
+// Geometry, in lattice units (one unit = one voxel): site (x, y, z) has its
+// centre at (x + 0.5, y + 0.5, z + 0.5); the volume is the box [0, n] per axis,
+// scaled by voxel_size into the camera's world units; z is up. Fields are
+// interpolated trilinearly between site centres, clamped to the outermost
+// centres inside the box and zero outside it.
+//
+// Along a view ray, radiance = integral T(s) J(s) ds * light_color + T(total) * sky,
+// with T the view transmittance and J the in-scattered radiance:
+//   lattice:               J = sigma_s rho E / (4 pi)
+//   single_plus_multiple:  J = sigma_s rho (I T_sun p_HG(cos theta) + E / (4 pi))
+// where E is the lattice light density at the point (in single_plus_multiple,
+// only its multiply-scattered part) and cos theta the cosine between the
+// sunlight's direction and the direction towards the camera.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lbl/core/extents.hpp"
+#include "lbl/core/validate.hpp"
+#include "lbl/phase/henyey_greenstein.hpp"
+#include "lbl/render/camera.hpp"
+#include "lbl/render/image.hpp"
+
+namespace lbl::render {
+
+struct Volume {
+    Extents extents;
+    double voxel_size = 1;                ///< world length of one lattice unit
+    const float* density = nullptr;       ///< per site in [0, 1]; nullptr: density 1 in the whole box
+    const float* lattice_light = nullptr; ///< per site light density from the lattice solver; nullptr: none
+    const float* sun_transmittance = nullptr;  ///< optional precomputed sun_transmittance_grid
+
+    void validate() const {
+        extents.validate();
+        require_in_range("voxel_size", voxel_size, Range{0.0, infinity, Bound::open, Bound::open});
+        if (!density) return;
+        for (std::size_t i = 0; i < extents.sites(); ++i) {
+            const float v = density[i];
+            if (v >= 0.0f && v <= 1.0f) continue;
+            const auto s = static_cast<long long>(i);
+            std::ostringstream m;
+            m << "density at site (" << s % extents.nx << ", " << s / extents.nx % extents.ny << ", "
+              << s / extents.nx / extents.ny << ") = " << v
+              << (std::isnan(v) ? " is not a number; the valid range is [0, 1]" : " is outside the valid range [0, 1]");
+            throw std::invalid_argument(m.str());
+        }
+    }
+};
+
+struct Medium {
+    double sigma_s = 0, sigma_t = 0;  ///< per voxel length, multiplied by the density
+    double g = 0;                     ///< Henyey-Greenstein asymmetry, 0 = isotropic
+
+    void validate() const {
+        require_in_range("sigma_t", sigma_t, Range{0.0, infinity, Bound::closed, Bound::open});
+        // Scattering is part of extinction: an albedo above 1 would create light.
+        require_in_range("sigma_s", sigma_s, Range{0.0, sigma_t});
+        (void)phase::HenyeyGreenstein(g);  // its constructor checks |g| < 1
+    }
+};
+
+struct Sun {
+    Eigen::Vector3d direction{0, 0, -1};  ///< the direction sunlight travels; normalised where used
+    double intensity = 1;
+
+    /// The validated unit direction.
+    [[nodiscard]] Eigen::Vector3d unit_direction() const {
+        detail::require_finite("sun direction", direction);
+        const double n = direction.norm();
+        if (!(n > 0)) throw std::invalid_argument("sun direction is zero");
+        return direction / n;
+    }
+    void validate() const {
+        (void)unit_direction();
+        require_in_range("sun intensity", intensity, Range{0.0, infinity, Bound::closed, Bound::open});
+    }
+};
+
+struct Sky {
+    Eigen::Vector3d zenith{0.25, 0.45, 0.9}, horizon{0.75, 0.85, 1.0};  ///< background radiance, linear RGB
+    Eigen::Vector3d light_color{1, 1, 1};  ///< colour of the in-scattered light
+
+    /// Background seen along a unit view direction: horizon at and below the
+    /// horizon, zenith straight up, linear in the sine of the elevation between.
+    [[nodiscard]] Eigen::Vector3d background(const Eigen::Vector3d& direction) const {
+        const double t = std::clamp(direction.z(), 0.0, 1.0);
+        return horizon + t * (zenith - horizon);
+    }
+    void validate() const {
+        detail::require_finite("sky zenith", zenith);
+        detail::require_finite("sky horizon", horizon);
+        detail::require_finite("sky light_color", light_color);
+    }
+};
+
+enum class InScattering { lattice, single_plus_multiple };
+
+struct RenderSettings {
+    InScattering mode = InScattering::lattice;
+    double step = 0.5;  ///< march step in voxels; samples sit at the middle of each step, so images are deterministic
+
+    void validate() const { require_in_range("step", step, Range{0.0, infinity, Bound::open, Bound::open}); }
+};
+
+namespace detail {
+
+/// The two site indices around continuous coordinate u along an axis of n
+/// cell-centred sites, and the weight of the upper one; clamped at the ends.
+struct AxisLerp {
+    long long lo, hi;
+    double f;
+};
+inline AxisLerp axis_lerp(double u, long long n) {
+    const double c = u - 0.5;
+    const double fl = std::floor(c);
+    const auto i = static_cast<long long>(fl);
+    if (i < 0) return {0, 0, 0.0};
+    if (i >= n - 1) return {n - 1, n - 1, 0.0};
+    return {i, i + 1, c - fl};
+}
+
+/// Trilinear weights at one point, shared by every field looked up there.
+struct Stencil {
+    std::array<std::size_t, 8> site;
+    std::array<double, 8> weight;
+
+    Stencil(const Extents& e, const Eigen::Vector3d& p) {
+        const AxisLerp x = axis_lerp(p.x(), e.nx), y = axis_lerp(p.y(), e.ny), z = axis_lerp(p.z(), e.nz);
+        const std::size_t base = e.site(x.lo, y.lo, z.lo);
+        const auto dx = static_cast<std::size_t>(x.hi - x.lo);
+        const auto dy = static_cast<std::size_t>((y.hi - y.lo) * e.nx);
+        const auto dz = static_cast<std::size_t>((z.hi - z.lo) * e.nx * e.ny);
+        site = {base,      base + dx,      base + dy,      base + dx + dy,
+                base + dz, base + dx + dz, base + dy + dz, base + dx + dy + dz};
+        const double wy[2] = {1 - y.f, y.f}, wz[2] = {1 - z.f, z.f};
+        for (int k = 0; k < 4; ++k) {
+            const double wyz = wy[k & 1] * wz[k >> 1];
+            weight[2 * k] = (1 - x.f) * wyz;
+            weight[2 * k + 1] = x.f * wyz;
+        }
+    }
+    [[nodiscard]] double operator()(const float* field) const {
+        double v = 0;
+        for (int k = 0; k < 8; ++k) v += weight[k] * double(field[site[k]]);
+        return v;
+    }
+};
+
+inline bool inside_box(const Extents& e, const Eigen::Vector3d& p) {
+    return p.x() >= 0 && p.y() >= 0 && p.z() >= 0 && p.x() <= double(e.nx) && p.y() <= double(e.ny) &&
+           p.z() <= double(e.nz);
+}
+
+/// Density at a point in lattice units: trilinear inside the box, zero outside.
+inline double density_at(const Volume& v, const Eigen::Vector3d& p) {
+    if (!inside_box(v.extents, p)) return 0.0;
+    return v.density ? Stencil(v.extents, p)(v.density) : 1.0;
+}
+
+/// Where a ray meets the box [lo, hi]: the entry and exit parameters (entry > exit: a miss).
+inline std::array<double, 2> box_span(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& lo,
+                                      const Eigen::Vector3d& hi) {
+    double t0 = -std::numeric_limits<double>::infinity(), t1 = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+        if (d[a] == 0) {
+            if (o[a] < lo[a] || o[a] > hi[a]) return {1.0, 0.0};
+            continue;
+        }
+        const double inv = 1.0 / d[a];
+        double ta = (lo[a] - o[a]) * inv, tb = (hi[a] - o[a]) * inv;
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+    }
+    return {t0, t1};
+}
+
+inline Eigen::Vector3d box_size(const Extents& e) { return {double(e.nx), double(e.ny), double(e.nz)}; }
+
+/// Blocks of block^3 sites with no density that any point inside them could
+/// interpolate from: the march jumps over them.
+struct EmptySpace {
+    static constexpr long long block = 8;
+    long long bx = 0, by = 0, bz = 0;
+    std::vector<unsigned char> occupied;  ///< per block; empty means the whole volume is occupied
+
+    explicit EmptySpace(const Volume& v) {
+        if (!v.density) return;
+        const Extents& e = v.extents;
+        bx = (e.nx + block - 1) / block, by = (e.ny + block - 1) / block, bz = (e.nz + block - 1) / block;
+        occupied.assign(static_cast<std::size_t>(bx * by * bz), 0);
+        // A point in a block reads sites one beyond its faces: a site with density
+        // marks every block that holds it or one of its neighbours.
+        for (long long z = 0; z < e.nz; ++z)
+            for (long long y = 0; y < e.ny; ++y)
+                for (long long x = 0; x < e.nx; ++x) {
+                    if (!(v.density[e.site(x, y, z)] > 0.0f)) continue;
+                    auto first = [](long long i) { return std::max(0LL, (i - 1) / block); };
+                    auto last = [](long long i, long long count) { return std::min(count - 1, (i + 1) / block); };
+                    for (long long cz = first(z); cz <= last(z, bz); ++cz)
+                        for (long long cy = first(y); cy <= last(y, by); ++cy)
+                            for (long long cx = first(x); cx <= last(x, bx); ++cx)
+                                occupied[static_cast<std::size_t>((cz * by + cy) * bx + cx)] = 1;
+                }
+    }
+
+    /// Whether a lookup at some point of positive density can read site (x, y, z).
+    /// Such a lookup reads sites within one of a site with density, and the
+    /// blocks of all those are marked occupied: the site's own block tells.
+    [[nodiscard]] bool near_density(long long x, long long y, long long z) const {
+        return occupied.empty() || occupied[static_cast<std::size_t>(((z / block) * by + y / block) * bx + x / block)];
+    }
+
+    /// The parameter where the ray leaves p's block if that block is empty, else a negative value.
+    [[nodiscard]] double empty_block_exit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t,
+                                          const Eigen::Vector3d& p) const {
+        if (occupied.empty()) return -1;
+        const long long cx = std::clamp(static_cast<long long>(p.x()) / block, 0LL, bx - 1);
+        const long long cy = std::clamp(static_cast<long long>(p.y()) / block, 0LL, by - 1);
+        const long long cz = std::clamp(static_cast<long long>(p.z()) / block, 0LL, bz - 1);
+        if (occupied[static_cast<std::size_t>((cz * by + cy) * bx + cx)]) return -1;
+        const Eigen::Vector3d lo = Eigen::Vector3d(double(cx), double(cy), double(cz)) * double(block);
+        const Eigen::Vector3d hi = lo + Eigen::Vector3d::Constant(double(block));
+        return std::max(t, box_span(o, d, lo, hi)[1]);
+    }
+};
+
+inline void validate_all(const Volume& volume, const Medium& medium, const Sun& sun) {
+    volume.validate();
+    medium.validate();
+    sun.validate();
+}
+
+/// sun_transmittance_grid on validated input; with only_near_density, sites no
+/// density lookup can read are left at 1 and cost nothing.
+[[nodiscard]] inline std::vector<float> sun_transmittance(const Volume& volume, const Medium& medium, const Sun& sun,
+                                                          const EmptySpace& empty, bool only_near_density) {
+    const Extents& e = volume.extents;
+    const Eigen::Vector3d to_sun = -sun.unit_direction();
+    int a = 0;
+    for (int k = 1; k < 3; ++k)
+        if (std::abs(to_sun[k]) > std::abs(to_sun[a])) a = k;
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const std::array<long long, 3> stride{1, e.nx, e.nx * e.ny};
+    const long long plane_step = to_sun[a] > 0 ? 1 : -1;
+    const double t_slice = 1.0 / std::abs(to_sun[a]);
+    const Eigen::Vector3d size = box_size(e);
+
+    // Trilinear density on the centre plane of axis a: bilinear over 4 sites.
+    auto plane_density = [&](long long plane, const Eigen::Vector3d& p) {
+        const AxisLerp lb = axis_lerp(p[b], e[b]), lc = axis_lerp(p[c], e[c]);
+        const float* base = volume.density + plane * stride[a];
+        auto at = [&](long long ib, long long ic) { return double(base[ib * stride[b] + ic * stride[c]]); };
+        return (1 - lc.f) * ((1 - lb.f) * at(lb.lo, lc.lo) + lb.f * at(lb.hi, lc.lo)) +
+               lc.f * ((1 - lb.f) * at(lb.lo, lc.hi) + lb.f * at(lb.hi, lc.hi));
+    };
+
+    constexpr double opaque = 30;  // exp(-30) ~ 1e-13
+    std::vector<float> transmittance(e.sites());
+#pragma omp parallel for collapse(2) schedule(dynamic, 4)
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x) {
+                const Eigen::Vector3d centre{double(x) + 0.5, double(y) + 0.5, double(z) + 0.5};
+                double t_exit = std::numeric_limits<double>::infinity();
+                for (int k = 0; k < 3; ++k)
+                    if (to_sun[k] != 0)
+                        t_exit = std::min(t_exit, ((to_sun[k] > 0 ? size[k] : 0.0) - centre[k]) / to_sun[k]);
+                const std::size_t s = e.site(x, y, z);
+                if (only_near_density && !empty.near_density(x, y, z)) {
+                    transmittance[s] = 1.0f;
+                    continue;
+                }
+                if (!volume.density) {
+                    transmittance[s] = static_cast<float>(std::exp(-medium.sigma_t * t_exit));
+                    continue;
+                }
+                const long long own_plane = a == 0 ? x : a == 1 ? y : z;
+                double depth = 0, t = 0, rho = volume.density[s];
+                for (long long j = 0;;) {
+                    const double t_block = empty.empty_block_exit(centre, to_sun, t, centre + t * to_sun);
+                    if (t_block >= t_exit) break;                // empty from here to the boundary
+                    if (medium.sigma_t * depth > opaque) break;  // the rest changes nothing a float shows
+                    if (t_block >= 0) {
+                        // The last centre plane inside the empty block: density 0 there and before it.
+                        const auto last = static_cast<long long>(std::floor(t_block / t_slice));
+                        if (last > j) {
+                            j = last, t = double(j) * t_slice, rho = 0;
+                            continue;
+                        }
+                    }
+                    const double t_next = double(j + 1) * t_slice;
+                    if (t_next >= t_exit) {
+                        // Clamped: rounding must not put the exit point outside, where density reads 0.
+                        const Eigen::Vector3d exit = (centre + t_exit * to_sun).cwiseMax(0.0).cwiseMin(size);
+                        depth += 0.5 * (rho + density_at(volume, exit)) * (t_exit - t);
+                        break;
+                    }
+                    const double next = plane_density(own_plane + plane_step * (j + 1), centre + t_next * to_sun);
+                    depth += 0.5 * (rho + next) * t_slice;
+                    ++j, t = t_next, rho = next;
+                }
+                transmittance[s] = static_cast<float>(std::exp(-medium.sigma_t * depth));
+            }
+    return transmittance;
+}
+
+}  // namespace detail
+
+/// exp(-optical depth) from each site centre to the box boundary towards the
+/// sun, per site in lattice order. Each site marches towards the sun in steps
+/// from one centre plane to the next along the axis the sunlight mostly
+/// follows, where trilinear density is bilinear in the plane, and sums the
+/// trapezoids: exact for a homogeneous box and for media layered along that
+/// axis, second order otherwise. Empty blocks are jumped over, and a march
+/// ends once the optical depth passes 30.
+[[nodiscard]] inline std::vector<float> sun_transmittance_grid(const Volume& volume, const Medium& medium,
+                                                               const Sun& sun) {
+    detail::validate_all(volume, medium, sun);
+    return detail::sun_transmittance(volume, medium, sun, detail::EmptySpace(volume), false);
+}
+
+/// Whether the ray through some pixel's centre meets the volume's box.
+[[nodiscard]] inline bool view_sees_volume(const Camera& camera, const Volume& volume) {
+    camera.validate();
+    volume.extents.validate();
+    const Eigen::Vector3d hi = detail::box_size(volume.extents) * volume.voxel_size;
+    const Eigen::Vector3d lo = Eigen::Vector3d::Zero();
+    for (int row = 0; row < camera.height; ++row)
+        for (int column = 0; column < camera.width; ++column) {
+            const Ray r = camera.ray(column + 0.5, row + 0.5);
+            const auto [t0, t1] = detail::box_span(r.origin, r.direction, lo, hi);
+            if (t0 <= t1 && t1 >= 0) return true;
+        }
+    return false;
+}
+
+/// The image the camera sees: one ray per pixel centre, marched through the volume.
+[[nodiscard]] inline Image render(const Camera& camera, const Volume& volume, const Medium& medium, const Sun& sun,
+                                  const Sky& sky, const RenderSettings& settings) {
+    camera.validate();
+    detail::validate_all(volume, medium, sun);
+    sky.validate();
+    settings.validate();
+    const bool single = settings.mode == InScattering::single_plus_multiple;
+    if (!single && !volume.lattice_light)
+        throw std::invalid_argument("InScattering::lattice needs the volume's lattice_light field");
+
+    const detail::EmptySpace empty(volume);
+    std::vector<float> own_sun_transmittance;
+    const float* sun_transmittance = volume.sun_transmittance;
+    if (single && !sun_transmittance) {
+        own_sun_transmittance = detail::sun_transmittance(volume, medium, sun, empty, true);
+        sun_transmittance = own_sun_transmittance.data();
+    }
+    const Eigen::Vector3d sun_direction = sun.unit_direction();
+    const phase::HenyeyGreenstein hg(medium.g);
+    const double isotropic = 1.0 / (4.0 * std::numbers::pi);
+    const Eigen::Vector3d size = detail::box_size(volume.extents);
+    const double h = settings.step;
+
+    Image image = Image::blank(camera.width, camera.height);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int row = 0; row < camera.height; ++row)
+        for (int column = 0; column < camera.width; ++column) {
+            const Ray ray = camera.ray(column + 0.5, row + 0.5);
+            const Eigen::Vector3d origin = ray.origin / volume.voxel_size;  // lattice units from here on
+            const Eigen::Vector3d& d = ray.direction;
+            // The direction towards the camera is -d: the sun's phase value is one per ray.
+            const double sun_phase = single ? sun.intensity * hg(-sun_direction.dot(d)) * isotropic : 0.0;
+            double transmittance = 1.0, scattered = 0.0;
+            auto [t0, t1] = detail::box_span(origin, d, Eigen::Vector3d::Zero(), size);
+            t0 = std::max(t0, 0.0);
+            if (t0 < t1) {
+                const auto steps = static_cast<long long>(std::ceil((t1 - t0) / h));
+                for (long long i = 0; i < steps; ++i) {
+                    const double ta = t0 + double(i) * h, tb = std::min(ta + h, t1), dt = tb - ta;
+                    const double tm = 0.5 * (ta + tb);
+                    const Eigen::Vector3d p = origin + tm * d;
+                    const double skip_to = empty.empty_block_exit(origin, d, tm, p);
+                    if (skip_to >= 0) {
+                        // The next sample past the empty block; those skipped would read density 0.
+                        const auto next = static_cast<long long>(std::ceil((skip_to - t0) / h - 0.5));
+                        i = std::max(i, next - 1);
+                        continue;
+                    }
+                    const detail::Stencil at(volume.extents, p);
+                    const double rho = volume.density ? at(volume.density) : 1.0;
+                    if (!(rho > 0)) continue;
+                    const double light = volume.lattice_light ? at(volume.lattice_light) * isotropic : 0.0;
+                    const double source =
+                        medium.sigma_s * rho * (single ? sun_phase * at(sun_transmittance) + light : light);
+                    const double extinction = medium.sigma_t * rho;
+                    // The source is taken as constant over the step; the step's own attenuation is exact.
+                    const double segment_loss = -std::expm1(-extinction * dt);
+                    scattered += transmittance * (extinction > 0 ? source / extinction * segment_loss : source * dt);
+                    transmittance *= 1.0 - segment_loss;
+                    if (transmittance < 1e-4) {
+                        transmittance = 0;  // opaque from here: what lies behind no longer shows
+                        break;
+                    }
+                }
+            }
+            const Eigen::Vector3d radiance = scattered * sky.light_color + transmittance * sky.background(d);
+            for (int ch = 0; ch < 3; ++ch) image.at(row, column, ch) = static_cast<float>(radiance[ch]);
+        }
+    return image;
+}
+
+}  // namespace lbl::render

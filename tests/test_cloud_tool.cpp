@@ -1,0 +1,153 @@
+// lbl-cloud end to end: it writes what it is asked for, and bad input ends with
+// a clear message, exit status 2 and no output file.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+
+#include <lbl/io/openvdb.hpp>
+#include <lbl/render/image.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+    int status;
+    std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+fs::path work_dir() {
+    const fs::path d = fs::temp_directory_path() / ("lbl-cloud-tool-" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    return d;
+}
+
+Result run_tool(const std::string& args) {
+    const fs::path d = work_dir();
+    const std::string command = std::string(LBL_CLOUD_TOOL) + " --progress off " + args + " > " +
+                                (d / "stdout").string() + " 2> " + (d / "stderr").string();
+    const int raw = std::system(command.c_str());
+    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(d / "stdout"), slurp(d / "stderr")};
+}
+
+void write_vol(const fs::path& p, int n, float value) {
+    std::ofstream out(p, std::ios::binary);
+    out.write("VOL\x03", 4);
+    auto i32 = [&](std::int32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+    auto f32 = [&](float v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+    i32(1);
+    i32(n);
+    i32(n);
+    i32(n);
+    i32(1);
+    for (float b : {0.f, 0.f, 0.f, 1.f, 1.f, 1.f}) f32(b);
+    for (int i = 0; i < n * n * n; ++i) f32(i == n * n * n / 2 ? value : 0.5f);
+}
+
+}  // namespace
+
+TEST_CASE("lbl-cloud lights a small generated cloud and writes PNG, PFM and VDB", "[tool]") {
+    const fs::path d = work_dir() / "ok";
+    fs::remove_all(d);
+    const auto png = d / "cloud.png", pfm = d / "cloud.pfm", vdb = d / "light.vdb";
+    const Result r = run_tool("--size 20 --width 32 --height 24 --output " + png.string() + " --pfm " + pfm.string() +
+                              " --vdb " + vdb.string());
+    INFO(r.out << r.err);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.out, Catch::Matchers::Contains("20 x 20 x 20 = 8000 sites, D3Q19 isotropic, density field"));
+    CHECK_THAT(r.out, Catch::Matchers::Contains("converged"));
+    CHECK_THAT(r.out, Catch::Matchers::Contains("MLUPS"));
+    CHECK(slurp(png).substr(1, 3) == "PNG");
+    const auto image = lbl::render::read_pfm(pfm);
+    CHECK(image.width == 32);
+    CHECK(image.height == 24);
+    const auto light = lbl::io::read_vdb(vdb.string(), "light");
+    const auto scattered = lbl::io::read_vdb(vdb.string(), "light_scattered");
+    const auto density = lbl::io::read_vdb(vdb.string(), "density");
+    CHECK(density.extents.nz <= 20);
+    CHECK(light.values.size() > 0);
+    CHECK(scattered.values.size() > 0);
+    for (const auto& f : fs::directory_iterator(d)) CHECK(f.path().filename().string().find(".tmp") == std::string::npos);
+}
+
+TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool][validation]") {
+    const fs::path d = work_dir() / "bad";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    const fs::path png = d / "never.png";
+    auto refuses = [&](const std::string& args, const std::string& message) {
+        const Result r = run_tool(args + " --size 12 --output " + png.string());
+        INFO("args: " << args << "\nstderr: " << r.err);
+        CHECK(r.status == 2);
+        CHECK_THAT(r.err, Catch::Matchers::Contains(message));
+        CHECK_FALSE(fs::exists(png));
+    };
+    refuses("--input " + (d / "missing.vdb").string(), "missing.vdb");
+
+    const fs::path garbage = d / "garbage.vdb";
+    std::ofstream(garbage) << "this is not a VDB file at all, just text";
+    refuses("--input " + garbage.string(), "garbage.vdb");
+
+    const std::string smoke = std::string(LBL_SHARED_DATA) + "/smoke.vdb";
+    if (fs::exists(smoke)) {
+        const std::string bytes = slurp(smoke);
+        const fs::path truncated = d / "truncated.vdb";
+        std::ofstream(truncated, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+        refuses("--input " + truncated.string(), "truncated.vdb");
+    }
+
+    lbl::io::detail::initialize_openvdb();
+    const fs::path vectors = d / "vectors.vdb";
+    {
+        auto grid = openvdb::Vec3SGrid::create();
+        grid->setName("velocity");
+        grid->tree().setValue(openvdb::Coord(1, 2, 3), openvdb::Vec3s(1, 0, 0));
+        openvdb::io::File(vectors.string()).write({grid});
+    }
+    refuses("--input " + vectors.string(), "no scalar (float or double) grid");
+
+    const fs::path nan_vol = d / "nan.vol", negative_vol = d / "negative.vol", bright_vol = d / "bright.vol";
+    write_vol(nan_vol, 6, std::nanf(""));
+    write_vol(negative_vol, 6, -0.25f);
+    write_vol(bright_vol, 6, 1.5f);
+    refuses("--input " + nan_vol.string(), "is not a finite number");
+    refuses("--input " + negative_vol.string(), "-0.25");
+    refuses("--input " + bright_vol.string(), "--normalize");
+    refuses("--input " + d.string() + "/x.txt", "x.txt");
+    refuses("--sun 0,0,0", "sun direction is zero");
+    refuses("--width 0", "--width = 0 must be positive");
+    refuses("--height 0", "--height = 0 must be positive");
+    refuses("--sigma-s 2.5", "sigma_s = 2.5");
+    refuses("--g 1", "g = 1");
+    refuses("--tolerance 0", "tolerance = 0");
+
+    // The same bright volume is accepted when normalised.
+    const Result ok = run_tool("--input " + bright_vol.string() + " --normalize --size 12 --width 16 --height 12 --output " +
+                               png.string());
+    INFO(ok.err);
+    CHECK(ok.status == 0);
+    CHECK(fs::exists(png));
+}
+
+TEST_CASE("lbl-cloud warns when the camera misses the volume", "[tool]") {
+    const fs::path png = work_dir() / "away.png";
+    const Result r = run_tool("--size 12 --width 16 --height 12 --camera -50,-50,-50 --target -100,-100,-100 --output " +
+                              png.string());
+    INFO(r.err);
+    CHECK(r.status == 0);
+    CHECK_THAT(r.err, Catch::Matchers::Contains("warning: the camera's view misses the volume"));
+}

@@ -1,0 +1,369 @@
+// The renderer: background, sun shadowing, single scattering against closed
+// forms, phase anisotropy, image files, camera and parameter checks.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include <lbl/render/camera.hpp>
+#include <lbl/render/image.hpp>
+#include <lbl/render/renderer.hpp>
+
+#include "helpers.hpp"
+
+using Catch::Matchers::Contains;
+using namespace lbl::render;
+
+namespace {
+
+constexpr double pi = std::numbers::pi;
+
+Camera camera_at(Eigen::Vector3d position, Eigen::Vector3d target, int width, int height) {
+    Camera c;
+    c.position = position;
+    c.target = target;
+    c.width = width;
+    c.height = height;
+    return c;
+}
+
+std::vector<unsigned char> file_bytes(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A folder of its own per run, so that runs side by side do not share files.
+std::filesystem::path scratch_dir(const std::string& name) {
+    const auto dir = std::filesystem::temp_directory_path() / (name + "-" + std::to_string(std::random_device{}()));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+double normalised_hg(double g, double cos_theta) {
+    return (1 - g * g) / (4 * pi * std::pow(1 + g * g - 2 * g * cos_theta, 1.5));
+}
+
+}  // namespace
+
+TEST_CASE("an empty scene renders exactly the sky background", "[render]") {
+    const lbl::Extents e{8, 8, 8};
+    const std::vector<float> density(e.sites(), 0.0f), light(e.sites(), 1.0f);
+    const Volume volume{e, 1.0, density.data(), light.data(), nullptr};
+    const Medium medium{0.5, 1.0, 0.3};
+    const Sky sky{{0.1, 0.2, 0.9}, {0.8, 0.7, 0.6}, {1, 1, 1}};
+    // From the side and a little below the box's top: rays above, into and below the horizon.
+    const Camera camera = camera_at({-12, 4, 6}, {4, 4, 4}, 24, 18);
+    REQUIRE(view_sees_volume(camera, volume));
+    for (const InScattering mode : {InScattering::lattice, InScattering::single_plus_multiple}) {
+        const Image image = render(camera, volume, medium, Sun{{1, 0, -1}, 3.0}, sky, RenderSettings{mode, 0.5});
+        REQUIRE(image.width == 24);
+        REQUIRE(image.height == 18);
+        std::vector<float> expected;
+        for (int row = 0; row < camera.height; ++row)
+            for (int column = 0; column < camera.width; ++column) {
+                const Eigen::Vector3d b = sky.background(camera.ray(column + 0.5, row + 0.5).direction);
+                for (int ch = 0; ch < 3; ++ch) expected.push_back(static_cast<float>(b[ch]));
+            }
+        CHECK(lbl::test::bitwise_equal(image.rgb, expected));
+    }
+}
+
+TEST_CASE("a slab between the sun and a region shades it by exp(-optical depth)", "[render]") {
+    // For each axis: a layer 4 sites thick across the volume, the sun beyond it
+    // and tilted off that axis. Trilinear density across the layer integrates
+    // to 4 voxels, so below it T_sun = exp(-sigma_t * 4 / cos(tilt)).
+    const long long n = 16;
+    const lbl::Extents e{n, n, n};
+    const Medium medium{0.2, 0.3, 0.0};
+    for (int axis = 0; axis < 3; ++axis) {
+        std::vector<float> density(e.sites(), 0.0f);
+        for (long long z = 0; z < n; ++z)
+            for (long long y = 0; y < n; ++y)
+                for (long long x = 0; x < n; ++x) {
+                    const long long along = axis == 0 ? x : axis == 1 ? y : z;
+                    if (along >= 10 && along <= 13) density[e.site(x, y, z)] = 1.0f;
+                }
+        Eigen::Vector3d travel{0.2, 0.1, 0.15};
+        travel[axis] = -1;  // from the high side of the axis down through the layer
+        const Sun sun{travel, 1.0};
+        const Eigen::Vector3d to_sun = -travel.normalized();
+        const double expected = std::exp(-medium.sigma_t * 4.0 / to_sun[axis]);
+        const Volume volume{e, 1.0, density.data(), nullptr, nullptr};
+        const std::vector<float> t_sun = sun_transmittance_grid(volume, medium, sun);
+        REQUIRE(t_sun.size() == e.sites());
+        int checked = 0;
+        for (long long z = 0; z < n; ++z)
+            for (long long y = 0; y < n; ++y)
+                for (long long x = 0; x < n; ++x) {
+                    const Eigen::Vector3d centre{x + 0.5, y + 0.5, z + 0.5};
+                    if (centre[axis] > 10.0) continue;  // below the layer only
+                    // Only where the sun ray and its neighbours leave through the far face, not a side.
+                    const Eigen::Vector3d exit = centre + (double(n) - centre[axis]) / to_sun[axis] * to_sun;
+                    bool clear = true;
+                    for (int k = 0; k < 3; ++k)
+                        if (k != axis && (exit[k] < 2.0 || exit[k] > double(n) - 2.0)) clear = false;
+                    if (!clear) continue;
+                    CHECK(t_sun[e.site(x, y, z)] == Approx(expected).margin(1e-3));
+                    ++checked;
+                }
+        CHECK(checked > 100);
+        // Above the layer nothing stands in the sunlight.
+        CHECK(t_sun[e.site(n - 1 - (axis == 0 ? 0 : 8), n - 1 - (axis == 1 ? 0 : 8), n - 1 - (axis == 2 ? 0 : 8))] ==
+              1.0f);
+    }
+}
+
+TEST_CASE("sunlight through a density ramp is attenuated by its integral", "[render]") {
+    // Density rising with height, rho = z / n between the lowest and highest
+    // centres and constant beyond: along a slanted ray from height z0 to the top,
+    // depth = (integral of z / n from z0 to n - 1/2, plus 1/2 (n - 1/2) / n) / cos.
+    const long long n = 16;
+    const lbl::Extents e{n, n, n};
+    std::vector<float> density(e.sites());
+    for (std::size_t s = 0; s < e.sites(); ++s)
+        density[s] = float((double(s / std::size_t(n * n)) + 0.5) / double(n));
+    const Medium medium{0.3, 0.4, 0.0};
+    const Sun sun{{0.25, -0.2, -1}, 1.0};
+    const Eigen::Vector3d to_sun = -sun.direction.normalized();
+    const std::vector<float> t_sun = sun_transmittance_grid({e, 1.0, density.data(), nullptr, nullptr}, medium, sun);
+    const double top = double(n) - 0.5;
+    for (long long z = 0; z < n; ++z) {
+        const double z0 = double(z) + 0.5;
+        const double depth = ((top * top - z0 * z0) / (2 * double(n)) + 0.5 * top / double(n)) / to_sun.z();
+        // A column whose sunward ray leaves through the top, away from the sides.
+        CHECK(t_sun[e.site(12, 3, z)] == Approx(std::exp(-medium.sigma_t * depth)).margin(1e-5));
+    }
+}
+
+TEST_CASE("single scattering of a thin uniform medium matches the closed form", "[render]") {
+    // Looking straight down into a homogeneous box lit from straight above:
+    // at depth s the sunlight and the view are both attenuated by exp(-sigma_t s),
+    // and the scattering angle is 180 degrees, so
+    //   L = sigma_s I p(-1) (1 - exp(-2 sigma_t n)) / (2 sigma_t) + exp(-sigma_t n) horizon.
+    const long long n = 16;
+    const Volume volume{{n, n, n}, 1.0, nullptr, nullptr, nullptr};
+    const Medium medium{0.015, 0.02, 0.3};
+    const Sun sun{{0, 0, -1}, 2.0};
+    const Sky sky{{0.3, 0.3, 0.3}, {0.1, 0.2, 0.4}, {1, 1, 1}};
+    Camera camera = camera_at({8, 8, 40}, {8, 8, 0}, 3, 3);
+    camera.up = {0, 1, 0};
+    camera.fov_y_degrees = 10;
+    const double st = medium.sigma_t, depth = double(n);
+    const double single = medium.sigma_s * sun.intensity * normalised_hg(medium.g, -1.0) *
+                          (1 - std::exp(-2 * st * depth)) / (2 * st);
+    // Against a black sky the pixel is the scattered light alone.
+    const Sky black{{0, 0, 0}, {0, 0, 0}, {1, 1, 1}};
+    // Both ways to say "density 1 everywhere": no field, and a field of ones.
+    const std::vector<float> ones(volume.extents.sites(), 1.0f);
+    Volume filled = volume;
+    filled.density = ones.data();
+    for (const Volume& v : {volume, filled}) {
+        const Image alone = render(camera, v, medium, sun, black, {InScattering::single_plus_multiple, 0.5});
+        for (int ch = 0; ch < 3; ++ch) CHECK(alone.at(1, 1, ch) == Approx(single).epsilon(1e-3));
+    }
+    // The sky behind is attenuated through the whole depth and added.
+    const Image image = render(camera, volume, medium, sun, sky, {InScattering::single_plus_multiple, 0.5});
+    for (int ch = 0; ch < 3; ++ch)
+        CHECK(image.at(1, 1, ch) == Approx(single + std::exp(-st * depth) * sky.horizon[ch]).epsilon(1e-3));
+
+    // The lattice mode with a uniform light field: a constant source, integrated exactly.
+    const std::vector<float> light(volume.extents.sites(), 3.0f);
+    Volume lit = volume;
+    lit.lattice_light = light.data();
+    const Image uniform = render(camera, lit, medium, sun, sky, {InScattering::lattice, 0.5});
+    const double source = medium.sigma_s * 3.0 / (4 * pi) * (1 - std::exp(-st * depth)) / st;
+    for (int ch = 0; ch < 3; ++ch)
+        CHECK(uniform.at(1, 1, ch) == Approx(source + std::exp(-st * depth) * sky.horizon[ch]).epsilon(1e-6));
+}
+
+TEST_CASE("forward scattering brightens the view towards the sun", "[render]") {
+    // The sun shines along +x; the camera on the far side looks back at it through the cloud.
+    const Volume volume{{8, 8, 8}, 1.0, nullptr, nullptr, nullptr};
+    const Sun sun{{1, 0, 0}, 1.0};
+    const Sky black{{0, 0, 0}, {0, 0, 0}, {1, 1, 1}};
+    const Camera camera = camera_at({30, 4, 4}, {0, 4, 4}, 5, 5);
+    auto brightness = [&](double g) {
+        const Image image =
+            render(camera, volume, Medium{0.1, 0.12, g}, sun, black, {InScattering::single_plus_multiple, 0.5});
+        return image.at(2, 2, 0);
+    };
+    const float forward = brightness(0.6), isotropic = brightness(0.0), backward = brightness(-0.6);
+    CHECK(forward > 5 * isotropic);
+    CHECK(isotropic > 5 * backward);
+    CHECK(backward > 0);
+}
+
+TEST_CASE("the image is the same with the sun transmittance given or computed", "[render]") {
+    // A ball of cloud in a larger empty box: render computes the sun's
+    // transmittance only where density lookups can read it, and jumps over empty
+    // blocks; neither may change a pixel.
+    const lbl::Extents e{30, 26, 20};
+    std::vector<float> density(e.sites(), 0.0f), light(e.sites(), 0.0f);
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x) {
+                const double r = std::hypot(x - 12.0, y - 14.0, z - 9.0) / 6.0;
+                density[e.site(x, y, z)] = r < 1 ? float(1 - r * r) : 0.0f;
+                light[e.site(x, y, z)] = float(z) / 20.0f;
+            }
+    const Medium medium{0.4, 0.5, 0.5};
+    const Camera camera = camera_at({-10, -8, 12}, {7, 6, 5}, 20, 16);
+    const RenderSettings settings{InScattering::single_plus_multiple, 0.5};
+    // From above, and from below and the side: shadows fall across block faces both ways.
+    for (const Eigen::Vector3d& travel : {Eigen::Vector3d(0.4, -0.3, -0.8), Eigen::Vector3d(-0.5, 0.6, 0.4)}) {
+        const Sun sun{travel, 2.0};
+        Volume volume{e, 0.5, density.data(), light.data(), nullptr};
+        const Image computed = render(camera, volume, medium, sun, Sky{}, settings);
+        const std::vector<float> grid = sun_transmittance_grid(volume, medium, sun);
+        volume.sun_transmittance = grid.data();
+        const Image given = render(camera, volume, medium, sun, Sky{}, settings);
+        CHECK(lbl::test::bitwise_equal(computed.rgb, given.rgb));
+    }
+    // The ball shows: some pixels differ from the sky behind them.
+    const Image image =
+        render(camera, {e, 0.5, density.data(), light.data(), nullptr}, medium, Sun{}, Sky{}, settings);
+    int cloudy = 0;
+    for (int row = 0; row < camera.height; ++row)
+        for (int column = 0; column < camera.width; ++column)
+            cloudy += image.at(row, column, 2) !=
+                      static_cast<float>(Sky{}.background(camera.ray(column + 0.5, row + 0.5).direction)[2]);
+    CHECK(cloudy > 20);
+}
+
+TEST_CASE("tone mapping: exposure, curve and sRGB to 8 bits", "[render]") {
+    CHECK(srgb_encode(0.0) == 0.0);
+    CHECK(srgb_encode(1.0) == Approx(1.0));
+    CHECK(srgb_encode(0.5) == Approx(0.7353569831));
+    CHECK(tone_curve(1.0, ToneCurve::reinhard) == 0.5);
+    CHECK(tone_curve(1e30, ToneCurve::filmic) == 1.0);
+    CHECK(tone_curve(-1.0, ToneCurve::filmic) == 0.0);
+    CHECK(tone_curve(std::nan(""), ToneCurve::reinhard) == 0.0);
+    const Image image{2, 1, {0.0f, 0.5f, 1.0f, 4.0f, 1e6f, -1.0f}};
+    const auto bytes = tone_map(image, {2.0, ToneCurve::reinhard});
+    // 2 * 0.5 = 1 -> 0.5 -> sRGB 0.735 -> 188.
+    CHECK(std::vector<int>(bytes.begin(), bytes.end()) == std::vector<int>{0, 188, 213, 242, 255, 0});
+    CHECK_THROWS_WITH(tone_map(image, {-1.0, ToneCurve::filmic}), Contains("exposure = -1"));
+}
+
+TEST_CASE("PNG files are written whole, with the image's size", "[render]") {
+    const auto dir = scratch_dir("lbl-render-png");
+    Image image = Image::blank(7, 5);
+    for (std::size_t i = 0; i < image.rgb.size(); ++i) image.rgb[i] = float(i) / float(image.rgb.size());
+    const auto path = dir / "out.png";
+    write_png(path, image, {});
+    const auto bytes = file_bytes(path);
+    REQUIRE(bytes.size() > 33);
+    const unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    CHECK(std::memcmp(bytes.data(), signature, 8) == 0);
+    CHECK(std::memcmp(bytes.data() + 12, "IHDR", 4) == 0);
+    auto be32 = [&](std::size_t at) {
+        return unsigned(bytes[at]) << 24 | unsigned(bytes[at + 1]) << 16 | unsigned(bytes[at + 2]) << 8 | bytes[at + 3];
+    };
+    CHECK(be32(16) == 7);   // width
+    CHECK(be32(20) == 5);   // height
+    CHECK(bytes[24] == 8);  // bits per channel
+    CHECK(bytes[25] == 2);  // colour type: RGB
+    // Written again over the old one, and no temporary is left beside it.
+    write_png(path, image, {0.5, ToneCurve::clamp});
+    CHECK(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()) == 1);
+    CHECK_THROWS_WITH(write_png(dir / "missing" / "out.png", image), Contains("missing/out.png"));
+    CHECK_THROWS_WITH(write_png(path, Image{2, 2, {1.0f}}), Contains("expected 12"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("PFM files round-trip exactly, rows bottom to top", "[render]") {
+    const auto dir = scratch_dir("lbl-render-pfm");
+    Image image = Image::blank(6, 4);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-3.0f, 1e4f);
+    for (float& v : image.rgb) v = u(rng);
+    image.rgb[5] = 1e-42f;  // subnormal
+    const auto path = dir / "out.pfm";
+    write_pfm(path, image);
+    const Image back = read_pfm(path);
+    CHECK(back.width == 6);
+    CHECK(back.height == 4);
+    CHECK(lbl::test::bitwise_equal(back.rgb, image.rgb));
+    const auto bytes = file_bytes(path);
+    const std::string header = "PF\n6 4\n-1\n";
+    REQUIRE(bytes.size() == header.size() + image.rgb.size() * 4);
+    CHECK(std::memcmp(bytes.data(), header.data(), header.size()) == 0);
+    float first;
+    std::memcpy(&first, bytes.data() + header.size(), 4);  // little-endian on the test machine too
+    CHECK(first == image.at(3, 0, 0));                       // the bottom row comes first
+    CHECK_THROWS_WITH(read_pfm(dir / "absent.pfm"), Contains("cannot open"));
+    std::ofstream(dir / "short.pfm", std::ios::binary) << "PF\n6 4\n-1\n1234";
+    CHECK_THROWS_WITH(read_pfm(dir / "short.pfm"), Contains("truncated"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("camera settings are checked, naming what is wrong", "[render]") {
+    Camera good = camera_at({-5, 0, 0}, {0, 0, 0}, 4, 3);
+    CHECK_NOTHROW(good.validate());
+    Camera c = good;
+    c.width = 0;
+    CHECK_THROWS_WITH(c.validate(), Contains("camera width = 0"));
+    c = good;
+    c.height = -2;
+    CHECK_THROWS_WITH(c.validate(), Contains("camera height = -2"));
+    c = good;
+    c.target = c.position;
+    CHECK_THROWS_WITH(c.validate(), Contains("same point"));
+    c = good;
+    c.fov_y_degrees = 180;
+    CHECK_THROWS_WITH(c.validate(), Contains("fov_y_degrees = 180"));
+    c = good;
+    c.up = {2, 0, 0};
+    CHECK_THROWS_WITH(c.validate(), Contains("parallel"));
+    c = good;
+    c.position.x() = std::nan("");
+    CHECK_THROWS_WITH(c.validate(), Contains("camera position"));
+    const Volume volume{{4, 4, 4}, 1.0, nullptr, nullptr, nullptr};
+    c = good;
+    c.width = 0;
+    CHECK_THROWS_WITH(render(c, volume, {}, {}, {}, {InScattering::single_plus_multiple, 0.5}),
+                      Contains("camera width = 0"));
+    // The centre ray is the view direction; the top-left corner ray points up and to the left.
+    CHECK(good.ray(2, 1.5).direction.isApprox(Eigen::Vector3d(1, 0, 0)));
+    const Eigen::Vector3d corner = good.ray(0, 0).direction;
+    CHECK(corner.y() > 0);  // left of +x, with z up, is +y
+    CHECK(corner.z() > 0);
+    const Eigen::Vector3d top = good.ray(2, 0).direction;
+    CHECK(std::atan2(top.z(), top.x()) * 360 / pi == Approx(good.fov_y_degrees));
+}
+
+TEST_CASE("render parameters are checked, naming what is wrong", "[render]") {
+    const Volume volume{{4, 4, 4}, 1.0, nullptr, nullptr, nullptr};
+    const Camera camera = camera_at({-5, 2, 2}, {2, 2, 2}, 4, 3);
+    const RenderSettings single{InScattering::single_plus_multiple, 0.5};
+    const Medium medium{0.5, 1.0, 0.0};
+    CHECK_THROWS_WITH(render(camera, volume, medium, Sun{{0, 0, 0}, 1}, {}, single), Contains("sun direction is zero"));
+    CHECK_THROWS_WITH(render(camera, volume, Medium{-1, 1, 0}, {}, {}, single), Contains("sigma_s = -1"));
+    CHECK_THROWS_WITH(render(camera, volume, Medium{0.5, std::nan(""), 0}, {}, {}, single), Contains("sigma_t = nan"));
+    CHECK_THROWS_WITH(render(camera, volume, Medium{0.5, 1, 1}, {}, {}, single), Contains("g = 1"));
+    CHECK_THROWS_WITH(render(camera, volume, medium, {}, {}, {InScattering::single_plus_multiple, 0}),
+                      Contains("step = 0"));
+    CHECK_THROWS_WITH(render(camera, volume, medium, {}, {}, {InScattering::lattice, 0.5}), Contains("lattice_light"));
+    Volume bad = volume;
+    bad.voxel_size = 0;
+    CHECK_THROWS_WITH(render(camera, bad, medium, {}, {}, single), Contains("voxel_size = 0"));
+    const std::vector<float> density(64, 1.5f);
+    bad = volume;
+    bad.density = density.data();
+    CHECK_THROWS_WITH(render(camera, bad, medium, {}, {}, single), Contains("density at site (0, 0, 0) = 1.5"));
+}
+
+TEST_CASE("view_sees_volume tells whether any pixel looks at the box", "[render]") {
+    const Volume volume{{8, 8, 8}, 0.5, nullptr, nullptr, nullptr};  // the box [0, 4]^3
+    CHECK(view_sees_volume(camera_at({-10, 2, 2}, {2, 2, 2}, 16, 12), volume));
+    CHECK_FALSE(view_sees_volume(camera_at({-10, 2, 2}, {-20, 2, 2}, 16, 12), volume));
+    CHECK_FALSE(view_sees_volume(camera_at({-10, 2, 2}, {2, 40, 2}, 16, 12), volume));  // off to the side
+    CHECK(view_sees_volume(camera_at({1, 1, 1}, {-5, 1, 1}, 4, 3), volume));           // from inside
+}

@@ -1,0 +1,237 @@
+// From a volume file to a lattice density: lattice sizes, resampling filters,
+// the density checks, and whole-or-nothing output files.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
+#include <unistd.h>
+
+#include <lbl/io/atomic_file.hpp>
+#include <lbl/io/mitsuba_vol.hpp>
+#include <lbl/io/resample.hpp>
+
+using Catch::Matchers::Contains;
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path data_dir = LBL_SHARED_DATA;
+
+lbl::io::GridVolume volume(lbl::Extents e, std::vector<float> values) {
+    lbl::io::GridVolume v;
+    v.extents = e;
+    v.values = std::move(values);
+    return v;
+}
+
+/// A fresh empty folder of its own for each test, removed afterwards.
+struct TempDir {
+    fs::path path;
+    explicit TempDir(const std::string& name)
+        : path(fs::temp_directory_path() / ("lbl-" + name + "-" + std::to_string(::getpid()))) {
+        fs::remove_all(path);
+        fs::create_directories(path);
+    }
+    ~TempDir() {
+        std::error_code ignored;
+        fs::remove_all(path, ignored);
+    }
+    [[nodiscard]] std::size_t entries() const {
+        return static_cast<std::size_t>(std::distance(fs::directory_iterator(path), fs::directory_iterator()));
+    }
+};
+
+std::string read_all(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+}  // namespace
+
+TEST_CASE("resample lattice extents keep the aspect ratio with the longest edge given", "[resample]") {
+    using lbl::Extents;
+    const Extents e = lbl::io::lattice_extents_for(Extents{44, 45, 53}, 64);
+    // 44 * 64 / 53 = 53.13, 45 * 64 / 53 = 54.34.
+    CHECK(e.nx == 53);
+    CHECK(e.ny == 54);
+    CHECK(e.nz == 64);
+    const Extents half = lbl::io::lattice_extents_for(Extents{20, 10, 5}, 10);
+    CHECK((half.nx == 10 && half.ny == 5 && half.nz == 3));  // 2.5 rounds up
+    const Extents flat = lbl::io::lattice_extents_for(Extents{1000, 1, 3}, 10);
+    CHECK((flat.nx == 10 && flat.ny == 1 && flat.nz == 1));  // never below 1
+    CHECK_THROWS_WITH(lbl::io::lattice_extents_for(Extents{4, 4, 4}, 0),
+                      Contains("lattice longest edge = 0 must be positive"));
+    CHECK_THROWS_AS(lbl::io::lattice_extents_for(Extents{4, 4, 4}, -3), std::invalid_argument);
+}
+
+TEST_CASE("resample to the same size is the identity", "[resample]") {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<float> values(5 * 4 * 3);
+    for (float& v : values) v = u(rng);
+    CHECK(lbl::io::resample(volume({5, 4, 3}, values), {5, 4, 3}) == values);
+}
+
+TEST_CASE("resample enlarging interpolates linearly between cell centres", "[resample]") {
+    // Output centres at input coordinates -0.25, 0.25, 0.75, 1.25, the ends held.
+    CHECK(lbl::io::resample(volume({2, 1, 1}, {0.0f, 1.0f}), {4, 1, 1}) ==
+          std::vector<float>{0.0f, 0.25f, 0.75f, 1.0f});
+    CHECK(lbl::io::resample(volume({1, 2, 1}, {0.0f, 1.0f}), {1, 4, 1}) ==
+          std::vector<float>{0.0f, 0.25f, 0.75f, 1.0f});
+    CHECK(lbl::io::resample(volume({1, 1, 2}, {0.0f, 1.0f}), {1, 1, 4}) ==
+          std::vector<float>{0.0f, 0.25f, 0.75f, 1.0f});
+    // Enlarged values stay within the input's range.
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0.2f, 0.6f);
+    std::vector<float> values(3 * 4 * 5);
+    for (float& v : values) v = u(rng);
+    const auto big = lbl::io::resample(volume({3, 4, 5}, values), {7, 9, 11});
+    REQUIRE(big.size() == 7u * 9u * 11u);
+    const auto [lo, hi] = std::minmax_element(big.begin(), big.end());
+    CHECK(*lo >= *std::min_element(values.begin(), values.end()));
+    CHECK(*hi <= *std::max_element(values.begin(), values.end()));
+}
+
+TEST_CASE("resample shrinking averages the cells covered, keeping thin features", "[resample]") {
+    CHECK(lbl::io::resample(volume({4, 1, 1}, {0.0f, 0.0f, 0.0f, 1.0f}), {2, 1, 1}) ==
+          std::vector<float>{0.0f, 0.5f});
+    // A one-cell sheet in nine cells: point sampling at output centres 1.5,
+    // 4.5, 7.5 could miss it; the box keeps a third of it.
+    std::vector<float> sheet(9, 0.0f);
+    sheet[4] = 1.0f;
+    const auto thin = lbl::io::resample(volume({1, 9, 1}, sheet), {1, 3, 1});
+    CHECK(thin[0] == 0.0f);
+    CHECK(thin[1] == Approx(1.0 / 3.0));
+    CHECK(thin[2] == 0.0f);
+    // A ratio of 1.5: the middle cell is split between the two outputs.
+    const auto split = lbl::io::resample(volume({1, 1, 3}, {3.0f, 6.0f, 9.0f}), {1, 1, 2});
+    CHECK(split[0] == Approx((2 * 3.0 + 6.0) / 3));
+    CHECK(split[1] == Approx((6.0 + 2 * 9.0) / 3));
+    // The box filter keeps the mean.
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<float> values(20 * 17 * 13);
+    for (float& v : values) v = u(rng);
+    const auto small = lbl::io::resample(volume({20, 17, 13}, values), {7, 5, 4});
+    REQUIRE(small.size() == 7u * 5u * 4u);
+    const double mean_in = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+    const double mean_out = std::accumulate(small.begin(), small.end(), 0.0) / static_cast<double>(small.size());
+    CHECK(mean_out == Approx(mean_in).epsilon(1e-5));
+}
+
+TEST_CASE("resample refuses multi-channel volumes", "[resample]") {
+    auto v = volume({2, 2, 2}, std::vector<float>(24, 0.0f));
+    v.channels = 3;
+    CHECK_THROWS_WITH(lbl::io::resample(v, {4, 4, 4}), Contains("this one has 3 channels"));
+}
+
+TEST_CASE("resampled density: bad values are named by voxel, above 1 needs --normalize", "[resample]") {
+    using lbl::io::prepare_density;
+    const lbl::Extents e{2, 3, 4};
+    const std::vector<float> zeros(e.sites(), 0.0f);
+    auto with = [&](long long x, long long y, long long z, float v) {
+        auto values = zeros;
+        values[e.site(x, y, z)] = v;
+        return values;
+    };
+    CHECK_THROWS_WITH(prepare_density(with(1, 2, 3, std::numeric_limits<float>::quiet_NaN()), e, false, "cloud"),
+                      Contains("cloud: density at voxel (1, 2, 3) = nan is not a finite number"));
+    CHECK_THROWS_WITH(prepare_density(with(0, 1, 0, std::numeric_limits<float>::infinity()), e, true, "cloud"),
+                      Contains("voxel (0, 1, 0) = inf is not a finite number"));
+    CHECK_THROWS_WITH(prepare_density(with(1, 0, 2, -0.5f), e, true, "cloud"),
+                      Contains("voxel (1, 0, 2) = -0.5 is negative"));
+    // The first bad voxel is the one named.
+    auto two = with(1, 1, 1, -1.0f);
+    two[e.site(0, 2, 3)] = -2.0f;
+    CHECK_THROWS_WITH(prepare_density(two, e, false, "cloud"), Contains("(1, 1, 1) = -1"));
+    CHECK_THROWS_WITH(prepare_density(with(0, 0, 1, 2.5f), e, false, "cloud"),
+                      Contains("voxel (0, 0, 1) = 2.5, the maximum, is above 1") && Contains("--normalize"));
+    CHECK_THROWS_AS(prepare_density(std::vector<float>(5), e, false, "cloud"), std::invalid_argument);
+
+    auto scaled = prepare_density(with(0, 0, 1, 2.5f), e, true, "cloud");
+    CHECK(scaled[e.site(0, 0, 1)] == 1.0f);
+    // Normalize scales up too: the maximum is 1 either way.
+    auto dim = with(1, 2, 0, 0.25f);
+    dim[0] = 0.125f;
+    scaled = prepare_density(dim, e, true, "cloud");
+    CHECK(scaled[e.site(1, 2, 0)] == 1.0f);
+    CHECK(scaled[0] == 0.5f);
+    CHECK(prepare_density(dim, e, false, "cloud") == dim);
+    // An empty medium is valid and stays empty.
+    CHECK(prepare_density(zeros, e, true, "cloud") == zeros);
+    CHECK(prepare_density(zeros, e, false, "cloud") == zeros);
+}
+
+TEST_CASE("resample the shared Mitsuba volume to a 64-site longest edge", "[resample]") {
+    const auto path = data_dir / "volume.vol";
+    if (!fs::exists(path)) {
+        WARN("sample volume not found at " << path << "; test skipped");
+        return;
+    }
+    const auto source = lbl::io::read_mitsuba_vol(path.string());
+    const lbl::Extents e = lbl::io::lattice_extents_for(source.extents, 64);
+    CHECK(e.nx == 53);
+    CHECK(e.ny == 54);
+    CHECK(e.nz == 64);
+    auto values = lbl::io::resample(source, e);
+    REQUIRE(values.size() == e.sites());
+    // Its densities reach 1.85: refused as they are, scaled to a maximum of exactly 1 on request.
+    CHECK_THROWS_WITH(lbl::io::prepare_density(values, e, false, path.string()),
+                      Contains("is above 1") && Contains("--normalize"));
+    const auto density = lbl::io::prepare_density(values, e, true, path.string());
+    const auto [lo, hi] = std::minmax_element(density.begin(), density.end());
+    CHECK(*lo >= 0.0f);
+    CHECK(*hi == 1.0f);
+    // Linear interpolation does not overshoot: the largest resampled value is at most the source's.
+    CHECK(*std::max_element(values.begin(), values.end()) <=
+          *std::max_element(source.values.begin(), source.values.end()));
+}
+
+TEST_CASE("atomic write puts the finished file in place and no temporary", "[atomic]") {
+    const TempDir dir("atomic-ok");
+    const auto target = dir.path / "out.txt";
+    std::ofstream(target) << "old";
+    std::string used;
+    lbl::io::write_atomically(target.string(), [&](const std::string& temp) {
+        used = temp;
+        CHECK(fs::path(temp).parent_path() == dir.path);
+        std::ofstream(temp) << "new";
+    });
+    CHECK(used != target.string());
+    CHECK(read_all(target) == "new");
+    CHECK(dir.entries() == 1);
+}
+
+TEST_CASE("atomic write leaves no file when the writer throws, and keeps an old one", "[atomic]") {
+    const TempDir dir("atomic-fail");
+    const auto target = dir.path / "out.txt";
+    auto failing = [](const std::string& temp) {
+        std::ofstream(temp) << "half";
+        throw std::logic_error("disk on fire");
+    };
+    CHECK_THROWS_WITH(lbl::io::write_atomically(target.string(), failing), "disk on fire");
+    CHECK(dir.entries() == 0);
+
+    std::ofstream(target) << "old";
+    CHECK_THROWS_AS(lbl::io::write_atomically(target.string(), failing), std::logic_error);
+    CHECK(read_all(target) == "old");
+    CHECK(dir.entries() == 1);
+
+    CHECK_THROWS_WITH(lbl::io::write_atomically(target.string(), [](const std::string&) {}),
+                      Contains("the writer produced no file"));
+    CHECK(read_all(target) == "old");
+}
+
+TEST_CASE("atomic write into a missing directory names it", "[atomic]") {
+    const TempDir dir("atomic-nodir");
+    const auto target = dir.path / "missing" / "out.txt";
+    bool called = false;
+    CHECK_THROWS_WITH(lbl::io::write_atomically(target.string(), [&](const std::string&) { called = true; }),
+                      Contains("the directory " + (dir.path / "missing").string() + " does not exist"));
+    CHECK_FALSE(called);
+    CHECK_FALSE(fs::exists(dir.path / "missing"));
+}
