@@ -151,3 +151,25 @@ TEST_CASE("lbl-cloud warns when the camera misses the volume", "[tool]") {
     CHECK(r.status == 0);
     CHECK_THAT(r.err, Catch::Matchers::Contains("warning: the camera's view misses the volume"));
 }
+
+TEST_CASE("lbl-cloud reads its settings from a scene file; flags win", "[tool]") {
+    const fs::path d = work_dir();
+    const fs::path scene = d / "scene.toml", png = d / "scene.png";
+    std::ofstream(scene) << "# a small HG scene\nsize = 14\nwidth = 20\nheight = 10\nsun = [1.0, 0.0, -1.0]\ng = 0.5\n";
+    const Result r = run_tool("--scene " + scene.string() + " --height 12 --output " + png.string());
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.out, Catch::Matchers::Contains("14 x 14 x 14 = 2744 sites, D3Q19 Henyey-Greenstein"));
+    const std::string bytes = slurp(png);
+    REQUIRE(bytes.size() > 24);
+    auto be32 = [&](std::size_t at) {
+        return (unsigned(std::uint8_t(bytes[at])) << 24) | (unsigned(std::uint8_t(bytes[at + 1])) << 16) |
+               (unsigned(std::uint8_t(bytes[at + 2])) << 8) | unsigned(std::uint8_t(bytes[at + 3]));
+    };
+    CHECK(be32(16) == 20);  // IHDR width, from the file
+    CHECK(be32(20) == 12);  // IHDR height, from the flag
+    std::ofstream(scene) << "sizee = 14\n";
+    const Result bad = run_tool("--scene " + scene.string() + " --output " + png.string());
+    CHECK(bad.status == 2);
+    CHECK_THAT(bad.err, Catch::Matchers::Contains("sizee"));
+}
