@@ -34,7 +34,7 @@ using Vec = std::vector<double>;
 
 struct Options {
     // Volume
-    std::string input, grid;
+    std::string input, grid, up = "z";
     bool normalize = false;
     long long size = 128;
     std::uint64_t seed = 1;
@@ -42,7 +42,7 @@ struct Options {
     // Medium and light
     double sigma_s = 0.9, sigma_a = 0.1, g = 0.0;
     Vec sun{1.0, 0.0, -1.0};
-    double sun_intensity = 10.0, sky = 0.5;
+    double sun_intensity = 10.0, sky = 0.15;
     // Solver
     double tolerance = 1e-5;
     long long max_steps = 20000;
@@ -72,6 +72,20 @@ void make_parent_directory(const std::string& path) {
     if (ec) throw std::runtime_error(path + ": cannot create the directory " + parent.string() + ": " + ec.message());
 }
 
+/// A volume whose up axis is y (Houdini's convention) turned a quarter about x so that y points up
+/// along z: new (x, j, k) = old (x, k, nz - 1 - j).
+lbl::io::GridVolume y_up_to_z_up(const lbl::io::GridVolume& in) {
+    const lbl::Extents& e = in.extents;
+    lbl::io::GridVolume out = in;
+    out.extents = lbl::Extents{e.nx, e.nz, e.ny};
+    for (long long k = 0; k < e.ny; ++k)
+        for (long long j = 0; j < e.nz; ++j)
+            for (long long x = 0; x < e.nx; ++x)
+                out.values[out.extents.site(x, j, k)] = in.values[e.site(x, k, e.nz - 1 - j)];
+    out.bounds = {in.bounds[0], -in.bounds[5], in.bounds[1], in.bounds[3], -in.bounds[2], in.bounds[4]};
+    return out;
+}
+
 /// The density field: read and resampled, or generated.
 lbl::DensityField<float> load_density(const Options& o, std::string& source) {
     if (o.input.empty()) {
@@ -98,6 +112,7 @@ lbl::DensityField<float> load_density(const Options& o, std::string& source) {
         throw std::invalid_argument(o.input + ": " + std::to_string(volume.channels) +
                                     " channels; a density needs one");
     volume.values = lbl::io::prepare_density(std::move(volume.values), volume.extents, o.normalize, o.input);
+    if (o.up == "y") volume = y_up_to_z_up(volume);
     const lbl::Extents target = lbl::io::lattice_extents_for(volume.extents, o.size);
     source = o.input + " (" + dims(volume.extents) + ")";
     return lbl::DensityField<float>(target, lbl::io::resample(volume, target));
@@ -266,6 +281,8 @@ int main(int argc, char** argv) {
     volume->add_option("--input", o.input, "Density volume, .vdb (float or double grid) or .vol; none: generate one")
         ->check(CLI::ExistingFile);
     volume->add_option("--grid", o.grid, "VDB grid to read (default: 'density', else the first scalar grid)");
+    volume->add_option("--up", o.up, "The input volume's up axis: z, or y (turned to z)")
+        ->check(CLI::IsMember({"y", "z"}))->capture_default_str();
     volume->add_flag("--normalize", o.normalize, "Divide densities by their maximum (else values above 1 are refused)");
     volume->add_option("--size", o.size, "Lattice sites along the longest edge")->capture_default_str();
     volume->add_option("--seed", o.seed, "Seed of the generated cloud")->capture_default_str();

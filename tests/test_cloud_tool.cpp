@@ -44,18 +44,21 @@ Result run_tool(const std::string& args) {
     return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(d / "stdout"), slurp(d / "stderr")};
 }
 
-void write_vol(const fs::path& p, int n, float value) {
+void write_vol(const fs::path& p, int n, float value, int ny = 0, int nz = 0) {
     std::ofstream out(p, std::ios::binary);
+    const int nx = n;
+    ny = ny ? ny : n;
+    nz = nz ? nz : n;
     out.write("VOL\x03", 4);
     auto i32 = [&](std::int32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
     auto f32 = [&](float v) { out.write(reinterpret_cast<const char*>(&v), 4); };
     i32(1);
-    i32(n);
-    i32(n);
-    i32(n);
+    i32(nx);
+    i32(ny);
+    i32(nz);
     i32(1);
     for (float b : {0.f, 0.f, 0.f, 1.f, 1.f, 1.f}) f32(b);
-    for (int i = 0; i < n * n * n; ++i) f32(i == n * n * n / 2 ? value : 0.5f);
+    for (int i = 0; i < nx * ny * nz; ++i) f32(i == nx * ny * nz / 2 ? value : 0.5f);
 }
 
 }  // namespace
@@ -172,4 +175,17 @@ TEST_CASE("lbl-cloud reads its settings from a scene file; flags win", "[tool]")
     const Result bad = run_tool("--scene " + scene.string() + " --output " + png.string());
     CHECK(bad.status == 2);
     CHECK_THAT(bad.err, Catch::Matchers::Contains("sizee"));
+}
+
+TEST_CASE("lbl-cloud turns a y-up volume to z-up on request", "[tool]") {
+    const fs::path d = work_dir();
+    const fs::path vol = d / "tall.vol", png = d / "tall.png";
+    write_vol(vol, 8, 0.5f, 12, 4);  // 8 x 12 x 4, y longest
+    const Result z = run_tool("--input " + vol.string() + " --size 12 --width 16 --height 12 --output " + png.string());
+    INFO(z.err);
+    CHECK_THAT(z.out, Catch::Matchers::Contains("8 x 12 x 4 = 384 sites"));
+    const Result y = run_tool("--input " + vol.string() + " --up y --size 12 --width 16 --height 12 --output " +
+                              png.string());
+    INFO(y.err);
+    CHECK_THAT(y.out, Catch::Matchers::Contains("8 x 4 x 12 = 384 sites"));
 }

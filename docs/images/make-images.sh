@@ -15,4 +15,4 @@ run cloud-default
 run cloud-g085 --g 0.85
 run cloud-lattice-only --light lattice
 run cloud-g085-lattice-only --g 0.85 --light lattice
-run smoke --input "$smoke" --size 128 --sun 1,0.3,-1 --sigma-s 1.5 --sigma-a 0.1
+run smoke --input "$smoke" --size 128 --sun 1,0.3,-1
