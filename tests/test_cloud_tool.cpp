@@ -16,6 +16,8 @@
 #include <lbl/io/openvdb.hpp>
 #include <lbl/render/image.hpp>
 
+#include "temp_files.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -25,10 +27,7 @@ struct Result {
     std::string out, err;
 };
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using lbl::test::read_all;
 
 fs::path work_dir() {
     const fs::path d = fs::temp_directory_path() / ("lbl-cloud-tool-" + std::to_string(::getpid()));
@@ -41,7 +40,7 @@ Result run_tool(const std::string& args) {
     const std::string command = std::string(LBL_CLOUD_TOOL) + " --progress off " + args + " > " +
                                 (d / "stdout").string() + " 2> " + (d / "stderr").string();
     const int raw = std::system(command.c_str());
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(d / "stdout"), slurp(d / "stderr")};
+    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, read_all(d / "stdout"), read_all(d / "stderr")};
 }
 
 void write_vol(const fs::path& p, int n, float value, int ny = 0, int nz = 0) {
@@ -74,7 +73,7 @@ TEST_CASE("lbl-cloud lights a small generated cloud and writes PNG, PFM and VDB"
     CHECK_THAT(r.out, Catch::Matchers::Contains("20 x 20 x 20 = 8000 sites, D3Q19 isotropic, density field"));
     CHECK_THAT(r.out, Catch::Matchers::Contains("converged"));
     CHECK_THAT(r.out, Catch::Matchers::Contains("MLUPS"));
-    CHECK(slurp(png).substr(1, 3) == "PNG");
+    CHECK(read_all(png).substr(1, 3) == "PNG");
     const auto image = lbl::render::read_pfm(pfm);
     CHECK(image.width == 32);
     CHECK(image.height == 24);
@@ -107,7 +106,7 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
 
     const std::string smoke = std::string(LBL_SHARED_DATA) + "/smoke.vdb";
     if (fs::exists(smoke)) {
-        const std::string bytes = slurp(smoke);
+        const std::string bytes = read_all(smoke);
         const fs::path truncated = d / "truncated.vdb";
         std::ofstream(truncated, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
         refuses("--input " + truncated.string(), "truncated.vdb");
@@ -163,7 +162,7 @@ TEST_CASE("lbl-cloud reads its settings from a scene file; flags win", "[tool]")
     INFO(r.err);
     REQUIRE(r.status == 0);
     CHECK_THAT(r.out, Catch::Matchers::Contains("14 x 14 x 14 = 2744 sites, D3Q19 Henyey-Greenstein"));
-    const std::string bytes = slurp(png);
+    const std::string bytes = read_all(png);
     REQUIRE(bytes.size() > 24);
     auto be32 = [&](std::size_t at) {
         return (unsigned(std::uint8_t(bytes[at])) << 24) | (unsigned(std::uint8_t(bytes[at + 1])) << 16) |

@@ -16,6 +16,8 @@
 #include <lbl/io/mitsuba_vol.hpp>
 #include <lbl/io/resample.hpp>
 
+#include "temp_files.hpp"
+
 using Catch::Matchers::Contains;
 namespace fs = std::filesystem;
 
@@ -29,27 +31,8 @@ lbl::io::GridVolume volume(lbl::Extents e, std::vector<float> values) {
     return v;
 }
 
-/// A fresh empty folder of its own for each test, removed afterwards.
-struct TempDir {
-    fs::path path;
-    explicit TempDir(const std::string& name)
-        : path(fs::temp_directory_path() / ("lbl-" + name + "-" + std::to_string(::getpid()))) {
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-    }
-    [[nodiscard]] std::size_t entries() const {
-        return static_cast<std::size_t>(std::distance(fs::directory_iterator(path), fs::directory_iterator()));
-    }
-};
-
-std::string read_all(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using lbl::test::TempDir;
+using lbl::test::read_all;
 }  // namespace
 
 TEST_CASE("resample lattice extents keep the aspect ratio with the longest edge given", "[resample]") {
