@@ -14,6 +14,7 @@ add_executable(lbl-tests
     test_io.cpp
     test_cloud.cpp
     test_scene.cpp
+    test_stability.cpp
     test_resample.cpp
     test_render.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2)

@@ -1,0 +1,103 @@
+#pragma once
+// Von Neumann analysis of a collision with uniform parameters. A Fourier mode
+// exp(i k.x) of the populations is multiplied each step by
+//   G(k) = diag_j(exp(-i k.c_j)) Lambda_rho,   Lambda_rho = I + rho (Lambda - I),
+// (the gather form streams f_j from x - c_j). The scheme is stable when no
+// eigenvalue of any G(k) leaves the unit circle; it is stable but oscillating
+// when a mode with a negative real eigenvalue decays slowly (sigma_t near 2,
+// rho near 0 on D1Q2): the field alternates in sign from step to step before it
+// settles. Negative entries of Lambda_rho (sigma_t > 1 + sigma_s w_i, or a
+// density above 1) mean a positive state can turn negative, even when stable.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "lbl/collision/collision.hpp"
+
+namespace lbl::analysis {
+
+enum class Verdict { stable, oscillating, unstable };
+
+inline const char* to_string(Verdict v) {
+    switch (v) {
+        case Verdict::stable: return "stable";
+        case Verdict::oscillating: return "stable but oscillating";
+        case Verdict::unstable: return "unstable";
+    }
+    return "?";
+}
+
+struct StabilityReport {
+    double spectral_radius = 0.0;       ///< max over k of the largest |eigenvalue| of G(k)
+    std::array<double, 3> worst_k{};    ///< the wave vector where it is reached
+    double oscillation = 0.0;           ///< largest |lambda| of Lambda_rho's negative real eigenvalues
+    double min_entry = 0.0;             ///< smallest entry of Lambda_rho
+    Verdict verdict = Verdict::stable;
+    std::string reason;
+};
+
+/// Modes alternating in sign that decay by less than this per step are reported as oscillating
+/// (after 10 steps such a mode still holds 0.5^10 = 1e-3 of its amplitude).
+inline constexpr double oscillation_threshold = 0.5;
+
+/// G(k) over a grid of `samples` wave numbers per lattice axis in [0, 2 pi).
+template <Collision C>
+StabilityReport von_neumann(const C& collision, double density = 1.0, int samples = 12) {
+    using D = typename C::descriptor;
+    constexpr int q = D::q;
+    using Complex = std::complex<double>;
+    const Matrix<D> lambda = lambda_at_density(collision, density);
+    StabilityReport r;
+    r.min_entry = lambda.minCoeff();
+    const int n1 = samples, n2 = D::d > 1 ? samples : 1, n3 = D::d > 2 ? samples : 1;
+    Eigen::Matrix<Complex, q, q> g;
+    Eigen::ComplexEigenSolver<Eigen::Matrix<Complex, q, q>> solver;
+    for (int a = 0; a < n1; ++a)
+        for (int b = 0; b < n2; ++b)
+            for (int c = 0; c < n3; ++c) {
+                const std::array<double, 3> k{2 * std::numbers::pi * a / n1, 2 * std::numbers::pi * b / n2,
+                                              2 * std::numbers::pi * c / n3};
+                for (int i = 0; i < q; ++i) {
+                    double phase = 0.0;
+                    for (int axis = 0; axis < D::d; ++axis) phase += k[axis] * D::c[i][axis];
+                    const Complex shift = std::polar(1.0, -phase);
+                    for (int j = 0; j < q; ++j) g(i, j) = shift * lambda(i, j);
+                }
+                solver.compute(g, false);
+                for (const Complex& ev : solver.eigenvalues()) {
+                    const double m = std::abs(ev);
+                    if (m > r.spectral_radius) {
+                        r.spectral_radius = m;
+                        r.worst_k = k;
+                    }
+                }
+            }
+    // Oscillation is a property of the local update (k = 0): a negative real eigenvalue of
+    // Lambda_rho flips the sign of its mode each step. (At other k, streaming alone has
+    // eigenvalues of -1: a pattern carried along, not a stiff mode.)
+    const Eigen::VectorXcd local = Eigen::EigenSolver<Eigen::MatrixXd>(lambda, false).eigenvalues();
+    for (const auto& ev : local)
+        if (ev.real() < 0 && std::abs(ev.imag()) < 1e-9) r.oscillation = std::max(r.oscillation, std::abs(ev));
+    std::ostringstream why;
+    if (r.spectral_radius > 1.0 + 1e-9) {
+        r.verdict = Verdict::unstable;
+        why << "the mode k = (" << r.worst_k[0] << ", " << r.worst_k[1] << ", " << r.worst_k[2] << ") grows by "
+            << r.spectral_radius << " per step";
+    } else if (r.oscillation > oscillation_threshold) {
+        r.verdict = Verdict::oscillating;
+        why << "a mode alternates in sign each step, decaying only by a factor " << r.oscillation << " per step";
+    } else {
+        why << "every mode decays or is conserved (spectral radius " << r.spectral_radius << ")";
+    }
+    if (r.min_entry < 0) why << "; Lambda has a negative entry (" << r.min_entry << "), so populations can turn negative";
+    r.reason = why.str();
+    return r;
+}
+
+}  // namespace lbl::analysis
