@@ -112,8 +112,7 @@ Illumination light_scene(const Scene& scene, const LightingSettings& settings, c
             return r;
         });
         if (!settings.uncollided) return 0;
-        Sun sun_only = scene.sun;
-        const auto sun_inflow = sun_and_sky_inflow<LightingDescriptor>(sun_only, 0.0);
+        const auto sun_inflow = sun_and_sky_inflow<LightingDescriptor>(scene.sun, 0.0);
         const collision::Uncollided<LightingDescriptor> uncollided(scene.medium.coefficients());
         const auto start = std::chrono::steady_clock::now();
         result.uncollided_steps = uncollided_steps(scene.extents);
