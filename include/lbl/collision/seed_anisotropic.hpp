@@ -44,7 +44,7 @@ public:
         // Coefficients already in the kernel's precision: the product is q^2 broadcasts and FMAs.
         using S = typename value_traits<V>::scalar_type;
         const auto& omega = coefficients<S>();
-        const V moving = moving_sum(f);
+        const auto moving = moving_sum(f);
         std::array<V, q> out;
         // Rows in blocks: `block` independent FMA chains in flight hide the FMA latency
         // and fit the SIMD registers; each row still sums over j in order.

@@ -26,8 +26,8 @@ public:
 
     template <class V>
     void collide(std::array<V, q>& f, const V& density) const {
-        const V moving = moving_sum(f);
-        const V source = f[0] + constant<V>(s_.sigma_s) * moving;
+        const auto moving = moving_sum(f);
+        const V source = f[0] + constant<V>(s_.sigma_s) * moving.sum;
         const V sigma_t = constant<V>(s_.sigma_t());
         for (int i = 1; i < q; ++i)
             f[i] = f[i] + density * (constant<V>(D::weight[i]) * source - sigma_t * f[i]);
