@@ -1,5 +1,6 @@
 #pragma once
 // lbl: lattice-Boltzmann light transport. The umbrella header.
+#include "lbl/core/block_mask.hpp"
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/core/lattice.hpp"

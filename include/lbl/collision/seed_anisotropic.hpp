@@ -3,17 +3,19 @@
 // normalised per column with the isotropic weights (seed_coefficients.hpp).
 // With the isotropic phase (or HG at g = 0) it is equations (6)-(7) again.
 // The site update is a dense product over the moving directions; the rest
-// direction takes what they gave up (seed_coefficients.hpp).
+// direction takes what they gave up (seed_coefficients.hpp); without
+// absorption (A = non_absorbing) it is 0 throughout and left out.
 #include <algorithm>
 #include <type_traits>
 
+#include "lbl/collision/absorption.hpp"
 #include "lbl/collision/seed_coefficients.hpp"
 #include "lbl/core/value.hpp"
 #include "lbl/phase/henyey_greenstein.hpp"
 
 namespace lbl::collision {
 
-template <Descriptor D, class Phase = phase::HenyeyGreenstein>
+template <Descriptor D, class Phase = phase::HenyeyGreenstein, Absorption A = absorbing>
     requires has_rest<D>
 class SeedAnisotropic {
 public:
@@ -21,9 +23,11 @@ public:
     using phase_type = Phase;
     static constexpr int q = D::q;
     static constexpr bool isotropic = false;
+    static constexpr bool uses_rest = A::absorbs;
 
     SeedAnisotropic(ScatteringCoefficients s, Phase phase) : s_(s), phase_(phase) {
         s_.validate();
+        require_absorption<A>(s_);
         require_bounded_spectrum<q>(lambda(), "sigma_s = " + format_value(s.sigma_s) + ", sigma_a = " +
                                                   format_value(s.sigma_a) + ", g = " + format_value(phase.g()));
         const Matrix<D> omega = lambda() - Matrix<D>::Identity();
@@ -53,13 +57,15 @@ public:
             constexpr int i0 = 1 + b * block;
             constexpr int n = std::min(block, q - i0);
             std::array<V, n> s;
-            unroll<n>([&](auto k) { s[k] = V(omega[i0 + k][0]) * f[0]; });
-            unroll<q - 1>([&](auto j) {
-                unroll<n>([&](auto k) { s[k] = lbl::fma(V(omega[i0 + k][j + 1]), f[j + 1], s[k]); });
+            constexpr int j0 = uses_rest ? 0 : 1;  // the rest column, if f_0 is kept
+            unroll<n>([&](auto k) { s[k] = V(omega[i0 + k][j0]) * f[j0]; });
+            unroll<q - 1 - j0>([&](auto j) {
+                unroll<n>([&](auto k) { s[k] = lbl::fma(V(omega[i0 + k][j0 + j + 1]), f[j0 + j + 1], s[k]); });
             });
             unroll<n>([&](auto k) { out[i0 + k] = f[i0 + k] + density * s[k]; });
         });
-        out[0] = f[0] + (moving - moving_sum(out));
+        if constexpr (uses_rest) out[0] = f[0] + (moving - moving_sum(out));
+        else out[0] = f[0];
         f = out;
     }
 

@@ -11,12 +11,20 @@
 // every group is plain vector loads, one collision, plain vector stores. Every
 // site is computed from the other buffer only, so rows run in parallel and the
 // result depends neither on the thread count nor on the layout.
+//
+// What a scene does not need is left out by the types it passes: a collision
+// that leaves the rest direction out (leaves_rest_out, no absorption) has its
+// rest slot neither loaded nor stored; a SparseDensity's empty blocks are
+// streamed without a collision (the identity there, bit for bit); with
+// UniformDensity no density is read.
 #include <algorithm>
 #include <array>
 #include <type_traits>
 
 #include "lbl/backend/cpu/simd.hpp"
+#include "lbl/collision/absorption.hpp"
 #include "lbl/collision/collision.hpp"
+#include "lbl/core/block_mask.hpp"
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/lattice.hpp"
 #include "lbl/streaming/streaming.hpp"
@@ -112,6 +120,20 @@ void check_density_extents(const Density& density, const Extents& e) {
     }
 }
 
+/// The first direction a step loads and stores: 1 when the collision leaves the rest direction out.
+template <class C>
+inline constexpr int first_direction = leaves_rest_out<C> ? 1 : 0;
+
+/// Collides the group of `valid` sites from x0 of a row, unless its block is empty: there the
+/// collision is the identity and the group only streams.
+template <class V, class C, class Density>
+void collide_group(const C& collision, std::array<V, C::q>& f, const Density& density, std::size_t row,
+                   std::size_t row_site, long long x0, int valid) {
+    if constexpr (requires { density.mask(); })
+        if (density.mask().empty(row, x0)) return;
+    collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
+}
+
 template <class V, class Lat>
 std::array<V, Lat::q> inflow_values(const Lat& lattice) {
     std::array<V, Lat::q> inflow;
@@ -120,12 +142,14 @@ std::array<V, Lat::q> inflow_values(const Lat& lattice) {
 }
 
 /// The populations streaming into the group of sites x0 .. x0 + lanes<V> - 1 of a row: direction i
-/// from buffer slot slot(i) of its source row at x0 - c_ix, or the inflow where that row is outside.
-template <class V, Descriptor D, class Map, class T, class Slot>
+/// from buffer slot slot(i) of its source row at x0 - c_ix, or the inflow where that row is outside;
+/// directions before `first` are 0.
+template <class V, Descriptor D, int first, class Map, class T, class Slot>
 std::array<V, D::q> gather(const Map& map, const T* buffer, const std::array<long long, D::q>& source_row,
                            long long x0, const std::array<V, D::q>& inflow, Slot slot) {
     std::array<V, D::q> f;
-    for (int i = 0; i < D::q; ++i)
+    for (int i = 0; i < first; ++i) f[i] = V(0);
+    for (int i = first; i < D::q; ++i)
         f[i] = source_row[i] < 0 ? inflow[i]
                                  : map.template load<V>(buffer, static_cast<std::size_t>(source_row[i]),
                                                         x0 - lbl::detail::velocity<D>(i, 0), slot(i));
@@ -138,6 +162,7 @@ void pull_step(Lat& lattice, const C& collision, const Density& density) {
     using D = typename Lat::descriptor;
     constexpr int q = D::q;
     constexpr int W = lanes<V>;
+    constexpr int first = first_direction<C>;
     const Extents e = lattice.extents();
     fill_x_halo(lattice, [](int i) { return i; });
     const Boundaries b = lattice.boundaries();
@@ -154,10 +179,10 @@ void pull_step(Lat& lattice, const C& collision, const Density& density) {
         const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
         // Whole groups throughout: the last, partial one reads and writes the row padding.
         for (long long x0 = 0; x0 < e.nx; x0 += W) {
-            auto f = gather<V, D>(map, cur, source_row, x0, inflow, [](int i) { return i; });
+            auto f = gather<V, D, first>(map, cur, source_row, x0, inflow, [](int i) { return i; });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
-            collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
-            for (int i = 0; i < q; ++i) map.template store<V>(next, row, x0, i, f[i]);
+            collide_group(collision, f, density, row, row_site, x0, valid);
+            for (int i = first; i < q; ++i) map.template store<V>(next, row, x0, i, f[i]);
         }
     }
 }
@@ -171,6 +196,7 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
     using T = typename Lat::value_type;
     constexpr int q = D::q;
     constexpr int W = lanes<V>;
+    constexpr int first = first_direction<C>;
     const Extents e = lattice.extents();
     fill_x_halo(lattice, [](int i) { return D::opposite[i]; });
     const Boundaries b = lattice.boundaries();
@@ -183,21 +209,22 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
     for (long long r = 0; r < rows; ++r) {
         const auto source_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, -1);
         const auto target_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, +1);
+        const auto row = static_cast<std::size_t>(r);
         const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
         for (long long x0 = 0; x0 < e.nx; x0 += W) {
-            auto f = gather<V, D>(map, buffer, source_row, x0, inflow, [](int i) { return D::opposite[i]; });
+            auto f = gather<V, D, first>(map, buffer, source_row, x0, inflow, [](int i) { return D::opposite[i]; });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
-            collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
-            for (int i = 0; i < q; ++i) {
+            collide_group(collision, f, density, row, row_site, x0, valid);
+            for (int i = first; i < q; ++i) {
                 if (target_row[i] < 0) continue;  // leaves through an open face
-                const auto row = static_cast<std::size_t>(target_row[i]);
+                const auto target = static_cast<std::size_t>(target_row[i]);
                 const long long x = x0 + lbl::detail::velocity<D>(i, 0);
                 if (valid == W) {
-                    map.template store<V>(buffer, row, x, i, f[i]);
+                    map.template store<V>(buffer, target, x, i, f[i]);
                 } else {  // lanes past the row end would land on real sites
                     alignas(64) std::array<T, W> lane;
                     if constexpr (W == 1) lane[0] = f[i]; else f[i].store_aligned(lane.data());
-                    for (int l = 0; l < valid; ++l) buffer[map.index(row, x + l, i)] = lane[l];
+                    for (int l = 0; l < valid; ++l) buffer[map.index(target, x + l, i)] = lane[l];
                 }
             }
         }
@@ -230,6 +257,7 @@ void in_place_local_step(Lat& lattice, const C& collision, const Density& densit
     using D = typename Lat::descriptor;
     constexpr int q = D::q;
     constexpr int W = lanes<V>;
+    constexpr int first = first_direction<C>;
     const Extents e = lattice.extents();
     const auto& map = lattice.mapping();
     auto* buffer = lattice.populations().data();
@@ -241,10 +269,11 @@ void in_place_local_step(Lat& lattice, const C& collision, const Density& densit
         const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
         for (long long x0 = 0; x0 < e.nx; x0 += W) {  // a partial group's extra lanes stay in the padding
             std::array<V, q> f;
-            for (int i = 0; i < q; ++i) f[i] = map.template load<V>(buffer, row, x0, i);
+            for (int i = 0; i < first; ++i) f[i] = V(0);
+            for (int i = first; i < q; ++i) f[i] = map.template load<V>(buffer, row, x0, i);
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
-            collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
-            for (int i = 0; i < q; ++i) map.template store<V>(buffer, row, x0, D::opposite[i], f[i]);
+            collide_group(collision, f, density, row, row_site, x0, valid);
+            for (int i = first; i < q; ++i) map.template store<V>(buffer, row, x0, D::opposite[i], f[i]);
         }
     }
 }
