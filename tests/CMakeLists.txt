@@ -15,6 +15,7 @@ add_executable(lbl-tests
     test_cloud.cpp
     test_scene.cpp
     test_stability.cpp
+    test_extreme.cpp
     test_resample.cpp
     test_render.cpp
     test_pruning.cpp)
@@ -49,6 +50,19 @@ lbl_cli_test(cli.nan_g 2 "g = nan is not a number" --model d3q19 --g nan)
 lbl_cli_test(cli.bad_size 2 "--size = 0 must be positive" --model d3q19 --size 0)
 lbl_cli_test(cli.wrong_flag 2 "--rho applies to --model d1q2 only" --model d3q19 --rho 0.5)
 lbl_cli_test(cli.unknown_model 2 "--model: d3q27 not in" --model d3q27)
+# lbl-stability: the verdict line, the warning for oscillating settings, refused input.
+function(lbl_stability_test name status regex)
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"
+        "-DCOMMAND=$<TARGET_FILE:lbl-stability>;${ARGN}" -P ${LBL_EXPECT})
+endfunction()
+lbl_stability_test(cli.stability_stable 0 "^verdict=stable spectral_radius=[0-9.e+-]+ .*\nreason: every mode decays"
+    --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --samples 6)
+lbl_stability_test(cli.stability_oscillating 0 "verdict=oscillating .*oscillation=0\\.999[0-9]*.*warning: .*factor 0\\.999"
+    --model d3q19 --sigma-s 1.999 --sigma-a 0 --samples 4)
+lbl_stability_test(cli.stability_d1q2 0 "^verdict=oscillating .*oscillation=0\\.999998" --model d1q2 --rho 1e-6)
+lbl_stability_test(cli.stability_bad_density 2 "--density = 1\\.5 is outside the valid range \\[0, 1\\]"
+    --model d1q2 --density 1.5)
+lbl_stability_test(cli.stability_bad_g 2 "g = 1 is outside the valid range" --model d3q19 --g 1)
 if(TARGET lbl::gl)
     lbl_cli_test(cli.gl_d3q19 0 "^D_measured=0\\.22[0-9]+ D_formula=0\\.22727272[0-9]* D_numeric=0\\.22727272[0-9]*\n"
         --backend gl --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)

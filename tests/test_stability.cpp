@@ -1,6 +1,12 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
+#include <lbl/analysis/guard.hpp>
 #include <lbl/analysis/stability.hpp>
+#include <lbl/backend/cpu/stream_collide.hpp>
+#include <lbl/collision/vacuum.hpp>
+#include <lbl/scene/steady_state.hpp>
 #include <lbl/collision/seed_anisotropic.hpp>
 #include <lbl/collision/seed_isotropic.hpp>
 #include <lbl/collision/two_stream.hpp>
@@ -74,4 +80,95 @@ TEST_CASE("von Neumann: a collision that creates light is unstable, with the rea
     CHECK(r.verdict == analysis::Verdict::unstable);
     CHECK(r.spectral_radius == Approx(1.1).epsilon(1e-12));
     CHECK_THAT(r.reason, Catch::Matchers::Contains("grows by 1.1 per step"));
+}
+
+TEST_CASE("Validation: unstable settings are refused with the reason, oscillating ones warned about", "[stability]") {
+    CHECK_THROWS_WITH(analysis::require_stable(Amplifier{}, "amplifier"),
+                      Catch::Matchers::Contains("amplifier: unstable") && Catch::Matchers::Contains("grows by 1.1"));
+    const auto stiff = analysis::require_stable(collision::SeedIsotropic<D3Q19>({1.999, 0.0}), "sigma_s = 1.999");
+    const std::string warning = analysis::stability_warning(stiff, "sigma_s = 1.999");
+    CHECK_THAT(warning, Catch::Matchers::Contains("stable but oscillating") &&
+                            Catch::Matchers::Contains("factor 0.999 per step") &&
+                            Catch::Matchers::Contains("6905 steps to fall to 1e-3"));
+    const auto calm = analysis::require_stable(collision::SeedIsotropic<D3Q19>({0.9, 0.1}), "calm");
+    CHECK(calm.verdict == analysis::Verdict::stable);
+    CHECK(analysis::stability_warning(calm, "calm").empty());
+    // rho near 0 on D1Q2: allowed, with the decay factor named.
+    const auto reversing = analysis::require_stable(collision::TwoStream<D1Q2>(1e-3), "rho = 0.001");
+    CHECK_THAT(analysis::stability_warning(reversing, "rho = 0.001"), Catch::Matchers::Contains("factor 0.998"));
+}
+
+TEST_CASE("Guard: a NaN is named by step and site, wherever streaming has carried it", "[stability][guard]") {
+    const Extents e{6, 5, 4};
+    Lattice<D3Q19, layout::SoA, double> lattice(e);
+    lattice.fill(0.1);
+    lattice(e.site(2, 3, 1), 7) = std::nan("");  // direction (+1, +1, 0)
+    analysis::RunGuard guard(e, {.inflow_per_step = 0.0});
+    CHECK_THROWS_WITH(guard.check(lattice.site_densities(), 0),
+                      Catch::Matchers::Contains("after step 0 site (2, 3, 1) holds nan") &&
+                          Catch::Matchers::Contains("the first of 1 non-finite sites"));
+    // In vacuum the NaN streams along c_7 and nowhere else.
+    cpu::stream_collide(lattice, collision::Vacuum<D3Q19>{});
+    cpu::stream_collide(lattice, collision::Vacuum<D3Q19>{});
+    analysis::RunGuard later(e, {.inflow_per_step = 0.0});
+    try {
+        later.check(lattice.site_densities(), 2);
+        FAIL("the guard let a NaN through");
+    } catch (const analysis::NumericalFailure& failure) {
+        CHECK(failure.step() == 2);
+        CHECK(failure.site() == std::array<long long, 3>{4, 5 % 5, 1});
+    }
+    const std::vector<float> inf{1.0f, INFINITY, 2.0f};
+    analysis::RunGuard row({3, 1, 1});
+    CHECK_THROWS_WITH(row.check(inf, 9), Catch::Matchers::Contains("after step 9 site (1, 0, 0) holds inf"));
+}
+
+TEST_CASE("Guard: growth of the total beyond the inflow stops the run at the step it shows", "[stability][guard]") {
+    const Extents e{16, 1, 1};
+    Lattice<D1Q2, layout::SoA, double> lattice(e);
+    lattice.fill(1.0);
+    analysis::RunGuard guard(e, {.inflow_per_step = 0.0});
+    guard.check(lattice.site_densities(), 0);
+    cpu::stream_collide(lattice, Amplifier{});
+    try {
+        guard.check(lattice.site_densities(), 1);
+        FAIL("the guard let a growing total through");
+    } catch (const analysis::NumericalFailure& failure) {
+        CHECK(failure.step() == 1);
+        CHECK_THAT(std::string(failure.what()), Catch::Matchers::Contains("unstable: between steps 0 and 1") &&
+                                                    Catch::Matchers::Contains("grew from 32 to 35.2"));
+    }
+    // Conserving runs pass, and so does an open lattice filling up at exactly its inflow.
+    const Extents box{5, 4, 3};
+    Lattice<D3Q19, layout::SoA, float> open(box, Boundaries::open());
+    std::array<double, 19> inflow{};
+    for (int i = 1; i < 19; ++i) open.set_inflow(i, inflow[i] = 0.01 * i);
+    const double per_step = analysis::inflow_per_step<D3Q19>(box, open.boundaries(), inflow);
+    analysis::RunGuard filling(box, {.inflow_per_step = per_step});
+    filling.check(open.site_densities(), 0);
+    cpu::stream_collide(open, collision::Vacuum<D3Q19>{});
+    CHECK(open.total() == Approx(per_step).epsilon(1e-6));  // an empty box gains exactly the inflow
+    for (int t = 2; t <= 30; ++t) {
+        cpu::stream_collide(open, collision::SeedIsotropic<D3Q19>({0.9, 0.1}));
+        CHECK_NOTHROW(filling.check(open.site_densities(), t));
+    }
+}
+
+TEST_CASE("Guard in the steady-state iteration: a diverging run ends with the step and site", "[stability][guard]") {
+    struct Diverging {
+        long long steps = 0;
+        void advance(long long n) { steps += n; }
+        void density(std::vector<float>& rho) const {
+            rho.assign(12, 1.0f);
+            if (steps >= 30) rho[5] = NAN;
+        }
+        [[nodiscard]] std::size_t sites() const { return 12; }
+        [[nodiscard]] Extents extents() const { return {3, 2, 2}; }
+    } stepper;
+    scene::SteadyStateSettings settings;
+    settings.progress = 0;
+    settings.min_steps = 100;  // a constant field has converged at once otherwise
+    CHECK_THROWS_WITH(scene::iterate_to_steady_state(stepper, settings),
+                      Catch::Matchers::Contains("after step 30 site (2, 1, 0) holds nan") &&
+                          Catch::Matchers::Contains("last check, after step 20, was finite"));
 }

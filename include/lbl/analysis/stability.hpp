@@ -14,6 +14,7 @@
 #include <complex>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include <Eigen/Eigenvalues>
@@ -97,6 +98,37 @@ StabilityReport von_neumann(const C& collision, double density = 1.0, int sample
     }
     if (r.min_entry < 0) why << "; Lambda has a negative entry (" << r.min_entry << "), so populations can turn negative";
     r.reason = why.str();
+    return r;
+}
+
+/// Steps an oscillating mode needs to fall to 1e-3 of its amplitude (-1 when it does not decay).
+inline long long steps_to_decay(double factor) {
+    if (!(factor < 1.0)) return -1;
+    if (factor <= 0.0) return 1;
+    return static_cast<long long>(std::ceil(std::log(1e-3) / std::log(factor)));
+}
+
+/// For a stable but oscillating report, the warning a run prints: what oscillates and how fast it
+/// decays. Empty for stable settings.
+inline std::string stability_warning(const StabilityReport& r, const std::string& parameters) {
+    if (r.verdict != Verdict::oscillating) return {};
+    std::ostringstream s;
+    s << parameters << ": stable but oscillating: a mode alternates in sign each step and decays only by a factor "
+      << r.oscillation << " per step (" << steps_to_decay(r.oscillation) << " steps to fall to 1e-3)";
+    if (r.min_entry < 0) s << "; populations can turn negative";
+    return s.str();
+}
+
+/// Parameter validation: refuses settings the analysis finds unstable, naming the parameters and the
+/// reason, and returns the report (stability_warning() tells about oscillating ones). `max_density`
+/// is the largest medium density the run will see (Lambda_rho moves from I towards Lambda as it
+/// grows). `samples` wave numbers per axis; an even count puts k = 0 and k = pi on the grid.
+template <Collision C>
+StabilityReport require_stable(const C& collision, const std::string& parameters, double max_density = 1.0,
+                               int samples = 8) {
+    StabilityReport r = von_neumann(collision, max_density, samples);
+    if (r.verdict == Verdict::unstable)
+        throw std::invalid_argument(parameters + ": unstable: " + r.reason);
     return r;
 }
 

@@ -8,7 +8,8 @@
 // the rate a, estimated from consecutive residuals, turns the residual into an
 // estimate of the remaining relative L1 error, e_t = r k a^k / (1 - a^k) (the
 // changes still to come, summed), and the steps still needed into an ETA. The run stops when r falls
-// below the tolerance or at the step limit.
+// below the tolerance or at the step limit. At every check the run-time guard (analysis/guard.hpp)
+// stops a run whose densities turn non-finite or whose total grows beyond the inflow.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "lbl/analysis/guard.hpp"
 #include "lbl/core/progress.hpp"
 #include "lbl/core/validate.hpp"
 
@@ -38,6 +40,7 @@ struct SteadyStateSettings {
     int check_interval = 10;     ///< steps between residual checks (even: in-place lattices)
     long long min_steps = 0;     ///< at least this many (e.g. the lattice's crossing time)
     int progress = -1;           ///< progress bar: -1 when stderr is a terminal, 0 off, 1 on
+    analysis::GuardSettings guard;  ///< the run-time guard's inflow per step and round-off allowance
 
     void validate() const {
         require_in_range("tolerance", tolerance, Range{0.0, 1.0, Bound::open, Bound::open});
@@ -72,10 +75,15 @@ inline double relative_change(const std::vector<float>& now, const std::vector<f
         diff += std::abs(double(now[std::size_t(s)]) - double(before[std::size_t(s)]));
         total += std::abs(double(now[std::size_t(s)]));
     }
-    if (!std::isfinite(diff) || !std::isfinite(total))
-        throw std::runtime_error("the lattice holds a non-finite density (NaN or Inf): the run diverged");
     if (total == 0.0) return diff == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
     return diff / (total * double(steps));
+}
+
+/// The stepper's extents where it has them; otherwise its sites as one row (the guard names site indices).
+template <Stepper S>
+Extents stepper_extents(const S& stepper) {
+    if constexpr (requires { { stepper.extents() } -> std::convertible_to<Extents>; }) return stepper.extents();
+    else return Extents{static_cast<long long>(stepper.sites()), 1, 1};
 }
 
 template <Stepper S>
@@ -88,12 +96,15 @@ SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings&
 
     std::vector<float> before, now;
     stepper.density(before);
+    analysis::RunGuard guard(stepper_extents(stepper), settings.guard);
+    guard.check(before, 0);
     double previous = std::numeric_limits<double>::quiet_NaN();
     while (report.steps < settings.max_steps) {
         const long long k = std::min<long long>(settings.check_interval, settings.max_steps - report.steps);
         stepper.advance(k);
         report.steps += k;
         stepper.density(now);
+        guard.check(now, report.steps);
         report.residual = relative_change(now, before, k);
         report.history.push_back({report.steps, report.residual, elapsed()});
         // Rate per step from two residuals k apart; only meaningful while they fall.

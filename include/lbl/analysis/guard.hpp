@@ -1,0 +1,134 @@
+#pragma once
+// A run-time guard: stops a run that has gone wrong, with the step and the site.
+//
+// Given the site densities after some step it refuses
+//   - a non-finite density (NaN or Inf), naming the first such site;
+//   - growth of the total photon count beyond what enters through open faces
+//     plus round-off: every collision lbl ships conserves photons (the columns
+//     of Lambda sum to 1), so the total can only rise by the inflow.
+// Checks read densities any backend gives, so the same guard serves CPU and GL.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "lbl/core/extents.hpp"
+#include "lbl/core/validate.hpp"
+#include "lbl/descriptor/descriptor.hpp"
+
+namespace lbl::analysis {
+
+/// A run stopped by the guard: what went wrong, after which step, at which site.
+class NumericalFailure : public std::runtime_error {
+public:
+    NumericalFailure(const std::string& what, long long step, std::array<long long, 3> site)
+        : std::runtime_error(what), step_(step), site_(site) {}
+    [[nodiscard]] long long step() const { return step_; }
+    [[nodiscard]] const std::array<long long, 3>& site() const { return site_; }
+
+private:
+    long long step_;
+    std::array<long long, 3> site_;
+};
+
+/// Photons entering per step through the open faces: inflow_i times the sites whose upstream
+/// neighbour r - c_i lies outside an open face.
+template <Descriptor D, class Inflow>
+double inflow_per_step(const Extents& e, const Boundaries& b, const Inflow& inflow) {
+    double total = 0.0;
+    for (int i = 0; i < D::q; ++i) {
+        double inside = 1.0;  // sites whose upstream neighbour is inside (or wrapped)
+        for (int a = 0; a < 3; ++a) {
+            const long long c = a < D::d ? std::abs(D::c[i][a]) : 0;
+            inside *= double(b.is_periodic(a) ? e[a] : std::max<long long>(0, e[a] - c));
+        }
+        total += double(inflow[i]) * (double(e.sites()) - inside);
+    }
+    return total;
+}
+
+struct GuardSettings {
+    /// Photons entering per step: 0 on a closed lattice, inflow_per_step() on an open one; the
+    /// default, infinity, leaves growth unchecked (non-finite values are always refused).
+    double inflow_per_step = infinity;
+    /// Relative growth of the total allowed per step, and once per check, for round-off:
+    /// far above float's (about 1e-12 per step with the compensated rest balance).
+    double round_off_per_step = 1e-7;
+    double round_off_per_check = 1e-6;
+};
+
+class RunGuard {
+public:
+    explicit RunGuard(Extents extents, GuardSettings settings = {}) : extents_(extents), settings_(settings) {
+        require_in_range("inflow per step", settings.inflow_per_step, Range{0.0, infinity});
+    }
+
+    /// Checks the site densities (site order, x fastest) after `step` steps; throws NumericalFailure.
+    template <class T>
+    void check(const std::vector<T>& density, long long step) {
+        if (density.size() != extents_.sites())
+            throw std::invalid_argument("the guard got " + std::to_string(density.size()) + " densities for " +
+                                        std::to_string(extents_.sites()) + " sites");
+        double total = 0.0, largest = -1.0;
+        std::size_t bad = density.size(), count_bad = 0, at_largest = 0;
+        for (std::size_t s = 0; s < density.size(); ++s) {
+            const double u = static_cast<double>(density[s]);
+            if (!std::isfinite(u)) {
+                if (count_bad++ == 0) bad = s;
+                continue;
+            }
+            total += u;
+            if (std::abs(u) > largest) largest = std::abs(u), at_largest = s;
+        }
+        if (count_bad > 0) {
+            std::ostringstream m;
+            m << "the run diverged: after step " << step << " site " << site_text(bad) << " holds "
+              << format_value(static_cast<double>(density[bad])) << " (the first of " << count_bad
+              << " non-finite sites)";
+            if (checked_) m << "; the last check, after step " << last_step_ << ", was finite";
+            throw NumericalFailure(m.str(), step, coordinates(bad));
+        }
+        if (checked_ && step > last_step_) {
+            const double steps = double(step - last_step_);
+            const double inflow = settings_.inflow_per_step * steps;
+            const double scale = std::max(std::abs(last_total_) + inflow, 1e-300);
+            const double allowed =
+                inflow + scale * (settings_.round_off_per_check + settings_.round_off_per_step * steps);
+            if (std::isfinite(allowed) && total - last_total_ > allowed) {
+                std::ostringstream m;
+                m << "the run is unstable: between steps " << last_step_ << " and " << step
+                  << " the total photon count grew from " << last_total_ << " to " << total << ", more than the "
+                  << settings_.inflow_per_step << " photons per step that enter and round-off allow; the largest "
+                  << "density, " << largest << ", is at site " << site_text(at_largest);
+                throw NumericalFailure(m.str(), step, coordinates(at_largest));
+            }
+        }
+        checked_ = true;
+        last_step_ = step;
+        last_total_ = total;
+    }
+
+    [[nodiscard]] double last_total() const { return last_total_; }
+
+private:
+    [[nodiscard]] std::array<long long, 3> coordinates(std::size_t s) const {
+        const auto site = static_cast<long long>(s);
+        return {site % extents_.nx, site / extents_.nx % extents_.ny, site / (extents_.nx * extents_.ny)};
+    }
+    [[nodiscard]] std::string site_text(std::size_t s) const {
+        const auto c = coordinates(s);
+        return "(" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + ", " + std::to_string(c[2]) + ")";
+    }
+
+    Extents extents_;
+    GuardSettings settings_;
+    bool checked_ = false;
+    long long last_step_ = 0;
+    double last_total_ = 0.0;
+};
+
+}  // namespace lbl::analysis
