@@ -10,3 +10,10 @@ endif()
 # Each benchmark family once on a tiny lattice, so none of them can rot. No timing is checked.
 add_test(NAME benchmarks.smoke COMMAND lbl-bench --smoke)
 set_tests_properties(benchmarks.smoke PROPERTIES PASS_REGULAR_EXPRESSION "stream_only" FAIL_REGULAR_EXPRESSION "ERROR")
+
+# Error against run time: the lattice and finite differences against exact solutions (docs/accuracy.md).
+find_package(CLI11 REQUIRED)
+add_executable(lbl-accuracy lbl_accuracy.cpp)
+target_link_libraries(lbl-accuracy PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
+add_test(NAME benchmarks.accuracy_smoke COMMAND lbl-accuracy --quick --output ${CMAKE_CURRENT_BINARY_DIR}/accuracy-smoke)
+set_tests_properties(benchmarks.accuracy_smoke PROPERTIES PASS_REGULAR_EXPRESSION "lighting summary")
