@@ -16,6 +16,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <omp.h>
 
 #include <lbl/analysis/finite_difference.hpp>
 #include <lbl/io/atomic_file.hpp>
@@ -123,6 +124,10 @@ std::vector<double> gaussian_1d(long long n, double variance) {
 }
 
 std::vector<Row> study_d1q2(bool quick) {
+    // One thread for every method: a line is one row, which the lattice cannot split, and a
+    // parallel region per step would only add its fork and join to the time.
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
     std::vector<Row> rows;
     const long long largest = quick ? 256 : 4096;
     for (long long n = 32; n <= largest; n *= 2) {
@@ -180,6 +185,7 @@ std::vector<Row> study_d1q2(bool quick) {
         const Row& last = rows.back();
         std::fprintf(stderr, "d1q2: n = %lld done (crank_nicolson L2 %.3g)\n", n, last.l2_error);
     }
+    omp_set_num_threads(threads);
     return rows;
 }
 

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Regenerates the accuracy study: builds lbl-accuracy, runs every study into
+# docs/accuracy/ (CSV), plots docs/images/accuracy-*.png and prints the tables
+# of observed orders that docs/accuracy.md quotes.
+# Usage: docs/accuracy/make-figures.sh [lbl-accuracy flags, e.g. --study d1q2]
+# (from the repository root). LBL_BUILD_DIR picks another build folder than build/release.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+build=${LBL_BUILD_DIR:-build/release}
+if [ "$build" = build/release ]; then
+    cmake --preset release
+    cmake --build --preset release --target lbl-accuracy
+else
+    cmake --build "$build" --target lbl-accuracy
+fi
+
+# Debian's matplotlib, for the system python that plots.
+if ! /usr/bin/python3 -c "import matplotlib" 2>/dev/null; then
+    if [ "$(id -u)" -eq 0 ]; then sudo=(); else sudo=(sudo); fi
+    echo "make-figures: installing python3-matplotlib" >&2
+    "${sudo[@]}" apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends python3-matplotlib
+fi
+
+"$build/benchmarks/lbl-accuracy" --output docs/accuracy "$@" | tee docs/accuracy/summary.txt
+/usr/bin/python3 docs/accuracy/plot.py docs/accuracy docs/images
