@@ -15,5 +15,5 @@ set_tests_properties(benchmarks.smoke PROPERTIES PASS_REGULAR_EXPRESSION "stream
 find_package(CLI11 REQUIRED)
 add_executable(lbl-accuracy lbl_accuracy.cpp)
 target_link_libraries(lbl-accuracy PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
-add_test(NAME benchmarks.accuracy_smoke COMMAND lbl-accuracy --quick --output ${CMAKE_CURRENT_BINARY_DIR}/accuracy-smoke)
+add_test(NAME benchmarks.accuracy_smoke COMMAND lbl-accuracy --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/accuracy-smoke)
 set_tests_properties(benchmarks.accuracy_smoke PROPERTIES PASS_REGULAR_EXPRESSION "lighting summary")

@@ -34,6 +34,7 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 struct Options {
     std::string output, study = "all";
     bool quick = false;
+    int threads = 0;
 };
 
 struct Row {
@@ -63,10 +64,10 @@ void write_rows(const std::string& path, const std::vector<Row>& rows) {
 }
 
 /// Wall time of `solve` (which sets up and runs one solution), best of up to five runs for the
-/// small ones: a single run under 0.2 s is timer and cache noise.
+/// small ones: a run well under a second is at the mercy of timer, cache and scheduler noise.
 double best_time(const std::function<void()>& solve) {
     double best = std::numeric_limits<double>::infinity(), total = 0.0;
-    for (int repeat = 0; repeat < 5 && (repeat == 0 || total < 0.2); ++repeat) {
+    for (int repeat = 0; repeat < 5 && (repeat == 0 || total < 1.0); ++repeat) {
         const auto start = Clock::now();
         solve();
         const double s = seconds_since(start);
@@ -286,7 +287,7 @@ struct LightingResult {
 
 LightingResult study_lighting(bool quick) {
     LightingResult out;
-    const lbl::scene::Scene scene = default_cloud_scene(quick ? 32 : 128);
+    const lbl::scene::Scene scene = default_cloud_scene(quick ? 24 : 128);
     const auto inflow = lbl::scene::sun_and_sky_inflow<lbl::scene::LightingDescriptor>(scene.sun, scene.sky);
     lbl::scene::SteadyStateSettings steady;  // as light_scene sets it up
     steady.min_steps = std::min(steady.max_steps, lbl::scene::uncollided_steps(scene.extents));
@@ -370,6 +371,9 @@ void write_lighting(const std::string& path, const std::vector<LightingRow>& row
 
 int run(const Options& o) {
     namespace fs = std::filesystem;
+    lbl::require_in_range("--threads", o.threads, lbl::Range{0.0, 4096.0});
+    if (o.threads > 0) omp_set_num_threads(o.threads);
+    std::printf("lbl-accuracy: %d threads%s\n", omp_get_max_threads(), o.quick ? ", quick sizes" : "");
     std::error_code ec;
     fs::create_directories(o.output, ec);
     if (!fs::is_directory(o.output))
@@ -426,6 +430,8 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"d1q2", "d3q19", "lighting", "all"}))
         ->capture_default_str();
     app.add_flag("--quick", o.quick, "Small sizes only, a smoke test of a few seconds");
+    app.add_option("--threads", o.threads, "CPU threads for the 3-D and lighting studies (0: OpenMP's default)")
+        ->capture_default_str();
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     return lbl::tool::run("lbl-accuracy", [&] { return run(o); });
 }
