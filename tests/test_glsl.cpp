@@ -6,6 +6,7 @@
 
 #include <lbl/backend/gl/emit.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
+#include <lbl/collision/uncollided.hpp>
 
 #include <sstream>
 
@@ -54,6 +55,7 @@ void check_same_arithmetic(const C& collision) {
     for (int trial = 0; trial < 20; ++trial) {
         std::array<double, q> f;
         for (auto& v : f) v = u(rng);
+        if constexpr (leaves_rest_out<C>) f[0] = 0.0;  // its rest population is 0 throughout
         const double density = u(rng);
         const auto symbolic = glsl::evaluate(update, f, density);
         collision.collide(f, density);
@@ -84,6 +86,9 @@ TEST_CASE("the recorded site update is the CPU's arithmetic, bit for bit", "[gls
     check_same_arithmetic(collision::SeedIsotropic<D3Q19>({0.9, 0.1}));
     check_same_arithmetic(collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.8)));
     check_same_arithmetic(RingMixing<D3Q19>{});
+    check_same_arithmetic(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0}));
+    check_same_arithmetic(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein, collision::non_absorbing>(
+        {0.9, 0.0}, phase::HenyeyGreenstein(0.8)));
 }
 
 TEST_CASE("every generated collide function compiles with glslang", "[glsl]") {
@@ -94,6 +99,31 @@ TEST_CASE("every generated collide function compiles with glslang", "[glsl]") {
     const auto hg = glsl::record(collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.8)));
     CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(hg), glsl::Stage::compute));
     CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(glsl::record(RingMixing<D3Q19>{})), glsl::Stage::compute));
+    CHECK_NOTHROW(glsl::check_with_glslang(
+        compute_shader(glsl::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0}))),
+        glsl::Stage::compute));
+    CHECK_NOTHROW(glsl::check_with_glslang(
+        compute_shader(glsl::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein, collision::non_absorbing>(
+            {0.9, 0.0}, phase::HenyeyGreenstein(0.8)))),
+        glsl::Stage::compute));
+}
+
+TEST_CASE("a generated collide reads only the populations it uses and writes only those it changes", "[glsl]") {
+    // Without absorption the rest population is neither read nor computed.
+    for (const std::string& source :
+         {glsl::glsl_function(glsl::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0}))),
+          glsl::glsl_function(glsl::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein,
+                                                                      collision::non_absorbing>(
+              {0.9, 0.0}, phase::HenyeyGreenstein(0.8))))}) {
+        CHECK(source.find("f0") == std::string::npos);
+        CHECK(source.find("float f1 = f[1];") != std::string::npos);
+    }
+    const std::string full = glsl::glsl_function(glsl::record(collision::SeedIsotropic<D3Q19>({0.9, 0.1})));
+    CHECK(full.find("float f0 = f[0];") != std::string::npos);
+    // The uncollided light leaves f_0 as it is: neither read nor written.
+    const std::string uncollided = glsl::glsl_function(glsl::record(collision::Uncollided<D3Q19>({0.9, 0.1})));
+    CHECK(uncollided.find("f0") == std::string::npos);
+    CHECK(uncollided.find("f[0]") == std::string::npos);
 }
 
 TEST_CASE("generated GLSL is compact: shared terms once, constants as literals", "[glsl]") {
@@ -101,8 +131,13 @@ TEST_CASE("generated GLSL is compact: shared terms once, constants as literals",
     const std::string source = glsl::glsl_function(iso);
     CHECK(source.find("0.0833333358") != std::string::npos);  // fl(1/12), the axial weight
     CHECK(source.find("0.0416666679") != std::string::npos);  // fl(1/24), the diagonal weight
-    // O(q) isotropic update: a few statements per direction, not q per direction.
-    CHECK(std::count(source.begin(), source.end(), '\n') < 8 * 19);
+    // O(q) isotropic update: a few statements per direction, not q per direction (most of them the
+    // two compensated sums of the rest balance, four operations per direction each).
+    CHECK(std::count(source.begin(), source.end(), '\n') < 20 * 19);
+    // Without absorption there is no rest balance, and no compensated sum.
+    const std::string pruned =
+        glsl::glsl_function(glsl::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0})));
+    CHECK(std::count(pruned.begin(), pruned.end(), '\n') < 8 * 19);
 }
 
 TEST_CASE("a shader that does not compile is reported with its numbered source", "[glsl]") {

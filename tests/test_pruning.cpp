@@ -192,3 +192,71 @@ TEST_CASE("without absorption a closed lattice keeps its photons", "[pruning]") 
     INFO("relative drift of the total after 10,000 float steps: " << drift);
     CHECK(drift < 1e-5);
 }
+
+TEST_CASE("a scene's kernel leaves out what the scene does not need, and says so", "[pruning][scene]") {
+    const Extents e{20, 12, 14};
+    std::vector<float> v(e.sites(), 0.0f);
+    for (long long z = 4; z < 10; ++z)
+        for (long long y = 3; y < 9; ++y)
+            for (long long x = 2; x < 12; ++x) v[e.site(x, y, z)] = 0.8f;
+    scene::Scene sc;
+    sc.extents = e;
+    sc.medium = scene::Medium{0.9, 0.0, 0.0};
+    sc.density = DensityField<float>(e, v);
+    // Rows of 20 sites hold two blocks; 36 of the 2 x 168 blocks hold the slab.
+    CHECK(scene::kernel_name(sc) == "D3Q19 isotropic, density field, no absorption, empty blocks skipped (89% of blocks)");
+    sc.medium = scene::Medium{0.9, 0.1, 0.5};
+    CHECK(scene::kernel_name(sc) == "D3Q19 Henyey-Greenstein, density field, empty blocks skipped (89% of blocks)");
+    std::fill(v.begin(), v.end(), 0.5f);
+    sc.density = DensityField<float>(e, v);
+    CHECK(scene::kernel_name(sc) == "D3Q19 Henyey-Greenstein, density field");
+    sc.density.reset();
+    CHECK(scene::kernel_name(sc) == "D3Q19 Henyey-Greenstein, homogeneous");
+
+    // The kernels chosen by type: what with_scene_kernel hands over.
+    sc.medium = scene::Medium{0.9, 0.0, 0.0};
+    sc.density = DensityField<float>(e, std::vector<float>(e.sites(), 0.0f));
+    scene::with_scene_kernel(sc, [](const auto& collision, const auto& density) {
+        CHECK(leaves_rest_out<std::decay_t<decltype(collision)>>);
+        CHECK(std::is_same_v<std::decay_t<decltype(density)>, SparseDensity<float>>);
+        return 0;
+    });
+    sc.medium = scene::Medium{0.9, 0.1, 0.3};
+    sc.density.reset();
+    scene::with_scene_kernel(sc, [](const auto& collision, const auto& density) {
+        CHECK_FALSE(leaves_rest_out<std::decay_t<decltype(collision)>>);
+        CHECK(std::is_same_v<std::decay_t<decltype(density)>, UniformDensity>);
+        return 0;
+    });
+}
+
+TEST_CASE("lighting a non-absorbing cloud with the pruned kernels matches the full ones", "[pruning][scene]") {
+    scene::Scene sc;
+    sc.extents = Extents{24, 24, 24};
+    sc.density = scene::generate_cloud(scene::cumulus(sc.extents, 1));
+    sc.medium = scene::Medium{0.9, 0.0, 0.0};
+    sc.sun = scene::Sun{{0.3, 0.2, -1}, 1};
+    sc.sky = 0.15;
+    scene::LightingSettings ls;
+    ls.steady.progress = 0;
+    ls.steady.tolerance = 1e-12;
+    ls.steady.max_steps = 400;
+    ls.uncollided = false;
+    const auto pruned = scene::light_scene(sc, ls, scene::CpuBackend{});
+    REQUIRE(pruned.kernel.find("no absorption, empty blocks skipped") != std::string::npos);
+    // The full kernels on the same lattice and steps.
+    Lattice<D, layout::SoA, float, streaming::in_place> lattice(sc.extents, Boundaries::open());
+    const auto inflow = scene::sun_and_sky_inflow<D>(sc.sun, sc.sky);
+    for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[i]);
+    const collision::SeedIsotropic<D> full(sc.medium.coefficients());
+    for (long long t = 0; t < pruned.report.steps; ++t) cpu::stream_collide(lattice, full, *sc.density);
+    std::vector<float> total;
+    lattice.site_densities(total);
+    double l1 = 0, sum = 0;
+    for (std::size_t s = 0; s < total.size(); ++s) {
+        l1 += std::abs(double(total[s]) - pruned.total[s]);
+        sum += total[s];
+    }
+    INFO(pruned.kernel << ", " << pruned.report.steps << " steps: L1 difference " << l1 / sum);
+    CHECK(l1 < 1e-6 * sum);
+}

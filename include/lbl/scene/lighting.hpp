@@ -3,13 +3,16 @@
 // sky inflow, and the sun's uncollided light, from which the renderer takes
 // the exactly computed single scattering's place (render/renderer.hpp).
 //
-// The scene picks the kernel: the isotropic O(q) update or the anisotropic
-// product by its phase, a density field or none. Backends (CPU here, GL in
+// The scene picks the kernel, leaving out what it does not need: the
+// isotropic O(q) update or the anisotropic product by its phase; the rest
+// direction when nothing is absorbed; the density buffer of a homogeneous
+// medium; the collisions of empty blocks of a density field. Backends (CPU here, GL in
 // backend/gl/lighting.hpp) provide a Stepper for a collision, a density and an
 // inflow; the rest is shared.
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -17,6 +20,7 @@
 #include "lbl/collision/seed_anisotropic.hpp"
 #include "lbl/collision/seed_isotropic.hpp"
 #include "lbl/collision/uncollided.hpp"
+#include "lbl/core/block_mask.hpp"
 #include "lbl/core/lattice.hpp"
 #include "lbl/descriptor/d3q19.hpp"
 #include "lbl/layout/soa.hpp"
@@ -56,22 +60,42 @@ struct Illumination {
     }
 };
 
-/// Calls fn(collision, density) with the kernel the scene needs.
+/// Whether the scene's kernel leaves the rest direction out: nothing is absorbed.
+inline bool leaves_rest_out(const Scene& scene) { return scene.medium.sigma_a == 0.0; }
+
+/// Calls fn(collision, density) with the kernel the scene needs (see the top of this file); the
+/// block mask is computed once here and lives through the call.
 template <class Fn>
 decltype(auto) with_scene_kernel(const Scene& scene, Fn&& fn) {
+    using D = LightingDescriptor;
     const ScatteringCoefficients s = scene.medium.coefficients();
     auto with_density = [&](const auto& collision) -> decltype(auto) {
-        if (scene.density) return fn(collision, *scene.density);
-        return fn(collision, UniformDensity{});
+        if (!scene.density) return fn(collision, UniformDensity{});
+        const SparseDensity<float> sparse(*scene.density);
+        if (sparse.mask().empty_blocks() > 0) return fn(collision, sparse);
+        return fn(collision, *scene.density);
     };
-    if (scene.medium.isotropic()) return with_density(collision::SeedIsotropic<LightingDescriptor>(s));
-    return with_density(collision::SeedAnisotropic<LightingDescriptor>(s, phase::HenyeyGreenstein(scene.medium.g)));
+    auto with_absorption = [&]<class A>(A) -> decltype(auto) {
+        if (scene.medium.isotropic()) return with_density(collision::SeedIsotropic<D, A>(s));
+        const phase::HenyeyGreenstein hg(scene.medium.g);
+        return with_density(collision::SeedAnisotropic<D, phase::HenyeyGreenstein, A>(s, hg));
+    };
+    if (leaves_rest_out(scene)) return with_absorption(collision::non_absorbing{});
+    return with_absorption(collision::absorbing{});
 }
 
+/// What with_scene_kernel chose, e.g. "D3Q19 isotropic, density field, no absorption, empty blocks
+/// skipped (61% of blocks)".
 inline std::string kernel_name(const Scene& scene) {
     std::string k = std::string(LightingDescriptor::name);
     k += scene.medium.isotropic() ? " isotropic" : " Henyey-Greenstein";
     k += scene.density ? ", density field" : ", homogeneous";
+    if (leaves_rest_out(scene)) k += ", no absorption";
+    if (scene.density) {
+        const BlockMask mask(*scene.density);
+        if (mask.empty_blocks() > 0)
+            k += ", empty blocks skipped (" + std::to_string(std::lround(100 * mask.empty_fraction())) + "% of blocks)";
+    }
     return k;
 }
 
@@ -81,7 +105,7 @@ inline long long uncollided_steps(const Extents& e) {
     return n + n % 2;
 }
 
-/// The CPU backend: SoA, in-place streaming, SIMD, OpenMP over rows.
+/// The CPU backend: SoA, in-place streaming, SIMD, OpenMP over rows, the scene's pruned kernel.
 struct CpuBackend {
     template <class C, class Density, class Run>
     decltype(auto) with_stepper(const Scene& scene, const C& collision, const Density& density,

@@ -5,7 +5,10 @@
 //   void collide(inout float f[q], float density)
 //
 // Each recorded operation reachable from the outputs becomes one statement;
-// shared subexpressions are computed once; coefficients are float literals.
+// shared subexpressions are computed once; coefficients are float literals;
+// only the populations the update reads are read, only those it changes written.
+// A collision that leaves the rest direction out is recorded with f_0 = 0, so
+// its rest terms fold away as they do on the CPU.
 #include <array>
 #include <charconv>
 #include <sstream>
@@ -15,6 +18,7 @@
 #include <vector>
 
 #include "lbl/backend/gl/expression.hpp"
+#include "lbl/collision/absorption.hpp"
 #include "lbl/collision/collision.hpp"
 
 namespace lbl::glsl {
@@ -42,7 +46,7 @@ SiteUpdate<C::descriptor::q> record(const C& collision) {
     SiteUpdate<q> update;
     Recording recording(update.graph);
     std::array<Expr, q> f;
-    for (int i = 0; i < q; ++i) f[i] = Expr::input(i);
+    for (int i = 0; i < q; ++i) f[i] = i == 0 && leaves_rest_out<C> ? Expr(0.0) : Expr::input(i);
     collision.collide(f, Expr::input(q));
     for (int i = 0; i < q; ++i) update.outputs[i] = f[i].id();
     return update;
@@ -76,8 +80,13 @@ std::array<double, Q> evaluate(const SiteUpdate<Q>& update, const std::type_iden
 template <int Q>
 std::string glsl_function(const SiteUpdate<Q>& update, std::string_view name = "collide") {
     const Graph& g = update.graph;
+    auto is_own_input = [&](int i) {  // f[i] left as it was: nothing to write
+        const Node& n = g[update.outputs[i]];
+        return n.op == Op::input && n.input == i;
+    };
     std::vector<char> used(static_cast<std::size_t>(g.size()), 0);
-    for (int id : update.outputs) used[static_cast<std::size_t>(id)] = 1;
+    for (int i = 0; i < Q; ++i)
+        if (!is_own_input(i)) used[static_cast<std::size_t>(update.outputs[i])] = 1;
     for (int id = g.size() - 1; id >= 0; --id) {  // operands always precede their users
         if (!used[static_cast<std::size_t>(id)]) continue;
         for (int k : {g[id].a, g[id].b, g[id].c})
@@ -93,7 +102,9 @@ std::string glsl_function(const SiteUpdate<Q>& update, std::string_view name = "
     };
     std::ostringstream s;
     s << "void " << name << "(inout float f[" << Q << "], float density) {\n";
-    for (int i = 0; i < Q; ++i) s << "    float f" << i << " = f[" << i << "];\n";
+    for (int id = 0; id < g.size(); ++id)
+        if (used[static_cast<std::size_t>(id)] && g[id].op == Op::input && g[id].input < Q)
+            s << "    float f" << g[id].input << " = f[" << g[id].input << "];\n";
     for (int id = 0; id < g.size(); ++id) {
         const Node& n = g[id];
         if (!used[static_cast<std::size_t>(id)] || n.op == Op::literal || n.op == Op::input) continue;
@@ -107,7 +118,8 @@ std::string glsl_function(const SiteUpdate<Q>& update, std::string_view name = "
         }
         s << ";\n";
     }
-    for (int i = 0; i < Q; ++i) s << "    f[" << i << "] = " << ref(update.outputs[i]) << ";\n";
+    for (int i = 0; i < Q; ++i)
+        if (!is_own_input(i)) s << "    f[" << i << "] = " << ref(update.outputs[i]) << ";\n";
     s << "}\n";
     return s.str();
 }

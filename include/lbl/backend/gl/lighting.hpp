@@ -32,13 +32,15 @@ public:
         host_.site_densities(rho);
     }
     [[nodiscard]] std::size_t sites() const { return host_.sites(); }
+    [[nodiscard]] Extents extents() const { return host_.extents(); }
 
 private:
     Lattice<D, L, float> host_;
     Solver<L, C> solver_;
 };
 
-/// GL lighting on a context (OSMesa or EGL); the shader declares a density buffer only for a density field.
+/// GL lighting on a context (OSMesa or EGL); the shader declares a density buffer only for a density field
+/// and skips the collision at sites of density 0 (the block mask of a SparseDensity is the CPU's).
 struct LightingBackend {
     const Context* context;
 
@@ -48,7 +50,8 @@ struct LightingBackend {
         Lattice<scene::LightingDescriptor, layout::SoA, float> lattice(scene.extents, Boundaries::open());
         for (int i = 0; i < scene::lighting_q; ++i) lattice.set_inflow(i, inflow[i]);
         const DensityField<float>* field = nullptr;
-        if constexpr (!std::is_same_v<Density, UniformDensity>) field = &density;
+        if constexpr (std::is_same_v<Density, SparseDensity<float>>) field = &density.field();
+        else if constexpr (!std::is_same_v<Density, UniformDensity>) field = &density;
         Stepper<layout::SoA, C> stepper(*context, collision, lattice, field);
         return run(stepper);
     }

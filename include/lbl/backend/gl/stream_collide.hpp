@@ -1,7 +1,8 @@
 #pragma once
 // The lattice step on the GL backend: the generated compute shader, two
-// storage buffers swapped each step (the seed's ping-pong), the inflow and the
-// density as buffers. Populations move to and from a CPU Lattice of any layout.
+// storage buffers swapped each step (the seed's ping-pong), the inflow (if a
+// face is open) and the density (if any) as buffers. Populations move to and
+// from a CPU Lattice of any layout.
 #include <array>
 #include <chrono>
 #include <optional>
@@ -28,8 +29,9 @@ public:
           extents_(lattice.extents()),
           program_(context, glsl::stream_collide_shader<L>(collision, extents_, lattice.boundaries(), density)),
           current_(context, std::vector<float>(extents_.sites() * q)),
-          next_(context, std::vector<float>(extents_.sites() * q)),
-          inflow_(context, std::vector<float>(lattice.inflow().begin(), lattice.inflow().end())) {
+          next_(context, std::vector<float>(extents_.sites() * q)) {
+        if (glsl::has_open_face(lattice.boundaries()))
+            inflow_.emplace(context, std::vector<float>(lattice.inflow().begin(), lattice.inflow().end()));
         if (density) density_.emplace(context, density->values());
         upload(lattice);
     }
@@ -54,7 +56,7 @@ public:
     double step(int steps = 1) {
         const auto start = std::chrono::steady_clock::now();
         const unsigned groups = static_cast<unsigned>((extents_.sites() + glsl::group_size - 1) / glsl::group_size);
-        inflow_.bind(2);
+        if (inflow_) inflow_->bind(2);
         if (density_) density_->bind(3);
         for (int t = 0; t < steps; ++t) {
             current().bind(0);
@@ -73,8 +75,8 @@ private:
     const Context* context_;
     Extents extents_;
     ComputeProgram program_;
-    StorageBuffer current_, next_, inflow_;
-    std::optional<StorageBuffer> density_;
+    StorageBuffer current_, next_;
+    std::optional<StorageBuffer> inflow_, density_;
     bool flip_ = false;
 };
 

@@ -2,7 +2,10 @@
 // The compute shader of one stream-collide step: the scaffolding in
 // shaders/stream_collide.comp with the scene's constants (extents, boundary
 // kinds, velocities, layout index arithmetic) as literals and the collision's
-// generated site update. Density and inflow stay buffers.
+// generated site update. Density and inflow stay buffers, declared only where
+// the scene has them: the inflow if a face is open, the density for a density
+// field. A collision that leaves the rest direction out has its rest slot
+// neither read nor written; a site of density 0 is not collided (the identity).
 #include <sstream>
 #include <string>
 
@@ -34,6 +37,11 @@ std::string velocities_literal() {
     return velocities.str();
 }
 
+/// Whether light enters through some face: only then does a shader read an inflow.
+inline bool has_open_face(const Boundaries& b) {
+    return !b.is_periodic(0) || !b.is_periodic(1) || !b.is_periodic(2);
+}
+
 template <class L, Collision C>
 std::string stream_collide_shader(const C& collision, const Extents& e, const Boundaries& b, bool with_density) {
     using D = typename C::descriptor;
@@ -46,9 +54,15 @@ std::string stream_collide_shader(const C& collision, const Extents& e, const Bo
     for (int a = 0; a < 3; ++a) substitute(s, std::string("PERIODIC_") + "XYZ"[a], b.is_periodic(a) ? "true" : "false");
     substitute(s, "VELOCITIES", velocities_literal<D>());
     substitute(s, "LAYOUT_INDEX", L::glsl_flat_index(D::q, e.sites()));
+    substitute(s, "FIRST_DIRECTION", leaves_rest_out<C> ? "1" : "0");
+    const bool open = has_open_face(b);
+    substitute(s, "INFLOW_BUFFER", open ? "layout(std430, binding = 2) readonly buffer Inflow { float inflow[]; };" : "");
+    substitute(s, "PULL", open ? "from_outside ? inflow[i] : current[population(source, i)]"
+                               : "current[population(source, i)]");
     substitute(s, "DENSITY_BUFFER",
          with_density ? "layout(std430, binding = 3) readonly buffer Density { float density[]; };" : "");
-    substitute(s, "DENSITY_AT_SITE", with_density ? "density[site]" : "1.0");
+    substitute(s, "COLLIDE_CALL", with_density ? "    float d = density[site];\n    if (d != 0.0) collide(f, d);"
+                                               : "    collide(f, 1.0);");
     substitute(s, "COLLIDE", glsl_function(record(collision)));
     return s;
 }
