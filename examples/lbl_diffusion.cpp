@@ -77,10 +77,11 @@ int run(const Options& o, const Collision& collision, double formula) {
     std::printf("D_measured=%.9g D_formula=%.9g D_numeric=%.9g\n", m.mean_diffusion, formula, numeric);
     std::fprintf(stderr,
                  "lbl-diffusion: %s %lld^%d sites, %lld steps, %s %s %s: %.3f s, relative error vs Green-Kubo %.2e, "
-                 "mass drift %.2e\n",
+                 "vs formula %.2e, mass drift %.2e\n",
                  std::string(D::name).c_str(), n, D::d, o.steps, o.backend.c_str(), o.layout.c_str(),
-                 o.precision.c_str(), seconds,
-                 std::abs(m.mean_diffusion - numeric) / numeric, std::abs(m.mass_end - m.mass_start) / m.mass_start);
+                 o.precision.c_str(), seconds, std::abs(m.mean_diffusion - numeric) / numeric,
+                 std::abs(m.mean_diffusion - formula) / formula,  // nan where there is no formula
+                 std::abs(m.mass_end - m.mass_start) / m.mass_start);
     return 0;
 }
 

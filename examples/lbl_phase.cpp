@@ -1,6 +1,8 @@
 // lbl-phase: what the Henyey-Greenstein phase becomes on a lattice. For each g,
 // the discrete mean cosine of the column-normalised redistribution per source
 // direction class, and the Green-Kubo D of the seed's anisotropic model.
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
@@ -19,6 +21,7 @@ int main(int argc, char** argv) {
     app.add_option("--sigma-a", sigma_a, "absorption per step for the D column")->capture_default_str();
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     return lbl::tool::run("lbl-phase", [&] {
+        const auto start = std::chrono::steady_clock::now();
         for (double g : gs) lbl::collision::SeedAnisotropic<lbl::D3Q19>({sigma_s, sigma_a}, lbl::phase::HenyeyGreenstein(g));
         std::printf("| g | discrete g, axial source | discrete g, diagonal source | D (Green-Kubo), sigma_s=%g sigma_a=%g |\n",
                     sigma_s, sigma_a);
@@ -31,6 +34,14 @@ int main(int argc, char** argv) {
                         lbl::analysis::discrete_mean_cosine<lbl::D3Q19>(hg, lbl::DirectionClass::diagonal),
                         lbl::analysis::diffusion_numeric(c));
         }
+        // The table's error estimate: at g = 0 the model is the isotropic one, whose Green-Kubo D
+        // formula (8) gives in closed form; on stderr, so stdout stays a table.
+        const lbl::collision::SeedIsotropic<lbl::D3Q19> isotropic({sigma_s, sigma_a});
+        const lbl::collision::SeedAnisotropic<lbl::D3Q19> g0({sigma_s, sigma_a}, lbl::phase::HenyeyGreenstein(0.0));
+        const double formula = lbl::analysis::diffusion_formula(isotropic);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::fprintf(stderr, "lbl-phase: %zu values of g in %.3f s; Green-Kubo D at g = 0 vs formula (8): relative error %.2e\n",
+                     gs.size(), seconds, std::abs(lbl::analysis::diffusion_numeric(g0) - formula) / formula);
         return 0;
     });
 }
