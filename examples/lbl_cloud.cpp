@@ -217,6 +217,7 @@ int run(const Options& o) {
         light = lbl::scene::light_scene(scene, settings, lbl::gl::LightingBackend{&context});
 #endif
     }
+    if (!light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());
     if (!light.report.converged)
         std::fprintf(stderr, "lbl-cloud: warning: not converged: residual %.3g after %lld steps (tolerance %.3g)\n",
                      light.report.residual, light.report.steps, o.tolerance);
@@ -258,6 +259,9 @@ int run(const Options& o) {
     std::printf("  %-15s %s = %zu sites, %s\n", "lattice", dims(scene.extents).c_str(), scene.extents.sites(),
                 light.kernel.c_str());
     std::printf("  %-15s %s\n", "backend", backend_name.c_str());
+    std::printf("  %-15s %s (spectral radius %.6g, oscillation %.3g per step)\n", "stability",
+                lbl::analysis::to_string(light.stability.verdict), light.stability.spectral_radius,
+                light.stability.oscillation);
     std::printf("  %-15s %lld to steady state + %lld uncollided\n", "steps", r.steps, light.uncollided_steps);
     std::printf("  %-15s %.3g (tolerance %.3g, %s); estimated error %.2g\n", "residual", r.residual, o.tolerance,
                 r.converged ? "converged" : "NOT converged", r.estimated_error);

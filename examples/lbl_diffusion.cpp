@@ -12,18 +12,19 @@
 #include <CLI/CLI.hpp>
 #include <omp.h>
 
+#include <lbl/analysis/stability.hpp>
 #include <lbl/lattice.hpp>
 #if LBL_WITH_GL
 #include <lbl/backend/gl/stream_collide.hpp>
 #endif
 
+#include "model_options.hpp"
 #include "tool.hpp"
 
 namespace {
 
 struct Options {
-    std::string model = "d3q19";
-    std::optional<double> rho, sigma_s, sigma_a, g;
+    lbl::tool::ModelOptions model;
     std::optional<long long> size_flag, steps_flag;
     long long size = 0, steps = 0;
     std::string layout = "soa", precision = "float", backend = "cpu", gl_platform = "osmesa";
@@ -86,16 +87,9 @@ int run(const Options& o, const Collision& collision, double formula) {
 }
 
 int dispatch(Options o) {
-    if (o.model == "d1q2") {
-        if (o.sigma_s || o.sigma_a || o.g)
-            throw std::invalid_argument("--sigma-s, --sigma-a and --g apply to --model d3q19 only");
-        o.size = o.size_flag.value_or(4096);
-        o.steps = o.steps_flag.value_or(2000);
-    } else {
-        if (o.rho) throw std::invalid_argument("--rho applies to --model d1q2 only");
-        o.size = o.size_flag.value_or(64);
-        o.steps = o.steps_flag.value_or(60);
-    }
+    const bool line = o.model.model == "d1q2";
+    o.size = o.size_flag.value_or(line ? 4096 : 64);
+    o.steps = o.steps_flag.value_or(line ? 2000 : 60);
     lbl::require_positive("--size", o.size);
     if (o.backend == "gl") {
 #if !LBL_WITH_GL
@@ -109,18 +103,17 @@ int dispatch(Options o) {
     }
     if (o.steps < 2) throw std::invalid_argument("--steps = " + std::to_string(o.steps) + " must be at least 2");
 
-    if (o.model == "d1q2") {
-        const lbl::collision::TwoStream<lbl::D1Q2> c(o.rho.value_or(0.5));
-        return run(o, c, lbl::analysis::diffusion_formula(c));
-    }
-    const lbl::ScatteringCoefficients s{o.sigma_s.value_or(0.9), o.sigma_a.value_or(0.1)};
-    if (o.g) {
+    return lbl::tool::with_model(o.model, [&](const auto& c) {
+        const std::string parameters = lbl::tool::model_parameters(o.model);
+        const auto stability = lbl::analysis::require_stable(c, parameters);
+        if (const auto warning = lbl::analysis::stability_warning(stability, parameters); !warning.empty())
+            std::fprintf(stderr, "lbl-diffusion: warning: %s\n", warning.c_str());
         // Formula (8) is for the isotropic model; the anisotropic one is checked against Green-Kubo alone.
-        const lbl::collision::SeedAnisotropic<lbl::D3Q19> c(s, lbl::phase::HenyeyGreenstein(*o.g));
-        return run(o, c, std::nan(""));
-    }
-    const lbl::collision::SeedIsotropic<lbl::D3Q19> c(s);
-    return run(o, c, lbl::analysis::diffusion_formula(c));
+        if constexpr (requires { lbl::analysis::diffusion_formula(c); })
+            return run(o, c, lbl::analysis::diffusion_formula(c));
+        else
+            return run(o, c, std::nan(""));
+    });
 }
 
 }  // namespace
@@ -128,13 +121,7 @@ int dispatch(Options o) {
 int main(int argc, char** argv) {
     CLI::App app{"Measure the diffusion limit of a lattice model from a pulse, against formula (5)/(8) and Green-Kubo."};
     Options o;
-    app.add_option("--model", o.model, "d1q2 (two-stream, eq. 1) or d3q19 (seed model, eqs. 6-7)")
-        ->check(CLI::IsMember({"d1q2", "d3q19"}))
-        ->capture_default_str();
-    app.add_option("--rho", o.rho, "D1Q2 continuing fraction, in (0, 1) [0.5]");
-    app.add_option("--sigma-s", o.sigma_s, "D3Q19 scattering per step, sigma_s >= 0 [0.9]");
-    app.add_option("--sigma-a", o.sigma_a, "D3Q19 absorption per step, sigma_a >= 0, sigma_t in (0, 2) [0.1]");
-    app.add_option("--g", o.g, "D3Q19 Henyey-Greenstein asymmetry in (-1, 1) (anisotropic model)");
+    lbl::tool::add_model_options(app, o.model);
     app.add_option("--size", o.size_flag, "sites per edge [4096 for d1q2, 64 for d3q19]");
     app.add_option("--steps", o.steps_flag, "steps; D is measured between steps/2 and steps [2000, 60]");
     app.add_option("--layout", o.layout, "aos or soa")->check(CLI::IsMember({"aos", "soa"}))->capture_default_str();

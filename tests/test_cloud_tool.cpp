@@ -154,6 +154,21 @@ TEST_CASE("lbl-cloud warns when the camera misses the volume", "[tool]") {
     CHECK_THAT(r.err, Catch::Matchers::Contains("warning: the camera's view misses the volume"));
 }
 
+TEST_CASE("lbl-cloud warns of stable but oscillating settings, naming the decay factor", "[tool][stability]") {
+    const Result calm = run_tool("--size 12 --width 8 --height 8 --output " + (work_dir() / "calm.png").string());
+    INFO(calm.out << calm.err);
+    CHECK_THAT(calm.out, Catch::Matchers::Contains("stability       stable (spectral radius 1"));
+    CHECK_THAT(calm.err, !Catch::Matchers::Contains("oscillating"));
+    const Result stiff = run_tool("--size 12 --width 8 --height 8 --sigma-s 1.9 --sigma-a 0.05 --output " +
+                                  (work_dir() / "stiff.png").string());
+    INFO(stiff.out << stiff.err);
+    CHECK(stiff.status == 0);
+    CHECK_THAT(stiff.err, Catch::Matchers::Contains("warning: sigma_s = 1.9, sigma_a = 0.05, g = 0: stable but "
+                                                    "oscillating") &&
+                              Catch::Matchers::Contains("factor 0.95 per step (135 steps to fall to 1e-3)"));
+    CHECK_THAT(stiff.out, Catch::Matchers::Contains("stable but oscillating"));
+}
+
 TEST_CASE("lbl-cloud reads its settings from a scene file; flags win", "[tool]") {
     const fs::path d = work_dir();
     const fs::path scene = d / "scene.toml", png = d / "scene.png";

@@ -11,6 +11,7 @@
 
 #include <Eigen/Dense>
 
+#include "lbl/analysis/guard.hpp"
 #include "lbl/backend/cpu/stream_collide.hpp"
 #include "lbl/collision/seed_isotropic.hpp"
 #include "lbl/collision/two_stream.hpp"
@@ -110,10 +111,14 @@ PulseMeasurement measure_diffusion(const C& collision, Extents extents, long lon
 
     PulseMeasurement m;
     m.mass_start = lattice.total();
+    RunGuard guard(extents, {.inflow_per_step = 0.0});  // periodic: the total may not grow
+    guard.check(lattice.site_densities(), 0);
     std::array<double, 3> var1{};
     advance(lattice, t1);
+    guard.check(lattice.site_densities(), t1);
     for (int a = 0; a < D::d; ++a) var1[a] = pulse_variance(lattice, a, centre[a]);
     advance(lattice, t2 - t1);
+    guard.check(lattice.site_densities(), t2);
     int axes = 0;
     for (int a = 0; a < D::d; ++a) {
         if (extents[a] == 1) continue;

@@ -121,7 +121,9 @@ private:
     }
     [[nodiscard]] std::string site_text(std::size_t s) const {
         const auto c = coordinates(s);
-        return "(" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + ", " + std::to_string(c[2]) + ")";
+        std::ostringstream text;  // not "(" + std::string: GCC 12 warns falsely (-Wrestrict) on that
+        text << '(' << c[0] << ", " << c[1] << ", " << c[2] << ')';
+        return text.str();
     }
 
     Extents extents_;

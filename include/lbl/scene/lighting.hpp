@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "lbl/analysis/guard.hpp"
+#include "lbl/analysis/stability.hpp"
 #include "lbl/backend/cpu/stepper.hpp"
 #include "lbl/collision/seed_anisotropic.hpp"
 #include "lbl/collision/seed_isotropic.hpp"
@@ -46,6 +48,8 @@ struct Illumination {
     long long uncollided_steps = 0;
     double uncollided_seconds = 0.0;
     std::string kernel;             ///< the kernel the scene chose
+    analysis::StabilityReport stability;  ///< von Neumann analysis of the kernel at the scene's largest density
+    std::string warning;            ///< non-empty for stable but oscillating settings: the decay factor
 
     /// Light that has scattered at least once: total - uncollided (total if no uncollided field).
     [[nodiscard]] std::vector<float> scattered() const {
@@ -129,7 +133,11 @@ Illumination light_scene(const Scene& scene, const LightingSettings& settings, c
     SteadyStateSettings steady = settings.steady;
     // Light needs about one crossing to reach the far side; no residual before that means much.
     steady.min_steps = std::max(steady.min_steps, std::min(steady.max_steps, uncollided_steps(scene.extents)));
+    // Light enters only through the faces: the run-time guard refuses any faster growth of the total.
+    steady.guard.inflow_per_step = analysis::inflow_per_step<LightingDescriptor>(scene.extents, Boundaries::open(), inflow);
     with_scene_kernel(scene, [&](const auto& collision, const auto& density) {
+        result.stability = analysis::require_stable(collision, scene.medium.describe(), scene.max_density());
+        result.warning = analysis::stability_warning(result.stability, scene.medium.describe());
         result.report = backend.with_stepper(scene, collision, density, inflow, [&](auto& stepper) {
             SteadyStateReport r = iterate_to_steady_state(stepper, steady, "lighting");
             stepper.density(result.total);

@@ -2,6 +2,7 @@
 // A scene for the lattice: sites and their size, a medium, an optional
 // per-site density scaling Omega (none: homogeneous), a sun and a sky. Every
 // face is open; the sun and sky enter as inflow (sun.hpp).
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -22,6 +23,10 @@ struct Medium {
 
     [[nodiscard]] bool isotropic() const { return g == 0.0; }
     [[nodiscard]] ScatteringCoefficients coefficients() const { return {sigma_s, sigma_a}; }
+    /// "sigma_s = 0.9, sigma_a = 0.1, g = 0", for messages.
+    [[nodiscard]] std::string describe() const {
+        return "sigma_s = " + format_value(sigma_s) + ", sigma_a = " + format_value(sigma_a) + ", g = " + format_value(g);
+    }
     void validate() const {
         coefficients().validate();
         require_in_range("g", g, Range{-1.0, 1.0, Bound::open, Bound::open});
@@ -35,6 +40,13 @@ struct Scene {
     std::optional<DensityField<float>> density;  ///< none: density 1 everywhere
     Sun sun;
     double sky = 0.0;                            ///< isotropic sky radiance entering every face
+
+    /// The largest medium density a site sees: where the collision is stiffest.
+    [[nodiscard]] double max_density() const {
+        if (!density) return 1.0;
+        const auto& v = density->values();
+        return v.empty() ? 0.0 : double(*std::max_element(v.begin(), v.end()));
+    }
 
     void validate() const {
         extents.validate();

@@ -17,6 +17,7 @@ public:
     }
     void density(std::vector<float>& rho) const { lattice_->site_densities(rho); }
     [[nodiscard]] std::size_t sites() const { return lattice_->sites(); }
+    [[nodiscard]] Extents extents() const { return lattice_->extents(); }
     [[nodiscard]] Lat& lattice() { return *lattice_; }
 
 private:
