@@ -283,10 +283,12 @@ TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
             l1 += std::abs(double(cpu.total[s]) - gpu.total[s]);
             sum += cpu.total[s];
         }
-        CHECK(l1 <= 1e-4 * sum);
+        // Compensated rest balance and precise GLSL temporaries: both round alike, to a few ulp
+        // (measured 4.8e-7 = 1.7e-7 of the peak; with plain sums and contracting drivers 9.4e-5).
+        CHECK(l1 <= 1e-6 * sum);
         INFO("g = " << g << ": largest difference " << worst << " of a peak " << peak << " after " << cpu.report.steps
                     << " (CPU) and " << gpu.report.steps << " (GL) steps");
-        CHECK(worst <= 1e-4 * peak);
+        CHECK(worst <= 1e-6 * peak);
         CHECK(worst_uncollided <= 1e-5 * peak);
     }
 }

@@ -108,7 +108,9 @@ std::string glsl_function(const SiteUpdate<Q>& update, std::string_view name = "
     for (int id = 0; id < g.size(); ++id) {
         const Node& n = g[id];
         if (!used[static_cast<std::size_t>(id)] || n.op == Op::literal || n.op == Op::input) continue;
-        s << "    float t" << id << " = ";
+        // precise: the driver may neither reassociate nor fuse, so the shader rounds as the CPU
+        // kernel does (no implicit contraction) and the compensated sums keep their error terms.
+        s << "    precise float t" << id << " = ";
         switch (n.op) {
             case Op::add: s << ref(n.a) << " + " << ref(n.b); break;
             case Op::sub: s << ref(n.a) << " - " << ref(n.b); break;
