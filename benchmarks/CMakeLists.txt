@@ -6,6 +6,12 @@ if(TARGET lbl::gl)
     target_link_libraries(lbl-bench PRIVATE lbl::gl)
     target_compile_definitions(lbl-bench PRIVATE LBL_WITH_GL=1)
 endif()
+# The pruning benchmarks read smoke.vdb where OpenVDB is found.
+set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
+if(TARGET lbl::openvdb)
+    target_link_libraries(lbl-bench PRIVATE lbl::openvdb)
+    target_compile_definitions(lbl-bench PRIVATE LBL_WITH_OPENVDB=1 LBL_SHARED_DATA="${LBL_SHARED_DATA}")
+endif()
 
 # Each benchmark family once on a tiny lattice, so none of them can rot. No timing is checked.
 add_test(NAME benchmarks.smoke COMMAND lbl-bench --smoke)

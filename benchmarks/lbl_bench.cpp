@@ -8,6 +8,11 @@
 // site update moves: 19 populations read and written, plus the density read
 // (collisions) -- 2 * 19 * 4 + 4 = 156 bytes in float.
 //
+// prune/<volume>/<collision>/<pruning>: each kernel that leaves out what a scene
+// does not need beside the full kernel it replaces (counter `gain`, full time
+// over pruned time, both timed in the same iterations), on the default cloud
+// and on smoke.vdb.
+//
 //   lbl-bench [--smoke] [google benchmark flags, e.g. --benchmark_format=json]
 #include <algorithm>
 #include <cstdio>
@@ -15,6 +20,7 @@
 #include <chrono>
 #include <memory>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -22,6 +28,11 @@
 #include <omp.h>
 
 #include <lbl/lattice.hpp>
+#include <lbl/scene/sun.hpp>
+#if LBL_WITH_OPENVDB
+#include <lbl/io/openvdb.hpp>
+#include <lbl/io/resample.hpp>
+#endif
 #if LBL_WITH_GL
 #include <lbl/backend/gl/seed_texture.hpp>
 #include <lbl/backend/gl/stream_collide.hpp>
@@ -149,6 +160,121 @@ void collide_only(benchmark::State& state, const C& collision) {
                                                  benchmark::Counter::kIsRate);
 }
 
+// --- Leaving out what a scene does not need ------------------------------------------------------
+
+// A volume of the pruning benchmarks: its density field, the same with its block mask, and a
+// field of ones (a homogeneous medium that still reads a density buffer).
+struct PruningVolume {
+    DensityField<float> field;
+    SparseDensity<float> sparse;
+    DensityField<float> ones;
+
+    explicit PruningVolume(DensityField<float> f)
+        : field(std::move(f)), sparse(field), ones(field.extents(), std::vector<float>(field.extents().sites(), 1.0f)) {}
+    PruningVolume(const PruningVolume&) = delete;
+};
+
+bool smoke_run = false;
+
+// The default cloud of lbl-cloud: the generated cumulus, 128^3, seed 1 (16^3 in a smoke run).
+const PruningVolume& cloud_volume() {
+    static const PruningVolume v([] {
+        const long long n = smoke_run ? 16 : 128;
+        return scene::generate_cloud(scene::cumulus(Extents{n, n, n}, 1));
+    }());
+    return v;
+}
+
+#if LBL_WITH_OPENVDB
+const std::string smoke_path = std::string(LBL_SHARED_DATA) + "/smoke.vdb";
+
+// smoke.vdb as stored (128 x 64 x 64, densities in [0, 1]); 16 x 8 x 8 in a smoke run.
+const PruningVolume& smoke_volume() {
+    static const PruningVolume v([] {
+        io::GridVolume vol = io::read_vdb(smoke_path);
+        vol.values = io::prepare_density(std::move(vol.values), vol.extents, false, smoke_path);
+        if (!smoke_run) return DensityField<float>(vol.extents, std::move(vol.values));
+        const Extents small = io::lattice_extents_for(vol.extents, 16);
+        return DensityField<float>(small, io::resample(vol, small));
+    }());
+    return v;
+}
+#endif
+
+// The full kernel and a pruned one, two in-place steps each per iteration on lattices of their
+// own (SoA, SIMD, all threads: the CPU lighting backend), lit by the sun and sky and started with
+// no rest population. Manual time and MLUPS are the pruned kernel's; `gain` is full time over
+// pruned time, `MLUPS_full` the full kernel's rate.
+template <class Full, class FullDensity, class Pruned, class PrunedDensity>
+void pruning(benchmark::State& state, const PruningVolume& volume, const Full& full, const FullDensity& full_density,
+             const Pruned& pruned, const PrunedDensity& pruned_density) {
+    const int threads = omp_get_num_procs();
+    omp_set_num_threads(threads);
+    const Extents e = volume.field.extents();
+    using Lat = Lattice<D3Q19, layout::SoA, Real, streaming::in_place>;
+    Lat a(e, Boundaries::open()), b(e, Boundaries::open());
+    const auto inflow = scene::sun_and_sky_inflow<D3Q19>(scene::Sun{{0.3, 0.2, -1}, 1}, 0.15);
+    for (Lat* lattice : {&a, &b})
+        for (int i = 0; i < 19; ++i) lattice->set_inflow(i, inflow[i]);
+    double full_time = 0.0, pruned_time = 0.0;
+    for (auto _ : state) {
+        const double t = seconds_of([&] {
+            for (int k = 0; k < 2; ++k) cpu::stream_collide(b, pruned, pruned_density);
+        }) / 2;
+        state.SetIterationTime(t);
+        pruned_time += t;
+        full_time += seconds_of([&] { for (int k = 0; k < 2; ++k) cpu::stream_collide(a, full, full_density); }) / 2;
+    }
+    const int moving = leaves_rest_out<Pruned> ? 18 : 19;
+    const bool reads_density = !std::is_same_v<PrunedDensity, UniformDensity>;
+    set_counters(state, e.sites(), (2.0 * moving + (reads_density ? 1 : 0)) * sizeof(Real), threads);
+    state.counters["gain"] = full_time / pruned_time;
+    state.counters["MLUPS_full"] = double(e.sites()) * double(state.iterations()) / full_time * 1e-6;
+    state.counters["empty_blocks"] = volume.sparse.mask().empty_fraction();
+    state.SetLabel(std::to_string(e.nx) + "x" + std::to_string(e.ny) + "x" + std::to_string(e.nz));
+}
+
+// The prunings of one volume: each beside its full kernel, for the isotropic and the HG collision.
+void register_pruning(const std::string& name, const PruningVolume& (*volume)()) {
+    using D = D3Q19;
+    using collision::non_absorbing;
+    using HG = phase::HenyeyGreenstein;
+    static const ScatteringCoefficients absorbs{0.9, 0.1}, conserves{0.9, 0.0};
+    static const collision::SeedIsotropic<D> iso(absorbs);
+    static const collision::SeedIsotropic<D> iso_conserving(conserves);
+    static const collision::SeedIsotropic<D, non_absorbing> iso_no_absorption(conserves);
+    static const collision::SeedAnisotropic<D> hg(absorbs, HG(0.8));
+    static const collision::SeedAnisotropic<D> hg_isotropic(absorbs, HG(0.0));
+    static const collision::SeedAnisotropic<D> hg_isotropic_conserving(conserves, HG(0.0));
+    static const collision::SeedAnisotropic<D> hg_conserving(conserves, HG(0.8));
+    static const collision::SeedAnisotropic<D, HG, non_absorbing> hg_no_absorption(conserves, HG(0.8));
+    auto add = [&](const std::string& family, auto fn) {
+        benchmark::RegisterBenchmark(("prune/" + name + "/" + family).c_str(),
+                                     [volume, fn](benchmark::State& s) { fn(s, volume()); })
+            ->Unit(benchmark::kMillisecond)
+            ->UseManualTime();
+    };
+    using V = const PruningVolume&;
+    // The isotropic O(q) update in place of the O(q^2) product with an isotropic phase.
+    add("iso/isotropic", [](benchmark::State& s, V v) { pruning(s, v, hg_isotropic, v.field, iso, v.field); });
+    // No density buffer: a homogeneous medium read as a field of ones, and as UniformDensity.
+    add("iso/homogeneous", [](benchmark::State& s, V v) { pruning(s, v, iso, v.ones, iso, UniformDensity{}); });
+    add("hg/homogeneous", [](benchmark::State& s, V v) { pruning(s, v, hg, v.ones, hg, UniformDensity{}); });
+    // sigma_a = 0: the rest direction left out.
+    add("iso/no_absorption",
+        [](benchmark::State& s, V v) { pruning(s, v, iso_conserving, v.field, iso_no_absorption, v.field); });
+    add("hg/no_absorption",
+        [](benchmark::State& s, V v) { pruning(s, v, hg_conserving, v.field, hg_no_absorption, v.field); });
+    // Empty blocks only stream.
+    add("iso/empty_blocks", [](benchmark::State& s, V v) { pruning(s, v, iso, v.field, iso, v.sparse); });
+    add("hg/empty_blocks", [](benchmark::State& s, V v) { pruning(s, v, hg, v.field, hg, v.sparse); });
+    // What lighting a non-absorbing volume picks, against the full kernel (for g = 0: the product).
+    add("iso/all", [](benchmark::State& s, V v) {
+        pruning(s, v, hg_isotropic_conserving, v.field, iso_no_absorption, v.sparse);
+    });
+    add("hg/all", [](benchmark::State& s, V v) { pruning(s, v, hg_conserving, v.field, hg_no_absorption, v.sparse); });
+}
+
 #if LBL_WITH_GL
 std::string gl_platform = "osmesa";
 
@@ -234,6 +360,7 @@ int main(int argc, char** argv) {
         else args.push_back(argv[i]);
     }
     if (smoke) gl_sizes = {8};
+    smoke_run = smoke;
     const std::vector<long long> sizes = smoke ? std::vector<long long>{8} : std::vector<long long>{64, 128};
     const int all = omp_get_num_procs();
     const std::vector<int> threads = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
@@ -277,6 +404,14 @@ int main(int argc, char** argv) {
     register_layout<layout::SoA, streaming::in_place>("SoA-AA", sizes, threads);
     register_layout<layout::AoS, streaming::in_place>("AoS-AA", sizes, threads);
     register_layout<AoSoA, streaming::in_place>("AoSoA-AA", sizes, threads);
+
+    register_pruning("cloud", cloud_volume);
+#if LBL_WITH_OPENVDB
+    if (std::filesystem::exists(smoke_path)) register_pruning("smoke", smoke_volume);
+    else std::fprintf(stderr, "lbl-bench: %s not found: no prune/smoke benchmarks\n", smoke_path.c_str());
+#else
+    std::fprintf(stderr, "lbl-bench: built without OpenVDB: no prune/smoke benchmarks\n");
+#endif
 
     std::string min_time = "--benchmark_min_time=0.000001";
     if (smoke) args.push_back(min_time.data());
