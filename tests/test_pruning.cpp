@@ -99,7 +99,7 @@ TEST_CASE("without absorption the site update leaves the rest direction out", "[
     const collision::SeedAnisotropic<D, phase::HenyeyGreenstein, collision::non_absorbing> hg_pruned(
         s, phase::HenyeyGreenstein(0.8));
     static_assert(!leaves_rest_out<decltype(iso)> && leaves_rest_out<decltype(iso_pruned)>);
-    static_assert(leaves_rest_out<decltype(hg_pruned)> && !leaves_rest_out<collision::Uncollided<D>>);
+    static_assert(leaves_rest_out<decltype(hg_pruned)> && leaves_rest_out<collision::Uncollided<D>>);
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     auto same_moving = [&](const auto& full, const auto& pruned, float tolerance) {

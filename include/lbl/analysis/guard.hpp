@@ -70,9 +70,11 @@ public:
     /// Checks the site densities (site order, x fastest) after `step` steps; throws NumericalFailure.
     template <class T>
     void check(const std::vector<T>& density, long long step) {
-        if (density.size() != extents_.sites())
-            throw std::invalid_argument("the guard got " + std::to_string(density.size()) + " densities for " +
-                                        std::to_string(extents_.sites()) + " sites");
+        if (density.size() != extents_.sites()) {
+            std::ostringstream m;
+            m << "the guard got " << density.size() << " densities for " << extents_.sites() << " sites";
+            throw std::invalid_argument(m.str());
+        }
         double total = 0.0, largest = -1.0;
         std::size_t bad = density.size(), count_bad = 0, at_largest = 0;
         for (std::size_t s = 0; s < density.size(); ++s) {

@@ -19,6 +19,7 @@ public:
     using descriptor = D;
     static constexpr int q = D::q;
     static constexpr bool isotropic = true;
+    static constexpr bool uses_rest = false;  // f_0 is never read or changed: the step leaves its slot out
 
     explicit Uncollided(ScatteringCoefficients s) : s_(s) { s_.validate(); }
     [[nodiscard]] const ScatteringCoefficients& coefficients() const { return s_; }

@@ -65,6 +65,10 @@ V density_of(const Density& density, std::size_t site0, int valid) {
 /// Below this many sites a step runs on one thread: forking costs more than it saves.
 inline constexpr std::size_t parallel_threshold = 4096;
 
+/// Whether a step's loops over rows fork: enough sites, and more than one row to share out
+/// (a long D1Q2 line is one row; forking for it only makes the other threads wait).
+inline bool parallel_rows(const Extents& e) { return e.sites() >= parallel_threshold && e.ny * e.nz > 1; }
+
 /// Rows of the neighbours of row (y, z) along +-c_i (sign -1: the sources a pull reads, +1: the
 /// destinations a push writes), wrapped on periodic faces, -1 outside an open one.
 template <Descriptor D>
@@ -96,7 +100,7 @@ void fill_x_halo(Lat& lattice, Slot slot) {
     const bool periodic = lattice.boundaries().is_periodic(0);
     const auto inflow = lattice.inflow();
     const long long rows = e.ny * e.nz;
-#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+#pragma omp parallel for schedule(static) if (parallel_rows(e))
     for (long long r = 0; r < rows; ++r) {
         const auto row = static_cast<std::size_t>(r);
         for (int i = 0; i < D::q; ++i) {
@@ -172,7 +176,7 @@ void pull_step(Lat& lattice, const C& collision, const Density& density) {
     const auto inflow = inflow_values<V>(lattice);
     const long long rows = e.ny * e.nz;
 
-#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+#pragma omp parallel for schedule(static) if (parallel_rows(e))
     for (long long r = 0; r < rows; ++r) {
         const auto source_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, -1);
         const auto row = static_cast<std::size_t>(r);
@@ -205,7 +209,7 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
     const auto inflow = inflow_values<V>(lattice);
     const long long rows = e.ny * e.nz;
 
-#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+#pragma omp parallel for schedule(static) if (parallel_rows(e))
     for (long long r = 0; r < rows; ++r) {
         const auto source_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, -1);
         const auto target_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, +1);
@@ -230,7 +234,7 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
         }
     }
 
-#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+#pragma omp parallel for schedule(static) if (parallel_rows(e))
     for (long long r = 0; r < rows; ++r) {
         const auto row = static_cast<std::size_t>(r);
         const long long y = r % e.ny, z = r / e.ny;
@@ -263,7 +267,7 @@ void in_place_local_step(Lat& lattice, const C& collision, const Density& densit
     auto* buffer = lattice.populations().data();
     const long long rows = e.ny * e.nz;
 
-#pragma omp parallel for schedule(static) if (e.sites() >= parallel_threshold)
+#pragma omp parallel for schedule(static) if (parallel_rows(e))
     for (long long r = 0; r < rows; ++r) {
         const auto row = static_cast<std::size_t>(r);
         const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
