@@ -1,0 +1,438 @@
+#pragma once
+// A small volumetric Monte Carlo path tracer: the reference lbl's lattice is
+// checked against. Two entry points:
+//   slab():         plane-parallel slab, collimated normal incidence, analog
+//                   photon walk; diffuse reflectance R, total and unscattered
+//                   transmittance, each with its standard error.
+//   render_image(): the image of a density grid lit by a collimated sun and an
+//                   isotropic sky, seen through a render::Camera; delta
+//                   (Woodcock) tracking, HG sampling, next-event estimation
+//                   towards the sun with ratio-tracking transmittance.
+//
+// Determinism: every work item (a block of photons, or one pixel's samples in
+// one pass) draws from its own stream, seeded from (seed, item index), and the
+// items' results are combined in a fixed order (photon counts are integers;
+// pixels are independent). A result therefore depends on the seed and the
+// sample count only, never on the number of threads.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lbl/core/density_field.hpp"
+#include "lbl/core/extents.hpp"
+#include "lbl/core/validate.hpp"
+#include "lbl/render/camera.hpp"
+#include "lbl/render/image.hpp"
+#include "lbl/scene/scene.hpp"
+
+namespace lbl::reference {
+
+// ---------------------------------------------------------------- random numbers
+
+/// splitmix64: expands one 64-bit value into well-mixed seeds.
+inline std::uint64_t splitmix64(std::uint64_t& state) {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+/// xoshiro256**, one independent stream per (seed, stream index).
+class Rng {
+public:
+    Rng(std::uint64_t seed, std::uint64_t stream) {
+        // Mix the stream index through splitmix first so neighbouring streams
+        // start from unrelated states.
+        std::uint64_t m = seed;
+        std::uint64_t st = splitmix64(m) ^ (stream * 0xD1B54A32D192ED03ull);
+        for (auto& v : s_) v = splitmix64(st);
+    }
+    std::uint64_t next() {
+        const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
+        const std::uint64_t t = s_[1] << 17;
+        s_[2] ^= s_[0];
+        s_[3] ^= s_[1];
+        s_[1] ^= s_[2];
+        s_[0] ^= s_[3];
+        s_[2] ^= t;
+        s_[3] = rotl(s_[3], 45);
+        return result;
+    }
+    /// Uniform in [0, 1), 53 random bits.
+    double uniform() { return double(next() >> 11) * 0x1.0p-53; }
+    /// Exponential free path of unit mean; 1 - u lies in (0, 1], so the log is finite.
+    double exponential() { return -std::log(1.0 - uniform()); }
+
+private:
+    static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+    std::array<std::uint64_t, 4> s_{};
+};
+
+// ---------------------------------------------------------------- phase sampling
+
+/// Cosine of the scattering angle drawn from Henyey-Greenstein by inversion.
+/// The textbook form (1 + g^2 - s^2) / (2 g) cancels badly for small g; this is
+/// the same expression with the division carried out, exact at g = 0 (2u - 1).
+inline double sample_hg_cosine(double g, double u) {
+    const double xi = 2 * u - 1;
+    const double t = 1 + g * xi;
+    const double c = (xi + 0.5 * g * (3 + xi * xi + 2 * g * xi + g * g * (xi * xi - 1))) / (t * t);
+    return std::clamp(c, -1.0, 1.0);
+}
+
+/// The unit direction at angle acos(cos_theta) from unit d, azimuth 2 pi u.
+inline Eigen::Vector3d scatter_direction(const Eigen::Vector3d& d, double cos_theta, double u) {
+    const double sin_theta = std::sqrt(std::max(0.0, 1 - cos_theta * cos_theta));
+    const double phi = 2 * std::numbers::pi * u;
+    // An orthonormal frame around d (Duff et al.'s branchless construction).
+    const double sign = std::copysign(1.0, d.z());
+    const double a = -1.0 / (sign + d.z());
+    const double b = d.x() * d.y() * a;
+    const Eigen::Vector3d t1(1 + sign * d.x() * d.x() * a, sign * b, -sign * d.x());
+    const Eigen::Vector3d t2(b, sign + d.y() * d.y() * a, -d.y());
+    return (cos_theta * d + sin_theta * (std::cos(phi) * t1 + std::sin(phi) * t2)).normalized();
+}
+
+inline double hg_phase(double g, double cos_theta) {
+    const double d = 1 + g * g - 2 * g * cos_theta;
+    return (1 - g * g) / (4 * std::numbers::pi * d * std::sqrt(d));
+}
+
+// ---------------------------------------------------------------- budgets
+
+/// A fixed number of samples, or, with time_budget_seconds > 0, batches of
+/// `samples` until the time is spent (at least one batch).
+struct Budget {
+    long long samples = 100000;
+    double time_budget_seconds = 0;
+    std::uint64_t seed = 1;
+
+    void validate() const {
+        require_positive("samples", samples);
+        require_in_range("time_budget_seconds", time_budget_seconds, Range{0.0, 1e9});
+    }
+};
+
+namespace detail {
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace detail
+
+// ---------------------------------------------------------------- slab
+
+struct Estimate {
+    double value = 0, standard_error = 0;
+};
+
+struct SlabResult {
+    Estimate R;         ///< diffuse reflectance (every reflected photon scattered at least once)
+    Estimate T;         ///< total transmittance
+    Estimate T_direct;  ///< unscattered transmittance
+    long long samples = 0;
+    double seconds = 0;
+};
+
+struct SlabCounts {
+    long long reflected = 0, transmitted = 0, direct = 0;
+};
+
+/// Photons [first, first + count) of the stream family `seed`, in blocks of a
+/// fixed size, one stream per block; `first` lies on a block boundary.
+inline SlabCounts slab_photons(double tau, double albedo, double g, std::uint64_t seed, long long first,
+                               long long count) {
+    constexpr long long block = 4096;
+    const long long first_block = first / block, last_block = (first + count + block - 1) / block;
+    long long reflected = 0, transmitted = 0, direct = 0;
+#pragma omp parallel for schedule(dynamic, 1) reduction(+ : reflected, transmitted, direct)
+    for (long long b = first_block; b < last_block; ++b) {
+        Rng rng(seed, static_cast<std::uint64_t>(b));
+        const long long begin = std::max(first, b * block), end = std::min(first + count, (b + 1) * block);
+        for (long long p = begin; p < end; ++p) {
+            double z = 0, mu = 1;  // optical depth from the lit face; direction cosine along +z
+            bool scattered = false;
+            for (;;) {
+                z += mu * rng.exponential();
+                if (z < 0) { ++reflected; break; }
+                if (z > tau) {
+                    ++transmitted;
+                    if (!scattered) ++direct;
+                    break;
+                }
+                if (rng.uniform() >= albedo) break;  // absorbed
+                scattered = true;
+                const double c = sample_hg_cosine(g, rng.uniform());
+                const double phi = 2 * std::numbers::pi * rng.uniform();
+                const double s = std::sqrt(std::max(0.0, 1 - c * c));
+                const double sm = std::sqrt(std::max(0.0, 1 - mu * mu));
+                mu = std::clamp(mu * c + sm * s * std::cos(phi), -1.0, 1.0);
+            }
+        }
+    }
+    return {reflected, transmitted, direct};
+}
+
+/// Plane-parallel slab of optical thickness tau, collimated normal incidence.
+inline SlabResult slab(double tau, double albedo, double g, const Budget& budget = {}) {
+    require_in_range("tau", tau, Range{0.0, 1e6, Bound::open});
+    require_in_range("albedo", albedo, Range{0.0, 1.0});
+    require_in_range("g", g, Range{-1.0, 1.0, Bound::open, Bound::open});
+    budget.validate();
+    const auto t0 = std::chrono::steady_clock::now();
+    // Batches start on block boundaries so each photon's stream is the same
+    // whether it ran in the first batch or a later one.
+    const long long batch = (budget.samples + 4095) / 4096 * 4096;
+    SlabCounts total;
+    long long n = 0;
+    do {
+        const long long count = budget.time_budget_seconds > 0 ? batch : budget.samples;
+        const SlabCounts c = slab_photons(tau, albedo, g, budget.seed, n, count);
+        total.reflected += c.reflected;
+        total.transmitted += c.transmitted;
+        total.direct += c.direct;
+        n += count;
+    } while (budget.time_budget_seconds > 0 && detail::seconds_since(t0) < budget.time_budget_seconds);
+    auto binomial = [n](long long k) {
+        const double p = double(k) / double(n);
+        return Estimate{p, std::sqrt(p * (1 - p) / double(n))};
+    };
+    return {binomial(total.reflected), binomial(total.transmitted), binomial(total.direct), n,
+            detail::seconds_since(t0)};
+}
+
+// ---------------------------------------------------------------- images
+
+/// A density grid in physical units. Geometry as the renderer's: site (x, y, z)
+/// is the cell [x, x + 1] x [y, y + 1] x [z, z + 1] in voxels, scaled by
+/// voxel_size into world units; z is up. The density is piecewise constant per
+/// cell, the lattice's meaning of a site's density (one value for the whole
+/// site), not trilinear.
+struct Volume {
+    Extents extents{32, 32, 32};
+    double voxel_size = 1;
+    const DensityField<float>* density = nullptr;  ///< nullptr: density 1 in the whole box
+    double sigma_s = 0.9, sigma_a = 0.1;            ///< per unit world length at density 1
+    double g = 0;
+
+    void validate() const {
+        extents.validate();
+        require_in_range("voxel_size", voxel_size, Range{0.0, 1e30, Bound::open});
+        require_in_range("sigma_s", sigma_s, Range{0.0, 1e30});
+        require_in_range("sigma_a", sigma_a, Range{0.0, 1e30});
+        require_in_range("g", g, Range{-1.0, 1.0, Bound::open, Bound::open});
+        if (density) {
+            const Extents& d = density->extents();
+            if (d.nx != extents.nx || d.ny != extents.ny || d.nz != extents.nz)
+                throw std::invalid_argument("the density field's extents differ from the volume's");
+        }
+    }
+};
+
+struct Lighting {
+    Eigen::Vector3d sun_direction{0, 0, -1};  ///< the way sunlight travels; need not be unit
+    double sun_irradiance = 1;                ///< on a plane facing the sun
+    double sky = 0;                           ///< isotropic sky radiance, seen by rays that leave
+
+    [[nodiscard]] Eigen::Vector3d unit_sun() const {
+        render::detail::require_finite("sun direction", sun_direction);
+        const double n = sun_direction.norm();
+        if (!(n > 0)) throw std::invalid_argument("sun direction is zero");
+        return sun_direction / n;
+    }
+    void validate() const {
+        (void)unit_sun();
+        require_in_range("sun irradiance", sun_irradiance, Range{0.0, 1e30});
+        require_in_range("sky radiance", sky, Range{0.0, 1e30});
+    }
+};
+
+/// An lbl scene's volume and lighting; the scene's medium holds the lattice's
+/// per-step coefficients, so the physical ones are given here.
+inline Volume volume_of(const scene::Scene& s, double sigma_s, double sigma_a) {
+    return {s.extents, s.voxel_size, s.density ? &*s.density : nullptr, sigma_s, sigma_a, s.medium.g};
+}
+inline Lighting lighting_of(const scene::Scene& s) {
+    const auto d = s.sun.unit_direction();
+    return {{d[0], d[1], d[2]}, s.sun.intensity, s.sky};
+}
+
+struct ImageResult {
+    render::Image radiance;        ///< grey: the three channels are equal
+    render::Image standard_error;  ///< per pixel, of the mean
+    double mean_standard_error = 0;
+    long long samples_per_pixel = 0;
+    double seconds = 0;
+};
+
+namespace detail {
+
+struct Tracer {
+    const Volume& v;
+    Eigen::Vector3d sun;  // unit, the way light travels
+    double irradiance, sky;
+    double sigma_t, majorant;  // per voxel length (the tracer works in voxels)
+    double albedo;
+
+    Tracer(const Volume& vol, const Lighting& l)
+        : v(vol), sun(l.unit_sun()), irradiance(l.sun_irradiance), sky(l.sky),
+          sigma_t((vol.sigma_s + vol.sigma_a) * vol.voxel_size),
+          majorant(0), albedo(vol.sigma_s + vol.sigma_a > 0 ? vol.sigma_s / (vol.sigma_s + vol.sigma_a) : 0) {
+        double max_density = 1;
+        if (v.density) {
+            const auto& d = v.density->values();
+            max_density = d.empty() ? 0.0 : double(*std::max_element(d.begin(), d.end()));
+        }
+        majorant = sigma_t * max_density;
+    }
+
+    /// Entry and exit of the ray o + t d with the box (t0 > t1: a miss).
+    [[nodiscard]] std::array<double, 2> span(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
+        const double hi[3] = {double(v.extents.nx), double(v.extents.ny), double(v.extents.nz)};
+        double t0 = 0, t1 = std::numeric_limits<double>::infinity();
+        for (int a = 0; a < 3; ++a) {
+            if (d[a] == 0) {
+                if (o[a] < 0 || o[a] > hi[a]) return {1, 0};
+                continue;
+            }
+            double ta = (0 - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+            if (ta > tb) std::swap(ta, tb);
+            t0 = std::max(t0, ta);
+            t1 = std::min(t1, tb);
+        }
+        return {t0, t1};
+    }
+
+    /// Extinction per voxel length at p (in voxels), piecewise constant per cell.
+    [[nodiscard]] double extinction(const Eigen::Vector3d& p) const {
+        if (!v.density) return sigma_t;
+        const auto clamp_axis = [](double u, long long n) {
+            return std::clamp(static_cast<long long>(std::floor(u)), 0LL, n - 1);
+        };
+        const long long x = clamp_axis(p.x(), v.extents.nx), y = clamp_axis(p.y(), v.extents.ny),
+                        z = clamp_axis(p.z(), v.extents.nz);
+        return sigma_t * double((*v.density)[v.extents.site(x, y, z)]);
+    }
+
+    /// Ratio tracking: transmittance from p to the box's edge along d.
+    [[nodiscard]] double transmittance(const Eigen::Vector3d& p, const Eigen::Vector3d& d, Rng& rng) const {
+        if (majorant <= 0) return 1;
+        const auto [t0, t1] = span(p, d);
+        double t = std::max(t0, 0.0), tr = 1;
+        for (;;) {
+            t += rng.exponential() / majorant;
+            if (t >= t1) return tr;
+            tr *= 1 - extinction(p + t * d) / majorant;
+            if (tr <= 0) return 0;
+        }
+    }
+
+    /// One path from the camera (origin and unit direction in voxels): radiance.
+    [[nodiscard]] double radiance(Eigen::Vector3d o, Eigen::Vector3d d, Rng& rng) const {
+        double L = 0;
+        for (;;) {
+            const auto [t0, t1] = span(o, d);
+            if (t0 > t1 || majorant <= 0) return L + sky;
+            // Delta tracking inside the box: tentative collisions at the
+            // majorant's rate, real with probability sigma_t(x) / majorant.
+            double t = t0;
+            bool collided = false;
+            while (true) {
+                t += rng.exponential() / majorant;
+                if (t >= t1) break;
+                if (rng.uniform() * majorant < extinction(o + t * d)) {
+                    collided = true;
+                    break;
+                }
+            }
+            if (!collided) return L + sky;
+            const Eigen::Vector3d x = o + t * d;
+            // Next-event estimation towards the sun: light travelling along
+            // `sun` scatters into -d, the way back to the camera.
+            const double cos_sun = sun.dot(-d);
+            L += albedo * irradiance * hg_phase(v.g, cos_sun) * transmittance(x, -sun, rng);
+            // Analog absorption: the path goes on with probability albedo, which
+            // the next events' factor albedo already accounts for on average.
+            if (rng.uniform() >= albedo) return L;
+            const double c = sample_hg_cosine(v.g, rng.uniform());
+            d = scatter_direction(d, c, rng.uniform());
+            o = x;
+        }
+    }
+};
+
+}  // namespace detail
+
+struct ImageSettings {
+    long long samples_per_pixel = 16;  ///< per pass; with a time budget, passes run until it is spent
+    double time_budget_seconds = 0;
+    std::uint64_t seed = 1;
+
+    void validate() const {
+        require_positive("samples_per_pixel", samples_per_pixel);
+        require_in_range("time_budget_seconds", time_budget_seconds, Range{0.0, 1e9});
+    }
+};
+
+/// The image of `volume` lit by `lighting` through `camera` (world units; the
+/// box spans [0, n * voxel_size] per axis).
+inline ImageResult render_image(const Volume& volume, const Lighting& lighting, const render::Camera& camera,
+                                const ImageSettings& settings = {}) {
+    volume.validate();
+    lighting.validate();
+    camera.validate();
+    settings.validate();
+    const auto t0 = std::chrono::steady_clock::now();
+    const detail::Tracer tracer(volume, lighting);
+    const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
+    std::vector<double> sum(pixels, 0.0), sum2(pixels, 0.0);
+    long long n = 0;
+    long long pass = 0;
+    do {
+#pragma omp parallel for schedule(dynamic, 16)
+        for (long long i = 0; i < static_cast<long long>(pixels); ++i) {
+            Rng rng(settings.seed, static_cast<std::uint64_t>(pass) * pixels + static_cast<std::uint64_t>(i));
+            const long long row = i / camera.width, column = i % camera.width;
+            double s = 0, s2 = 0;
+            for (long long k = 0; k < settings.samples_per_pixel; ++k) {
+                const double px = double(column) + rng.uniform(), py = double(row) + rng.uniform();
+                const render::Ray ray = camera.ray(px, py);
+                const double L = tracer.radiance(ray.origin / volume.voxel_size, ray.direction, rng);
+                s += L;
+                s2 += L * L;
+            }
+            sum[std::size_t(i)] += s;
+            sum2[std::size_t(i)] += s2;
+        }
+        n += settings.samples_per_pixel;
+        ++pass;
+    } while (settings.time_budget_seconds > 0 && detail::seconds_since(t0) < settings.time_budget_seconds);
+
+    ImageResult r{render::Image::blank(camera.width, camera.height), render::Image::blank(camera.width, camera.height),
+                  0, n, 0};
+    double se_sum = 0;
+    for (std::size_t i = 0; i < pixels; ++i) {
+        const double mean = sum[i] / double(n);
+        const double var = n > 1 ? std::max(0.0, (sum2[i] - double(n) * mean * mean) / double(n - 1)) : 0.0;
+        const double se = std::sqrt(var / double(n));
+        se_sum += se;
+        for (int c = 0; c < 3; ++c) {
+            r.radiance.rgb[i * 3 + std::size_t(c)] = float(mean);
+            r.standard_error.rgb[i * 3 + std::size_t(c)] = float(se);
+        }
+    }
+    r.mean_standard_error = se_sum / double(pixels);
+    r.seconds = detail::seconds_since(t0);
+    return r;
+}
+
+}  // namespace lbl::reference
