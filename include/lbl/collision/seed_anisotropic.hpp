@@ -5,10 +5,10 @@
 // The site update is a dense product over the moving directions; the rest
 // direction takes what they gave up (seed_coefficients.hpp); without
 // absorption (A = non_absorbing) it is 0 throughout and left out.
-#include <algorithm>
 #include <type_traits>
 
 #include "lbl/collision/absorption.hpp"
+#include "lbl/collision/dense_update.hpp"
 #include "lbl/collision/seed_coefficients.hpp"
 #include "lbl/core/value.hpp"
 #include "lbl/phase/henyey_greenstein.hpp"
@@ -49,23 +49,8 @@ public:
         using S = typename value_traits<V>::scalar_type;
         const auto& omega = coefficients<S>();
         const auto moving = moving_sum(f);
-        std::array<V, q> out;
-        // Rows in blocks: `block` independent FMA chains in flight hide the FMA latency
-        // and fit the SIMD registers; each row still sums over j in order.
-        constexpr int block = 6;
-        unroll<(q - 1 + block - 1) / block>([&](auto b) {
-            constexpr int i0 = 1 + b * block;
-            constexpr int n = std::min(block, q - i0);
-            std::array<V, n> s;
-            constexpr int j0 = uses_rest ? 0 : 1;  // the rest column, if f_0 is kept
-            unroll<n>([&](auto k) { s[k] = V(omega[i0 + k][j0]) * f[j0]; });
-            unroll<q - 1 - j0>([&](auto j) {
-                unroll<n>([&](auto k) { s[k] = lbl::fma(V(omega[i0 + k][j0 + j + 1]), f[j0 + j + 1], s[k]); });
-            });
-            unroll<n>([&](auto k) { out[i0 + k] = f[i0 + k] + density * s[k]; });
-        });
+        auto out = dense_update<uses_rest>(omega, f, density);
         if constexpr (uses_rest) out[0] = f[0] + (moving - moving_sum(out));
-        else out[0] = f[0];
         f = out;
     }
 
