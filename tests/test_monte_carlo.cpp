@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #ifdef _OPENMP
@@ -38,18 +39,18 @@ TEST_CASE("H-function: moments and semi-infinite reflectances", "[monte_carlo][c
 
 TEST_CASE("Monte Carlo slab: non-scattering transmittance is exp(-tau)", "[monte_carlo]") {
     for (double tau : {0.1, 1.0, 4.0}) {
-        const SlabResult r = slab(tau, 0.0, 0.0, {200000, 0, 7});
+        const SlabResult r = slab(tau, 0.0, 0.0, {1000000, 0, 7});
         INFO("tau = " << tau << " T = " << r.T.value << " +- " << r.T.standard_error);
         CHECK(std::abs(r.T.value - std::exp(-tau)) < 3 * r.T.standard_error);
         CHECK(r.T_direct.value == r.T.value);
         CHECK(r.R.value == 0);
-        CHECK(r.samples == 200000);
+        CHECK(r.samples == 1000000);
     }
 }
 
 TEST_CASE("Monte Carlo slab: semi-infinite reflectance matches the H-function", "[monte_carlo]") {
     const double exact = lbl::analysis::HFunction(0.8).normal_reflectance();
-    const SlabResult r = slab(30.0, 0.8, 0.0, {400000, 0, 11});
+    const SlabResult r = slab(30.0, 0.8, 0.0, {1000000, 0, 11});
     INFO("R = " << r.R.value << " +- " << r.R.standard_error << " exact " << exact);
     CHECK(std::abs(r.R.value - exact) < 3 * r.R.standard_error);
     CHECK(r.T.value < 1e-6);  // tau = 30 is semi-infinite to within far less than an error bar
@@ -66,7 +67,7 @@ TEST_CASE("Monte Carlo slab: thick non-absorbing slabs follow diffusion theory",
     for (double g : {0.0, 0.5}) {
         const double tau_reduced = 8.0, tau = tau_reduced / (1 - g);
         const double diffusion = (1 + z_e) / (tau_reduced + 2 * z_e);
-        const SlabResult r = slab(tau, 1.0, g, {g == 0 ? 40000 : 20000, 0, 5});
+        const SlabResult r = slab(tau, 1.0, g, {g == 0 ? 200000 : 100000, 0, 5});
         INFO("g = " << g << " T = " << r.T.value << " +- " << r.T.standard_error << " diffusion " << diffusion);
         CHECK(std::abs(r.T.value - diffusion) < 0.02 * diffusion + 3 * r.T.standard_error);
     }
@@ -162,6 +163,32 @@ TEST_CASE("Monte Carlo images: an absorbing cube attenuates the sky by Beer-Lamb
     const double mean = r.radiance.at(4, 4, 0), se = r.standard_error.at(4, 4, 0);
     INFO("radiance " << mean << " +- " << se << " exact " << exact);
     CHECK(std::abs(mean - exact) < 3 * se + 1e-6);
+}
+
+TEST_CASE("Monte Carlo images: single scattering of the sun matches its closed form", "[monte_carlo][render]") {
+    // Albedo 0.005: multiple scattering is below 0.5% of single. Density 1
+    // below z = 4, 0.5 above; the view ray runs along +y at z = 3, the sun
+    // shines straight down, so the optical depth towards the sun is
+    // sigma_t (1 + 0.5 * 4) and the scattering angle is 90 degrees:
+    //   L = sigma_s E p_HG(0) exp(-3 sigma_t) (1 - exp(-8 sigma_t)) / sigma_t.
+    const lbl::Extents e{8, 8, 8};
+    std::vector<float> d(e.sites());
+    for (long long z = 0; z < 8; ++z)
+        for (long long y = 0; y < 8; ++y)
+            for (long long x = 0; x < 8; ++x) d[e.site(x, y, z)] = z < 4 ? 1.0f : 0.5f;
+    const lbl::DensityField<float> density(e, d);
+    const double sigma_s = 0.001, sigma_a = 0.199, sigma_t = sigma_s + sigma_a, g = 0.5;
+    const Volume v{e, 1.0, &density, sigma_s, sigma_a, g};
+    lbl::render::Camera c = camera(9, 9);
+    c.position = {4, -40, 3};
+    c.target = {4, 4, 3};
+    c.fov_y_degrees = 1;
+    const ImageResult r = render_image(v, {{0, 0, -1}, 3.0, 0.0}, c, {20000, 0, 4});
+    const double p = (1 - g * g) / (4 * std::numbers::pi * std::pow(1 + g * g, 1.5));
+    const double exact = sigma_s * 3.0 * p * std::exp(-3 * sigma_t) * (1 - std::exp(-8 * sigma_t)) / sigma_t;
+    const double mean = r.radiance.at(4, 4, 0), se = r.standard_error.at(4, 4, 0);
+    INFO("radiance " << mean << " +- " << se << " single scattering " << exact);
+    CHECK(std::abs(mean - exact) < 0.01 * exact + 3 * se);
 }
 
 TEST_CASE("Monte Carlo images: deterministic for a seed, error falls as 1/sqrt(samples)", "[monte_carlo][render]") {
