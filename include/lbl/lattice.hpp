@@ -31,8 +31,11 @@
 #include "lbl/backend/cpu/simd.hpp"
 #include "lbl/backend/cpu/stream_collide.hpp"
 
+#include "lbl/analysis/chandrasekhar.hpp"
 #include "lbl/analysis/diffusion.hpp"
 #include "lbl/analysis/phase_moments.hpp"
 
 #include "lbl/io/mitsuba_vol.hpp"
 #include "lbl/scene/cloud_generator.hpp"
+
+#include "lbl/reference/monte_carlo.hpp"
