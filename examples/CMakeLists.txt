@@ -13,7 +13,10 @@ target_link_libraries(lbl-phase PRIVATE lbl::lbl lbl_project_options CLI11::CLI1
 add_executable(lbl-stability lbl_stability.cpp)
 target_link_libraries(lbl-stability PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
 
-install(TARGETS lbl-diffusion lbl-phase lbl-stability RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+add_executable(lbl-slab lbl_slab.cpp)
+target_link_libraries(lbl-slab PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
+
+install(TARGETS lbl-diffusion lbl-phase lbl-stability lbl-slab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(lbl-quickstart quickstart.cpp)
 target_link_libraries(lbl-quickstart PRIVATE lbl::lbl lbl_project_options)
