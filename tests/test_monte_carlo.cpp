@@ -217,6 +217,10 @@ TEST_CASE("Monte Carlo images: deterministic for a seed, error falls as 1/sqrt(s
         if (var > 0) chi2 += diff * diff / var;
     }
     CHECK(chi2 / double(a.radiance.pixels()) < 1.5);
+    const ImageResult timed = render_image(v, light, c, {4, 0.02, 7});
+    CHECK(timed.seconds >= 0.02);
+    CHECK(timed.samples_per_pixel % 4 == 0);
+    CHECK(timed.samples_per_pixel > 4);
     CHECK_THROWS_WITH(render_image({e, 1.0, nullptr, -1.0, 0.1, 0.0}, light, c),
                       Contains("sigma_s = -1 is outside the valid range"));
     CHECK_THROWS_WITH(render_image(v, light, c, {0, 0, 1}), Contains("samples_per_pixel = 0 must be positive"));

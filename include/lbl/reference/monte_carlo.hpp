@@ -111,7 +111,8 @@ inline double hg_phase(double g, double cos_theta) {
 // ---------------------------------------------------------------- budgets
 
 /// A fixed number of samples, or, with time_budget_seconds > 0, batches of
-/// `samples` until the time is spent (at least one batch).
+/// `samples` (rounded up to whole blocks of 4096 photons) until the time is
+/// spent, at least one batch.
 struct Budget {
     long long samples = 100000;
     double time_budget_seconds = 0;
