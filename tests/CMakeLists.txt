@@ -65,6 +65,19 @@ lbl_stability_test(cli.stability_d1q2 0 "^verdict=oscillating .*oscillation=0\\.
 lbl_stability_test(cli.stability_bad_density 2 "--density = 1\\.5 is outside the valid range \\[0, 1\\]"
     --model d1q2 --density 1.5)
 lbl_stability_test(cli.stability_bad_g 2 "g = 1 is outside the valid range" --model d3q19 --g 1)
+# lbl-slab: the one-line result, JSON, and refused input.
+function(lbl_slab_test name status regex)
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"
+        "-DCOMMAND=$<TARGET_FILE:lbl-slab>;${ARGN}" -P ${LBL_EXPECT})
+endfunction()
+lbl_slab_test(cli.slab_direct 0 "^R=0 T=0\\.36787944[0-9]* T_direct=0\\.36787944[0-9]*\n" --tau 1 --albedo 0)
+lbl_slab_test(cli.slab_json 0 "^{\"R\": [0-9.e-]+, \"T\": [0-9.e-]+, \"T_direct\": 0\\.367879[0-9]*, \"steps\": [0-9]+, \"seconds\": [0-9.e-]+}"
+    --tau 1 --albedo 0.9 --g 0.5 --res 32 --json)
+lbl_slab_test(cli.slab_seed 0 "^R=[0-9.e-]+ T=[0-9.e-]+ T_direct=[0-9.e-]+\n" --tau 2 --albedo 0.5 --model seed --res 16)
+lbl_slab_test(cli.slab_coarse 0 "warning: optical thickness per cell sigma_t h = 2 > 1" --tau 4 --albedo 0.8 --res 2)
+lbl_slab_test(cli.slab_bad_tau 2 "--tau = -1 is outside the valid range \\(0, inf\\)" --tau=-1)
+lbl_slab_test(cli.slab_bad_g 2 "--g = 1 is outside the valid range \\(-1, 1\\)" --g 1)
+lbl_slab_test(cli.slab_nan_albedo 2 "--albedo = nan is not a number" --albedo nan)
 if(TARGET lbl::gl)
     lbl_cli_test(cli.gl_d3q19 0 "^D_measured=0\\.22[0-9]+ D_formula=0\\.22727272[0-9]* D_numeric=0\\.22727272[0-9]*\n"
         --backend gl --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)
