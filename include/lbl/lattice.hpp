@@ -38,4 +38,5 @@
 #include "lbl/io/mitsuba_vol.hpp"
 #include "lbl/scene/cloud_generator.hpp"
 
-#include "lbl/reference/monte_carlo.hpp"
+// Included on their own, for what they bring: lbl/reference/monte_carlo.hpp (the
+// image writer), lbl/io/openvdb.hpp (OpenVDB), lbl/backend/gl/*.hpp (GL).
