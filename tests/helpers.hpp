@@ -1,5 +1,7 @@
 #pragma once
 // Small helpers shared by the tests: deterministic random fields and runs.
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -33,6 +35,17 @@ std::vector<typename Lat::value_type> canonical(const Lat& lattice) {
     for (std::size_t s = 0; s < lattice.sites(); ++s)
         for (int i = 0; i < Lat::q; ++i) out.push_back(lattice(s, i));
     return out;
+}
+
+/// Largest |a - b| over every population, relative to the site density of `a` (same extents).
+template <class LatA, class LatB>
+double largest_population_difference(const LatA& a, const LatB& b) {
+    double worst = 0.0;
+    for (std::size_t s = 0; s < a.sites(); ++s) {
+        const double scale = a.site_density(s);
+        for (int i = 0; i < LatA::q; ++i) worst = std::max(worst, std::abs(double(b(s, i)) - double(a(s, i))) / scale);
+    }
+    return worst;
 }
 
 template <class T>

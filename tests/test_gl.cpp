@@ -134,11 +134,7 @@ void check_steps_match_cpu(const gl::Context& context, const C& collision, Exten
     gpu.step(100);
     Lattice<D, layout::SoA, float> back(e, b);
     gpu.download(back);
-    double worst = 0.0;
-    for (std::size_t s = 0; s < e.sites(); ++s) {
-        const double scale = cpu.site_density(s);
-        for (int i = 0; i < D::q; ++i) worst = std::max(worst, std::abs(double(back(s, i)) - cpu(s, i)) / scale);
-    }
+    const double worst = test::largest_population_difference(cpu, back);
     INFO(L::name << " " << e.nx << " x " << e.ny << " x " << e.nz << ": largest difference " << worst);
     CHECK(worst < 1e-5);
 }

@@ -32,11 +32,7 @@ TEST_CASE("100 GL steps of the physical collision match the CPU", "[gl][physical
     gpu.step(100);
     Lattice<D3Q19, layout::SoA, float> back(e, b);
     gpu.download(back);
-    double worst = 0.0;
-    for (std::size_t s = 0; s < e.sites(); ++s) {
-        const double scale = cpu.site_density(s);
-        for (int i = 0; i < D3Q19::q; ++i) worst = std::max(worst, std::abs(double(back(s, i)) - cpu(s, i)) / scale);
-    }
+    const double worst = test::largest_population_difference(cpu, back);
     INFO("largest difference relative to the site density: " << worst);
     CHECK(worst < 1e-5);
 }

@@ -136,8 +136,9 @@ Illumination light_scene(const Scene& scene, const LightingSettings& settings, c
     // Light enters only through the faces: the run-time guard refuses any faster growth of the total.
     steady.guard.inflow_per_step = analysis::inflow_per_step<LightingDescriptor>(scene.extents, Boundaries::open(), inflow);
     with_scene_kernel(scene, [&](const auto& collision, const auto& density) {
-        result.stability = analysis::require_stable(collision, scene.medium.describe(), scene.max_density());
-        result.warning = analysis::stability_warning(result.stability, scene.medium.describe());
+        const std::string parameters = scene.medium.describe();
+        result.stability = analysis::require_stable(collision, parameters, scene.max_density());
+        result.warning = analysis::stability_warning(result.stability, parameters);
         result.report = backend.with_stepper(scene, collision, density, inflow, [&](auto& stepper) {
             SteadyStateReport r = iterate_to_steady_state(stepper, steady, "lighting");
             stepper.density(result.total);
