@@ -20,7 +20,8 @@ add_executable(lbl-tests
     test_render.cpp
     test_pruning.cpp
     test_finite_difference.cpp
-    test_monte_carlo.cpp)
+    test_monte_carlo.cpp
+    test_physical.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
@@ -71,8 +72,11 @@ function(lbl_slab_test name status regex)
         "-DCOMMAND=$<TARGET_FILE:lbl-slab>;${ARGN}" -P ${LBL_EXPECT})
 endfunction()
 lbl_slab_test(cli.slab_direct 0 "^R=0 T=0\\.36787944[0-9]* T_direct=0\\.36787944[0-9]*\n" --tau 1 --albedo 0)
-lbl_slab_test(cli.slab_json 0 "^{\"R\": [0-9.e-]+, \"T\": [0-9.e-]+, \"T_direct\": 0\\.367879[0-9]*, \"steps\": [0-9]+, \"seconds\": [0-9.e-]+}"
-    --tau 1 --albedo 0.9 --g 0.5 --res 32 --json)
+lbl_slab_test(cli.slab_json 0 "^{\"R\": [0-9.e-]+, \"T\": [0-9.e-]+, \"T_direct\": 0\\.367879[0-9]*, \"steps\": [0-9]+, \"seconds\": [0-9.e-]+, \"cells\": 32, \"extrapolated\": true, \"error\": [0-9.e-]+}"
+    --tau 1 --albedo 0.9 --g 0.5 --json)
+lbl_slab_test(cli.slab_res_json 0 "\"cells\": 24, \"extrapolated\": false, \"error\": null}" --tau 1 --albedo 0.9 --res 24 --json)
+lbl_slab_test(cli.slab_d3q19 0 "^R=[0-9.e-]+ T=[0-9.e-]+ T_direct=0\\.367879[0-9]*\n" --tau 1 --lattice d3q19)
+lbl_slab_test(cli.slab_bad_lattice 2 "--lattice: d3q15 not in" --lattice d3q15)
 lbl_slab_test(cli.slab_seed 0 "^R=[0-9.e-]+ T=[0-9.e-]+ T_direct=[0-9.e-]+\n" --tau 2 --albedo 0.5 --model seed --res 16)
 lbl_slab_test(cli.slab_coarse 0 "warning: optical thickness per cell sigma_t h = 2 > 1" --tau 4 --albedo 0.8 --res 2)
 lbl_slab_test(cli.slab_bad_tau 2 "--tau = -1 is outside the valid range \\(0, inf\\)" --tau=-1)

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <lbl/collision/physical.hpp>
+#include <lbl/analysis/chandrasekhar.hpp>
 #include <lbl/scene/slab.hpp>
 
 #include <cmath>
@@ -23,23 +24,31 @@ scene::SteadyStateSettings tight() {
 }
 
 /// Slab of optical thickness tau over n cells.
-template <class Phase = phase::Isotropic>
+template <class Phase = phase::Isotropic, class D = D3Q27>
 scene::SlabResult slab(double tau, double albedo, long long n, Phase phase = {}) {
     const PhysicalCoefficients c{albedo * tau, (1.0 - albedo) * tau, 1.0 / double(n)};
-    return scene::slab_steady_state(collision::Physical<Phase>(c, phase), n, tight());
+    return scene::slab_steady_state(collision::Physical<Phase, D>(c, phase), n, tight());
 }
 
 }  // namespace
 
-TEST_CASE("ordinate weights integrate the isotropic moments to degree 5", "[physical]") {
-    const auto& w = phase::ordinate_weights;
-    auto moment = [&](int a, int b, int c) {
-        double s = 0.0;
-        for (int i = 1; i < 19; ++i)
-            s += w[i] * std::pow(unit_direction<D3Q19>(i, 0), a) * std::pow(unit_direction<D3Q19>(i, 1), b) *
-                 std::pow(unit_direction<D3Q19>(i, 2), c);
-        return s;
-    };
+namespace {
+
+/// <n_x^a n_y^b n_z^c> over D's ordinates.
+template <class D>
+double ordinate_moment(int a, int b, int c) {
+    const auto& w = phase::ordinate_weights<D>;
+    double s = 0.0;
+    for (int i = 1; i < D::q; ++i)
+        s += w[i] * std::pow(unit_direction<D>(i, 0), a) * std::pow(unit_direction<D>(i, 1), b) *
+             std::pow(unit_direction<D>(i, 2), c);
+    return s;
+}
+
+}  // namespace
+
+TEST_CASE("ordinate weights: D3Q19 exact to degree 5, D3Q27 (Lebedev) to degree 7", "[physical]") {
+    auto moment = ordinate_moment<D3Q19>;
     CHECK(moment(0, 0, 0) == Approx(1.0).epsilon(1e-15));
     CHECK(moment(2, 0, 0) == Approx(1.0 / 3.0).epsilon(1e-14));
     CHECK(std::abs(moment(1, 1, 0)) < 1e-15);
@@ -49,22 +58,51 @@ TEST_CASE("ordinate weights integrate the isotropic moments to degree 5", "[phys
     CHECK(std::abs(moment(3, 1, 0)) < 1e-15);
     CHECK(std::abs(moment(1, 2, 2)) < 1e-15);
     CHECK(moment(6, 0, 0) == Approx(2.0 / 15.0).epsilon(1e-14));  // not 1/7: degree 6 is not exact
+    // Lebedev's 26 points: every even moment to degree 6 (odd ones vanish by symmetry); degree 8 not.
+    auto lebedev = ordinate_moment<D3Q27>;
+    CHECK(lebedev(0, 0, 0) == Approx(1.0).epsilon(1e-15));
+    CHECK(lebedev(2, 0, 0) == Approx(1.0 / 3.0).epsilon(1e-14));
+    CHECK(lebedev(4, 0, 0) == Approx(1.0 / 5.0).epsilon(1e-14));
+    CHECK(lebedev(2, 2, 0) == Approx(1.0 / 15.0).epsilon(1e-14));
+    CHECK(lebedev(6, 0, 0) == Approx(1.0 / 7.0).epsilon(1e-14));
+    CHECK(lebedev(4, 2, 0) == Approx(1.0 / 35.0).epsilon(1e-14));
+    CHECK(lebedev(2, 2, 2) == Approx(1.0 / 105.0).epsilon(1e-14));
+    CHECK(std::abs(lebedev(3, 3, 1)) < 1e-15);
+    CHECK(lebedev(8, 0, 0) != Approx(1.0 / 9.0).epsilon(1e-3));
 }
 
-TEST_CASE("phase matrix columns sum to 1 and keep the mean cosine g", "[physical]") {
+TEMPLATE_TEST_CASE("phase matrix columns sum to 1 and keep the mean cosine g", "[physical]", D3Q19, D3Q27) {
+    using D = TestType;
     for (double g : {-0.9, -0.3, 0.0, 0.3, 0.5, 0.85, 0.95, 0.99}) {
-        const auto p = phase::ordinate_phase_matrix(phase::HenyeyGreenstein(g));
-        for (int j = 1; j < 19; ++j) {
+        const auto p = phase::ordinate_phase_matrix<D>(phase::HenyeyGreenstein(g));
+        for (int j = 1; j < D::q; ++j) {
             double sum = 0.0, mean = 0.0;
-            for (int i = 1; i < 19; ++i) {
+            for (int i = 1; i < D::q; ++i) {
                 CHECK(p(i, j) >= 0.0);
                 sum += p(i, j);
-                mean += p(i, j) * cosine<D3Q19>(i, j);
+                mean += p(i, j) * cosine<D>(i, j);
             }
             INFO("g = " << g << ", column " << j);
             CHECK(sum == Approx(1.0).epsilon(1e-14));
             CHECK(mean == Approx(g).margin(1e-11));
             CHECK(p(0, j) == 0.0);
+        }
+    }
+}
+
+TEMPLATE_TEST_CASE("isotropic physical update: the O(q) form equals Lambda", "[physical]", D3Q19, D3Q27) {
+    using D = TestType;
+    const collision::Physical<phase::Isotropic, D> col({0.7, 0.3, 0.4});
+    const auto m = col.lambda();
+    std::array<double, D::q> f{};
+    for (int i = 1; i < D::q; ++i) f[i] = 0.1 + 0.03 * i;
+    for (double density : {1.0, 0.37}) {
+        auto out = f;
+        col.collide(out, density);
+        for (int i = 0; i < D::q; ++i) {
+            double expected = f[i];
+            for (int j = 0; j < D::q; ++j) expected += density * (m(i, j) - (i == j ? 1.0 : 0.0)) * f[j];
+            CHECK(out[i] == Approx(expected).epsilon(1e-14));
         }
     }
 }
@@ -94,24 +132,30 @@ TEST_CASE("physical parameters out of range are refused", "[physical]") {
                Catch::Matchers::Contains("sigma_t h = 3 > 1") && Catch::Matchers::Contains("voxel size <= 0.333"));
 }
 
-TEST_CASE("physical collision: SIMD equals scalar", "[physical][simd]") {
-    const collision::Physical<phase::HenyeyGreenstein> col({2.0, 0.5, 0.1}, phase::HenyeyGreenstein(0.6));
+TEMPLATE_TEST_CASE("physical collision: SIMD equals scalar", "[physical][simd]", D3Q19, D3Q27) {
+    using D = TestType;
+    const collision::Physical<phase::HenyeyGreenstein, D> hg({2.0, 0.5, 0.1}, phase::HenyeyGreenstein(0.6));
+    const collision::Physical<phase::Isotropic, D> iso({2.0, 0.5, 0.1});
     Boundaries b = Boundaries::open();
     b.axis[1] = BoundaryKind::periodic;
     const Extents e{13, 5, 6};
-    auto run = [&]<class Exec>(Exec) {
-        Lattice<D3Q19, layout::SoA, double> lat(e, b);
+    auto run = [&]<class Exec>(Exec, const auto& col) {
+        Lattice<D, layout::SoA, double> lat(e, b);
         test::fill_random(lat, 5);
         for (std::size_t s = 0; s < lat.sites(); ++s) lat(s, 0) = 0.0;
-        for (int i = 1; i < 19; ++i) lat.set_inflow(i, 0.01 * i);
+        for (int i = 1; i < D::q; ++i) lat.set_inflow(i, 0.01 * i);
         const auto density = test::random_density<double>(e, 6);
         for (int t = 0; t < 30; ++t) cpu::stream_collide<Exec>(lat, col, density);
         return test::canonical(lat);
     };
-    const auto a = run(cpu::scalar{}), v = run(cpu::simd{});
-    double worst = 0.0;
-    for (std::size_t k = 0; k < a.size(); ++k) worst = std::max(worst, std::abs(a[k] - v[k]) / (std::abs(a[k]) + 1e-300));
-    CHECK(worst < 1e-13);
+    auto worst = [&](const auto& col) {
+        const auto a = run(cpu::scalar{}, col), v = run(cpu::simd{}, col);
+        double w = 0.0;
+        for (std::size_t k = 0; k < a.size(); ++k) w = std::max(w, std::abs(a[k] - v[k]) / (std::abs(a[k]) + 1e-300));
+        return w;
+    };
+    CHECK(worst(hg) < 1e-13);
+    CHECK(worst(iso) < 1e-13);
 }
 
 TEST_CASE("non-scattering slab: T = exp(-tau)", "[physical][slab]") {
@@ -131,30 +175,33 @@ TEST_CASE("slab with albedo 1 conserves energy: R + T = 1", "[physical][slab]") 
     }
 }
 
-// Measured (tau = 16, albedo 0.8, isotropic): R = 0.3442, 0.3094, 0.2878, 0.2760, 0.2699, 0.2652 at
-// N = 16 .. 1024, first order in sigma_t h; limit ~0.2636 by extrapolation: the 18 D3Q19 ordinates
-// miss Chandrasekhar's 0.28525 by ~0.022, just past issue 7's 0.02.
-TEST_CASE("semi-infinite isotropic albedo 0.8: R near 0.28525 (D3Q19 limit 0.264)", "[physical][slab]") {
-    const auto r = slab(16.0, 0.8, 256);
-    INFO("R = " << r.reflectance);
-    CHECK(r.reflectance == Approx(0.2699).margin(1e-3));
-    CHECK(std::abs(r.reflectance - 0.28525) < 0.02);  // holds at this resolution, not in the limit
-}
-
-TEST_CASE("semi-infinite isotropic albedo 0.8, resolved: issue 7's 0.02 not met", "[physical][slab][!shouldfail]") {
-    // Richardson extrapolation of N = 512 and 1024 (first order): the lattice's converged value.
-    const double r512 = slab(16.0, 0.8, 512).reflectance, r1024 = slab(16.0, 0.8, 1024).reflectance;
-    const double limit = 2.0 * r1024 - r512;
-    INFO("R(512) = " << r512 << ", R(1024) = " << r1024 << ", extrapolated " << limit);
-    CHECK(std::abs(limit - 0.28525) < 0.02);
+// The lattice converges first order in sigma_t h to its ordinates' discrete-ordinates limit
+// (docs/validation.md): for the semi-infinite albedo-0.8 medium that is 0.2703 on D3Q27 (Lebedev
+// weights) and 0.2636 on D3Q19, against Chandrasekhar's 0.28525.
+TEST_CASE("semi-infinite isotropic albedo 0.8: R within 0.02 of Chandrasekhar", "[physical][slab]") {
+    const double exact = analysis::HFunction(0.8).normal_reflectance();
+    const auto s = scene::solve_slab({16.0, 0.8, 0.0});
+    INFO("D3Q27: R = " << s.R << " (error estimate " << s.error << "), exact " << exact);
+    CHECK(std::abs(s.R - exact) < 0.02);
+    CHECK(s.R == Approx(0.2703).margin(1e-3));
+    CHECK(s.error < 1e-3);
+    scene::SlabProblem d3q19{16.0, 0.8, 0.0};
+    d3q19.lattice = scene::SlabLattice::d3q19;
+    const auto r = scene::solve_slab(d3q19);
+    INFO("D3Q19: R = " << r.R);
+    CHECK(r.R == Approx(0.2636).margin(1e-3));  // D3Q19's own limit, 0.022 short: why D3Q27 is the default
 }
 
 TEST_CASE("thick non-absorbing slabs: T within 2% of diffusion theory", "[physical][slab]") {
     auto diffusion = [](double tau_reduced) { return (1.0 + 0.7104) / (tau_reduced + 2.0 * 0.7104); };
-    // Isotropic, tau' = 8 and 16, sigma_t h = 1/16.
-    for (double tau : {8.0, 16.0}) {
-        const auto r = slab(tau, 1.0, static_cast<long long>(16 * tau));
-        INFO("tau = " << tau << ": T = " << r.transmittance << ", diffusion " << diffusion(tau));
-        CHECK(std::abs(r.transmittance / diffusion(tau) - 1.0) < 0.02);
+    auto settings = scene::slab_settings();
+    settings.tolerance = 1e-8;  // R and T to ~1e-6, far inside 2%
+    // tau' = (1 - g) tau = 8: isotropic tau 8, HG g = 0.5 tau 16.
+    for (const auto& [tau, g] : {std::pair{8.0, 0.0}, std::pair{16.0, 0.5}}) {
+        const auto s = scene::solve_slab({tau, 1.0, g}, {}, settings);
+        const double tau_reduced = (1.0 - g) * tau;
+        INFO("tau = " << tau << ", g = " << g << ": T = " << s.T << ", diffusion " << diffusion(tau_reduced));
+        CHECK(std::abs(s.T / diffusion(tau_reduced) - 1.0) < 0.02);
+        CHECK(std::abs(s.R + s.T - 1.0) < 1e-3);
     }
 }

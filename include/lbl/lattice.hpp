@@ -9,6 +9,7 @@
 
 #include "lbl/descriptor/d1q2.hpp"
 #include "lbl/descriptor/d3q19.hpp"
+#include "lbl/descriptor/d3q27.hpp"
 #include "lbl/descriptor/descriptor.hpp"
 
 #include "lbl/layout/aos.hpp"

@@ -13,9 +13,15 @@
 // Like the seed's models the site update is f + density Omega f with
 // Omega = Lambda - I: exact at density 1, linear in density between (a
 // medium of density rho is treated as 1 - rho (1 - e_j) uncollided, not
-// exp(-rho sigma_t l_j); the two agree to O((sigma_t l)^2)). It is one dense
-// product in the kernel's precision (collision/dense_update.hpp), so the CPU
-// SIMD kernels and the GLSL generator run it as they run the others.
+// exp(-rho sigma_t l_j); the two agree to O((sigma_t l)^2)). Isotropic: P_ij = w_i,
+// so the update is O(q), f_i + rho ((e_i - 1) f_i + albedo w_i sum_j (1 - e_j) f_j);
+// HG: one dense product in the kernel's precision (collision/dense_update.hpp).
+// Either way the CPU SIMD kernels and the GLSL generator run it as they run the others.
+//
+// Populations carry flux: f_i c_i summed over i is the energy current, so the
+// inflow of a collimated beam and the faces' outflow need no conversion. The
+// radiance of direction i is f_i |c_i| / (4 pi w_i), hence the fluence (what the
+// renderer scatters) is sum_i |c_i| f_i: `fluence_weight`.
 #include <array>
 #include <cmath>
 #include <sstream>
@@ -26,6 +32,7 @@
 #include "lbl/collision/collision.hpp"
 #include "lbl/collision/dense_update.hpp"
 #include "lbl/core/validate.hpp"
+#include "lbl/descriptor/d3q19.hpp"
 #include "lbl/phase/discrete_ordinates.hpp"
 
 namespace lbl {
@@ -67,59 +74,100 @@ inline std::string resolution_warning(const PhysicalCoefficients& c) {
 
 namespace collision {
 
-template <class Phase = phase::Isotropic>
+template <class Phase = phase::Isotropic, Descriptor D = D3Q19>
+    requires(D::d == 3)
 class Physical {
 public:
-    using descriptor = D3Q19;
+    using descriptor = D;
     using phase_type = Phase;
-    static constexpr int q = D3Q19::q;
+    static constexpr int q = D::q;
     static constexpr bool isotropic = Phase::isotropic;
     static constexpr bool uses_rest = false;
+    /// Fluence of a site: sum_i fluence_weight_i f_i (path length per step, in voxels).
+    static constexpr std::array<double, q> fluence_weight = speed<D>;
+    /// Inflow of isotropic radiance L on direction i: 4 pi L sky_weight_i (radiance to flux).
+    static constexpr std::array<double, q> sky_weight = [] {
+        std::array<double, q> w{};
+        for (int i = 0; i < q; ++i) w[i] = speed<D>[i] > 0.0 ? phase::ordinate_weights<D>[i] / speed<D>[i] : 0.0;
+        return w;
+    }();
 
     explicit Physical(PhysicalCoefficients c, Phase phase = {}) : c_(c), phase_(phase) {
         c_.validate();
         const double t = c_.sigma_t();
         const double albedo = t > 0.0 ? c_.sigma_s / t : 0.0;
-        phase_matrix_ = phase::ordinate_phase_matrix(phase_);
-        lambda_ = Matrix<D3Q19>::Identity();
+        phase_matrix_ = phase::ordinate_phase_matrix<D>(phase_);
+        lambda_ = Matrix<D>::Identity();
         for (int j = 1; j < q; ++j) {
             const double kept = transmission(j);
             for (int i = 1; i < q; ++i)
                 lambda_(i, j) = (i == j ? kept : 0.0) + (1.0 - kept) * albedo * phase_matrix_(i, j);
         }
-        for (int i = 0; i < q; ++i)
+        for (int i = 0; i < q; ++i) {
             for (int j = 0; j < q; ++j) {
                 const double omega = lambda_(i, j) - (i == j ? 1.0 : 0.0);
                 omega_[i][j] = omega;
                 omega_float_[i][j] = static_cast<float>(omega);
             }
+            const double interacting = i > 0 ? 1.0 - transmission(i) : 0.0;
+            const double gain = albedo * phase::ordinate_weights<D>[i];
+            interacting_[i] = interacting;
+            interacting_float_[i] = static_cast<float>(interacting);
+            gain_[i] = gain;
+            gain_float_[i] = static_cast<float>(gain);
+        }
     }
 
     [[nodiscard]] const PhysicalCoefficients& coefficients() const { return c_; }
     [[nodiscard]] const Phase& phase() const { return phase_; }
     /// Share of direction j that crosses its link without interacting: exp(-sigma_t h |c_j|).
     [[nodiscard]] double transmission(int j) const {
-        return std::exp(-c_.sigma_t() * c_.voxel_size * speed<D3Q19>[j]);
+        return std::exp(-c_.sigma_t() * c_.voxel_size * speed<D>[j]);
     }
     /// P over the moving directions (rest row and column 0).
-    [[nodiscard]] const Matrix<D3Q19>& phase_matrix() const { return phase_matrix_; }
+    [[nodiscard]] const Matrix<D>& phase_matrix() const { return phase_matrix_; }
     /// The update matrix at density 1; the rest direction is the identity (never touched).
-    [[nodiscard]] Matrix<D3Q19> lambda() const { return lambda_; }
+    [[nodiscard]] Matrix<D> lambda() const { return lambda_; }
 
     template <class V>
     void collide(std::array<V, q>& f, const V& density) const {
         using S = typename value_traits<V>::scalar_type;
-        if constexpr (std::is_same_v<S, float>) f = dense_update<false>(omega_float_, f, density);
-        else f = dense_update<false>(omega_, f, density);
+        constexpr bool single = std::is_same_v<S, float>;
+        if constexpr (isotropic) {
+            const auto& interacting = [&]() -> const auto& {
+                if constexpr (single) return interacting_float_;
+                else return interacting_;
+            }();
+            const auto& gain = [&]() -> const auto& {
+                if constexpr (single) return gain_float_;
+                else return gain_;
+            }();
+            // The scattered share of every link, redistributed by the ordinate weights.
+            V scattered = V(S(interacting[1])) * f[1];
+            unroll<q - 2>([&](auto k) {
+                constexpr int j = k + 2;
+                scattered = lbl::fma(V(S(interacting[j])), f[j], scattered);
+            });
+            unroll<q - 1>([&](auto k) {
+                constexpr int i = k + 1;
+                f[i] = f[i] + density * (V(S(gain[i])) * scattered - V(S(interacting[i])) * f[i]);
+            });
+        } else if constexpr (single) {
+            f = dense_update<false>(omega_float_, f, density);
+        } else {
+            f = dense_update<false>(omega_, f, density);
+        }
     }
 
 private:
     PhysicalCoefficients c_;
     Phase phase_;
-    Matrix<D3Q19> phase_matrix_;
-    Matrix<D3Q19> lambda_;
+    Matrix<D> phase_matrix_;
+    Matrix<D> lambda_;
     std::array<std::array<double, q>, q> omega_{};
     std::array<std::array<float, q>, q> omega_float_{};
+    std::array<double, q> interacting_{}, gain_{};
+    std::array<float, q> interacting_float_{}, gain_float_{};
 };
 
 }  // namespace collision

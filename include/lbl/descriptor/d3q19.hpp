@@ -1,6 +1,9 @@
 #pragma once
 // D3Q19 in the seed's order: c_0 rest, c_1..c_6 axial, c_7..c_18 the face
-// diagonals, opposites adjacent. Weights are the seed's 1/12 and 1/24.
+// diagonals, opposites adjacent. Weights are the seed's 1/12 and 1/24; as
+// discrete ordinates of the sphere (the physical model) the directions take
+// 1/30 and 1/15 instead, which integrate every fourth moment too
+// (phase/discrete_ordinates.hpp).
 #include "lbl/descriptor/descriptor.hpp"
 
 namespace lbl {
@@ -27,6 +30,11 @@ struct D3Q19 {
         diagonal_weight, diagonal_weight, diagonal_weight, diagonal_weight,
         diagonal_weight, diagonal_weight, diagonal_weight, diagonal_weight,
         diagonal_weight, diagonal_weight, diagonal_weight, diagonal_weight};
+    static constexpr std::array<double, 19> ordinate_weight{
+        0.0,
+        1/30.0, 1/30.0, 1/30.0, 1/30.0, 1/30.0, 1/30.0,
+        1/15.0, 1/15.0, 1/15.0, 1/15.0, 1/15.0, 1/15.0,
+        1/15.0, 1/15.0, 1/15.0, 1/15.0, 1/15.0, 1/15.0};
     // clang-format on
 };
 

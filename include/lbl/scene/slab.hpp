@@ -5,12 +5,22 @@
 // the z column matters. Collimated light enters through z = 0 along +z (unit
 // inflow per step); at steady state the outflow through each z face over the
 // inflow is the slab's reflectance and transmittance (analysis/flux.hpp).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstddef>
+#include <limits>
+#include <optional>
 
 #include "lbl/analysis/flux.hpp"
 #include "lbl/analysis/guard.hpp"
 #include "lbl/backend/cpu/stepper.hpp"
+#include "lbl/collision/physical.hpp"
+#include "lbl/collision/seed_anisotropic.hpp"
+#include "lbl/collision/seed_isotropic.hpp"
+#include "lbl/collision/uncollided.hpp"
 #include "lbl/core/lattice.hpp"
+#include "lbl/descriptor/d3q27.hpp"
 #include "lbl/scene/steady_state.hpp"
 
 namespace lbl::scene {
@@ -22,7 +32,7 @@ struct SlabResult {
     SteadyStateReport report;
 };
 
-/// The slab's steady state for a D3Q19 collision over `cells` sites in z, in double.
+/// The slab's steady state for a 3-D collision over `cells` sites in z, in double.
 template <Collision C>
 SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSettings settings = {}) {
     using D = typename C::descriptor;
@@ -48,6 +58,144 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
     r.transmittance = flux.outflow_face[analysis::face_index(2, true)] / flux.inflow;
     r.absorbed = flux.absorbed / flux.inflow;
     return r;
+}
+
+}  // namespace lbl::scene
+
+// ---------------------------------------------------------------- a slab problem, solved
+
+namespace lbl::scene {
+
+enum class SlabModel { physical, seed };
+/// The physical model's velocity set (the seed's is D3Q19).
+enum class SlabLattice { d3q27, d3q19 };
+
+/// A plane-parallel slab of optical thickness tau under collimated normal incidence.
+///   physical: sigma_t = tau per unit thickness, h = 1 / cells, true absorption.
+///   seed: the seed's per-step coefficients sigma_s = albedo tau / cells, sigma_a = (1 - albedo)
+///         tau / cells; it parks absorbed light in the rest direction and re-emits it, so R + T = 1
+///         at any albedo, and its unscattered part is (1 - tau / cells)^cells.
+struct SlabProblem {
+    double tau = 1.0;
+    double albedo = 0.9;
+    double g = 0.0;
+    SlabModel model = SlabModel::physical;
+    SlabLattice lattice = SlabLattice::d3q27;
+
+    void validate() const {
+        require_in_range("tau", tau, Range{0.0, infinity, Bound::open, Bound::open});
+        require_in_range("albedo", albedo, Range{0.0, 1.0});
+        require_in_range("g", g, Range{-1.0, 1.0, Bound::open, Bound::open});
+    }
+};
+
+/// R, T and the unscattered T of one lattice of `cells` sites across.
+struct SlabRun {
+    double R = 0.0, T = 0.0, T_direct = 0.0;
+    long long steps = 0;
+    bool converged = true;
+};
+
+/// The steady-state settings slab runs use: residual 1e-10, far below the 1e-3 asked of R and T.
+inline SteadyStateSettings slab_settings() {
+    SteadyStateSettings s;
+    s.tolerance = 1e-10;
+    s.max_steps = 100000000;
+    s.check_interval = 100;
+    s.progress = 0;
+    return s;
+}
+
+/// The physical model's coefficients for the problem on `cells` sites (h = 1 / cells).
+inline PhysicalCoefficients slab_coefficients(const SlabProblem& p, long long cells) {
+    return {p.albedo * p.tau, (1.0 - p.albedo) * p.tau, 1.0 / double(cells)};
+}
+
+inline SlabRun slab_run(const SlabProblem& p, long long cells, const SteadyStateSettings& settings = slab_settings()) {
+    p.validate();
+    require_positive("cells", cells);
+    SlabRun r;
+    auto take = [&](const SlabResult& full, const SlabResult& direct) {
+        r.R = full.reflectance;
+        r.T = full.transmittance;
+        r.T_direct = direct.transmittance;
+        r.steps = full.report.steps;
+        r.converged = full.report.converged;
+    };
+    if (p.model == SlabModel::physical) {
+        const PhysicalCoefficients c = slab_coefficients(p, cells);
+        auto run = [&]<class D>(D) {
+            const auto direct =
+                slab_steady_state(collision::Physical<phase::Isotropic, D>({0.0, p.tau, c.voxel_size}), cells, settings);
+            if (p.g == 0.0) return take(slab_steady_state(collision::Physical<phase::Isotropic, D>(c), cells, settings), direct);
+            const collision::Physical<phase::HenyeyGreenstein, D> hg(c, phase::HenyeyGreenstein(p.g));
+            take(slab_steady_state(hg, cells, settings), direct);
+        };
+        if (p.lattice == SlabLattice::d3q27) run(D3Q27{});
+        else run(D3Q19{});
+    } else {
+        const ScatteringCoefficients s{p.albedo * p.tau / double(cells), (1.0 - p.albedo) * p.tau / double(cells)};
+        const auto direct = slab_steady_state(collision::Uncollided<D3Q19>(s), cells, settings);
+        if (p.g == 0.0) take(slab_steady_state(collision::SeedIsotropic<D3Q19>(s), cells, settings), direct);
+        else take(slab_steady_state(collision::SeedAnisotropic<D3Q19>(s, phase::HenyeyGreenstein(p.g)), cells, settings), direct);
+    }
+    return r;
+}
+
+/// Cells across the slab by default: 16 per unit optical thickness, at least 32 (even, so that
+/// the half-resolution run of solve_slab's error estimate exists).
+inline long long default_slab_cells(double tau) {
+    const auto n = std::max(32LL, static_cast<long long>(std::ceil(16.0 * tau)));
+    return n + n % 2;
+}
+
+struct SlabSolution {
+    double R = 0.0, T = 0.0, T_direct = 0.0;
+    long long cells = 0;        ///< the coarser of the two extrapolated lattices, or the one run
+    bool extrapolated = false;
+    /// Estimated |error| of R and T against the model's converged (cells -> infinity) value: the
+    /// change of the extrapolation from (cells / 2, cells) to (cells, 2 cells); NaN for one run.
+    double error = std::numeric_limits<double>::quiet_NaN();
+    long long steps = 0;        ///< all runs together
+    double seconds = 0.0;
+    bool converged = true;
+};
+
+/// The slab's R, T and T_direct. The lattice converges first order in the cell optical thickness
+/// (docs/validation.md), so by default three lattices, n / 2, n and 2 n cells (n =
+/// default_slab_cells), are combined by Richardson extrapolation, 2 X(2n) - X(n), and the error is
+/// estimated from the same extrapolation one level coarser. With `cells` given: that lattice alone.
+inline SlabSolution solve_slab(const SlabProblem& p, std::optional<long long> cells = {},
+                               const SteadyStateSettings& settings = slab_settings()) {
+    p.validate();
+    const auto start = std::chrono::steady_clock::now();
+    SlabSolution s;
+    auto account = [&](const SlabRun& r) {
+        s.steps += r.steps;
+        s.converged = s.converged && r.converged;
+        return r;
+    };
+    if (cells) {
+        const SlabRun r = account(slab_run(p, *cells, settings));
+        s.R = r.R;
+        s.T = r.T;
+        s.T_direct = r.T_direct;
+        s.cells = *cells;
+    } else {
+        const long long n = default_slab_cells(p.tau);
+        const SlabRun half = account(slab_run(p, n / 2, settings));
+        const SlabRun one = account(slab_run(p, n, settings));
+        const SlabRun two = account(slab_run(p, 2 * n, settings));
+        auto extrapolate = [](double coarse, double fine) { return 2.0 * fine - coarse; };
+        s.R = extrapolate(one.R, two.R);
+        s.T = extrapolate(one.T, two.T);
+        s.T_direct = extrapolate(one.T_direct, two.T_direct);
+        s.error = std::max(std::abs(s.R - extrapolate(half.R, one.R)), std::abs(s.T - extrapolate(half.T, one.T)));
+        s.cells = n;
+        s.extrapolated = true;
+    }
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return s;
 }
 
 }  // namespace lbl::scene
