@@ -23,3 +23,10 @@ add_executable(lbl-accuracy lbl_accuracy.cpp)
 target_link_libraries(lbl-accuracy PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
 add_test(NAME benchmarks.accuracy_smoke COMMAND lbl-accuracy --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/accuracy-smoke)
 set_tests_properties(benchmarks.accuracy_smoke PROPERTIES PASS_REGULAR_EXPRESSION "lighting summary")
+
+# The slab against Monte Carlo and discrete ordinates over tau x albedo x g (docs/validation.md).
+add_executable(lbl-slab-table lbl_slab_table.cpp)
+target_link_libraries(lbl-slab-table PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
+add_test(NAME benchmarks.slab_table_smoke COMMAND lbl-slab-table --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/slab-table-smoke.csv
+    --markdown ${CMAKE_CURRENT_BINARY_DIR}/slab-table-smoke.md)
+set_tests_properties(benchmarks.slab_table_smoke PROPERTIES PASS_REGULAR_EXPRESSION "slab table summary")
