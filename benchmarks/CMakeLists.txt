@@ -30,3 +30,9 @@ target_link_libraries(lbl-slab-table PRIVATE lbl::lbl lbl_project_options CLI11:
 add_test(NAME benchmarks.slab_table_smoke COMMAND lbl-slab-table --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/slab-table-smoke.csv
     --markdown ${CMAKE_CURRENT_BINARY_DIR}/slab-table-smoke.md)
 set_tests_properties(benchmarks.slab_table_smoke PROPERTIES PASS_REGULAR_EXPRESSION "slab table summary")
+
+# The default cloud: lbl (each model) and Monte Carlo at equal time against a converged Monte Carlo image (docs/validation.md).
+add_executable(lbl-equal-time lbl_equal_time.cpp)
+target_link_libraries(lbl-equal-time PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
+add_test(NAME benchmarks.equal_time_smoke COMMAND lbl-equal-time --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/equal-time-smoke.csv)
+set_tests_properties(benchmarks.equal_time_smoke PROPERTIES PASS_REGULAR_EXPRESSION "equal-time summary")

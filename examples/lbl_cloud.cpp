@@ -41,6 +41,7 @@ struct Options {
     double voxel_size = 1.0;
     // Medium and light
     double sigma_s = 0.9, sigma_a = 0.1, g = 0.0;
+    std::string model = "seed";
     Vec sun{1.0, 0.0, -1.0};
     double sun_intensity = 10.0, sky = 0.15;
     // Solver
@@ -121,31 +122,9 @@ lbl::DensityField<float> load_density(const Options& o, std::string& source) {
 /// A camera in front of the cloud (looking along +y, up from below and from
 /// the left), far enough for the cloud's bounding sphere to fill the view.
 lbl::render::Camera camera_for(const Options& o, const lbl::DensityField<float>& density) {
-    const lbl::Extents& e = density.extents();
-    Eigen::Vector3d lo(double(e.nx), double(e.ny), double(e.nz)), hi = Eigen::Vector3d::Zero();
-    for (long long z = 0; z < e.nz; ++z)
-        for (long long y = 0; y < e.ny; ++y)
-            for (long long x = 0; x < e.nx; ++x)
-                if (density[e.site(x, y, z)] > 0.05f) {
-                    lo = lo.cwiseMin(Eigen::Vector3d(double(x), double(y), double(z)));
-                    hi = hi.cwiseMax(Eigen::Vector3d(double(x + 1), double(y + 1), double(z + 1)));
-                }
-    if ((hi.array() < lo.array()).any()) {  // nothing dense: frame the whole box
-        lo.setZero();
-        hi = Eigen::Vector3d(double(e.nx), double(e.ny), double(e.nz));
-    }
-    lo *= o.voxel_size;
-    hi *= o.voxel_size;
-    const Eigen::Vector3d centre = 0.5 * (lo + hi);
-    const double radius = 0.5 * (hi - lo).norm();
-    const double aspect = std::min(1.0, double(o.width) / double(o.height));
-    const double distance = 0.9 * radius / std::sin(0.5 * o.fov * std::numbers::pi / 180.0) / aspect;
-    lbl::render::Camera c;
-    c.target = o.target ? vec3(*o.target) : centre;
-    c.position = o.camera ? vec3(*o.camera) : centre + distance * Eigen::Vector3d(-0.25, -1.0, -0.3).normalized();
-    c.fov_y_degrees = o.fov;
-    c.width = o.width;
-    c.height = o.height;
+    lbl::render::Camera c = lbl::render::framing_camera(density, o.voxel_size, o.width, o.height, o.fov);
+    if (o.target) c.target = vec3(*o.target);
+    if (o.camera) c.position = vec3(*o.camera);
     c.validate();
     return c;
 }
@@ -174,7 +153,8 @@ int run(const Options& o) {
     // Everything the flags can get wrong is checked before the long part.
     lbl::scene::Scene scene;
     scene.voxel_size = o.voxel_size;
-    scene.medium = lbl::scene::Medium{o.sigma_s, o.sigma_a, o.g};
+    scene.medium = lbl::scene::Medium{o.sigma_s, o.sigma_a, o.g,
+                                      o.model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed};
     scene.sun = lbl::scene::Sun{{o.sun[0], o.sun[1], o.sun[2]}, o.sun_intensity};
     scene.sky = o.sky;
     scene.medium.validate();
@@ -229,7 +209,10 @@ int run(const Options& o) {
     if (!o.output.empty() || !o.pfm.empty()) {
         volume.lattice_light = render_settings.mode == lbl::render::InScattering::lattice ? light.total.data()
                                                                                           : scattered.data();
-        const lbl::render::Medium medium{o.sigma_s, o.sigma_s + o.sigma_a, o.g};
+        // The renderer takes coefficients per voxel length: the seed's per-step ones as they are,
+        // the physical model's per unit length times the voxel size.
+        const double per_voxel = o.model == "physical" ? o.voxel_size : 1.0;
+        const lbl::render::Medium medium{o.sigma_s * per_voxel, (o.sigma_s + o.sigma_a) * per_voxel, o.g};
         const lbl::render::Sun sun{vec3(o.sun), o.sun_intensity};
         const lbl::render::Image image = lbl::render::render(camera, volume, medium, sun, lbl::render::Sky{}, render_settings);
         if (!o.output.empty()) {
@@ -292,8 +275,10 @@ int main(int argc, char** argv) {
     volume->add_option("--seed", o.seed, "Seed of the generated cloud")->capture_default_str();
     volume->add_option("--voxel-size", o.voxel_size, "World length of one site")->capture_default_str();
     auto* medium = app.add_option_group("medium and light");
-    medium->add_option("--sigma-s", o.sigma_s, "Scattering per step at density 1")->capture_default_str();
-    medium->add_option("--sigma-a", o.sigma_a, "Absorption per step at density 1")->capture_default_str();
+    medium->add_option("--model", o.model, "seed (per-step coefficients) or physical (per unit length, true absorption)")
+        ->check(CLI::IsMember({"seed", "physical"}))->capture_default_str();
+    medium->add_option("--sigma-s", o.sigma_s, "Scattering at density 1: per step (seed), per unit length (physical)")->capture_default_str();
+    medium->add_option("--sigma-a", o.sigma_a, "Absorption at density 1: per step (seed), per unit length (physical)")->capture_default_str();
     medium->add_option("--g", o.g, "Henyey-Greenstein asymmetry; 0 is isotropic")->capture_default_str();
     medium->add_option("--sun", o.sun, "Direction the sunlight travels, x,y,z (z up)")
         ->expected(3)->delimiter(',')->capture_default_str();

@@ -22,6 +22,7 @@ add_executable(lbl-tests
     test_finite_difference.cpp
     test_monte_carlo.cpp
     test_physical.cpp
+    test_scene_physical.cpp
     test_slab_ordinates.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2)
 # Real volume files for the I/O tests, beside the checkout.

@@ -90,21 +90,30 @@ TEMPLATE_TEST_CASE("phase matrix columns sum to 1 and keep the mean cosine g", "
     }
 }
 
-TEMPLATE_TEST_CASE("isotropic physical update: the O(q) form equals Lambda", "[physical]", D3Q19, D3Q27) {
+TEMPLATE_TEST_CASE("physical update: the kernel equals Lambda at the site's density, exp(-rho sigma_t l)",
+                   "[physical]", D3Q19, D3Q27) {
     using D = TestType;
-    const collision::Physical<phase::Isotropic, D> col({0.7, 0.3, 0.4});
-    const auto m = col.lambda();
+    const collision::Physical<phase::Isotropic, D> iso({0.7, 0.3, 0.4});
+    const collision::Physical<phase::HenyeyGreenstein, D> hg({0.7, 0.3, 0.4}, phase::HenyeyGreenstein(0.6));
     std::array<double, D::q> f{};
     for (int i = 1; i < D::q; ++i) f[i] = 0.1 + 0.03 * i;
-    for (double density : {1.0, 0.37}) {
+    auto check = [&](const auto& col, double density) {
+        const auto m = col.lambda_at(density);
         auto out = f;
         col.collide(out, density);
         for (int i = 0; i < D::q; ++i) {
-            double expected = f[i];
-            for (int j = 0; j < D::q; ++j) expected += density * (m(i, j) - (i == j ? 1.0 : 0.0)) * f[j];
+            double expected = 0.0;
+            for (int j = 0; j < D::q; ++j) expected += m(i, j) * f[j];
             CHECK(out[i] == Approx(expected).epsilon(1e-14));
         }
+    };
+    for (double density : {1.0, 0.37, 0.0}) {
+        check(iso, density);
+        check(hg, density);
     }
+    // Not the seed's linearisation: at density 0.37 an axial link keeps exp(-0.37 sigma_t h).
+    CHECK(iso.lambda_at(0.37)(1, 1) - iso.lambda_at(0.37)(2, 1) == Approx(std::exp(-0.37 * 0.4)).epsilon(1e-14));
+    CHECK(lambda_at_density(iso, 0.37) == iso.lambda_at(0.37));
 }
 
 TEST_CASE("physical Lambda: kept share exp(-sigma_t l), absorption leaves", "[physical]") {

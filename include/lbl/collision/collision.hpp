@@ -26,11 +26,33 @@ concept Collision = Descriptor<typename C::descriptor> &&
         c.collide(g, 1.0f);
     };
 
-/// Lambda of a site with medium density `density`: I + density * (Lambda - I).
+/// Weight of direction i in a site's light density: C::fluence_weight where the collision's
+/// populations are not radiance-like (the physical model's carry flux), 1 otherwise.
+template <Collision C>
+inline constexpr std::array<double, C::descriptor::q> fluence_weights = [] {
+    if constexpr (requires { C::fluence_weight; }) return C::fluence_weight;
+    else {
+        std::array<double, C::descriptor::q> w{};
+        w.fill(1.0);
+        return w;
+    }
+}();
+
+/// Isotropic radiance L enters direction i as 4 pi L sky_weights<C>[i]: C::sky_weight where the
+/// collision defines one, the descriptor's weights otherwise.
+template <Collision C>
+inline constexpr std::array<double, C::descriptor::q> sky_weights = [] {
+    if constexpr (requires { C::sky_weight; }) return C::sky_weight;
+    else return C::descriptor::weight;
+}();
+
+/// Lambda of a site with medium density `density`: the collision's own lambda_at where it has
+/// one (the physical model is exact in density), else the seed's scaling I + density (Lambda - I).
 template <Collision C>
 Matrix<typename C::descriptor> lambda_at_density(const C& c, double density) {
     using M = Matrix<typename C::descriptor>;
-    return M::Identity() + density * (c.lambda() - M::Identity());
+    if constexpr (requires { c.lambda_at(density); }) return c.lambda_at(density);
+    else return M::Identity() + density * (c.lambda() - M::Identity());
 }
 
 }  // namespace lbl

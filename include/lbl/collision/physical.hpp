@@ -10,12 +10,12 @@
 // Columns sum to 1 - (1 - e_j) sigma_a/sigma_t. Nothing enters the rest
 // direction, so the kernels leave it out (uses_rest = false).
 //
-// Like the seed's models the site update is f + density Omega f with
-// Omega = Lambda - I: exact at density 1, linear in density between (a
-// medium of density rho is treated as 1 - rho (1 - e_j) uncollided, not
-// exp(-rho sigma_t l_j); the two agree to O((sigma_t l)^2)). Isotropic: P_ij = w_i,
-// so the update is O(q), f_i + rho ((e_i - 1) f_i + albedo w_i sum_j (1 - e_j) f_j);
-// HG: one dense product in the kernel's precision (collision/dense_update.hpp).
+// At a site of density rho every link keeps e_j(rho) = exp(-rho sigma_t l_j), not
+// the seed's linearisation 1 - rho (1 - e_j) (which at sigma_t h = 1 and rho = 1/2
+// lets 68% through an axial link instead of 61%): one exponential per link length
+// and site. Isotropic: P_ij = w_i, so the update is O(q),
+//   f_i <- e_i f_i + albedo w_i sum_j (1 - e_j) f_j;
+// HG: the same with the dense product by albedo P (collision/dense_update.hpp).
 // Either way the CPU SIMD kernels and the GLSL generator run it as they run the others.
 //
 // Populations carry flux: f_i c_i summed over i is the energy current, so the
@@ -95,79 +95,104 @@ public:
     explicit Physical(PhysicalCoefficients c, Phase phase = {}) : c_(c), phase_(phase) {
         c_.validate();
         const double t = c_.sigma_t();
-        const double albedo = t > 0.0 ? c_.sigma_s / t : 0.0;
+        albedo_ = t > 0.0 ? c_.sigma_s / t : 0.0;
         phase_matrix_ = phase::ordinate_phase_matrix<D>(phase_);
-        lambda_ = Matrix<D>::Identity();
-        for (int j = 1; j < q; ++j) {
-            const double kept = transmission(j);
-            for (int i = 1; i < q; ++i)
-                lambda_(i, j) = (i == j ? kept : 0.0) + (1.0 - kept) * albedo * phase_matrix_(i, j);
-        }
         for (int i = 0; i < q; ++i) {
             for (int j = 0; j < q; ++j) {
-                const double omega = lambda_(i, j) - (i == j ? 1.0 : 0.0);
-                omega_[i][j] = omega;
-                omega_float_[i][j] = static_cast<float>(omega);
+                scattering_[i][j] = albedo_ * phase_matrix_(i, j);
+                scattering_float_[i][j] = static_cast<float>(scattering_[i][j]);
             }
-            const double interacting = i > 0 ? 1.0 - transmission(i) : 0.0;
-            const double gain = albedo * phase::ordinate_weights<D>[i];
-            interacting_[i] = interacting;
-            interacting_float_[i] = static_cast<float>(interacting);
-            gain_[i] = gain;
-            gain_float_[i] = static_cast<float>(gain);
+            gain_[i] = albedo_ * phase::ordinate_weights<D>[i];
+            gain_float_[i] = static_cast<float>(gain_[i]);
+        }
+        for (int k = 1; k <= 3; ++k) {
+            exponent_[k] = -c_.sigma_t() * c_.voxel_size * std::sqrt(double(k));
+            exponent_float_[k] = static_cast<float>(exponent_[k]);
         }
     }
 
     [[nodiscard]] const PhysicalCoefficients& coefficients() const { return c_; }
     [[nodiscard]] const Phase& phase() const { return phase_; }
-    /// Share of direction j that crosses its link without interacting: exp(-sigma_t h |c_j|).
-    [[nodiscard]] double transmission(int j) const {
-        return std::exp(-c_.sigma_t() * c_.voxel_size * speed<D>[j]);
+    /// Share of direction j that crosses its link without interacting at medium density rho:
+    /// exp(-rho sigma_t h |c_j|).
+    [[nodiscard]] double transmission(int j, double density = 1.0) const {
+        return std::exp(-density * c_.sigma_t() * c_.voxel_size * speed<D>[j]);
     }
     /// P over the moving directions (rest row and column 0).
     [[nodiscard]] const Matrix<D>& phase_matrix() const { return phase_matrix_; }
-    /// The update matrix at density 1; the rest direction is the identity (never touched).
-    [[nodiscard]] Matrix<D> lambda() const { return lambda_; }
+    /// The update matrix at medium density rho (exact in rho); the rest direction is the identity.
+    [[nodiscard]] Matrix<D> lambda_at(double density) const {
+        Matrix<D> m = Matrix<D>::Identity();
+        for (int j = 1; j < q; ++j) {
+            const double kept = transmission(j, density);
+            for (int i = 1; i < q; ++i)
+                m(i, j) = (i == j ? kept : 0.0) + (1.0 - kept) * albedo_ * phase_matrix_(i, j);
+        }
+        return m;
+    }
+    [[nodiscard]] Matrix<D> lambda() const { return lambda_at(1.0); }
 
     template <class V>
     void collide(std::array<V, q>& f, const V& density) const {
         using S = typename value_traits<V>::scalar_type;
         constexpr bool single = std::is_same_v<S, float>;
+        const auto& exponent = [&]() -> const auto& {
+            if constexpr (single) return exponent_float_;
+            else return exponent_;
+        }();
+        // One exponential per link length present in D.
+        std::array<V, 4> kept{};
+        unroll<3>([&](auto k) {
+            constexpr int length2 = k + 1;
+            if constexpr (has_length2(length2)) kept[length2] = lbl::exp(density * V(S(exponent[length2])));
+        });
+        // The share of each link that interacts.
+        std::array<V, q> interacting{};
+        unroll<q - 1>([&](auto k) {
+            constexpr int j = k + 1;
+            interacting[j] = f[j] - kept[detail::norm2<D>(j)] * f[j];
+        });
         if constexpr (isotropic) {
-            const auto& interacting = [&]() -> const auto& {
-                if constexpr (single) return interacting_float_;
-                else return interacting_;
-            }();
             const auto& gain = [&]() -> const auto& {
                 if constexpr (single) return gain_float_;
                 else return gain_;
             }();
-            // The scattered share of every link, redistributed by the ordinate weights.
-            V scattered = V(S(interacting[1])) * f[1];
-            unroll<q - 2>([&](auto k) {
-                constexpr int j = k + 2;
-                scattered = lbl::fma(V(S(interacting[j])), f[j], scattered);
-            });
+            V scattered = interacting[1];
+            unroll<q - 2>([&](auto k) { scattered = scattered + interacting[k + 2]; });
             unroll<q - 1>([&](auto k) {
                 constexpr int i = k + 1;
-                f[i] = f[i] + density * (V(S(gain[i])) * scattered - V(S(interacting[i])) * f[i]);
+                f[i] = lbl::fma(V(S(gain[i])), scattered, kept[detail::norm2<D>(i)] * f[i]);
             });
-        } else if constexpr (single) {
-            f = dense_update<false>(omega_float_, f, density);
         } else {
-            f = dense_update<false>(omega_, f, density);
+            const auto& scattering = [&]() -> const auto& {
+                if constexpr (single) return scattering_float_;
+                else return scattering_;
+            }();
+            const std::array<V, q> in = dense_product<false>(scattering, interacting);
+            unroll<q - 1>([&](auto k) {
+                constexpr int i = k + 1;
+                f[i] = kept[detail::norm2<D>(i)] * f[i] + in[i];
+            });
         }
     }
 
 private:
+    static constexpr bool has_length2(int k) {
+        for (int i = 0; i < q; ++i)
+            if (detail::norm2<D>(i) == k) return true;
+        return false;
+    }
+
     PhysicalCoefficients c_;
     Phase phase_;
+    double albedo_ = 0.0;
     Matrix<D> phase_matrix_;
-    Matrix<D> lambda_;
-    std::array<std::array<double, q>, q> omega_{};
-    std::array<std::array<float, q>, q> omega_float_{};
-    std::array<double, q> interacting_{}, gain_{};
-    std::array<float, q> interacting_float_{}, gain_float_{};
+    std::array<std::array<double, q>, q> scattering_{};  // albedo P
+    std::array<std::array<float, q>, q> scattering_float_{};
+    std::array<double, q> gain_{};  // albedo w_i
+    std::array<float, q> gain_float_{};
+    std::array<double, 4> exponent_{};  // -sigma_t h sqrt(|c|^2) by |c|^2
+    std::array<float, 4> exponent_float_{};
 };
 
 }  // namespace collision

@@ -82,6 +82,14 @@ public:
     }
     /// Site densities in site order, summed direction by direction along rows (fast in every layout).
     void site_densities(std::vector<float>& out) const {
+        std::array<double, q> ones{};
+        ones.fill(1.0);
+        site_densities(out, ones);
+    }
+    /// Weighted site densities sum_i weight_i f_i (a collision's fluence_weights).
+    void site_densities(std::vector<float>& out, const std::array<double, q>& weight) const {
+        std::array<float, q> w{};
+        for (int i = 0; i < q; ++i) w[i] = static_cast<float>(weight[i]);
         out.assign(sites(), 0.0f);
         const long long nx = extents_.nx, rows = extents_.ny * extents_.nz;
 #pragma omp parallel for schedule(static) if (sites() >= 4096)
@@ -89,7 +97,7 @@ public:
             float* u = out.data() + row * nx;
             for (int i = 0; i < q; ++i)
                 for (long long x = 0; x < nx; ++x)
-                    u[x] += static_cast<float>(current_[mapping_.index(std::size_t(row), x, i)]);
+                    u[x] += w[i] * static_cast<float>(current_[mapping_.index(std::size_t(row), x, i)]);
         }
     }
     /// Total photon count, summed in double.

@@ -3,7 +3,7 @@
 // one site (a float or double) or several neighbouring sites at once (a SIMD
 // batch); the symbolic GLSL type is a third kind. Besides V's arithmetic the
 // kernels need only what value_traits<V> gives: a coefficient as a V, the
-// number of lanes, and loads and stores of consecutive lanes.
+// number of lanes, fma and exp, and loads and stores of consecutive lanes.
 #include <cmath>
 #include <concepts>
 #include <utility>
@@ -26,6 +26,7 @@ struct value_traits<V> {
         return a * b + c;
 #endif
     }
+    static V exp(const V& x) { return std::exp(x); }
     static V load(const V* p) { return *p; }
     static V load_aligned(const V* p) { return *p; }
     static void store(V* p, const V& v) { *p = v; }
@@ -43,6 +44,12 @@ constexpr V constant(double c) {
 template <class V>
 V fma(const V& a, const V& b, const V& c) {
     return value_traits<V>::fma(a, b, c);
+}
+
+/// e^x in the kernel's type (the physical model's transmission at a site's density).
+template <class V>
+V exp(const V& x) {
+    return value_traits<V>::exp(x);
 }
 
 template <class V>

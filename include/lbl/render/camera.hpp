@@ -1,5 +1,6 @@
 #pragma once
 // A pinhole camera: a ray through any point of the image plane.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -10,6 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "lbl/core/density_field.hpp"
 #include "lbl/core/validate.hpp"
 
 namespace lbl::render {
@@ -70,5 +72,39 @@ struct Camera {
         return {position, (forward + sx * right + sy * true_up).normalized()};
     }
 };
+
+/// A camera framing the dense part (density > 0.05) of a field in world units (one site =
+/// voxel_size), from the front left and a little below, looking at its centre; the whole box
+/// when nothing is dense.
+inline Camera framing_camera(const DensityField<float>& density, double voxel_size, int width, int height,
+                             double fov_y_degrees = 35.0) {
+    const Extents& e = density.extents();
+    Eigen::Vector3d lo(double(e.nx), double(e.ny), double(e.nz)), hi = Eigen::Vector3d::Zero();
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x)
+                if (density[e.site(x, y, z)] > 0.05f) {
+                    lo = lo.cwiseMin(Eigen::Vector3d(double(x), double(y), double(z)));
+                    hi = hi.cwiseMax(Eigen::Vector3d(double(x + 1), double(y + 1), double(z + 1)));
+                }
+    if ((hi.array() < lo.array()).any()) {
+        lo.setZero();
+        hi = Eigen::Vector3d(double(e.nx), double(e.ny), double(e.nz));
+    }
+    lo *= voxel_size;
+    hi *= voxel_size;
+    const Eigen::Vector3d centre = 0.5 * (lo + hi);
+    const double radius = 0.5 * (hi - lo).norm();
+    const double aspect = std::min(1.0, double(width) / double(height));
+    const double distance = 0.9 * radius / std::sin(0.5 * fov_y_degrees * std::numbers::pi / 180.0) / aspect;
+    Camera c;
+    c.target = centre;
+    c.position = centre + distance * Eigen::Vector3d(-0.25, -1.0, -0.3).normalized();
+    c.fov_y_degrees = fov_y_degrees;
+    c.width = width;
+    c.height = height;
+    c.validate();
+    return c;
+}
 
 }  // namespace lbl::render

@@ -3,9 +3,10 @@
 // sky inflow, and the sun's uncollided light, from which the renderer takes
 // the exactly computed single scattering's place (render/renderer.hpp).
 //
-// The scene picks the kernel, leaving out what it does not need: the
-// isotropic O(q) update or the anisotropic product by its phase; the rest
-// direction when nothing is absorbed; the density buffer of a homogeneous
+// The scene picks the kernel, leaving out what it does not need: its model
+// (the seed's or the physical one); the isotropic O(q) update or the
+// anisotropic product by its phase; the rest direction when nothing is
+// absorbed (always, for the physical model: it removes absorbed light); the density buffer of a homogeneous
 // medium; the collisions of empty blocks of a density field. Backends (CPU here, GL in
 // backend/gl/lighting.hpp) provide a Stepper for a collision, a density and an
 // inflow; the rest is shared.
@@ -14,11 +15,13 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "lbl/analysis/guard.hpp"
 #include "lbl/analysis/stability.hpp"
 #include "lbl/backend/cpu/stepper.hpp"
+#include "lbl/collision/physical.hpp"
 #include "lbl/collision/seed_anisotropic.hpp"
 #include "lbl/collision/seed_isotropic.hpp"
 #include "lbl/collision/uncollided.hpp"
@@ -64,8 +67,16 @@ struct Illumination {
     }
 };
 
-/// Whether the scene's kernel leaves the rest direction out: nothing is absorbed.
-inline bool leaves_rest_out(const Scene& scene) { return scene.medium.sigma_a == 0.0; }
+/// Whether the scene's kernel leaves the rest direction out: nothing is absorbed, or the physical
+/// model, which never uses it.
+inline bool leaves_rest_out(const Scene& scene) {
+    return scene.medium.model == Model::physical || scene.medium.sigma_a == 0.0;
+}
+
+/// The physical model's coefficients for the scene: the medium's per unit length, the voxel size.
+inline PhysicalCoefficients physical_coefficients(const Scene& scene) {
+    return {scene.medium.sigma_s, scene.medium.sigma_a, scene.voxel_size};
+}
 
 /// Calls fn(collision, density) with the kernel the scene needs (see the top of this file); the
 /// block mask is computed once here and lives through the call.
@@ -79,6 +90,11 @@ decltype(auto) with_scene_kernel(const Scene& scene, Fn&& fn) {
         if (sparse.mask().empty_blocks() > 0) return fn(collision, sparse);
         return fn(collision, *scene.density);
     };
+    if (scene.medium.model == Model::physical) {
+        const PhysicalCoefficients c = physical_coefficients(scene);
+        if (scene.medium.isotropic()) return with_density(collision::Physical<phase::Isotropic, D>(c));
+        return with_density(collision::Physical<phase::HenyeyGreenstein, D>(c, phase::HenyeyGreenstein(scene.medium.g)));
+    }
     auto with_absorption = [&]<class A>(A) -> decltype(auto) {
         if (scene.medium.isotropic()) return with_density(collision::SeedIsotropic<D, A>(s));
         const phase::HenyeyGreenstein hg(scene.medium.g);
@@ -92,9 +108,10 @@ decltype(auto) with_scene_kernel(const Scene& scene, Fn&& fn) {
 /// skipped (61% of blocks)".
 inline std::string kernel_name(const Scene& scene) {
     std::string k = std::string(LightingDescriptor::name);
+    if (scene.medium.model == Model::physical) k += " physical";
     k += scene.medium.isotropic() ? " isotropic" : " Henyey-Greenstein";
     k += scene.density ? ", density field" : ", homogeneous";
-    if (leaves_rest_out(scene)) k += ", no absorption";
+    if (scene.medium.model == Model::seed && leaves_rest_out(scene)) k += ", no absorption";
     if (scene.density) {
         const BlockMask mask(*scene.density);
         if (mask.empty_blocks() > 0)
@@ -107,6 +124,17 @@ inline std::string kernel_name(const Scene& scene) {
 inline long long uncollided_steps(const Extents& e) {
     const long long n = std::max({e.nx, e.ny, e.nz});
     return n + n % 2;
+}
+
+/// Calls fn(collision) with the scene's collision for the sun's uncollided light: every interaction
+/// removes it (the seed's per-step or the physical per-length extinction).
+template <class Fn>
+decltype(auto) with_uncollided_kernel(const Scene& scene, Fn&& fn) {
+    if (scene.medium.model == Model::physical) {
+        const PhysicalCoefficients c = physical_coefficients(scene);
+        return fn(collision::Physical<phase::Isotropic, LightingDescriptor>({0.0, c.sigma_t(), c.voxel_size}));
+    }
+    return fn(collision::Uncollided<LightingDescriptor>(scene.medium.coefficients()));
 }
 
 /// The CPU backend: SoA, in-place streaming, SIMD, OpenMP over rows, the scene's pruned kernel.
@@ -129,30 +157,36 @@ Illumination light_scene(const Scene& scene, const LightingSettings& settings, c
     Illumination result;
     result.extents = scene.extents;
     result.kernel = kernel_name(scene);
-    const auto inflow = sun_and_sky_inflow<LightingDescriptor>(scene.sun, scene.sky);
     SteadyStateSettings steady = settings.steady;
     // Light needs about one crossing to reach the far side; no residual before that means much.
     steady.min_steps = std::max(steady.min_steps, std::min(steady.max_steps, uncollided_steps(scene.extents)));
-    // Light enters only through the faces: the run-time guard refuses any faster growth of the total.
-    steady.guard.inflow_per_step = analysis::inflow_per_step<LightingDescriptor>(scene.extents, Boundaries::open(), inflow);
     with_scene_kernel(scene, [&](const auto& collision, const auto& density) {
+        using C = std::remove_cvref_t<decltype(collision)>;
+        const auto inflow = sun_and_sky_inflow<LightingDescriptor>(scene.sun, scene.sky, sky_weights<C>);
+        // Light enters only through the faces: the run-time guard refuses any faster growth of the total.
+        steady.guard.inflow_per_step = analysis::inflow_per_step<LightingDescriptor>(scene.extents, Boundaries::open(), inflow);
         const std::string parameters = scene.medium.describe();
         result.stability = analysis::require_stable(collision, parameters, scene.max_density());
         result.warning = analysis::stability_warning(result.stability, parameters);
+        if (scene.medium.model == Model::physical) {
+            const std::string coarse = resolution_warning(physical_coefficients(scene));
+            if (!coarse.empty()) result.warning += (result.warning.empty() ? "" : "; ") + coarse;
+        }
         result.report = backend.with_stepper(scene, collision, density, inflow, [&](auto& stepper) {
             SteadyStateReport r = iterate_to_steady_state(stepper, steady, "lighting");
-            stepper.density(result.total);
+            stepper.fluence(result.total);
             return r;
         });
         if (!settings.uncollided) return 0;
         const auto sun_inflow = sun_and_sky_inflow<LightingDescriptor>(scene.sun, 0.0);
-        const collision::Uncollided<LightingDescriptor> uncollided(scene.medium.coefficients());
         const auto start = std::chrono::steady_clock::now();
         result.uncollided_steps = uncollided_steps(scene.extents);
-        backend.with_stepper(scene, uncollided, density, sun_inflow, [&](auto& stepper) {
-            stepper.advance(result.uncollided_steps);
-            stepper.density(result.uncollided);
-            return 0;
+        with_uncollided_kernel(scene, [&](const auto& uncollided) {
+            return backend.with_stepper(scene, uncollided, density, sun_inflow, [&](auto& stepper) {
+                stepper.advance(result.uncollided_steps);
+                stepper.fluence(result.uncollided);
+                return 0;
+            });
         });
         result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         return 0;

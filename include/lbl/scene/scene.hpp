@@ -15,20 +15,33 @@
 
 namespace lbl::scene {
 
-/// The seed's per-step coefficients and a Henyey-Greenstein asymmetry; g = 0 is isotropic.
+/// Which collision lights the scene: the seed's (per-step coefficients, absorbed light parked in
+/// the rest direction) or the physically calibrated one (collision/physical.hpp).
+enum class Model { seed, physical };
+
+inline std::string to_string(Model m) { return m == Model::seed ? "seed" : "physical"; }
+
+/// Scattering and absorption at density 1 and a Henyey-Greenstein asymmetry; g = 0 is isotropic.
+/// seed: per lattice step; physical: per unit world length (the scene's voxel size converts).
 struct Medium {
     double sigma_s = 0.9;
     double sigma_a = 0.1;
     double g = 0.0;
+    Model model = Model::seed;
 
     [[nodiscard]] bool isotropic() const { return g == 0.0; }
     [[nodiscard]] ScatteringCoefficients coefficients() const { return {sigma_s, sigma_a}; }
-    /// "sigma_s = 0.9, sigma_a = 0.1, g = 0", for messages.
+    /// "sigma_s = 0.9, sigma_a = 0.1, g = 0" (", physical model" for the physical one), for messages.
     [[nodiscard]] std::string describe() const {
-        return "sigma_s = " + format_value(sigma_s) + ", sigma_a = " + format_value(sigma_a) + ", g = " + format_value(g);
+        return "sigma_s = " + format_value(sigma_s) + ", sigma_a = " + format_value(sigma_a) + ", g = " + format_value(g) +
+               (model == Model::physical ? ", physical model" : "");
     }
     void validate() const {
-        coefficients().validate();
+        if (model == Model::seed) coefficients().validate();
+        else {
+            require_in_range("sigma_s", sigma_s, Range{0.0, infinity, Bound::closed, Bound::open});
+            require_in_range("sigma_a", sigma_a, Range{0.0, infinity, Bound::closed, Bound::open});
+        }
         require_in_range("g", g, Range{-1.0, 1.0, Bound::open, Bound::open});
     }
 };

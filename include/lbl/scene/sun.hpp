@@ -15,7 +15,9 @@
 // the sun shines through.
 //
 // The sky is isotropic radiance L: inflow f_i = 4 pi L w_i on every moving
-// direction, the lattice's isotropic state of scalar density 4 pi L.
+// direction, the lattice's isotropic state of scalar density 4 pi L (w_i the
+// seed's weights, or the collision's sky_weights: the physical model's
+// populations carry flux, f_i = 4 pi L w_i / |c_i| with its ordinate weights).
 #include <array>
 #include <cmath>
 #include <limits>
@@ -118,16 +120,17 @@ SunSplit<D> split_sun(const Sun& sun) {
     return best;
 }
 
-/// Inflow per direction for a sun and an isotropic sky of radiance `sky`.
+/// Inflow per direction for a sun and an isotropic sky of radiance `sky`; the sky enters
+/// direction i as 4 pi sky sky_weight_i (a collision's sky_weights; the descriptor's weights by default).
 template <Descriptor D>
-std::array<double, D::q> sun_and_sky_inflow(const Sun& sun, double sky) {
+std::array<double, D::q> sun_and_sky_inflow(const Sun& sun, double sky, const std::array<double, D::q>& sky_weight = D::weight) {
     sun.validate();
     require_in_range("sky radiance", sky, Range{0.0, std::numeric_limits<double>::max()});
     const SunSplit<D> split = split_sun<D>(sun);
     std::array<double, D::q> f{};
     for (int i = 0; i < D::q; ++i)
         f[i] = sun.intensity * split.inflow[i] +
-               (direction_class<D>[i] == DirectionClass::rest ? 0.0 : 4.0 * std::numbers::pi * sky * D::weight[i]);
+               (direction_class<D>[i] == DirectionClass::rest ? 0.0 : 4.0 * std::numbers::pi * sky * sky_weight[i]);
     return f;
 }
 

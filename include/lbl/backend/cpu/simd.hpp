@@ -18,6 +18,7 @@ struct value_traits<xsimd::batch<T, A>> {
     static constexpr int lanes = static_cast<int>(V::size);
     static V constant(double c) { return V(static_cast<T>(c)); }
     static V fma(const V& a, const V& b, const V& c) { return xsimd::fma(a, b, c); }
+    static V exp(const V& x) { return xsimd::exp(x); }
     static V load(const T* p) { return V::load_unaligned(p); }
     static V load_aligned(const T* p) { return V::load_aligned(p); }
     static void store(T* p, const V& v) { v.store_unaligned(p); }

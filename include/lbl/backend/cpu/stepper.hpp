@@ -15,7 +15,11 @@ public:
     void advance(long long steps) {
         for (long long t = 0; t < steps; ++t) stream_collide<Exec>(*lattice_, collision_, *density_);
     }
+    /// Population count per site, sum_i f_i: conserved by the streaming, what the residual and
+    /// the run-time guard watch.
     void density(std::vector<float>& rho) const { lattice_->site_densities(rho); }
+    /// Light density per site as the renderer needs it (collision.hpp's fluence_weights).
+    void fluence(std::vector<float>& rho) const { lattice_->site_densities(rho, fluence_weights<C>); }
     [[nodiscard]] std::size_t sites() const { return lattice_->sites(); }
     [[nodiscard]] Extents extents() const { return lattice_->extents(); }
     [[nodiscard]] Lat& lattice() { return *lattice_; }

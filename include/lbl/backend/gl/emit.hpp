@@ -10,6 +10,7 @@
 // A collision that leaves the rest direction out is recorded with f_0 = 0, so
 // its rest terms fold away as they do on the CPU.
 #include <array>
+#include <cmath>
 #include <charconv>
 #include <sstream>
 #include <string>
@@ -69,6 +70,7 @@ std::array<double, Q> evaluate(const SiteUpdate<Q>& update, const std::type_iden
             case Op::sub: out = v(n.a) - v(n.b); break;
             case Op::mul: out = v(n.a) * v(n.b); break;
             case Op::fma: out = lbl::fma(v(n.a), v(n.b), v(n.c)); break;
+            case Op::exp: out = std::exp(v(n.a)); break;
         }
     }
     std::array<double, Q> result;
@@ -116,6 +118,7 @@ std::string glsl_function(const SiteUpdate<Q>& update, std::string_view name = "
             case Op::sub: s << ref(n.a) << " - " << ref(n.b); break;
             case Op::mul: s << ref(n.a) << " * " << ref(n.b); break;
             case Op::fma: s << "fma(" << ref(n.a) << ", " << ref(n.b) << ", " << ref(n.c) << ")"; break;
+            case Op::exp: s << "exp(" << ref(n.a) << ")"; break;
             default: break;
         }
         s << ";\n";

@@ -19,7 +19,7 @@
 
 namespace lbl::glsl {
 
-enum class Op { literal, input, add, sub, mul, fma };
+enum class Op { literal, input, add, sub, mul, fma, exp };
 
 struct Node {
     Op op;
@@ -111,6 +111,11 @@ inline Expr fma(const Expr& x, const Expr& y, const Expr& z) {
     return Expr::from(detail::graph().add({Op::fma, 0.0, -1, x.id(), y.id(), z.id()}));
 }
 
+inline Expr exp(const Expr& x) {
+    if (x.is_literal()) return Expr(std::exp(x.node().value));
+    return Expr::from(detail::graph().add({Op::exp, 0.0, -1, x.id()}));
+}
+
 }  // namespace lbl::glsl
 
 namespace lbl {
@@ -123,6 +128,7 @@ struct value_traits<glsl::Expr> {
     static glsl::Expr fma(const glsl::Expr& a, const glsl::Expr& b, const glsl::Expr& c) {
         return glsl::fma(a, b, c);
     }
+    static glsl::Expr exp(const glsl::Expr& x) { return glsl::exp(x); }
 };
 
 }  // namespace lbl

@@ -31,6 +31,10 @@ public:
         solver_.download(host_);
         host_.site_densities(rho);
     }
+    void fluence(std::vector<float>& rho) {
+        solver_.download(host_);
+        host_.site_densities(rho, fluence_weights<C>);
+    }
     [[nodiscard]] std::size_t sites() const { return host_.sites(); }
     [[nodiscard]] Extents extents() const { return host_.extents(); }
 

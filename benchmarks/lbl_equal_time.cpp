@@ -1,0 +1,258 @@
+// lbl-equal-time: the default cloud rendered from the lattice's light field
+// (each model, lattice-only and single + multiple) and by Monte Carlo, each
+// against a converged Monte Carlo image (docs/validation.md).
+//
+// The scene is lbl-cloud's default (generated cumulus seed 1, sun along
+// (1, 0, -1) of irradiance 10, sky radiance 0.15, sigma_s 0.9 and sigma_a 0.1
+// per voxel, isotropic), seen through lbl-cloud's framing camera at a small
+// image size. The sky is a constant background of the same radiance as the
+// sky light, as the Monte Carlo tracer sees it. Error: relative MSE,
+// mean((x - r)^2 / (r^2 + eps)) over the pixels whose reference differs from
+// the sky (the cloud), eps = 1e-4; the reference's own noise,
+// mean(se^2 / (r^2 + eps)), is printed beside it.
+//
+// At lbl-cloud's 640 x 480 the lattice's time barely changes; Monte Carlo given
+// that time is measured by its own standard errors (it is unbiased).
+//
+// Output: CSV rows method,model,light,setting,seconds,rel_mse to --output, PNG
+// images to --images, a summary on stdout.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include <CLI/CLI.hpp>
+
+#include <lbl/lattice.hpp>
+#include <lbl/reference/monte_carlo.hpp>
+#include <lbl/render/renderer.hpp>
+#include <lbl/scene/cloud_generator.hpp>
+#include <lbl/scene/lighting.hpp>
+
+#include "../examples/tool.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+constexpr double sky_radiance = 0.15;
+constexpr double eps = 1e-4;
+
+struct Study {
+    long long size = 128;
+    int width = 160, height = 120;
+    int full_width = 640, full_height = 480;  // lbl-cloud's image
+    double reference_seconds = 240;
+    std::vector<double> mc_seconds{0.5, 1, 2, 4, 8, 16, 32, 64};
+    std::vector<double> tolerances{1e-2, 1e-3, 1e-4, 1e-5};
+    std::string output, images;
+};
+
+/// The pixels where the reference shows the cloud, not the sky.
+std::vector<std::size_t> cloud_pixels(const lbl::render::Image& reference) {
+    std::vector<std::size_t> m;
+    const std::size_t n = std::size_t(reference.width) * std::size_t(reference.height);
+    for (std::size_t i = 0; i < n; ++i)
+        if (std::abs(reference.rgb[3 * i] - sky_radiance) > 1e-3 * sky_radiance) m.push_back(i);
+    return m;
+}
+
+double relative_mse(const lbl::render::Image& x, const lbl::render::Image& r, const std::vector<std::size_t>& mask) {
+    double s = 0;
+    for (std::size_t i : mask) {
+        const double d = double(x.rgb[3 * i]) - double(r.rgb[3 * i]), ref = r.rgb[3 * i];
+        s += d * d / (ref * ref + eps);
+    }
+    return mask.empty() ? 0.0 : s / double(mask.size());
+}
+
+int run(const Study& st) {
+    lbl::scene::Scene scene;
+    scene.density = lbl::scene::generate_cloud(lbl::scene::cumulus(lbl::Extents{st.size, st.size, st.size}, 1));
+    scene.extents = scene.density->extents();
+    scene.sun = lbl::scene::Sun{{1.0, 0.0, -1.0}, 10.0};
+    scene.sky = sky_radiance;
+    const lbl::render::Camera camera = lbl::render::framing_camera(*scene.density, 1.0, st.width, st.height);
+    lbl::render::Sky sky;
+    sky.zenith = sky.horizon = Eigen::Vector3d::Constant(sky_radiance);
+    const lbl::render::Sun sun{{1.0, 0.0, -1.0}, 10.0};
+
+    std::FILE* csv = st.output.empty() ? stdout : std::fopen(st.output.c_str(), "w");
+    if (!csv) throw std::runtime_error("cannot write " + st.output);
+    std::fprintf(csv, "method,model,light,setting,seconds,rel_mse\n");
+    if (!st.images.empty()) std::filesystem::create_directories(st.images);
+    const lbl::render::ToneMap tone{0.5, lbl::render::ToneCurve::filmic};
+    auto save = [&](const std::string& name, const lbl::render::Image& image) {
+        if (!st.images.empty()) lbl::render::write_png(std::filesystem::path(st.images) / (name + ".png"), image, tone);
+    };
+
+    // The reference: Monte Carlo with the physical coefficients, long.
+    const auto volume = lbl::reference::volume_of(scene, 0.9, 0.1);
+    const auto lighting = lbl::reference::lighting_of(scene);
+    lbl::reference::ImageSettings ref_settings;
+    ref_settings.time_budget_seconds = st.reference_seconds;
+    ref_settings.seed = 1;
+    const auto reference = lbl::reference::render_image(volume, lighting, camera, ref_settings);
+    const auto mask = cloud_pixels(reference.radiance);
+    double noise = 0;
+    for (std::size_t i : mask) {
+        const double se = reference.standard_error.rgb[3 * i], r = reference.radiance.rgb[3 * i];
+        noise += se * se / (r * r + eps);
+    }
+    noise = mask.empty() ? 0.0 : noise / double(mask.size());
+    save("reference", reference.radiance);
+    std::printf("reference: Monte Carlo, %lld samples per pixel in %.1f s; %zu cloud pixels of %d; its own noise "
+                "(relative MSE) %.3g\n",
+                reference.samples_per_pixel, reference.seconds, mask.size(), st.width * st.height, noise);
+    std::fprintf(csv, "reference,physical,all,%lld spp,%.4g,%.4g\n", reference.samples_per_pixel, reference.seconds, noise);
+
+    // Monte Carlo with less time: error against time.
+    auto monte_carlo = [&](double seconds, std::uint64_t seed) {
+        lbl::reference::ImageSettings s;
+        s.time_budget_seconds = seconds;
+        s.samples_per_pixel = 1;
+        s.seed = seed;
+        return lbl::reference::render_image(volume, lighting, camera, s);
+    };
+    std::uint64_t seed = 100;
+    for (double t : st.mc_seconds) {
+        const auto mc = monte_carlo(t, ++seed);
+        const double e = relative_mse(mc.radiance, reference.radiance, mask);
+        std::fprintf(csv, "monte_carlo,physical,all,%lld spp,%.4g,%.4g\n", mc.samples_per_pixel, mc.seconds, e);
+        std::printf("monte carlo %6.2f s (%lld spp): relative MSE %.3g\n", mc.seconds, mc.samples_per_pixel, e);
+    }
+
+    // At lbl-cloud's image size the lattice's light field is the same and only the ray march grows,
+    // while Monte Carlo needs more paths for the same noise: its own standard errors measure its
+    // error there (it is unbiased), with no reference needed.
+    auto at_full_size = [&](const lbl::scene::Illumination& light, double, double light_seconds) {
+        lbl::render::Camera big = lbl::render::framing_camera(*scene.density, 1.0, st.full_width, st.full_height);
+        const std::vector<float> scattered = light.scattered();
+        lbl::render::Volume v{scene.extents, 1.0, scene.density->data(), scattered.data(), nullptr};
+        lbl::render::RenderSettings rs;
+        rs.mode = lbl::render::InScattering::single_plus_multiple;
+        const auto r0 = Clock::now();
+        (void)lbl::render::render(big, v, lbl::render::Medium{0.9, 1.0, 0.0}, sun, sky, rs);
+        const double seconds = light_seconds + since(r0);
+        lbl::reference::ImageSettings s;
+        s.time_budget_seconds = seconds;
+        s.samples_per_pixel = 1;
+        s.seed = 7;
+        const auto mc = lbl::reference::render_image(volume, lighting, big, s);
+        double noise = 0;
+        long long n = 0;
+        for (std::size_t i = 0; i < std::size_t(big.width) * std::size_t(big.height); ++i) {
+            const double r = mc.radiance.rgb[3 * i], se = mc.standard_error.rgb[3 * i];
+            if (std::abs(r - sky_radiance) <= 1e-3 * sky_radiance) continue;
+            noise += se * se / (r * r + eps);
+            ++n;
+        }
+        noise = n > 0 ? noise / double(n) : 0.0;
+        std::fprintf(csv, "lbl_full_size,physical,single+multiple,%dx%d,%.4g,\n", big.width, big.height, seconds);
+        std::fprintf(csv, "monte_carlo_full_size_noise,physical,all,%lld spp %dx%d,%.4g,%.4g\n", mc.samples_per_pixel,
+                     big.width, big.height, mc.seconds, noise);
+        std::printf("  at %d x %d: lbl %.2f s; monte carlo in the same time %lld spp, its own noise (relative MSE) %.3g\n",
+                    big.width, big.height, seconds, mc.samples_per_pixel, noise);
+    };
+
+    // The lattice, each model, at each tolerance; the image in both lighting modes.
+    for (const auto model : {lbl::scene::Model::seed, lbl::scene::Model::physical}) {
+        scene.medium = lbl::scene::Medium{0.9, 0.1, 0.0, model};
+        const std::string name = lbl::scene::to_string(model);
+        for (double tol : st.tolerances) {
+            lbl::scene::LightingSettings ls;
+            ls.steady.tolerance = tol;
+            ls.steady.max_steps = 100000;
+            ls.steady.progress = 0;
+            const auto t0 = Clock::now();
+            const auto light = lbl::scene::light_scene(scene, ls, lbl::scene::CpuBackend{});
+            const double light_seconds = since(t0);
+            const std::vector<float> scattered = light.scattered();
+            for (const auto mode : {lbl::render::InScattering::lattice, lbl::render::InScattering::single_plus_multiple}) {
+                const bool lattice_only = mode == lbl::render::InScattering::lattice;
+                lbl::render::Volume v{scene.extents, 1.0, scene.density->data(),
+                                      lattice_only ? light.total.data() : scattered.data(), nullptr};
+                lbl::render::RenderSettings rs;
+                rs.mode = mode;
+                const auto r0 = Clock::now();
+                const auto image = lbl::render::render(camera, v, lbl::render::Medium{0.9, 1.0, 0.0}, sun, sky, rs);
+                const double seconds = light_seconds + since(r0);
+                const double e = relative_mse(image, reference.radiance, mask);
+                const char* light_name = lattice_only ? "lattice" : "single+multiple";
+                std::fprintf(csv, "lbl,%s,%s,tolerance %g (%lld steps),%.4g,%.4g\n", name.c_str(), light_name, tol,
+                             light.report.steps, seconds, e);
+                std::printf("lbl %-8s %-15s tolerance %-6g %5lld steps %6.2f s: relative MSE %.3g\n", name.c_str(),
+                            light_name, tol, light.report.steps, seconds, e);
+                if (tol != st.tolerances.back()) continue;
+                save("lbl-" + name + "-" + (lattice_only ? "lattice" : "single-multiple"), image);
+                // Monte Carlo given the same time.
+                const auto mc = monte_carlo(seconds, ++seed);
+                const double emc = relative_mse(mc.radiance, reference.radiance, mask);
+                std::fprintf(csv, "monte_carlo_equal_time,%s,%s,%lld spp,%.4g,%.4g\n", name.c_str(), light_name,
+                             mc.samples_per_pixel, mc.seconds, emc);
+                std::printf("  monte carlo in the same %.2f s (%lld spp): relative MSE %.3g\n", mc.seconds,
+                            mc.samples_per_pixel, emc);
+                if (model == lbl::scene::Model::physical && !lattice_only) {
+                    save("monte-carlo-equal-time", mc.radiance);
+                    at_full_size(light, seconds, light_seconds);
+                }
+            }
+        }
+    }
+    if (csv != stdout) std::fclose(csv);
+    std::printf("equal-time summary: done\n");
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"The default cloud: lbl (each model) and Monte Carlo against a converged Monte Carlo image."};
+    Study st;
+    bool quick = false;
+    int threads = 0;
+    app.add_option("--size", st.size, "sites along each edge of the generated cloud")->capture_default_str();
+    app.add_option("--width", st.width, "image width")->capture_default_str();
+    app.add_option("--height", st.height, "image height")->capture_default_str();
+    app.add_option("--reference-seconds", st.reference_seconds, "time budget of the reference image")->capture_default_str();
+    app.add_option("--mc-seconds", st.mc_seconds, "Monte Carlo time budgets for error against time")->delimiter(',');
+    app.add_option("--tolerances", st.tolerances, "steady-state tolerances of the lattice runs")->delimiter(',');
+    app.add_option("--output", st.output, "CSV file (default: stdout)");
+    app.add_option("--images", st.images, "folder for PNG images of the reference and the lbl and equal-time images");
+    app.add_option("--threads", threads, "OpenMP threads (0: the default)")->capture_default_str();
+    app.add_flag("--quick", quick, "a 24^3 cloud, 32 x 24 pixels, seconds in all (smoke test)");
+    if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
+    return lbl::tool::run("lbl-equal-time", [&] {
+        lbl::require_positive("--size", st.size);
+        lbl::require_positive("--width", st.width);
+        lbl::require_positive("--height", st.height);
+        lbl::require_in_range("--reference-seconds", st.reference_seconds, lbl::Range{0.0, 1e6, lbl::Bound::open});
+        lbl::require_in_range("--threads", threads, lbl::Range{0.0, 4096.0});
+        for (double t : st.mc_seconds) lbl::require_in_range("--mc-seconds", t, lbl::Range{0.0, 1e6, lbl::Bound::open});
+        for (double t : st.tolerances) lbl::require_in_range("--tolerances", t, lbl::Range{0.0, 1.0, lbl::Bound::open});
+        if (st.tolerances.empty()) throw std::invalid_argument("--tolerances: give at least one");
+        if (quick) {
+            st.size = 24;
+            st.width = 32;
+            st.height = 24;
+            st.full_width = 64;
+            st.full_height = 48;
+            st.reference_seconds = 1;
+            st.mc_seconds = {0.1};
+            st.tolerances = {1e-3};
+        }
+#ifdef _OPENMP
+        if (threads > 0) omp_set_num_threads(threads);
+#endif
+        return run(st);
+    });
+}

@@ -1,0 +1,134 @@
+// A scene lit with the physical model: its fluence and sky inflow in the
+// radiative-transfer units the renderer and the Monte Carlo reference use.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+
+#include <lbl/reference/monte_carlo.hpp>
+#include <lbl/render/renderer.hpp>
+#include <lbl/scene/lighting.hpp>
+
+using namespace lbl;
+
+namespace {
+
+scene::LightingSettings tight() {
+    scene::LightingSettings s;
+    s.steady.tolerance = 1e-9;
+    s.steady.max_steps = 200000;
+    s.steady.progress = 0;
+    return s;
+}
+
+}  // namespace
+
+TEST_CASE("physical scene: a non-absorbing medium under the sky alone has fluence 4 pi L", "[scene][physical]") {
+    // Isotropic radiance L everywhere is the exact steady state of the transport equation when
+    // nothing is absorbed, so the fluence must be 4 pi L at every site. The lattice keeps it to
+    // first order in sigma_t h: a link of length l interacts with 1 - exp(-sigma_t l), not in
+    // proportion to l (measured, g = 0: 3.3e-3 at sigma_t h = 0.65, 1.4e-3 at 0.325, 5.2e-4 at
+    // 0.1625; the box is fixed in sites, so it also thins optically: ratios 2.4 to 2.6).
+    auto deviation = [](double g, double voxel) {
+        scene::Scene sc;
+        sc.extents = {6, 5, 7};
+        sc.voxel_size = voxel;
+        sc.medium = scene::Medium{1.3, 0.0, g, scene::Model::physical};
+        sc.sun.intensity = 0.0;
+        sc.sky = 0.2;
+        const auto light = scene::light_scene(sc, tight(), scene::CpuBackend{});
+        CHECK_THAT(light.kernel, Catch::Matchers::Contains("D3Q19 physical"));
+        const double expected = 4 * std::numbers::pi * 0.2;
+        double worst = 0;
+        for (float v : light.total) worst = std::max(worst, std::abs(v / expected - 1));
+        return worst;
+    };
+    for (double g : {0.0, 0.6}) {
+        const double coarse = deviation(g, 0.5), fine = deviation(g, 0.25), finer = deviation(g, 0.125);
+        INFO("g = " << g << ": largest relative deviation from 4 pi L " << coarse << ", " << fine << ", " << finer);
+        CHECK(coarse < 5e-3);
+        CHECK(coarse / fine > 1.9);  // at least first order
+        CHECK(fine / finer > 1.9);
+    }
+}
+
+TEST_CASE("physical scene: the sun's uncollided fluence is exp(-tau) of its irradiance", "[scene][physical]") {
+    // The sun straight down through a homogeneous column: the uncollided light at depth z (the
+    // centre of site z from the top) is E exp(-sigma_t h (z + 1)) up to the linearised density
+    // (density 1 here, so exact).
+    scene::Scene sc;
+    sc.extents = {3, 3, 10};
+    sc.voxel_size = 0.25;
+    sc.medium = scene::Medium{0.6, 0.2, 0.0, scene::Model::physical};
+    sc.sun = scene::Sun{{0, 0, -1}, 2.0};
+    const auto light = scene::light_scene(sc, tight(), scene::CpuBackend{});
+    for (long long z = 0; z < sc.extents.nz; ++z) {
+        const double depth = double(sc.extents.nz - z) * sc.voxel_size;  // links crossed to reach site z
+        const double expected = 2.0 * std::exp(-0.8 * depth);
+        CHECK(light.uncollided[sc.extents.site(1, 1, z)] == Approx(expected).epsilon(1e-5));
+    }
+}
+
+TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo reference", "[scene][physical][monte_carlo]") {
+    // A homogeneous optically thin box (tau 2.4 across) lit by the sun along a lattice diagonal
+    // and the sky, seen by the same camera. Measured relative MSE over the box's pixels: 2.6e-3
+    // lattice-only, 1.2e-3 single + multiple (Monte Carlo noise 2e-4); the bounds leave room.
+    scene::Scene sc;
+    sc.extents = {12, 12, 12};
+    sc.medium = scene::Medium{0.15, 0.05, 0.0, scene::Model::physical};
+    sc.sun = scene::Sun{{1, 0, -1}, 3.0};
+    sc.sky = 0.1;
+    const auto light = scene::light_scene(sc, tight(), scene::CpuBackend{});
+    render::Camera camera;
+    camera.position = {-10.0, -22.0, 2.0};
+    camera.target = {6.0, 6.0, 6.0};
+    camera.width = 24;
+    camera.height = 18;
+    camera.fov_y_degrees = 40;
+    render::Sky sky;
+    sky.zenith = sky.horizon = Eigen::Vector3d::Constant(0.1);
+    const render::Sun sun{{1.0, 0.0, -1.0}, 3.0};
+    const render::Medium medium{0.15, 0.2, 0.0};
+    reference::ImageSettings mc_settings;
+    mc_settings.samples_per_pixel = 4000;
+    const auto mc = reference::render_image(reference::volume_of(sc, 0.15, 0.05), reference::lighting_of(sc), camera,
+                                            mc_settings);
+    const std::vector<float> scattered = light.scattered();
+    for (const auto mode : {render::InScattering::lattice, render::InScattering::single_plus_multiple}) {
+        const bool lattice_only = mode == render::InScattering::lattice;
+        const render::Volume volume{sc.extents, 1.0, nullptr, lattice_only ? light.total.data() : scattered.data(), nullptr};
+        const auto image = render::render(camera, volume, medium, sun, sky, {mode, 0.25});
+        double mse = 0, noise = 0;
+        int n = 0;
+        for (std::size_t i = 0; i < std::size_t(camera.width * camera.height); ++i) {
+            const double r = mc.radiance.rgb[3 * i];
+            if (std::abs(r - 0.1) < 1e-6) continue;  // the sky
+            const double d = image.rgb[3 * i] - r, se = mc.standard_error.rgb[3 * i];
+            mse += d * d / (r * r);
+            noise += se * se / (r * r);
+            ++n;
+        }
+        REQUIRE(n > 100);
+        mse /= n;
+        noise /= n;
+        INFO((lattice_only ? "lattice" : "single + multiple") << ": relative MSE " << mse << ", Monte Carlo noise " << noise);
+        CHECK(noise < 1e-3);
+        CHECK(mse < (lattice_only ? 1e-2 : 5e-3));
+    }
+}
+
+TEST_CASE("physical scene: bad coefficients are refused, a coarse voxel warned about", "[scene][physical][validation]") {
+    scene::Scene sc;
+    sc.extents = {4, 4, 4};
+    sc.medium = scene::Medium{-0.1, 0.0, 0.0, scene::Model::physical};
+    CHECK_THROWS_WITH(sc.validate(), Catch::Matchers::Contains("sigma_s = -0.1"));
+    sc.medium = scene::Medium{0.5, std::nan(""), 0.0, scene::Model::physical};
+    CHECK_THROWS_WITH(sc.validate(), Catch::Matchers::Contains("sigma_a = nan"));
+    // Physical coefficients are per length: sigma_t = 3 is valid, and at voxel size 1 too coarse.
+    sc.medium = scene::Medium{2.5, 0.5, 0.0, scene::Model::physical};
+    auto settings = tight();
+    settings.steady.tolerance = 1e-4;
+    const auto light = scene::light_scene(sc, settings, scene::CpuBackend{});
+    CHECK_THAT(light.warning, Catch::Matchers::Contains("sigma_t h = 3 > 1") &&
+                                  Catch::Matchers::Contains("voxel size <= 0.333"));
+}
