@@ -169,6 +169,25 @@ TEST_CASE("lbl-cloud warns of stable but oscillating settings, naming the decay 
     CHECK_THAT(stiff.out, Catch::Matchers::Contains("stable but oscillating"));
 }
 
+TEST_CASE("lbl-cloud --model physical: per-length coefficients, refused when negative, warned when coarse", "[tool][physical]") {
+    const Result ok = run_tool("--size 12 --width 8 --height 8 --model physical --output " +
+                               (work_dir() / "physical.png").string());
+    INFO(ok.out << ok.err);
+    CHECK(ok.status == 0);
+    CHECK_THAT(ok.out, Catch::Matchers::Contains("D3Q19 physical isotropic"));
+    const Result bad = run_tool("--size 12 --model physical --sigma-s=-1 --output " + (work_dir() / "never.png").string());
+    CHECK(bad.status == 2);
+    CHECK_THAT(bad.err, Catch::Matchers::Contains("sigma_s = -1 is outside the valid range [0, inf)"));
+    CHECK_FALSE(fs::exists(work_dir() / "never.png"));
+    // sigma_t 4 per unit length is valid for the physical model; one voxel of length 1 is 4 mean free paths.
+    const Result coarse = run_tool("--size 12 --width 8 --height 8 --model physical --sigma-s 3.5 --sigma-a 0.5 --output " +
+                                   (work_dir() / "coarse.png").string());
+    INFO(coarse.err);
+    CHECK(coarse.status == 0);
+    CHECK_THAT(coarse.err, Catch::Matchers::Contains("sigma_t h = 4 > 1") &&
+                               Catch::Matchers::Contains("use a voxel size <= 0.25"));
+}
+
 TEST_CASE("lbl-cloud reads its settings from a scene file; flags win", "[tool]") {
     const fs::path d = work_dir();
     const fs::path scene = d / "scene.toml", png = d / "scene.png";

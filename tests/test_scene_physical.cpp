@@ -71,8 +71,9 @@ TEST_CASE("physical scene: the sun's uncollided fluence is exp(-tau) of its irra
 
 TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo reference", "[scene][physical][monte_carlo]") {
     // A homogeneous optically thin box (tau 2.4 across) lit by the sun along a lattice diagonal
-    // and the sky, seen by the same camera. Measured relative MSE over the box's pixels: 2.6e-3
-    // lattice-only, 1.2e-3 single + multiple (Monte Carlo noise 2e-4); the bounds leave room.
+    // and the sky, seen by the same camera. Measured relative MSE over the box's pixels: 1.3e-3
+    // lattice-only, 4.3e-3 single + multiple (the renderer's single scattering samples a trilinear
+    // density, the lattice and Monte Carlo a piecewise constant one); Monte Carlo noise 1.3e-4.
     scene::Scene sc;
     sc.extents = {12, 12, 12};
     sc.medium = scene::Medium{0.15, 0.05, 0.0, scene::Model::physical};
@@ -113,7 +114,7 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
         noise /= n;
         INFO((lattice_only ? "lattice" : "single + multiple") << ": relative MSE " << mse << ", Monte Carlo noise " << noise);
         CHECK(noise < 1e-3);
-        CHECK(mse < (lattice_only ? 1e-2 : 5e-3));
+        CHECK(mse < (lattice_only ? 3e-3 : 8e-3));
     }
 }
 
