@@ -8,21 +8,10 @@
 # times compare and do not depend on what else the machine runs).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-build=${LBL_BUILD_DIR:-build/release}
-if [ "$build" = build/release ]; then
-    cmake --preset release
-    cmake --build --preset release --target lbl-accuracy
-else
-    cmake --build "$build" --target lbl-accuracy
-fi
+. docs/study-tools.sh
+build_study_tool lbl-accuracy
 
-# Debian's matplotlib, for the system python that plots.
-if ! /usr/bin/python3 -c "import matplotlib" 2>/dev/null; then
-    if [ "$(id -u)" -eq 0 ]; then sudo=(); else sudo=(sudo); fi
-    echo "make-figures: installing python3-matplotlib" >&2
-    "${sudo[@]}" apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends python3-matplotlib
-fi
+need_matplotlib
 
 "$build/benchmarks/lbl-accuracy" --threads "${LBL_ACCURACY_THREADS:-1}" --output docs/accuracy "$@" | tee docs/accuracy/summary.txt
 /usr/bin/python3 docs/accuracy/plot.py docs/accuracy docs/images

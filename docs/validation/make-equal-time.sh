@@ -9,21 +9,10 @@
 # (from the repository root). LBL_BUILD_DIR picks another build folder than build/release.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-build=${LBL_BUILD_DIR:-build/release}
-if [ "$build" = build/release ]; then
-    cmake --preset release
-    cmake --build --preset release --target lbl-equal-time
-else
-    cmake --build "$build" --target lbl-equal-time
-fi
+. docs/study-tools.sh
+build_study_tool lbl-equal-time
 
-# Debian's matplotlib, for the system python that plots.
-if ! /usr/bin/python3 -c "import matplotlib" 2>/dev/null; then
-    if [ "$(id -u)" -eq 0 ]; then sudo=(); else sudo=(sudo); fi
-    echo "make-equal-time: installing python3-matplotlib" >&2
-    "${sudo[@]}" apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends python3-matplotlib
-fi
+need_matplotlib
 
 images=$(mktemp -d)
 trap 'rm -rf "$images"' EXIT

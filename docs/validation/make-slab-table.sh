@@ -9,13 +9,8 @@
 # times compare; the 1-site-wide slab lattices only lose from more threads).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-build=${LBL_BUILD_DIR:-build/release}
-if [ "$build" = build/release ]; then
-    cmake --preset release
-    cmake --build --preset release --target lbl-slab-table
-else
-    cmake --build "$build" --target lbl-slab-table
-fi
+. docs/study-tools.sh
+build_study_tool lbl-slab-table
 
 "$build/benchmarks/lbl-slab-table" --threads "${LBL_SLAB_THREADS:-1}" --output docs/validation/slab.csv \
     --markdown docs/validation/slab-table.md "$@"
