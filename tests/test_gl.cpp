@@ -262,8 +262,10 @@ TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
     ls.steady.tolerance = 1e-12;
     ls.steady.max_steps = 1500;
     ls.steady.progress = 0;
-    for (double g : {0.0, 0.6}) {
+    for (const auto& [g, model] : {std::pair{0.0, scene::Model::seed}, std::pair{0.6, scene::Model::seed},
+                                   std::pair{0.0, scene::Model::physical}, std::pair{0.6, scene::Model::physical}}) {
         sc.medium.g = g;
+        sc.medium.model = model;
         const auto cpu = scene::light_scene(sc, ls, scene::CpuBackend{});
         const auto gpu = scene::light_scene(sc, ls, gl::LightingBackend{&*context});
         REQUIRE(cpu.report.residual < 1e-6);
@@ -280,9 +282,10 @@ TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
             sum += cpu.total[s];
         }
         // Compensated rest balance and precise GLSL temporaries: both round alike, to a few ulp
-        // (measured 4.8e-7 = 1.7e-7 of the peak; with plain sums and contracting drivers 9.4e-5).
+        // (measured 4.8e-7 = 1.7e-7 of the peak; with plain sums and contracting drivers 9.4e-5);
+        // the physical model's exp differs by an ulp or two between xsimd and the driver.
         CHECK(l1 <= 1e-6 * sum);
-        INFO("g = " << g << ": largest difference " << worst << " of a peak " << peak << " after " << cpu.report.steps
+        INFO(scene::to_string(model) << ", g = " << g << ": largest difference " << worst << " of a peak " << peak << " after " << cpu.report.steps
                     << " (CPU) and " << gpu.report.steps << " (GL) steps");
         CHECK(worst <= 1e-6 * peak);
         CHECK(worst_uncollided <= 1e-5 * peak);
