@@ -34,9 +34,7 @@ int main(int argc, char** argv) {
             const auto start = std::chrono::steady_clock::now();
             const auto r = lbl::analysis::von_neumann(collision, density, samples);
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-            const char* verdict = r.verdict == lbl::analysis::Verdict::stable        ? "stable"
-                                  : r.verdict == lbl::analysis::Verdict::oscillating ? "oscillating"
-                                                                                     : "unstable";
+            const char* verdict = lbl::analysis::key(r.verdict);
             std::printf("verdict=%s spectral_radius=%.12g worst_k=%.6g,%.6g,%.6g oscillation=%.12g min_entry=%.12g\n",
                         verdict, r.spectral_radius, r.worst_k[0], r.worst_k[1], r.worst_k[2], r.oscillation,
                         r.min_entry);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <lbl/analysis/flux.hpp>
 #include <lbl/analysis/guard.hpp>
 #include <lbl/analysis/stability.hpp>
 #include <lbl/backend/cpu/stream_collide.hpp>
@@ -12,6 +13,7 @@
 #include <lbl/collision/two_stream.hpp>
 #include <lbl/descriptor/d1q2.hpp>
 #include <lbl/descriptor/d3q19.hpp>
+#include <lbl/descriptor/d3q27.hpp>
 
 using namespace lbl;
 
@@ -171,4 +173,26 @@ TEST_CASE("Guard in the steady-state iteration: a diverging run ends with the st
     CHECK_THROWS_WITH(scene::iterate_to_steady_state(stepper, settings),
                       Catch::Matchers::Contains("after step 30 site (2, 1, 0) holds nan") &&
                           Catch::Matchers::Contains("last check, after step 20, was finite"));
+}
+
+TEMPLATE_TEST_CASE("Guard: the closed-form inflow per step equals the flux budget's, site by site",
+                   "[stability][guard]", D3Q19, D3Q27) {
+    // analysis::inflow_per_step (for the guard) counts the sites whose upstream neighbour is past an
+    // open face; flux_balance measures the inflow site by site. Mixed boundaries, uneven extents.
+    using D = TestType;
+    const Extents e{5, 4, 3};
+    for (const auto& periodic : {std::array{false, false, false}, std::array{true, false, false},
+                                 std::array{false, true, true}, std::array{true, true, false}}) {
+        Boundaries b = Boundaries::open();
+        for (int a = 0; a < 3; ++a)
+            if (periodic[a]) b.axis[a] = BoundaryKind::periodic;
+        Lattice<D, layout::SoA, double> lattice(e, b);
+        std::array<double, D::q> inflow{};
+        for (int i = 1; i < D::q; ++i) lattice.set_inflow(i, inflow[i] = 0.01 * i + 0.003 * (i % 5));
+        const double closed = analysis::inflow_per_step<D>(e, b, inflow);
+        const double measured = analysis::flux_balance(lattice, collision::Vacuum<D>{}).inflow;
+        INFO("periodic x, y, z: " << periodic[0] << periodic[1] << periodic[2]);
+        CHECK(closed == Approx(measured).epsilon(1e-14));
+        CHECK(closed > 0.0);
+    }
 }

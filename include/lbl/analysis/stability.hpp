@@ -34,6 +34,9 @@ inline const char* to_string(Verdict v) {
     return "?";
 }
 
+/// One word per verdict, for machine-readable output: stable, oscillating, unstable.
+inline const char* key(Verdict v) { return v == Verdict::oscillating ? "oscillating" : to_string(v); }
+
 struct StabilityReport {
     double spectral_radius = 0.0;       ///< max over k of the largest |eigenvalue| of G(k)
     std::array<double, 3> worst_k{};    ///< the wave vector where it is reached
