@@ -48,9 +48,9 @@ int main(int argc, char** argv) {
         lbl::require_in_range("--g", g, lbl::Range{-1.0, 1.0, lbl::Bound::open, lbl::Bound::open});
         if (res) lbl::require_positive("--res", *res);
         lbl::scene::SlabProblem p{tau, albedo, g};
-        p.model = model == "physical" ? lbl::scene::SlabModel::physical : lbl::scene::SlabModel::seed;
+        p.model = model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed;
         p.lattice = lattice == "d3q27" ? lbl::scene::SlabLattice::d3q27 : lbl::scene::SlabLattice::d3q19;
-        if (res && p.model == lbl::scene::SlabModel::physical)
+        if (res && p.model == lbl::scene::Model::physical)
             if (const auto w = lbl::resolution_warning(lbl::scene::slab_coefficients(p, *res)); !w.empty())
                 std::fprintf(stderr, "lbl-slab: warning: %s\n", w.c_str());
         const lbl::scene::SlabSolution s = lbl::scene::solve_slab(p, res);

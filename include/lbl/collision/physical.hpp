@@ -1,8 +1,9 @@
 #pragma once
 // The physically calibrated collision (docs/theory.md, section 14): sigma_s
-// and sigma_a per unit length, the voxel size h, true absorption. In a step a
-// population moving along c_i crosses a link of length l_i = h |c_i| (h axial,
-// sqrt(2) h diagonal on D3Q19). Of it, exp(-sigma_t l_i) goes on untouched; of
+// and sigma_a per unit length, the voxel size h (collision/physical_coefficients.hpp),
+// true absorption, on any 3-D descriptor. In a step a population moving along
+// c_i crosses a link of length l_i = h |c_i| (h axial, sqrt(2) h face diagonal,
+// sqrt(3) h body diagonal). Of it, exp(-sigma_t l_i) goes on untouched; of
 // the part that interacts, 1 - exp(-sigma_t l_i), the share sigma_a/sigma_t
 // leaves the lattice and sigma_s/sigma_t is redistributed over the moving
 // directions by the discrete phase matrix P (phase/discrete_ordinates.hpp):
@@ -24,55 +25,16 @@
 // renderer scatters) is sum_i |c_i| f_i: `fluence_weight`.
 #include <array>
 #include <cmath>
-#include <sstream>
-#include <string>
 #include <type_traits>
 
-#include "lbl/collision/absorption.hpp"
 #include "lbl/collision/collision.hpp"
 #include "lbl/collision/dense_update.hpp"
-#include "lbl/core/validate.hpp"
+#include "lbl/collision/physical_coefficients.hpp"
+#include "lbl/core/value.hpp"
 #include "lbl/descriptor/d3q19.hpp"
 #include "lbl/phase/discrete_ordinates.hpp"
 
-namespace lbl {
-
-/// Coefficients per unit length and the voxel size in the same unit.
-struct PhysicalCoefficients {
-    double sigma_s = 0.0;
-    double sigma_a = 0.0;
-    double voxel_size = 1.0;
-
-    [[nodiscard]] double sigma_t() const { return sigma_s + sigma_a; }
-    /// Optical thickness of one cell along an axis.
-    [[nodiscard]] double cell_optical_thickness() const { return sigma_t() * voxel_size; }
-
-    void validate() const {
-        require_in_range("sigma_s", sigma_s, Range{0.0, infinity, Bound::closed, Bound::open});
-        require_in_range("sigma_a", sigma_a, Range{0.0, infinity, Bound::closed, Bound::open});
-        require_in_range("voxel_size", voxel_size, Range{0.0, infinity, Bound::open, Bound::open});
-    }
-};
-
-/// Largest optical thickness per cell, sigma_t h, the lattice resolves (see resolution_warning).
-inline constexpr double max_cell_optical_thickness = 1.0;
-
-/// Empty, or why the voxel size is too coarse for the medium and what it should be. Light that
-/// scatters in a cell is re-emitted from its site, an error of the order of sigma_t h in where
-/// it starts; past one mean free path per cell the slab results are off by several percent
-/// (docs/theory.md, section 14).
-inline std::string resolution_warning(const PhysicalCoefficients& c) {
-    const double t = c.cell_optical_thickness();
-    if (!(t > max_cell_optical_thickness)) return {};
-    std::ostringstream s;
-    s << "optical thickness per cell sigma_t h = " << t << " > " << max_cell_optical_thickness
-      << ": the lattice does not resolve the mean free path; use a voxel size <= "
-      << max_cell_optical_thickness / c.sigma_t() << " (" << std::ceil(t / max_cell_optical_thickness)
-      << " times finer)";
-    return s.str();
-}
-
-namespace collision {
+namespace lbl::collision {
 
 template <class Phase = phase::Isotropic, Descriptor D = D3Q19>
     requires(D::d == 3)
@@ -95,14 +57,14 @@ public:
     explicit Physical(PhysicalCoefficients c, Phase phase = {}) : c_(c), phase_(phase) {
         c_.validate();
         const double t = c_.sigma_t();
-        albedo_ = t > 0.0 ? c_.sigma_s / t : 0.0;
+        const double albedo = t > 0.0 ? c_.sigma_s / t : 0.0;
         phase_matrix_ = phase::ordinate_phase_matrix<D>(phase_);
         for (int i = 0; i < q; ++i) {
             for (int j = 0; j < q; ++j) {
-                scattering_[i][j] = albedo_ * phase_matrix_(i, j);
+                scattering_[i][j] = albedo * phase_matrix_(i, j);
                 scattering_float_[i][j] = static_cast<float>(scattering_[i][j]);
             }
-            gain_[i] = albedo_ * phase::ordinate_weights<D>[i];
+            gain_[i] = albedo * phase::ordinate_weights<D>[i];
             gain_float_[i] = static_cast<float>(gain_[i]);
         }
         for (int k = 1; k <= 3; ++k) {
@@ -125,8 +87,7 @@ public:
         Matrix<D> m = Matrix<D>::Identity();
         for (int j = 1; j < q; ++j) {
             const double kept = transmission(j, density);
-            for (int i = 1; i < q; ++i)
-                m(i, j) = (i == j ? kept : 0.0) + (1.0 - kept) * albedo_ * phase_matrix_(i, j);
+            for (int i = 1; i < q; ++i) m(i, j) = (i == j ? kept : 0.0) + (1.0 - kept) * scattering_[i][j];
         }
         return m;
     }
@@ -146,11 +107,12 @@ public:
             constexpr int length2 = k + 1;
             if constexpr (has_length2(length2)) kept[length2] = lbl::exp(density * V(S(exponent[length2])));
         });
-        // The share of each link that interacts.
-        std::array<V, q> interacting{};
+        // What crosses each link untouched, and what interacts on it.
+        std::array<V, q> through{}, interacting{};
         unroll<q - 1>([&](auto k) {
             constexpr int j = k + 1;
-            interacting[j] = f[j] - kept[detail::norm2<D>(j)] * f[j];
+            through[j] = kept[detail::norm2<D>(j)] * f[j];
+            interacting[j] = f[j] - through[j];
         });
         if constexpr (isotropic) {
             const auto& gain = [&]() -> const auto& {
@@ -161,7 +123,7 @@ public:
             unroll<q - 2>([&](auto k) { scattered = scattered + interacting[k + 2]; });
             unroll<q - 1>([&](auto k) {
                 constexpr int i = k + 1;
-                f[i] = lbl::fma(V(S(gain[i])), scattered, kept[detail::norm2<D>(i)] * f[i]);
+                f[i] = lbl::fma(V(S(gain[i])), scattered, through[i]);
             });
         } else {
             const auto& scattering = [&]() -> const auto& {
@@ -171,7 +133,7 @@ public:
             const std::array<V, q> in = dense_product<false>(scattering, interacting);
             unroll<q - 1>([&](auto k) {
                 constexpr int i = k + 1;
-                f[i] = kept[detail::norm2<D>(i)] * f[i] + in[i];
+                f[i] = through[i] + in[i];
             });
         }
     }
@@ -185,7 +147,6 @@ private:
 
     PhysicalCoefficients c_;
     Phase phase_;
-    double albedo_ = 0.0;
     Matrix<D> phase_matrix_;
     std::array<std::array<double, q>, q> scattering_{};  // albedo P
     std::array<std::array<float, q>, q> scattering_float_{};
@@ -195,5 +156,4 @@ private:
     std::array<float, 4> exponent_float_{};
 };
 
-}  // namespace collision
-}  // namespace lbl
+}  // namespace lbl::collision

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "lbl/collision/physical_coefficients.hpp"
 #include "lbl/collision/seed_coefficients.hpp"
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/extents.hpp"
@@ -38,10 +39,7 @@ struct Medium {
     }
     void validate() const {
         if (model == Model::seed) coefficients().validate();
-        else {
-            require_in_range("sigma_s", sigma_s, Range{0.0, infinity, Bound::closed, Bound::open});
-            require_in_range("sigma_a", sigma_a, Range{0.0, infinity, Bound::closed, Bound::open});
-        }
+        else PhysicalCoefficients{sigma_s, sigma_a}.validate();  // the voxel size is the scene's
         require_in_range("g", g, Range{-1.0, 1.0, Bound::open, Bound::open});
     }
 };

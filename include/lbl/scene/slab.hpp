@@ -21,6 +21,7 @@
 #include "lbl/collision/uncollided.hpp"
 #include "lbl/core/lattice.hpp"
 #include "lbl/descriptor/d3q27.hpp"
+#include "lbl/scene/scene.hpp"
 #include "lbl/scene/steady_state.hpp"
 
 namespace lbl::scene {
@@ -60,13 +61,8 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
     return r;
 }
 
-}  // namespace lbl::scene
-
 // ---------------------------------------------------------------- a slab problem, solved
 
-namespace lbl::scene {
-
-enum class SlabModel { physical, seed };
 /// The physical model's velocity set (the seed's is D3Q19).
 enum class SlabLattice { d3q27, d3q19 };
 
@@ -79,7 +75,7 @@ struct SlabProblem {
     double tau = 1.0;
     double albedo = 0.9;
     double g = 0.0;
-    SlabModel model = SlabModel::physical;
+    Model model = Model::physical;
     SlabLattice lattice = SlabLattice::d3q27;
 
     void validate() const {
@@ -122,7 +118,7 @@ inline SlabRun slab_run(const SlabProblem& p, long long cells, const SteadyState
         r.steps = full.report.steps;
         r.converged = full.report.converged;
     };
-    if (p.model == SlabModel::physical) {
+    if (p.model == Model::physical) {
         const PhysicalCoefficients c = slab_coefficients(p, cells);
         auto run = [&]<class D>(D) {
             const auto direct =
