@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <lbl/lattice.hpp>
@@ -28,6 +29,16 @@ DensityField<T> random_density(Extents e, unsigned seed) {
 }
 
 /// Populations in layout-independent order (site-major, direction-minor).
+/// A density field with f(x, y, z) at each site.
+template <class F>
+DensityField<float> density_field(Extents e, F&& f) {
+    std::vector<float> v(e.sites());
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x) v[e.site(x, y, z)] = static_cast<float>(f(x, y, z));
+    return DensityField<float>(e, std::move(v));
+}
+
 template <class Lat>
 std::vector<typename Lat::value_type> canonical(const Lat& lattice) {
     std::vector<typename Lat::value_type> out;

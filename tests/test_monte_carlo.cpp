@@ -15,6 +15,8 @@
 #include <lbl/analysis/chandrasekhar.hpp>
 #include <lbl/reference/monte_carlo.hpp>
 
+#include "helpers.hpp"
+
 using namespace lbl::reference;
 using Catch::Matchers::Contains;
 
@@ -148,11 +150,7 @@ TEST_CASE("Monte Carlo images: an absorbing cube attenuates the sky by Beer-Lamb
     // sigma_t (0.5 + 1) 4 through the middle, the same for every ray of the
     // narrow centre pixel to within its spread.
     const lbl::Extents e{8, 8, 8};
-    std::vector<float> d(e.sites());
-    for (long long z = 0; z < 8; ++z)
-        for (long long y = 0; y < 8; ++y)
-            for (long long x = 0; x < 8; ++x) d[e.site(x, y, z)] = y < 4 ? 0.5f : 1.0f;
-    const lbl::DensityField<float> density(e, d);
+    const auto density = lbl::test::density_field(e, [](long long, long long y, long long) { return y < 4 ? 0.5 : 1.0; });
     const Volume v{e, 2.0, &density, 0.0, 0.1, 0.0};  // voxel size 2: world depth 8 per half
     lbl::render::Camera c = camera(9, 9);
     c.position = {8, -40, 8};
@@ -172,11 +170,7 @@ TEST_CASE("Monte Carlo images: single scattering of the sun matches its closed f
     // sigma_t (1 + 0.5 * 4) and the scattering angle is 90 degrees:
     //   L = sigma_s E p_HG(0) exp(-3 sigma_t) (1 - exp(-8 sigma_t)) / sigma_t.
     const lbl::Extents e{8, 8, 8};
-    std::vector<float> d(e.sites());
-    for (long long z = 0; z < 8; ++z)
-        for (long long y = 0; y < 8; ++y)
-            for (long long x = 0; x < 8; ++x) d[e.site(x, y, z)] = z < 4 ? 1.0f : 0.5f;
-    const lbl::DensityField<float> density(e, d);
+    const auto density = lbl::test::density_field(e, [](long long, long long, long long z) { return z < 4 ? 1.0 : 0.5; });
     const double sigma_s = 0.001, sigma_a = 0.199, sigma_t = sigma_s + sigma_a, g = 0.5;
     const Volume v{e, 1.0, &density, sigma_s, sigma_a, g};
     lbl::render::Camera c = camera(9, 9);

@@ -14,20 +14,11 @@ using namespace lbl;
 
 namespace {
 
-scene::SteadyStateSettings tight() {
-    scene::SteadyStateSettings s;
-    s.tolerance = 1e-10;
-    s.max_steps = 10000000;
-    s.check_interval = 100;
-    s.progress = 0;
-    return s;
-}
-
 /// Slab of optical thickness tau over n cells.
 template <class Phase = phase::Isotropic, class D = D3Q27>
 scene::SlabResult slab(double tau, double albedo, long long n, Phase phase = {}) {
     const PhysicalCoefficients c{albedo * tau, (1.0 - albedo) * tau, 1.0 / double(n)};
-    return scene::slab_steady_state(collision::Physical<Phase, D>(c, phase), n, tight());
+    return scene::slab_steady_state(collision::Physical<Phase, D>(c, phase), n, scene::slab_settings());
 }
 
 }  // namespace

@@ -19,13 +19,6 @@ int direction_of(int x, int y, int z) {
     return -1;
 }
 
-DensityField<float> field(Extents e, auto&& f) {
-    std::vector<float> v(e.sites());
-    for (long long z = 0; z < e.nz; ++z)
-        for (long long y = 0; y < e.ny; ++y)
-            for (long long x = 0; x < e.nx; ++x) v[e.site(x, y, z)] = static_cast<float>(f(x, y, z));
-    return DensityField<float>(e, std::move(v));
-}
 
 template <class C, class Density>
 analysis::FluxBalance steady_budget(Extents e, const C& collision, const Density& density,
@@ -92,7 +85,7 @@ TEST_CASE("the sun along an axis crosses an empty lattice unchanged", "[scene]")
     const Extents e{6, 5, 9};
     scene::Scene sc;
     sc.extents = e;
-    sc.density = field(e, [](auto, auto, auto) { return 0.0; });
+    sc.density = test::density_field(e, [](auto, auto, auto) { return 0.0; });
     sc.sun = scene::Sun{{0, 0, -1}, 2.5};
     scene::LightingSettings ls;
     ls.steady.progress = 0;
@@ -113,7 +106,7 @@ TEST_CASE("the sun along an axis crosses an empty lattice unchanged", "[scene]")
 
 TEST_CASE("at steady state inflow = outflow + absorbed", "[scene]") {
     const Extents e{10, 9, 12};
-    const auto density = field(e, [](long long x, long long y, long long z) {
+    const auto density = test::density_field(e, [](long long x, long long y, long long z) {
         const double r2 = (x - 4.5) * (x - 4.5) + (y - 4) * (y - 4) + (z - 6) * (z - 6);
         return r2 < 16 ? 1.0 - r2 / 16 : 0.0;
     });
@@ -147,7 +140,7 @@ TEST_CASE("at steady state inflow = outflow + absorbed", "[scene]") {
 
 TEST_CASE("the steady-state report: converged, its error estimate close to the true error", "[scene]") {
     const Extents e{12, 12, 12};
-    const auto density = field(e, [](auto, auto, auto) { return 0.6; });
+    const auto density = test::density_field(e, [](auto, auto, auto) { return 0.6; });
     const collision::SeedIsotropic<D> c(ScatteringCoefficients{0.9, 0.1});
     const auto inflow = scene::sun_and_sky_inflow<D>(scene::Sun{{0, 0, -1}, 1}, 0.0);
     auto solve = [&](double tolerance, scene::SteadyStateReport& r) {
@@ -198,7 +191,7 @@ TEST_CASE("a thick slab casts a shadow; forward scattering lets more light throu
         return sum / double((x1 - x0) * e.ny * 3);
     };
     SECTION("a slab over half of the lattice") {
-        sc.density = field(e, [](long long x, auto, long long z) { return x < 8 && z >= 10 && z < 16 ? 1.0 : 0.0; });
+        sc.density = test::density_field(e, [](long long x, auto, long long z) { return x < 8 && z >= 10 && z < 16 ? 1.0 : 0.0; });
         const auto l = scene::light_scene(sc, ls, scene::CpuBackend{});
         const double shadow = below(l, 1, 5), lit = below(l, 11, 15);
         INFO("shadow " << shadow << ", lit " << lit);
@@ -208,7 +201,7 @@ TEST_CASE("a thick slab casts a shadow; forward scattering lets more light throu
         CHECK(l.uncollided[e.site(13, 4, 2)] == 1.0f);
     }
     SECTION("g = +0.7 against g = -0.7 through a full slab") {
-        sc.density = field(e, [](auto, auto, long long z) { return z >= 10 && z < 16 ? 1.0 : 0.0; });
+        sc.density = test::density_field(e, [](auto, auto, long long z) { return z >= 10 && z < 16 ? 1.0 : 0.0; });
         sc.medium = scene::Medium{0.9, 0.1, 0.7};
         const double forward = below(scene::light_scene(sc, ls, scene::CpuBackend{}), 0, e.nx);
         sc.medium.g = -0.7;
