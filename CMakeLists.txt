@@ -114,6 +114,15 @@ install(FILES ${PROJECT_BINARY_DIR}/lblConfig.cmake ${PROJECT_BINARY_DIR}/lblCon
     cmake/lblDependencies.cmake
     DESTINATION ${LBL_CMAKE_DIR})
 
+# The scene kernels our tools and tests light scenes with, each compiled once.
+include(cmake/lblKernels.cmake)
+if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
+    lbl_add_kernels(lbl_kernels_cpu BACKENDS cpu LINK lbl_project_options)
+    if(TARGET lbl::gl)
+        lbl_add_kernels(lbl_kernels_gl BACKENDS gl LINK lbl_project_options)
+    endif()
+endif()
+
 if(LBL_BUILD_EXAMPLES)
     add_subdirectory(examples)
 endif()

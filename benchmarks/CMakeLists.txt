@@ -20,7 +20,7 @@ set_tests_properties(benchmarks.smoke PROPERTIES PASS_REGULAR_EXPRESSION "stream
 # Error against run time: the lattice and finite differences against exact solutions (docs/accuracy.md).
 find_package(CLI11 REQUIRED)
 add_executable(lbl-accuracy lbl_accuracy.cpp)
-target_link_libraries(lbl-accuracy PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
+target_link_libraries(lbl-accuracy PRIVATE lbl::lbl lbl_project_options CLI11::CLI11 lbl_kernels_cpu)
 add_test(NAME benchmarks.accuracy_smoke COMMAND lbl-accuracy --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/accuracy-smoke)
 set_tests_properties(benchmarks.accuracy_smoke PROPERTIES PASS_REGULAR_EXPRESSION "lighting summary")
 
@@ -33,6 +33,6 @@ set_tests_properties(benchmarks.slab_table_smoke PROPERTIES PASS_REGULAR_EXPRESS
 
 # The default cloud: lbl (each model) and Monte Carlo at equal time against a converged Monte Carlo image (docs/validation.md).
 add_executable(lbl-equal-time lbl_equal_time.cpp)
-target_link_libraries(lbl-equal-time PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
+target_link_libraries(lbl-equal-time PRIVATE lbl::lbl lbl_project_options CLI11::CLI11 lbl_kernels_cpu)
 add_test(NAME benchmarks.equal_time_smoke COMMAND lbl-equal-time --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/equal-time-smoke.csv)
 set_tests_properties(benchmarks.equal_time_smoke PROPERTIES PASS_REGULAR_EXPRESSION "equal-time summary")

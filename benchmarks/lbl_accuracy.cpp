@@ -19,10 +19,13 @@
 #include <omp.h>
 
 #include <lbl/analysis/finite_difference.hpp>
+#include <lbl/backend/cpu/stepper.hpp>
 #include <lbl/io/atomic_file.hpp>
+#include <lbl/kernels/lbl_kernels_cpu.hpp>
 #include <lbl/lattice.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/lighting.hpp>
+#include <lbl/scene/sun.hpp>
 
 #include "../examples/tool.hpp"
 
@@ -288,7 +291,6 @@ struct LightingResult {
 LightingResult study_lighting(bool quick) {
     LightingResult out;
     const lbl::scene::Scene scene = default_cloud_scene(quick ? 24 : 128);
-    const auto inflow = lbl::scene::sun_and_sky_inflow<lbl::scene::LightingDescriptor>(scene.sun, scene.sky);
     lbl::scene::SteadyStateSettings steady;  // as light_scene sets it up
     steady.min_steps = std::min(steady.max_steps, lbl::scene::uncollided_steps(scene.extents));
     steady.max_steps = 200000;
@@ -296,22 +298,25 @@ LightingResult study_lighting(bool quick) {
     const double default_tolerance = steady.tolerance;
     const int k = steady.check_interval;
     out.min_steps = steady.min_steps;
-    const lbl::scene::CpuBackend backend;
-
-    lbl::scene::with_scene_kernel(scene, [&](const auto& collision, const auto& density) {
+    // The kernel light_scene picks for the scene, on the CPU.
+    const lbl::scene::KernelTable kernels = lbl::kernels::lbl_kernels_cpu();
+    const auto kernel = kernels.make(lbl::scene::choose_kernel(scene, lbl::scene::BackendKind::cpu), scene,
+                                     scene.medium, lbl::scene::Device::cpu());
+    const std::vector<double> inflow = kernel->inflow(scene.sun, scene.sky);
+    {
         // The reference: converged to a residual 100 times below the default tolerance.
         std::vector<float> reference;
         lbl::scene::SteadyStateSettings tight = steady;
         tight.tolerance = default_tolerance / 100.0;
-        backend.with_stepper(scene, collision, density, inflow, [&](auto& stepper) {
-            const auto report = lbl::scene::iterate_to_steady_state(stepper, tight);
+        {
+            const auto stepper = kernel->stepper(inflow);
+            const auto report = lbl::scene::iterate_to_steady_state(*stepper, tight);
             if (!report.converged) throw std::runtime_error("lighting reference did not converge");
             out.reference_steps = report.steps;
             out.reference_seconds = report.seconds;
             out.reference_residual = report.residual;
-            stepper.density(reference);
-            return 0;
-        });
+            stepper->density(reference);
+        }
         double reference_l1 = 0.0, reference_max = 0.0;
         for (float v : reference) {
             reference_l1 += std::abs(double(v));
@@ -323,18 +328,19 @@ LightingResult study_lighting(bool quick) {
         // The recorded run, with iterate_to_steady_state's residual and estimate, to a residual ten
         // times below the default (the reference is ten times tighter still). The clock leaves out
         // the comparison with the reference.
-        backend.with_stepper(scene, collision, density, inflow, [&](auto& stepper) {
+        {
+            const auto stepper = kernel->stepper(inflow);
             std::vector<float> before, now;
-            stepper.density(before);
+            stepper->density(before);
             double seconds = 0.0, previous = std::numeric_limits<double>::quiet_NaN();
             double estimate = std::numeric_limits<double>::quiet_NaN();
             long long steps = 0;
             const double stop = default_tolerance / 10.0;
             while (steps < steady.max_steps) {
                 const auto start = Clock::now();
-                stepper.advance(k);
+                stepper->advance(k);
                 steps += k;
-                stepper.density(now);
+                stepper->density(now);
                 const double residual = lbl::scene::relative_change(now, before, k);
                 if (previous > 0.0 && residual > 0.0 && residual < previous) {
                     const double ak = residual / previous;  // rate^k, the report's a^k
@@ -352,10 +358,8 @@ LightingResult study_lighting(bool quick) {
                 std::swap(before, now);
                 if (residual <= stop && steps >= steady.min_steps) break;
             }
-            return 0;
-        });
-        return 0;
-    });
+        }
+    }
     return out;
 }
 

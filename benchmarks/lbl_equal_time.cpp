@@ -31,6 +31,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <lbl/kernels/lbl_kernels_cpu.hpp>
 #include <lbl/lattice.hpp>
 #include <lbl/reference/monte_carlo.hpp>
 #include <lbl/render/renderer.hpp>
@@ -174,7 +175,7 @@ int run(const Study& st) {
             ls.steady.max_steps = 100000;
             ls.steady.progress = 0;
             const auto t0 = Clock::now();
-            const auto light = lbl::scene::light_scene(scene, ls, lbl::scene::CpuBackend{});
+            const auto light = lbl::scene::light_scene(scene, ls, lbl::kernels::lbl_kernels_cpu());
             const double light_seconds = since(t0);
             const std::vector<float> scattered = light.scattered();
             for (const auto mode : {lbl::render::InScattering::lattice, lbl::render::InScattering::single_plus_multiple}) {

@@ -22,10 +22,10 @@ add_executable(lbl-quickstart quickstart.cpp)
 target_link_libraries(lbl-quickstart PRIVATE lbl::lbl lbl_project_options)
 
 # The main job: a cloud lit end to end. OpenVDB, where found, adds .vdb input and output.
-add_executable(lbl-cloud lbl_cloud.cpp)
-target_link_libraries(lbl-cloud PRIVATE lbl::lbl lbl_project_options CLI11::CLI11)
+add_executable(lbl-cloud lbl_cloud.cpp cloud_volume.cpp cloud_image.cpp)
+target_link_libraries(lbl-cloud PRIVATE lbl::lbl lbl_project_options CLI11::CLI11 lbl_kernels_cpu)
 if(TARGET lbl::gl)
-    target_link_libraries(lbl-cloud PRIVATE lbl::gl)
+    target_link_libraries(lbl-cloud PRIVATE lbl::gl lbl_kernels_gl)
     target_compile_definitions(lbl-cloud PRIVATE LBL_WITH_GL=1)
 endif()
 if(TARGET lbl::openvdb)

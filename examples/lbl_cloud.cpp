@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,18 +13,14 @@
 #include <CLI/CLI.hpp>
 #include <omp.h>
 
-#include <lbl/io/mitsuba_vol.hpp>
-#if LBL_WITH_OPENVDB
-#include <lbl/io/openvdb.hpp>
-#endif
-#include <lbl/io/resample.hpp>
-#include <lbl/render/renderer.hpp>
-#include <lbl/scene/cloud_generator.hpp>
+#include <lbl/kernels/lbl_kernels_cpu.hpp>
 #include <lbl/scene/lighting.hpp>
 #if LBL_WITH_GL
-#include <lbl/backend/gl/lighting.hpp>
+#include <lbl/backend/gl/context.hpp>
+#include <lbl/kernels/lbl_kernels_gl.hpp>
 #endif
 
+#include "cloud_parts.hpp"
 #include "tool.hpp"
 
 namespace {
@@ -33,15 +28,11 @@ namespace {
 using Vec = std::vector<double>;
 
 struct Options {
-    // Volume
-    std::string input, grid, up = "z";
-    bool normalize = false;
-    long long size = 128;
-    std::uint64_t seed = 1;
+    lbl::cloud::VolumeOptions volume;
     double voxel_size = 1.0;
     // Medium and light
     double sigma_s = 0.9, sigma_a = 0.1, g = 0.0;
-    std::string model = "seed";
+    std::string model = "seed", lattice = "auto";
     Vec sun{1.0, 0.0, -1.0};
     double sun_intensity = 10.0, sky = 0.15;
     // Solver
@@ -51,15 +42,10 @@ struct Options {
     int threads = 0;
     // Camera and image
     std::optional<Vec> camera, target;
-    double fov = 35.0, exposure = 0.5, march_step = 0.5;
-    int width = 640, height = 480;
-    std::string light = "single+multiple";
+    lbl::cloud::ImageOptions image;
     // Output
-    std::string output = "out/cloud.png", pfm, vdb;
-    std::string scene_file;
+    std::string vdb;
 };
-
-Eigen::Vector3d vec3(const Vec& v) { return {v[0], v[1], v[2]}; }
 
 std::string dims(const lbl::Extents& e) {
     return std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz);
@@ -73,78 +59,23 @@ void make_parent_directory(const std::string& path) {
     if (ec) throw std::runtime_error(path + ": cannot create the directory " + parent.string() + ": " + ec.message());
 }
 
-/// A volume whose up axis is y (Houdini's convention) turned a quarter about x so that y points up
-/// along z: new (x, j, k) = old (x, k, nz - 1 - j).
-lbl::io::GridVolume y_up_to_z_up(const lbl::io::GridVolume& in) {
-    const lbl::Extents& e = in.extents;
-    lbl::io::GridVolume out = in;
-    out.extents = lbl::Extents{e.nx, e.nz, e.ny};
-    for (long long k = 0; k < e.ny; ++k)
-        for (long long j = 0; j < e.nz; ++j)
-            for (long long x = 0; x < e.nx; ++x)
-                out.values[out.extents.site(x, j, k)] = in.values[e.site(x, k, e.nz - 1 - j)];
-    out.bounds = {in.bounds[0], -in.bounds[5], in.bounds[1], in.bounds[3], -in.bounds[2], in.bounds[4]};
-    return out;
-}
-
-/// The density field: read and resampled, or generated.
-lbl::DensityField<float> load_density(const Options& o, std::string& source) {
-    if (o.input.empty()) {
-        source = "generated cumulus, seed " + std::to_string(o.seed);
-        return lbl::scene::generate_cloud(lbl::scene::cumulus(lbl::Extents{o.size, o.size, o.size}, o.seed));
-    }
-    const std::filesystem::path path(o.input);
-    const std::string ext = path.extension().string();
-    lbl::io::GridVolume volume;
-    // A file that cannot be read is bad input, as a bad flag is: exit status 2.
-    try {
-        if (ext == ".vdb") {
-#if LBL_WITH_OPENVDB
-            volume = lbl::io::read_vdb(o.input, o.grid);
-#else
-            throw std::invalid_argument("--input " + o.input + ": this build reads no .vdb files (OpenVDB was not found)");
-#endif
-        } else if (ext == ".vol") volume = lbl::io::read_mitsuba_vol(o.input);
-        else throw std::invalid_argument("--input " + o.input + ": unknown volume format '" + ext + "' (.vdb or .vol)");
-    } catch (const std::runtime_error& e) {
-        throw std::invalid_argument(e.what());
-    }
-    if (volume.channels != 1)
-        throw std::invalid_argument(o.input + ": " + std::to_string(volume.channels) +
-                                    " channels; a density needs one");
-    volume.values = lbl::io::prepare_density(std::move(volume.values), volume.extents, o.normalize, o.input);
-    if (o.up == "y") volume = y_up_to_z_up(volume);
-    const lbl::Extents target = lbl::io::lattice_extents_for(volume.extents, o.size);
-    source = o.input + " (" + dims(volume.extents) + ")";
-    return lbl::DensityField<float>(target, lbl::io::resample(volume, target));
-}
-
-/// A camera in front of the cloud (looking along +y, up from below and from
-/// the left), far enough for the cloud's bounding sphere to fill the view.
-lbl::render::Camera camera_for(const Options& o, const lbl::DensityField<float>& density) {
-    lbl::render::Camera c = lbl::render::framing_camera(density, o.voxel_size, o.width, o.height, o.fov);
-    if (o.target) c.target = vec3(*o.target);
-    if (o.camera) c.position = vec3(*o.camera);
-    c.validate();
-    return c;
-}
-
 void check_options(const Options& o) {
-    lbl::require_positive("--size", o.size);
-    lbl::require_positive("--width", o.width);
-    lbl::require_positive("--height", o.height);
+    lbl::require_positive("--size", o.volume.size);
+    lbl::require_positive("--width", o.image.width);
+    lbl::require_positive("--height", o.image.height);
     lbl::require_in_range("--threads", o.threads, lbl::Range{0.0, 4096.0});
-    if (o.output.empty() && o.pfm.empty() && o.vdb.empty())
+    if (o.image.output.empty() && o.image.pfm.empty() && o.vdb.empty())
         throw std::invalid_argument("nothing to write: give --output, --pfm or --vdb");
-#if !LBL_WITH_OPENVDB
-    if (!o.vdb.empty()) throw std::invalid_argument("--vdb: this build writes no .vdb files (OpenVDB was not found)");
-#endif
+    if (!o.vdb.empty() && !lbl::cloud::has_openvdb())
+        throw std::invalid_argument("--vdb: this build writes no .vdb files (OpenVDB was not found)");
 #if !LBL_WITH_GL
     if (o.backend == "gl") throw std::invalid_argument("--backend gl: this build has no GL runtime (OSMesa)");
 #endif
 }
 
-int run(const Options& o) {
+int run(Options o) {
+    if (o.camera) o.image.camera = std::array<double, 3>{(*o.camera)[0], (*o.camera)[1], (*o.camera)[2]};
+    if (o.target) o.image.target = std::array<double, 3>{(*o.target)[0], (*o.target)[1], (*o.target)[2]};
     check_options(o);
     const auto start = std::chrono::steady_clock::now();
     auto since = [](auto t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); };
@@ -157,44 +88,39 @@ int run(const Options& o) {
                                       o.model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed};
     scene.sun = lbl::scene::Sun{{o.sun[0], o.sun[1], o.sun[2]}, o.sun_intensity};
     scene.sky = o.sky;
+    if (o.lattice != "auto")
+        scene.lattice = o.lattice == "d3q27" ? lbl::scene::LatticeKind::d3q27 : lbl::scene::LatticeKind::d3q19;
     scene.medium.validate();
+    (void)lbl::scene::choose_kernel(scene, lbl::scene::BackendKind::cpu);  // refuses a lattice the model lacks
     scene.sun.validate();
     lbl::scene::LightingSettings settings;
     settings.steady.tolerance = o.tolerance;
     settings.steady.max_steps = o.max_steps;
     settings.steady.progress = o.progress == "auto" ? -1 : o.progress == "on" ? 1 : 0;
     settings.steady.validate();
-    const lbl::render::ToneMap tone{o.exposure, lbl::render::ToneCurve::filmic};
-    tone.validate();
-    lbl::render::RenderSettings render_settings;
-    render_settings.mode = o.light == "lattice" ? lbl::render::InScattering::lattice
-                                                : lbl::render::InScattering::single_plus_multiple;
-    render_settings.step = o.march_step;
-    render_settings.validate();
+    lbl::cloud::check_image_options(o.image);
 
     const auto load_start = std::chrono::steady_clock::now();
     std::string source;
-    scene.density = load_density(o, source);
+    scene.density = lbl::cloud::load_density(o.volume, source);
     scene.extents = scene.density->extents();
     const double load_seconds = since(load_start);
-    const lbl::render::Camera camera = camera_for(o, *scene.density);
-    lbl::render::Volume volume{scene.extents, scene.voxel_size, scene.density->data(), nullptr, nullptr};
-    if (!o.output.empty() || !o.pfm.empty())
-        if (!lbl::render::view_sees_volume(camera, volume))
+    if (!o.image.output.empty() || !o.image.pfm.empty())
+        if (!lbl::cloud::camera_sees_volume(o.image, scene))
             std::fprintf(stderr, "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
-    for (const std::string* path : {&o.output, &o.pfm, &o.vdb})
+    for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb})
         if (!path->empty()) make_parent_directory(*path);
 
     // Lighting.
     std::string backend_name = "cpu, " + std::to_string(omp_get_max_threads()) + " threads";
     lbl::scene::Illumination light;
     if (o.backend == "cpu") {
-        light = lbl::scene::light_scene(scene, settings, lbl::scene::CpuBackend{});
+        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels_cpu());
     } else {
 #if LBL_WITH_GL
         const auto context = lbl::gl::Context::create(o.gl_platform);
         backend_name = "gl, " + context.renderer();
-        light = lbl::scene::light_scene(scene, settings, lbl::gl::LightingBackend{&context});
+        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels_gl(), lbl::scene::Device::gl(context));
 #endif
     }
     if (!light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());
@@ -202,38 +128,14 @@ int run(const Options& o) {
         std::fprintf(stderr, "lbl-cloud: warning: not converged: residual %.3g after %lld steps (tolerance %.3g)\n",
                      light.report.residual, light.report.steps, o.tolerance);
 
-    // Image.
+    // Image and light field.
     const auto render_start = std::chrono::steady_clock::now();
-    std::vector<std::string> written;
-    const std::vector<float> scattered = light.scattered();
-    if (!o.output.empty() || !o.pfm.empty()) {
-        volume.lattice_light = render_settings.mode == lbl::render::InScattering::lattice ? light.total.data()
-                                                                                          : scattered.data();
-        // The renderer takes coefficients per voxel length: the seed's per-step ones as they are,
-        // the physical model's per unit length times the voxel size.
-        const double per_voxel = o.model == "physical" ? o.voxel_size : 1.0;
-        const lbl::render::Medium medium{o.sigma_s * per_voxel, (o.sigma_s + o.sigma_a) * per_voxel, o.g};
-        const lbl::render::Sun sun{vec3(o.sun), o.sun_intensity};
-        const lbl::render::Image image = lbl::render::render(camera, volume, medium, sun, lbl::render::Sky{}, render_settings);
-        if (!o.output.empty()) {
-            lbl::render::write_png(o.output, image, tone);
-            written.push_back(o.output);
-        }
-        if (!o.pfm.empty()) {
-            lbl::render::write_pfm(o.pfm, image);
-            written.push_back(o.pfm);
-        }
-    }
+    std::vector<std::string> written = lbl::cloud::write_images(o.image, scene, light);
     const double render_seconds = since(render_start);
-#if LBL_WITH_OPENVDB
     if (!o.vdb.empty()) {
-        const auto values = [](const std::vector<float>& v) { return std::span<const float>(v.data(), v.size()); };
-        lbl::io::write_vdb(o.vdb, {{"density", scene.extents, o.voxel_size, values(scene.density->values())},
-                                   {"light", scene.extents, o.voxel_size, values(light.total)},
-                                   {"light_scattered", scene.extents, o.voxel_size, values(scattered)}});
+        lbl::cloud::write_light_vdb(o.vdb, scene, light.total, light.scattered());
         written.push_back(o.vdb);
     }
-#endif
 
     // Summary.
     const auto& r = light.report;
@@ -265,18 +167,22 @@ int main(int argc, char** argv) {
     app.allow_config_extras(false);
     Options o;
     auto* volume = app.add_option_group("volume");
-    volume->add_option("--input", o.input, "Density volume, .vdb (float or double grid) or .vol; none: generate one")
+    volume->add_option("--input", o.volume.input, "Density volume, .vdb (float or double grid) or .vol; none: generate one")
         ->check(CLI::ExistingFile);
-    volume->add_option("--grid", o.grid, "VDB grid to read (default: 'density', else the first scalar grid)");
-    volume->add_option("--up", o.up, "The input volume's up axis: z, or y (turned to z)")
+    volume->add_option("--grid", o.volume.grid, "VDB grid to read (default: 'density', else the first scalar grid)");
+    volume->add_option("--up", o.volume.up, "The input volume's up axis: z, or y (turned to z)")
         ->check(CLI::IsMember({"y", "z"}))->capture_default_str();
-    volume->add_flag("--normalize", o.normalize, "Divide densities by their maximum (else values above 1 are refused)");
-    volume->add_option("--size", o.size, "Lattice sites along the longest edge")->capture_default_str();
-    volume->add_option("--seed", o.seed, "Seed of the generated cloud")->capture_default_str();
+    volume->add_flag("--normalize", o.volume.normalize, "Divide densities by their maximum (else values above 1 are refused)");
+    volume->add_option("--size", o.volume.size, "Lattice sites along the longest edge")->capture_default_str();
+    volume->add_option("--seed", o.volume.seed, "Seed of the generated cloud")->capture_default_str();
     volume->add_option("--voxel-size", o.voxel_size, "World length of one site")->capture_default_str();
     auto* medium = app.add_option_group("medium and light");
     medium->add_option("--model", o.model, "seed (per-step coefficients) or physical (per unit length, true absorption)")
         ->check(CLI::IsMember({"seed", "physical"}))->capture_default_str();
+    medium->add_option("--lattice", o.lattice,
+                       "Lattice: d3q19, d3q27 (physical model only), or auto (d3q27 for the physical model, d3q19 "
+                       "for the seed's)")
+        ->check(CLI::IsMember({"auto", "d3q19", "d3q27"}))->capture_default_str();
     medium->add_option("--sigma-s", o.sigma_s, "Scattering at density 1: per step (seed), per unit length (physical)")->capture_default_str();
     medium->add_option("--sigma-a", o.sigma_a, "Absorption at density 1: per step (seed), per unit length (physical)")->capture_default_str();
     medium->add_option("--g", o.g, "Henyey-Greenstein asymmetry; 0 is isotropic")->capture_default_str();
@@ -299,19 +205,19 @@ int main(int argc, char** argv) {
         ->expected(3)->delimiter(',');
     image->add_option("--target", o.target, "Point the camera looks at (default: the volume's centre)")
         ->expected(3)->delimiter(',');
-    image->add_option("--fov", o.fov, "Vertical field of view, degrees")->capture_default_str();
-    image->add_option("--width", o.width, "Image width")->capture_default_str();
-    image->add_option("--height", o.height, "Image height")->capture_default_str();
-    image->add_option("--light", o.light,
+    image->add_option("--fov", o.image.fov, "Vertical field of view, degrees")->capture_default_str();
+    image->add_option("--width", o.image.width, "Image width")->capture_default_str();
+    image->add_option("--height", o.image.height, "Image height")->capture_default_str();
+    image->add_option("--light", o.image.light,
                       "In-scattered light: lattice (the lattice alone) or single+multiple (exact single scattering "
                       "of the sun plus the lattice's scattered light)")
         ->check(CLI::IsMember({"lattice", "single+multiple"}))->capture_default_str();
-    image->add_option("--exposure", o.exposure, "Exposure before tone mapping")->capture_default_str();
-    image->add_option("--march-step", o.march_step, "Ray-march step, in sites")->capture_default_str();
+    image->add_option("--exposure", o.image.exposure, "Exposure before tone mapping")->capture_default_str();
+    image->add_option("--march-step", o.image.march_step, "Ray-march step, in sites")->capture_default_str();
     auto* output = app.add_option_group("output");
-    output->add_option("--output", o.output, "Tone-mapped PNG (empty: none); folders are created")
+    output->add_option("--output", o.image.output, "Tone-mapped PNG (empty: none); folders are created")
         ->capture_default_str();
-    output->add_option("--pfm", o.pfm, "Linear radiance image, PFM");
+    output->add_option("--pfm", o.image.pfm, "Linear radiance image, PFM");
     output->add_option("--vdb", o.vdb, "Light field as OpenVDB float grids: density, light, light_scattered");
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     return lbl::tool::run("lbl-cloud", [&] { return run(o); });

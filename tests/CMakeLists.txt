@@ -23,8 +23,9 @@ add_executable(lbl-tests
     test_monte_carlo.cpp
     test_physical.cpp
     test_scene_physical.cpp
-    test_slab_ordinates.cpp)
-target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2)
+    test_slab_ordinates.cpp
+    test_kernel_table.cpp)
+target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_kernels_cpu)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
 target_compile_definitions(lbl-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
@@ -113,7 +114,7 @@ catch_discover_tests(lbl-glsl-tests TEST_PREFIX "glsl: ")
 if(TARGET lbl::gl)
     add_executable(lbl-gl-tests main.cpp test_gl.cpp test_gl_pruning.cpp test_gl_physical.cpp)
     target_link_libraries(lbl-gl-tests PRIVATE lbl::gl lbl_project_options Catch2::Catch2
-        glslang::glslang glslang::glslang-default-resource-limits)
+        glslang::glslang glslang::glslang-default-resource-limits lbl_kernels_cpu lbl_kernels_gl)
     catch_discover_tests(lbl-gl-tests TEST_PREFIX "gl: ")
 endif()
 

@@ -2,10 +2,12 @@
 // runs on OSMesa and computes what the CPU computes.
 #include <catch2/catch.hpp>
 
+#include <lbl/kernels/lbl_kernels_cpu.hpp>
 #include <lbl/backend/gl/context.hpp>
 #include <lbl/backend/gl/emit.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
-#include <lbl/backend/gl/lighting.hpp>
+#include <lbl/kernels/lbl_kernels_gl.hpp>
+#include <lbl/scene/lighting.hpp>
 #include <lbl/backend/gl/seed_texture.hpp>
 #include <lbl/backend/gl/stream_collide.hpp>
 
@@ -266,8 +268,8 @@ TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
                                    std::pair{0.0, scene::Model::physical}, std::pair{0.6, scene::Model::physical}}) {
         sc.medium.g = g;
         sc.medium.model = model;
-        const auto cpu = scene::light_scene(sc, ls, scene::CpuBackend{});
-        const auto gpu = scene::light_scene(sc, ls, gl::LightingBackend{&*context});
+        const auto cpu = scene::light_scene(sc, ls, kernels::lbl_kernels_cpu());
+        const auto gpu = scene::light_scene(sc, ls, kernels::lbl_kernels_gl(), scene::Device::gl(*context));
         REQUIRE(cpu.report.residual < 1e-6);
         REQUIRE(gpu.report.residual < 1e-6);
         double peak = 0, worst = 0, worst_uncollided = 0;

@@ -5,8 +5,13 @@
 
 #include <cmath>
 
+#include <lbl/backend/cpu/stepper.hpp>
+#include <lbl/collision/physical.hpp>
+#include <lbl/collision/uncollided.hpp>
+#include <lbl/kernels/lbl_kernels_cpu.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/lighting.hpp>
+#include <lbl/scene/sun.hpp>
 
 #include "helpers.hpp"
 
@@ -203,31 +208,36 @@ TEST_CASE("a scene's kernel leaves out what the scene does not need, and says so
     sc.extents = e;
     sc.medium = scene::Medium{0.9, 0.0, 0.0};
     sc.density = DensityField<float>(e, v);
+    // What the chosen kernel says it is, once made for the scene.
+    const scene::KernelTable table = kernels::lbl_kernels_cpu();
+    auto name = [&](const scene::Scene& s) {
+        return table.make(scene::choose_kernel(s, scene::BackendKind::cpu), s, s.medium, scene::Device::cpu())->name();
+    };
     // Rows of 20 sites hold two blocks; 36 of the 2 x 168 blocks hold the slab.
-    CHECK(scene::kernel_name(sc) == "D3Q19 isotropic, density field, no absorption, empty blocks skipped (89% of blocks)");
+    CHECK(name(sc) == "D3Q19 isotropic, density field, no absorption, empty blocks skipped (89% of blocks)");
     sc.medium = scene::Medium{0.9, 0.1, 0.5};
-    CHECK(scene::kernel_name(sc) == "D3Q19 Henyey-Greenstein, density field, empty blocks skipped (89% of blocks)");
+    CHECK(name(sc) == "D3Q19 Henyey-Greenstein, density field, empty blocks skipped (89% of blocks)");
     std::fill(v.begin(), v.end(), 0.5f);
     sc.density = DensityField<float>(e, v);
-    CHECK(scene::kernel_name(sc) == "D3Q19 Henyey-Greenstein, density field");
+    CHECK(name(sc) == "D3Q19 Henyey-Greenstein, density field");
     sc.density.reset();
-    CHECK(scene::kernel_name(sc) == "D3Q19 Henyey-Greenstein, homogeneous");
+    CHECK(name(sc) == "D3Q19 Henyey-Greenstein, homogeneous");
 
-    // The kernels chosen by type: what with_scene_kernel hands over.
+    // The keys chosen: the rest direction only where the seed's model absorbs; on the CPU always
+    // the masked density (a homogeneous medium is a full field: no kernel without one measured faster).
     sc.medium = scene::Medium{0.9, 0.0, 0.0};
     sc.density = DensityField<float>(e, std::vector<float>(e.sites(), 0.0f));
-    scene::with_scene_kernel(sc, [](const auto& collision, const auto& density) {
-        CHECK(leaves_rest_out<std::decay_t<decltype(collision)>>);
-        CHECK(std::is_same_v<std::decay_t<decltype(density)>, SparseDensity<float>>);
-        return 0;
-    });
+    scene::KernelKey key = scene::choose_kernel(sc, scene::BackendKind::cpu);
+    CHECK(key.rest == scene::RestKind::norest);
+    CHECK(key.density == scene::DensityKind::masked);
+    CHECK(key.collision == scene::CollisionKind::seed_isotropic);
     sc.medium = scene::Medium{0.9, 0.1, 0.3};
     sc.density.reset();
-    scene::with_scene_kernel(sc, [](const auto& collision, const auto& density) {
-        CHECK_FALSE(leaves_rest_out<std::decay_t<decltype(collision)>>);
-        CHECK(std::is_same_v<std::decay_t<decltype(density)>, UniformDensity>);
-        return 0;
-    });
+    key = scene::choose_kernel(sc, scene::BackendKind::cpu);
+    CHECK(key.rest == scene::RestKind::rest);
+    CHECK(key.density == scene::DensityKind::masked);
+    CHECK(key.collision == scene::CollisionKind::seed_henyey_greenstein);
+    CHECK(scene::choose_kernel(sc, scene::BackendKind::gl).density == scene::DensityKind::field);
 }
 
 TEST_CASE("lighting a non-absorbing cloud with the pruned kernels matches the full ones", "[pruning][scene]") {
@@ -242,7 +252,7 @@ TEST_CASE("lighting a non-absorbing cloud with the pruned kernels matches the fu
     ls.steady.tolerance = 1e-12;
     ls.steady.max_steps = 400;
     ls.uncollided = false;
-    const auto pruned = scene::light_scene(sc, ls, scene::CpuBackend{});
+    const auto pruned = scene::light_scene(sc, ls, kernels::lbl_kernels_cpu());
     REQUIRE(pruned.kernel.find("no absorption, empty blocks skipped") != std::string::npos);
     // The full kernels on the same lattice and steps.
     Lattice<D, layout::SoA, float, streaming::in_place> lattice(sc.extents, Boundaries::open());

@@ -5,9 +5,13 @@
 #include <cmath>
 #include <numbers>
 
+#include <lbl/backend/cpu/stepper.hpp>
+#include <lbl/collision/physical.hpp>
+#include <lbl/kernels/lbl_kernels_cpu.hpp>
 #include <lbl/reference/monte_carlo.hpp>
 #include <lbl/render/renderer.hpp>
 #include <lbl/scene/lighting.hpp>
+#include <lbl/scene/sun.hpp>
 
 using namespace lbl;
 
@@ -34,9 +38,10 @@ TEST_CASE("physical scene: a non-absorbing medium under the sky alone has fluenc
         sc.extents = {6, 5, 7};
         sc.voxel_size = voxel;
         sc.medium = scene::Medium{1.3, 0.0, g, scene::Model::physical};
+        sc.lattice = scene::LatticeKind::d3q19;  // the numbers above are D3Q19's
         sc.sun.intensity = 0.0;
         sc.sky = 0.2;
-        const auto light = scene::light_scene(sc, tight(), scene::CpuBackend{});
+        const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
         CHECK_THAT(light.kernel, Catch::Matchers::Contains("D3Q19 physical"));
         const double expected = 4 * std::numbers::pi * 0.2;
         double worst = 0;
@@ -61,11 +66,14 @@ TEST_CASE("physical scene: the sun's uncollided fluence is exp(-tau) of its irra
     sc.voxel_size = 0.25;
     sc.medium = scene::Medium{0.6, 0.2, 0.0, scene::Model::physical};
     sc.sun = scene::Sun{{0, 0, -1}, 2.0};
-    const auto light = scene::light_scene(sc, tight(), scene::CpuBackend{});
-    for (long long z = 0; z < sc.extents.nz; ++z) {
-        const double depth = double(sc.extents.nz - z) * sc.voxel_size;  // links crossed to reach site z
-        const double expected = 2.0 * std::exp(-0.8 * depth);
-        CHECK(light.uncollided[sc.extents.site(1, 1, z)] == Approx(expected).epsilon(1e-5));
+    for (const auto lattice : {scene::LatticeKind::d3q19, scene::LatticeKind::d3q27}) {
+        sc.lattice = lattice;
+        const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
+        for (long long z = 0; z < sc.extents.nz; ++z) {
+            const double depth = double(sc.extents.nz - z) * sc.voxel_size;  // links crossed to reach site z
+            const double expected = 2.0 * std::exp(-0.8 * depth);
+            CHECK(light.uncollided[sc.extents.site(1, 1, z)] == Approx(expected).epsilon(1e-5));
+        }
     }
 }
 
@@ -79,7 +87,6 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
     sc.medium = scene::Medium{0.15, 0.05, 0.0, scene::Model::physical};
     sc.sun = scene::Sun{{1, 0, -1}, 3.0};
     sc.sky = 0.1;
-    const auto light = scene::light_scene(sc, tight(), scene::CpuBackend{});
     render::Camera camera;
     camera.position = {-10.0, -22.0, 2.0};
     camera.target = {6.0, 6.0, 6.0};
@@ -94,8 +101,11 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
     mc_settings.samples_per_pixel = 4000;
     const auto mc = reference::render_image(reference::volume_of(sc, 0.15, 0.05), reference::lighting_of(sc), camera,
                                             mc_settings);
-    const std::vector<float> scattered = light.scattered();
+    for (const auto lattice : {scene::LatticeKind::d3q19, scene::LatticeKind::d3q27})
     for (const auto mode : {render::InScattering::lattice, render::InScattering::single_plus_multiple}) {
+        sc.lattice = lattice;
+        const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
+        const std::vector<float> scattered = light.scattered();
         const bool lattice_only = mode == render::InScattering::lattice;
         const render::Volume volume{sc.extents, 1.0, nullptr, lattice_only ? light.total.data() : scattered.data(), nullptr};
         const auto image = render::render(camera, volume, medium, sun, sky, {mode, 0.25});
@@ -112,7 +122,8 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
         REQUIRE(n > 100);
         mse /= n;
         noise /= n;
-        INFO((lattice_only ? "lattice" : "single + multiple") << ": relative MSE " << mse << ", Monte Carlo noise " << noise);
+        INFO(light.kernel << ", " << (lattice_only ? "lattice" : "single + multiple") << ": relative MSE " << mse
+                          << ", Monte Carlo noise " << noise);
         CHECK(noise < 1e-3);
         CHECK(mse < (lattice_only ? 3e-3 : 8e-3));
     }
@@ -129,7 +140,7 @@ TEST_CASE("physical scene: bad coefficients are refused, a coarse voxel warned a
     sc.medium = scene::Medium{2.5, 0.5, 0.0, scene::Model::physical};
     auto settings = tight();
     settings.steady.tolerance = 1e-4;
-    const auto light = scene::light_scene(sc, settings, scene::CpuBackend{});
+    const auto light = scene::light_scene(sc, settings, kernels::lbl_kernels_cpu());
     CHECK_THAT(light.warning, Catch::Matchers::Contains("sigma_t h = 3 > 1") &&
                                   Catch::Matchers::Contains("voxel size <= 0.333"));
 }

@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -37,18 +38,25 @@ private:
 
 /// Photons entering per step through the open faces: inflow_i times the sites whose upstream
 /// neighbour r - c_i lies outside an open face.
-template <Descriptor D, class Inflow>
-double inflow_per_step(const Extents& e, const Boundaries& b, const Inflow& inflow) {
+/// The same for a lattice given by its velocities (three components each, 0 past its dimension).
+template <class Inflow>
+double inflow_per_step(const Extents& e, const Boundaries& b, std::span<const std::array<int, 3>> velocities,
+                       const Inflow& inflow) {
     double total = 0.0;
-    for (int i = 0; i < D::q; ++i) {
+    for (std::size_t i = 0; i < velocities.size(); ++i) {
         double inside = 1.0;  // sites whose upstream neighbour is inside (or wrapped)
         for (int a = 0; a < 3; ++a) {
-            const long long c = a < D::d ? std::abs(D::c[i][a]) : 0;
+            const long long c = std::abs(velocities[i][a]);
             inside *= double(b.is_periodic(a) ? e[a] : std::max<long long>(0, e[a] - c));
         }
         total += double(inflow[i]) * (double(e.sites()) - inside);
     }
     return total;
+}
+
+template <Descriptor D, class Inflow>
+double inflow_per_step(const Extents& e, const Boundaries& b, const Inflow& inflow) {
+    return inflow_per_step(e, b, std::span<const std::array<int, 3>>(velocities3<D>), inflow);
 }
 
 struct GuardSettings {

@@ -12,7 +12,9 @@
 #include <array>
 #include <cmath>
 #include <complex>
+#include <concepts>
 #include <numbers>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -50,18 +52,23 @@ struct StabilityReport {
 /// (after 10 steps such a mode still holds 0.5^10 = 1e-3 of its amplitude).
 inline constexpr double oscillation_threshold = 0.5;
 
-/// G(k) over a grid of `samples` wave numbers per lattice axis in [0, 2 pi).
-template <Collision C>
-StabilityReport von_neumann(const C& collision, double density = 1.0, int samples = 12) {
-    using D = typename C::descriptor;
-    constexpr int q = D::q;
+/// G(k) over a grid of `samples` wave numbers per lattice axis in [0, 2 pi), for an update matrix
+/// `lambda` (Lambda_rho) of a d-dimensional lattice with `velocities` (d components used). A
+/// template only so that a file instantiates Eigen's eigensolvers when it calls it: they are
+/// slow to compile (a KernelTable carries one instantiation, see scene/kernel.hpp).
+template <class Matrix = Eigen::MatrixXd>
+    requires std::same_as<Matrix, Eigen::MatrixXd>
+StabilityReport von_neumann_matrix(const Matrix& lambda, std::span<const std::array<int, 3>> velocities, int d,
+                                   int samples = 12) {
     using Complex = std::complex<double>;
-    const Matrix<D> lambda = lambda_at_density(collision, density);
+    const int q = static_cast<int>(lambda.rows());
+    if (lambda.cols() != q || static_cast<int>(velocities.size()) != q)
+        throw std::invalid_argument("von_neumann: the update matrix and the velocities disagree in size");
     StabilityReport r;
     r.min_entry = lambda.minCoeff();
-    const int n1 = samples, n2 = D::d > 1 ? samples : 1, n3 = D::d > 2 ? samples : 1;
-    Eigen::Matrix<Complex, q, q> g;
-    Eigen::ComplexEigenSolver<Eigen::Matrix<Complex, q, q>> solver;
+    const int n1 = samples, n2 = d > 1 ? samples : 1, n3 = d > 2 ? samples : 1;
+    Eigen::MatrixXcd g(q, q);
+    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> solver;
     for (int a = 0; a < n1; ++a)
         for (int b = 0; b < n2; ++b)
             for (int c = 0; c < n3; ++c) {
@@ -69,7 +76,7 @@ StabilityReport von_neumann(const C& collision, double density = 1.0, int sample
                                               2 * std::numbers::pi * c / n3};
                 for (int i = 0; i < q; ++i) {
                     double phase = 0.0;
-                    for (int axis = 0; axis < D::d; ++axis) phase += k[axis] * D::c[i][axis];
+                    for (int axis = 0; axis < d; ++axis) phase += k[axis] * velocities[std::size_t(i)][axis];
                     const Complex shift = std::polar(1.0, -phase);
                     for (int j = 0; j < q; ++j) g(i, j) = shift * lambda(i, j);
                 }
@@ -104,6 +111,13 @@ StabilityReport von_neumann(const C& collision, double density = 1.0, int sample
     return r;
 }
 
+/// The same for a collision at a uniform medium density.
+template <Collision C>
+StabilityReport von_neumann(const C& collision, double density = 1.0, int samples = 12) {
+    using D = typename C::descriptor;
+    return von_neumann_matrix(Eigen::MatrixXd(lambda_at_density(collision, density)), velocities3<D>, D::d, samples);
+}
+
 /// Steps an oscillating mode needs to fall to 1e-3 of its amplitude (-1 when it does not decay).
 inline long long steps_to_decay(double factor) {
     if (!(factor < 1.0)) return -1;
@@ -126,13 +140,15 @@ inline std::string stability_warning(const StabilityReport& r, const std::string
 /// reason, and returns the report (stability_warning() tells about oscillating ones). `max_density`
 /// is the largest medium density the run will see (Lambda_rho moves from I towards Lambda as it
 /// grows). `samples` wave numbers per axis; an even count puts k = 0 and k = pi on the grid.
+inline StabilityReport require_stable(const StabilityReport& r, const std::string& parameters) {
+    if (r.verdict == Verdict::unstable) throw std::invalid_argument(parameters + ": unstable: " + r.reason);
+    return r;
+}
+
 template <Collision C>
 StabilityReport require_stable(const C& collision, const std::string& parameters, double max_density = 1.0,
                                int samples = 8) {
-    StabilityReport r = von_neumann(collision, max_density, samples);
-    if (r.verdict == Verdict::unstable)
-        throw std::invalid_argument(parameters + ": unstable: " + r.reason);
-    return r;
+    return require_stable(von_neumann(collision, max_density, samples), parameters);
 }
 
 }  // namespace lbl::analysis

@@ -97,6 +97,15 @@ inline constexpr std::array<DirectionClass, D::q> direction_class = [] {
     return k;
 }();
 
+/// The velocities with three components each (0 past D::d): the descriptor at run time.
+template <Descriptor D>
+inline constexpr std::array<std::array<int, 3>, D::q> velocities3 = [] {
+    std::array<std::array<int, 3>, D::q> v{};
+    for (int i = 0; i < D::q; ++i)
+        for (int a = 0; a < D::d; ++a) v[i][a] = D::c[i][a];
+    return v;
+}();
+
 /// |c_i| in lattice spacings: 0, 1, sqrt(2) or sqrt(3).
 template <Descriptor D>
 inline constexpr std::array<double, D::q> speed = [] {

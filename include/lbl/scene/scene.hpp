@@ -22,6 +22,9 @@ enum class Model { seed, physical };
 
 inline std::string to_string(Model m) { return m == Model::seed ? "seed" : "physical"; }
 
+/// The lattice a scene is lit on: D3Q19 (the seed's) or D3Q27 (Lebedev's weights, exact to degree 7).
+enum class LatticeKind { d3q19, d3q27 };
+
 /// Scattering and absorption at density 1 and a Henyey-Greenstein asymmetry; g = 0 is isotropic.
 /// seed: per lattice step; physical: per unit world length (the scene's voxel size converts).
 struct Medium {
@@ -51,6 +54,7 @@ struct Scene {
     std::optional<DensityField<float>> density;  ///< none: density 1 everywhere
     Sun sun;
     double sky = 0.0;                            ///< isotropic sky radiance entering every face
+    std::optional<LatticeKind> lattice;          ///< none: the model's default (scene/kernel.hpp)
 
     /// The largest medium density a site sees: where the collision is stiffest.
     [[nodiscard]] double max_density() const {

@@ -1,0 +1,49 @@
+#pragma once
+// lbl-cloud's parts, each its own translation unit so that a change to one
+// rebuilds only it: the volume (reading, generating, writing the light field:
+// cloud_volume.cpp) and the picture (camera, renderer, image files:
+// cloud_image.cpp). lbl_cloud.cpp holds the flags and the lighting.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <lbl/core/density_field.hpp>
+#include <lbl/scene/lighting.hpp>
+#include <lbl/scene/scene.hpp>
+
+namespace lbl::cloud {
+
+struct VolumeOptions {
+    std::string input, grid, up = "z";
+    bool normalize = false;
+    long long size = 128;
+    std::uint64_t seed = 1;
+};
+
+/// The density field: read and resampled, or generated; `source` says which.
+DensityField<float> load_density(const VolumeOptions& o, std::string& source);
+/// Whether this build reads and writes .vdb files.
+bool has_openvdb();
+/// The light field as OpenVDB float grids: density, light, light_scattered.
+void write_light_vdb(const std::string& path, const scene::Scene& scene, const std::vector<float>& light,
+                     const std::vector<float>& scattered);
+
+struct ImageOptions {
+    std::optional<std::array<double, 3>> camera, target;
+    double fov = 35.0, exposure = 0.5, march_step = 0.5;
+    int width = 640, height = 480;
+    std::string light = "single+multiple";
+    std::string output = "out/cloud.png", pfm;
+};
+
+/// Refuses image settings the renderer cannot use (before the long part).
+void check_image_options(const ImageOptions& o);
+/// Whether the camera (default: framing the volume) sees the scene's volume.
+bool camera_sees_volume(const ImageOptions& o, const scene::Scene& scene);
+/// Renders the lit scene and writes the PNG and PFM asked for; returns the files written.
+std::vector<std::string> write_images(const ImageOptions& o, const scene::Scene& scene,
+                                      const scene::Illumination& light);
+
+}  // namespace lbl::cloud

@@ -1,0 +1,63 @@
+#pragma once
+// The CPU backend of scene kernels: SoA, in-place streaming, float, SIMD
+// batches over a row and OpenMP over rows (stream_collide.hpp), empty blocks
+// of the density only streamed.
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "lbl/backend/cpu/stepper.hpp"
+#include "lbl/core/block_mask.hpp"
+#include "lbl/core/lattice.hpp"
+#include "lbl/layout/soa.hpp"
+#include "lbl/scene/kernel.hpp"
+
+namespace lbl::cpu {
+
+/// A CPU lattice of a scene, open on every face, and its stepper.
+template <Descriptor D, class C, class Density>
+class SceneStepper final : public scene::SceneStepper {
+public:
+    using lattice_type = Lattice<D, layout::SoA, float, streaming::in_place>;
+
+    SceneStepper(const Extents& extents, const C& collision, const Density& density, std::span<const double> inflow)
+        : lattice_(extents, Boundaries::open()), stepper_(lattice_, collision, density) {
+        for (int i = 0; i < D::q; ++i) lattice_.set_inflow(i, inflow[std::size_t(i)]);
+    }
+    SceneStepper(const SceneStepper&) = delete;
+    SceneStepper& operator=(const SceneStepper&) = delete;
+
+    void advance(long long steps) override { stepper_.advance(steps); }
+    void density(std::vector<float>& rho) override { stepper_.density(rho); }
+    void fluence(std::vector<float>& rho) override { stepper_.fluence(rho); }
+    [[nodiscard]] std::size_t sites() const override { return stepper_.sites(); }
+    [[nodiscard]] Extents extents() const override { return stepper_.extents(); }
+    [[nodiscard]] lattice_type& lattice() { return lattice_; }
+
+private:
+    lattice_type lattice_;
+    Stepper<simd, lattice_type, C, Density> stepper_;
+};
+
+struct SceneBackend {
+    static constexpr scene::BackendKind kind = scene::BackendKind::cpu;
+    static constexpr scene::DensityKind density = scene::DensityKind::masked;
+
+    explicit SceneBackend(const scene::Device& /*device*/) {}
+
+    template <Collision C, class Density>
+    std::unique_ptr<scene::SceneStepper> make_stepper(const scene::Scene& scene, const C& collision,
+                                                      const Density& density, std::span<const double> inflow) const {
+        return std::make_unique<SceneStepper<typename C::descriptor, C, Density>>(scene.extents, collision, density,
+                                                                                  inflow);
+    }
+    [[nodiscard]] static std::string name() { return "cpu"; }
+};
+
+}  // namespace lbl::cpu
+
+template <>
+struct lbl::scene::backend_for<lbl::scene::BackendKind::cpu> {
+    using type = lbl::cpu::SceneBackend;
+};
