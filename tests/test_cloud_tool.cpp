@@ -174,7 +174,7 @@ TEST_CASE("lbl-cloud --model physical: per-length coefficients, refused when neg
                                (work_dir() / "physical.png").string());
     INFO(ok.out << ok.err);
     CHECK(ok.status == 0);
-    CHECK_THAT(ok.out, Catch::Matchers::Contains("D3Q19 physical isotropic"));
+    CHECK_THAT(ok.out, Catch::Matchers::Contains("D3Q27 physical isotropic"));  // the physical model's default
     const Result bad = run_tool("--size 12 --model physical --sigma-s=-1 --output " + (work_dir() / "never.png").string());
     CHECK(bad.status == 2);
     CHECK_THAT(bad.err, Catch::Matchers::Contains("sigma_s = -1 is outside the valid range [0, inf)"));
@@ -186,6 +186,37 @@ TEST_CASE("lbl-cloud --model physical: per-length coefficients, refused when neg
     CHECK(coarse.status == 0);
     CHECK_THAT(coarse.err, Catch::Matchers::Contains("sigma_t h = 4 > 1") &&
                                Catch::Matchers::Contains("use a voxel size <= 0.25"));
+}
+
+TEST_CASE("lbl-cloud --lattice: D3Q27 and D3Q19 light the physical cloud alike; the seed's model is D3Q19's", "[tool][physical]") {
+    const fs::path d = work_dir();
+    auto image = [&](const std::string& lattice) {
+        const fs::path pfm = d / ("lattice-" + lattice + ".pfm");
+        const Result r = run_tool("--size 16 --width 24 --height 18 --model physical --g 0.6 --lattice " + lattice +
+                                  " --output \"\" --pfm " + pfm.string());
+        INFO(r.out << r.err);
+        REQUIRE(r.status == 0);
+        CHECK_THAT(r.out, Catch::Matchers::Contains((lattice == "d3q27" ? "D3Q27" : "D3Q19") +
+                                                    std::string(" physical Henyey-Greenstein")));
+        return lbl::render::read_pfm(pfm);
+    };
+    const auto q27 = image("d3q27"), q19 = image("d3q19");
+    REQUIRE(q27.rgb.size() == q19.rgb.size());
+    double diff = 0, sum = 0;
+    for (std::size_t i = 0; i < q27.rgb.size(); ++i) {
+        diff += std::abs(double(q27.rgb[i]) - q19.rgb[i]);
+        sum += std::abs(double(q19.rgb[i]));
+    }
+    INFO("relative L1 difference of the images: " << diff / sum);
+    CHECK(diff / sum > 0.0);   // two lattices
+    CHECK(diff / sum < 0.05);  // the same cloud
+    const Result seed = run_tool("--size 12 --lattice d3q27 --output " + (d / "never27.png").string());
+    CHECK(seed.status == 2);
+    CHECK_THAT(seed.err, Catch::Matchers::Contains("the seed's model is defined on D3Q19"));
+    CHECK_FALSE(fs::exists(d / "never27.png"));
+    const Result bad = run_tool("--size 12 --lattice d3q15");
+    CHECK(bad.status == 2);
+    CHECK_THAT(bad.err, Catch::Matchers::Contains("--lattice: d3q15 not in"));
 }
 
 TEST_CASE("lbl-cloud reads its settings from a scene file; flags win", "[tool]") {

@@ -6,6 +6,7 @@
 #include <lbl/backend/gl/context.hpp>
 #include <lbl/backend/gl/emit.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
+#include <lbl/backend/gl/scene_backend.hpp>
 #include <lbl/kernels/lbl_kernels_gl.hpp>
 #include <lbl/scene/lighting.hpp>
 #include <lbl/backend/gl/seed_texture.hpp>

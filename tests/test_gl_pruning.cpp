@@ -3,11 +3,13 @@
 // kernels compute.
 #include <catch2/catch.hpp>
 
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
+#include <lbl/backend/gl/scene_backend.hpp>
+#include <lbl/collision/uncollided.hpp>
+#include <lbl/kernels/lbl_kernels_cpu.hpp>
 #include <lbl/kernels/lbl_kernels_gl.hpp>
-#include <lbl/scene/lighting.hpp>
 #include <lbl/scene/cloud_generator.hpp>
+#include <lbl/scene/lighting.hpp>
 
 #include <cctype>
 #include <optional>
