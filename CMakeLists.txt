@@ -38,18 +38,24 @@ elseif(NOT LBL_SIMD_ARCH STREQUAL "generic")
     message(FATAL_ERROR "LBL_SIMD_ARCH = ${LBL_SIMD_ARCH}: expected avx2, native or generic")
 endif()
 
+# Installed: the headers, the CMake package (lblConfig.cmake and every
+# cmake/lbl*.cmake it includes) and the targets, lbl::gl and lbl::openvdb in
+# files of their own that lblConfig.cmake loads only where their dependencies
+# are found. All of it is the "development" component.
+set(LBL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/lbl)
+install(TARGETS lbl EXPORT lblTargets COMPONENT development)
+install(DIRECTORY include/lbl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT development)
+install(EXPORT lblTargets NAMESPACE lbl:: DESTINATION ${LBL_CMAKE_DIR} COMPONENT development)
+
 # The GL runtime (OSMesa), optional: lbl::gl for the targets that run shaders.
-find_package(PkgConfig QUIET)
-if(PkgConfig_FOUND)
-    pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
-endif()
-if(TARGET PkgConfig::OSMESA)
+_lbl_find_gl_dependencies(LBL_HAVE_OSMESA LBL_GL_WITH_EGL LBL_GL_MISSING)
+if(LBL_HAVE_OSMESA)
     add_library(lbl_gl INTERFACE)
     add_library(lbl::gl ALIAS lbl_gl)
-    target_link_libraries(lbl_gl INTERFACE lbl PkgConfig::OSMESA)
-    pkg_check_modules(EGL IMPORTED_TARGET egl)
-    if(TARGET PkgConfig::EGL)
-        target_link_libraries(lbl_gl INTERFACE PkgConfig::EGL)
+    set_target_properties(lbl_gl PROPERTIES EXPORT_NAME gl)
+    target_link_libraries(lbl_gl INTERFACE lbl PkgConfig::LBL_OSMESA)
+    if(LBL_GL_WITH_EGL)
+        target_link_libraries(lbl_gl INTERFACE PkgConfig::LBL_EGL)
         target_compile_definitions(lbl_gl INTERFACE LBL_GL_WITH_EGL=1)
     endif()
     # The GLSL scaffolding of shaders/, embedded as string constants.
@@ -63,56 +69,38 @@ if(TARGET PkgConfig::OSMESA)
     endforeach()
     string(APPEND shader_text "}  // namespace lbl::glsl::templates\n")
     file(CONFIGURE OUTPUT ${LBL_SHADER_HEADER} CONTENT "${shader_text}" @ONLY)
-    target_include_directories(lbl_gl INTERFACE ${PROJECT_BINARY_DIR}/generated)
+    # Installed beside the headers that include it, where lbl::lbl's include folder finds it.
+    target_include_directories(lbl_gl INTERFACE $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)
+    install(FILES ${LBL_SHADER_HEADER} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/lbl/backend/gl COMPONENT development)
+    install(TARGETS lbl_gl EXPORT lblTargets_gl COMPONENT development)
+    install(EXPORT lblTargets_gl NAMESPACE lbl:: DESTINATION ${LBL_CMAKE_DIR} COMPONENT development)
 else()
-    message(STATUS "OSMesa not found: the GL backend and its tests are not built")
+    message(STATUS "OSMesa not found (${LBL_GL_MISSING}): the GL backend and its tests are not built")
 endif()
 
 # OpenVDB, optional: lbl::openvdb for the targets that read or write .vdb
-# files (include/lbl/io/openvdb.hpp). OpenVDB installs its find module beside
-# its libraries, not where CMake looks, and that module fails the whole
-# configuration when TBB or Boost.Iostreams is missing, so those are looked
-# for quietly first. A function keeps the module's variables out of ours.
-function(lbl_find_openvdb)
-    find_path(LBL_OPENVDB_MODULE_DIR FindOpenVDB.cmake
-        PATHS ${CMAKE_PREFIX_PATH} ${CMAKE_SYSTEM_PREFIX_PATH}
-        PATH_SUFFIXES lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB lib/cmake/OpenVDB lib64/cmake/OpenVDB
-        DOC "Folder of OpenVDB's FindOpenVDB.cmake")
-    if(NOT LBL_OPENVDB_MODULE_DIR)
-        return()
-    endif()
-    list(APPEND CMAKE_MODULE_PATH ${LBL_OPENVDB_MODULE_DIR})
-    find_package(TBB QUIET COMPONENTS tbb)
-    find_package(Boost QUIET COMPONENTS iostreams)
-    if(NOT TBB_FOUND OR NOT Boost_FOUND)
-        return()
-    endif()
-    find_package(OpenVDB QUIET)
-    if(NOT TARGET OpenVDB::openvdb)
-        return()
-    endif()
+# files (include/lbl/io/openvdb.hpp). OpenVDB::openvdb is an imported target,
+# so its headers are system headers, out of reach of our warning flags.
+_lbl_find_openvdb_dependencies(LBL_HAVE_OPENVDB LBL_OPENVDB_MISSING)
+if(LBL_HAVE_OPENVDB)
     add_library(lbl_openvdb INTERFACE)
     add_library(lbl::openvdb ALIAS lbl_openvdb)
+    set_target_properties(lbl_openvdb PROPERTIES EXPORT_NAME openvdb)
     target_link_libraries(lbl_openvdb INTERFACE lbl OpenVDB::openvdb)
-    # Our warning flags are for our code: OpenVDB's headers are system headers.
-    target_include_directories(lbl_openvdb SYSTEM INTERFACE ${OpenVDB_INCLUDE_DIRS})
-endfunction()
-lbl_find_openvdb()
-if(NOT TARGET lbl::openvdb)
-    message(STATUS "OpenVDB (with TBB and Boost.Iostreams) not found: lbl::openvdb and the .vdb tests are not built")
+    install(TARGETS lbl_openvdb EXPORT lblTargets_openvdb COMPONENT development)
+    install(EXPORT lblTargets_openvdb NAMESPACE lbl:: DESTINATION ${LBL_CMAKE_DIR} COMPONENT development)
+else()
+    message(STATUS "OpenVDB not found (${LBL_OPENVDB_MISSING}): lbl::openvdb and the .vdb tests are not built")
 endif()
 
-install(TARGETS lbl EXPORT lblTargets)
-install(DIRECTORY include/lbl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-set(LBL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/lbl)
-install(EXPORT lblTargets NAMESPACE lbl:: DESTINATION ${LBL_CMAKE_DIR})
+# lblConfig.cmake needs LBL_GL_WITH_EGL: an installed lbl::gl links EGL if this build did.
 configure_package_config_file(cmake/lblConfig.cmake.in ${PROJECT_BINARY_DIR}/lblConfig.cmake
     INSTALL_DESTINATION ${LBL_CMAKE_DIR})
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/lblConfigVersion.cmake COMPATIBILITY SameMinorVersion
     ARCH_INDEPENDENT)
-install(FILES ${PROJECT_BINARY_DIR}/lblConfig.cmake ${PROJECT_BINARY_DIR}/lblConfigVersion.cmake
-    cmake/lblDependencies.cmake
-    DESTINATION ${LBL_CMAKE_DIR})
+file(GLOB LBL_CMAKE_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cmake/lbl*.cmake)
+install(FILES ${PROJECT_BINARY_DIR}/lblConfig.cmake ${PROJECT_BINARY_DIR}/lblConfigVersion.cmake ${LBL_CMAKE_FILES}
+    DESTINATION ${LBL_CMAKE_DIR} COMPONENT development)
 
 if(LBL_BUILD_EXAMPLES)
     add_subdirectory(examples)
