@@ -92,10 +92,34 @@ if(TARGET lbl::gl)
         --backend gl --size 8 --steps 4 --dump-shaders ${CMAKE_CURRENT_BINARY_DIR})
 endif()
 
-# A project outside this tree finds the installed package and runs.
+# A project outside this tree finds the installed package and runs: one
+# install and one consumer build, with the components this build has, whose
+# programs consumer.gl and consumer.openvdb then run.
+set(LBL_CONSUMER_DIR ${CMAKE_CURRENT_BINARY_DIR}/consumer)
+set(LBL_CONSUMER_GL OFF)
+if(TARGET lbl::gl)
+    set(LBL_CONSUMER_GL ON)
+endif()
+set(LBL_CONSUMER_OPENVDB OFF)
+if(TARGET lbl::openvdb)
+    set(LBL_CONSUMER_OPENVDB ON)
+endif()
 add_test(NAME consumer.find_package COMMAND ${CMAKE_COMMAND}
     -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+    -DWORK_DIR=${LBL_CONSUMER_DIR} -DWITH_GL=${LBL_CONSUMER_GL} -DWITH_OPENVDB=${LBL_CONSUMER_OPENVDB}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(consumer.find_package PROPERTIES FIXTURES_SETUP lbl_consumer)
+if(TARGET lbl::gl)
+    add_test(NAME consumer.gl COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=^consumer gl ok: "
+        -DCOMMAND=${LBL_CONSUMER_DIR}/build/lbl-consumer-gl -P ${LBL_EXPECT})
+    set_tests_properties(consumer.gl PROPERTIES FIXTURES_REQUIRED lbl_consumer)
+endif()
+if(TARGET lbl::openvdb)
+    add_test(NAME consumer.openvdb COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=^consumer openvdb (ok|skipped): "
+        "-DCOMMAND=${LBL_CONSUMER_DIR}/build/lbl-consumer-openvdb;${LBL_SHARED_DATA}/smoke.vdb" -P ${LBL_EXPECT})
+    set_tests_properties(consumer.openvdb PROPERTIES FIXTURES_REQUIRED lbl_consumer
+        SKIP_REGULAR_EXPRESSION "consumer openvdb skipped")
+endif()
 
 # The README's example builds and runs.
 add_test(NAME examples.quickstart COMMAND lbl-quickstart)
