@@ -39,9 +39,10 @@ elseif(NOT LBL_SIMD_ARCH STREQUAL "generic")
 endif()
 
 # Installed: the headers, the CMake package (lblConfig.cmake and every
-# cmake/lbl*.cmake it includes) and the targets, lbl::gl and lbl::openvdb in
-# files of their own that lblConfig.cmake loads only where their dependencies
-# are found. All of it is the "development" component.
+# cmake/lbl*.cmake it includes; lblTools.cmake is for this build only) and
+# the targets, lbl::gl and lbl::openvdb in files of their own that
+# lblConfig.cmake loads only where their dependencies are found. All of it
+# is the "development" component; the tools are "tools".
 set(LBL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/lbl)
 install(TARGETS lbl EXPORT lblTargets COMPONENT development)
 install(DIRECTORY include/lbl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT development)
@@ -99,8 +100,14 @@ configure_package_config_file(cmake/lblConfig.cmake.in ${PROJECT_BINARY_DIR}/lbl
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/lblConfigVersion.cmake COMPATIBILITY SameMinorVersion
     ARCH_INDEPENDENT)
 file(GLOB LBL_CMAKE_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cmake/lbl*.cmake)
+list(REMOVE_ITEM LBL_CMAKE_FILES ${PROJECT_SOURCE_DIR}/cmake/lblTools.cmake)
 install(FILES ${PROJECT_BINARY_DIR}/lblConfig.cmake ${PROJECT_BINARY_DIR}/lblConfigVersion.cmake ${LBL_CMAKE_FILES}
     DESTINATION ${LBL_CMAKE_DIR} COMPONENT development)
+
+# The tools' helper, lbl_add_tool, and the one CLI11 they share.
+if(LBL_BUILD_EXAMPLES OR LBL_BUILD_BENCHMARKS)
+    include(cmake/lblTools.cmake)
+endif()
 
 if(LBL_BUILD_EXAMPLES)
     add_subdirectory(examples)
