@@ -105,6 +105,18 @@ ${entries}    };
 }
 " @ONLY)
     add_library(${name} STATIC ${sources} "${dir}/table.cpp")
+    # The kernels share their headers: parsed once.
+    set(backends "")
+    foreach(id IN LISTS arg_KERNELS)
+        string(REGEX MATCH "^[a-z]+" backend "${id}")
+        list(APPEND backends "${backend}")
+    endforeach()
+    list(REMOVE_DUPLICATES backends)
+    set(headers "<lbl/scene/compiled_kernel.hpp>")
+    foreach(backend IN LISTS backends)
+        list(APPEND headers "<lbl/backend/${backend}/scene_backend.hpp>")
+    endforeach()
+    target_precompile_headers(${name} PRIVATE ${headers})
     target_include_directories(${name} PUBLIC "$<BUILD_INTERFACE:${dir}/include>")
     target_link_libraries(${name} PUBLIC lbl::lbl)
     if(uses_gl)

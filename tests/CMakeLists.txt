@@ -29,6 +29,10 @@ target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Cat
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
 target_compile_definitions(lbl-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
+# Catch2 and the library's headers are parsed once for all test files (main.cpp defines
+# Catch's main, so it compiles on its own).
+set_source_files_properties(main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+target_precompile_headers(lbl-tests PRIVATE <catch2/catch.hpp> <lbl/lattice.hpp>)
 catch_discover_tests(lbl-tests)
 
 # The OpenVDB reader and writer, where OpenVDB is installed.
