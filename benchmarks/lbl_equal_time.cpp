@@ -11,6 +11,10 @@
 // the sky (the cloud), eps = 1e-4; the reference's own noise,
 // mean(se^2 / (r^2 + eps)), is printed beside it.
 //
+// --sigma-s, --sigma-a, --g and --sun change the medium and the sun (e.g. a
+// forward-scattering cloud of albedo 0.999, g 0.85); --models and --lattices
+// choose the runs (the physical model on D3Q19 and D3Q27 by default).
+//
 // At lbl-cloud's 640 x 480 the lattice's time barely changes; Monte Carlo given
 // that time is measured by its own standard errors (it is unbiased).
 //
@@ -22,6 +26,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -55,6 +61,10 @@ struct Study {
     double reference_seconds = 240;
     std::vector<double> mc_seconds{0.5, 1, 2, 4, 8, 16, 32, 64};
     std::vector<double> tolerances{1e-2, 1e-3, 1e-4, 1e-5};
+    double sigma_s = 0.9, sigma_a = 0.1, g = 0.0;  // per voxel (the voxel size is 1)
+    std::vector<double> sun{1.0, 0.0, -1.0};
+    std::vector<std::string> models{"seed", "physical"};
+    std::vector<std::string> lattices{"d3q19", "d3q27"};  // the physical model's
     std::string output, images;
 };
 
@@ -80,12 +90,17 @@ int run(const Study& st) {
     lbl::scene::Scene scene;
     scene.density = lbl::scene::generate_cloud(lbl::scene::cumulus(lbl::Extents{st.size, st.size, st.size}, 1));
     scene.extents = scene.density->extents();
-    scene.sun = lbl::scene::Sun{{1.0, 0.0, -1.0}, 10.0};
+    scene.sun = lbl::scene::Sun{{st.sun[0], st.sun[1], st.sun[2]}, 10.0};
     scene.sky = sky_radiance;
+    scene.medium = lbl::scene::Medium{st.sigma_s, st.sigma_a, st.g, lbl::scene::Model::physical};
+    scene.validate();
     const lbl::render::Camera camera = lbl::render::framing_camera(*scene.density, 1.0, st.width, st.height);
     lbl::render::Sky sky;
     sky.zenith = sky.horizon = Eigen::Vector3d::Constant(sky_radiance);
-    const lbl::render::Sun sun{{1.0, 0.0, -1.0}, 10.0};
+    const lbl::render::Sun sun{{st.sun[0], st.sun[1], st.sun[2]}, 10.0};
+    const lbl::render::Medium medium{st.sigma_s, st.sigma_s + st.sigma_a, st.g};
+    std::printf("cloud %lld^3, sigma_s %g, sigma_a %g, g %g per voxel, sun (%g, %g, %g)\n", st.size, st.sigma_s,
+                st.sigma_a, st.g, st.sun[0], st.sun[1], st.sun[2]);
 
     std::FILE* csv = st.output.empty() ? stdout : std::fopen(st.output.c_str(), "w");
     if (!csv) throw std::runtime_error("cannot write " + st.output);
@@ -97,7 +112,7 @@ int run(const Study& st) {
     };
 
     // The reference: Monte Carlo with the physical coefficients, long.
-    const auto volume = lbl::reference::volume_of(scene, 0.9, 0.1);
+    const auto volume = lbl::reference::volume_of(scene, st.sigma_s, st.sigma_a);
     const auto lighting = lbl::reference::lighting_of(scene);
     lbl::reference::ImageSettings ref_settings;
     ref_settings.time_budget_seconds = st.reference_seconds;
@@ -142,7 +157,7 @@ int run(const Study& st) {
         lbl::render::RenderSettings rs;
         rs.mode = lbl::render::InScattering::single_plus_multiple;
         const auto r0 = Clock::now();
-        (void)lbl::render::render(big, v, lbl::render::Medium{0.9, 1.0, 0.0}, sun, sky, rs);
+        (void)lbl::render::render(big, v, medium, sun, sky, rs);
         const double seconds = light_seconds + since(r0);
         lbl::reference::ImageSettings s;
         s.time_budget_seconds = seconds;
@@ -165,10 +180,21 @@ int run(const Study& st) {
                     big.width, big.height, seconds, mc.samples_per_pixel, noise);
     };
 
-    // The lattice, each model, at each tolerance; the image in both lighting modes.
-    for (const auto model : {lbl::scene::Model::seed, lbl::scene::Model::physical}) {
-        scene.medium = lbl::scene::Medium{0.9, 0.1, 0.0, model};
-        const std::string name = lbl::scene::to_string(model);
+    // The lattice, each model (the physical one on each lattice), at each tolerance; the image in
+    // both lighting modes.
+    std::vector<std::pair<lbl::scene::Model, std::optional<lbl::scene::LatticeKind>>> runs;
+    for (const std::string& m : st.models) {
+        if (m == "seed") runs.emplace_back(lbl::scene::Model::seed, std::nullopt);
+        else
+            for (const std::string& l : st.lattices)
+                runs.emplace_back(lbl::scene::Model::physical,
+                                  l == "d3q27" ? lbl::scene::LatticeKind::d3q27 : lbl::scene::LatticeKind::d3q19);
+    }
+    for (const auto& [model, lattice] : runs) {
+        scene.medium = lbl::scene::Medium{st.sigma_s, st.sigma_a, st.g, model};
+        scene.lattice = lattice;
+        const std::string name =
+            lbl::scene::to_string(model) + (lattice ? std::string("-") + (*lattice == lbl::scene::LatticeKind::d3q27 ? "d3q27" : "d3q19") : "");
         for (double tol : st.tolerances) {
             lbl::scene::LightingSettings ls;
             ls.steady.tolerance = tol;
@@ -177,6 +203,10 @@ int run(const Study& st) {
             const auto t0 = Clock::now();
             const auto light = lbl::scene::light_scene(scene, ls, lbl::kernels::lbl_kernels_cpu());
             const double light_seconds = since(t0);
+            const int q = lattice && *lattice == lbl::scene::LatticeKind::d3q27 ? 27 : 19;
+            std::printf("lbl %-14s %s: %lld + %lld steps, %.2f s lighting, populations %.0f MiB\n", name.c_str(),
+                        light.kernel.c_str(), light.report.steps, light.uncollided_steps, light_seconds,
+                        double(scene.extents.sites()) * q * 4 / 1048576.0);
             const std::vector<float> scattered = light.scattered();
             for (const auto mode : {lbl::render::InScattering::lattice, lbl::render::InScattering::single_plus_multiple}) {
                 const bool lattice_only = mode == lbl::render::InScattering::lattice;
@@ -185,13 +215,13 @@ int run(const Study& st) {
                 lbl::render::RenderSettings rs;
                 rs.mode = mode;
                 const auto r0 = Clock::now();
-                const auto image = lbl::render::render(camera, v, lbl::render::Medium{0.9, 1.0, 0.0}, sun, sky, rs);
+                const auto image = lbl::render::render(camera, v, medium, sun, sky, rs);
                 const double seconds = light_seconds + since(r0);
                 const double e = relative_mse(image, reference.radiance, mask);
                 const char* light_name = lattice_only ? "lattice" : "single+multiple";
                 std::fprintf(csv, "lbl,%s,%s,tolerance %g (%lld steps),%.4g,%.4g\n", name.c_str(), light_name, tol,
                              light.report.steps, seconds, e);
-                std::printf("lbl %-8s %-15s tolerance %-6g %5lld steps %6.2f s: relative MSE %.3g\n", name.c_str(),
+                std::printf("lbl %-14s %-15s tolerance %-6g %5lld steps %6.2f s: relative MSE %.3g\n", name.c_str(),
                             light_name, tol, light.report.steps, seconds, e);
                 if (tol != st.tolerances.back()) continue;
                 save("lbl-" + name + "-" + (lattice_only ? "lattice" : "single-multiple"), image);
@@ -230,6 +260,14 @@ int main(int argc, char** argv) {
     app.add_option("--output", st.output, "CSV file (default: stdout)");
     app.add_option("--images", st.images, "folder for PNG images of the reference and the lbl and equal-time images");
     app.add_option("--threads", threads, "OpenMP threads (0: the default)")->capture_default_str();
+    app.add_option("--sigma-s", st.sigma_s, "scattering per voxel at density 1")->capture_default_str();
+    app.add_option("--sigma-a", st.sigma_a, "absorption per voxel at density 1")->capture_default_str();
+    app.add_option("--g", st.g, "Henyey-Greenstein asymmetry")->capture_default_str();
+    app.add_option("--sun", st.sun, "direction the sunlight travels, x,y,z")->expected(3)->delimiter(',')->capture_default_str();
+    app.add_option("--models", st.models, "lattice models to run: seed, physical")->delimiter(',')
+        ->check(CLI::IsMember({"seed", "physical"}));
+    app.add_option("--lattices", st.lattices, "lattices of the physical model: d3q19, d3q27")->delimiter(',')
+        ->check(CLI::IsMember({"d3q19", "d3q27"}));
     app.add_flag("--quick", quick, "a 24^3 cloud, 32 x 24 pixels, seconds in all (smoke test)");
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     return lbl::tool::run("lbl-equal-time", [&] {
