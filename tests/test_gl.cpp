@@ -8,6 +8,7 @@
 #include <lbl/backend/gl/lighting.hpp>
 #include <lbl/backend/gl/seed_texture.hpp>
 #include <lbl/backend/gl/stream_collide.hpp>
+#include <lbl/codegen/expression.hpp>
 
 #include <optional>
 #include <sstream>
@@ -42,7 +43,7 @@ void check_site_update_on_gl(const gl::Context& context, const C& collision) {
     source << "#version 430\nlayout(local_size_x = 64) in;\n"
            << "layout(std430, binding = 0) buffer Populations { float populations[]; };\n"
            << "layout(std430, binding = 1) readonly buffer Density { float density_field[]; };\n"
-           << glsl::glsl_function(glsl::record(collision)) << "void main() {\n"
+           << glsl::glsl_function(codegen::record(collision)) << "void main() {\n"
            << "    uint site = gl_GlobalInvocationID.x;\n"
            << "    if (site >= " << sites << "u) return;\n"
            << "    float f[" << q << "];\n"

@@ -6,6 +6,7 @@
 
 #include <lbl/backend/gl/emit.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
+#include <lbl/codegen/expression.hpp>
 #include <lbl/collision/uncollided.hpp>
 
 #include <sstream>
@@ -49,7 +50,7 @@ static_assert(Collision<RingMixing<D3Q19>>);
 template <class C>
 void check_same_arithmetic(const C& collision) {
     constexpr int q = C::descriptor::q;
-    const auto update = glsl::record(collision);
+    const auto update = codegen::record(collision);
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(0.0, 1.0);
     for (int trial = 0; trial < 20; ++trial) {
@@ -57,14 +58,14 @@ void check_same_arithmetic(const C& collision) {
         for (auto& v : f) v = u(rng);
         if constexpr (leaves_rest_out<C>) f[0] = 0.0;  // its rest population is 0 throughout
         const double density = u(rng);
-        const auto symbolic = glsl::evaluate(update, f, density);
+        const auto symbolic = codegen::evaluate(update, f, density);
         collision.collide(f, density);
         for (int i = 0; i < q; ++i) CHECK(symbolic[i] == f[i]);  // bit for bit
     }
 }
 
 template <int Q>
-std::string compute_shader(const glsl::SiteUpdate<Q>& update) {
+std::string compute_shader(const codegen::SiteUpdate<Q>& update) {
     std::ostringstream s;
     s << "#version 430\nlayout(local_size_x = 64) in;\n"
       << "layout(std430, binding = 0) buffer Populations { float populations[]; };\n"
@@ -92,18 +93,18 @@ TEST_CASE("the recorded site update is the CPU's arithmetic, bit for bit", "[gls
 }
 
 TEST_CASE("every generated collide function compiles with glslang", "[glsl]") {
-    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(glsl::record(collision::TwoStream<D1Q2>(0.7))),
+    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(codegen::record(collision::TwoStream<D1Q2>(0.7))),
                                            glsl::Stage::compute));
-    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(glsl::record(collision::SeedIsotropic<D3Q19>({0.9, 0.1}))),
+    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(codegen::record(collision::SeedIsotropic<D3Q19>({0.9, 0.1}))),
                                            glsl::Stage::compute));
-    const auto hg = glsl::record(collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.8)));
+    const auto hg = codegen::record(collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.8)));
     CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(hg), glsl::Stage::compute));
-    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(glsl::record(RingMixing<D3Q19>{})), glsl::Stage::compute));
+    CHECK_NOTHROW(glsl::check_with_glslang(compute_shader(codegen::record(RingMixing<D3Q19>{})), glsl::Stage::compute));
     CHECK_NOTHROW(glsl::check_with_glslang(
-        compute_shader(glsl::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0}))),
+        compute_shader(codegen::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0}))),
         glsl::Stage::compute));
     CHECK_NOTHROW(glsl::check_with_glslang(
-        compute_shader(glsl::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein, collision::non_absorbing>(
+        compute_shader(codegen::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein, collision::non_absorbing>(
             {0.9, 0.0}, phase::HenyeyGreenstein(0.8)))),
         glsl::Stage::compute));
 }
@@ -111,23 +112,23 @@ TEST_CASE("every generated collide function compiles with glslang", "[glsl]") {
 TEST_CASE("a generated collide reads only the populations it uses and writes only those it changes", "[glsl]") {
     // Without absorption the rest population is neither read nor computed.
     for (const std::string& source :
-         {glsl::glsl_function(glsl::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0}))),
-          glsl::glsl_function(glsl::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein,
+         {glsl::glsl_function(codegen::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0}))),
+          glsl::glsl_function(codegen::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein,
                                                                       collision::non_absorbing>(
               {0.9, 0.0}, phase::HenyeyGreenstein(0.8))))}) {
         CHECK(source.find("f0") == std::string::npos);
         CHECK(source.find("float f1 = f[1];") != std::string::npos);
     }
-    const std::string full = glsl::glsl_function(glsl::record(collision::SeedIsotropic<D3Q19>({0.9, 0.1})));
+    const std::string full = glsl::glsl_function(codegen::record(collision::SeedIsotropic<D3Q19>({0.9, 0.1})));
     CHECK(full.find("float f0 = f[0];") != std::string::npos);
     // The uncollided light leaves the rest direction out too (leaves_rest_out): f_0 is never read,
     // and the step neither loads nor stores its slot.
-    const std::string uncollided = glsl::glsl_function(glsl::record(collision::Uncollided<D3Q19>({0.9, 0.1})));
+    const std::string uncollided = glsl::glsl_function(codegen::record(collision::Uncollided<D3Q19>({0.9, 0.1})));
     CHECK(uncollided.find("f0") == std::string::npos);
 }
 
 TEST_CASE("generated GLSL is compact: shared terms once, constants as literals", "[glsl]") {
-    const auto iso = glsl::record(collision::SeedIsotropic<D3Q19>({0.9, 0.1}));
+    const auto iso = codegen::record(collision::SeedIsotropic<D3Q19>({0.9, 0.1}));
     const std::string source = glsl::glsl_function(iso);
     CHECK(source.find("0.0833333358") != std::string::npos);  // fl(1/12), the axial weight
     CHECK(source.find("0.0416666679") != std::string::npos);  // fl(1/24), the diagonal weight
@@ -136,7 +137,7 @@ TEST_CASE("generated GLSL is compact: shared terms once, constants as literals",
     CHECK(std::count(source.begin(), source.end(), '\n') < 20 * 19);
     // Without absorption there is no rest balance, and no compensated sum.
     const std::string pruned =
-        glsl::glsl_function(glsl::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0})));
+        glsl::glsl_function(codegen::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0})));
     CHECK(std::count(pruned.begin(), pruned.end(), '\n') < 8 * 19);
 }
 

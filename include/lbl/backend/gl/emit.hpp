@@ -1,26 +1,20 @@
 #pragma once
-// Prints a collision's site update as a GLSL function, by running the same
-// collide<V> the CPU kernels run with V = glsl::Expr:
+// The GLSL printer of the symbolic types (lbl/codegen/): a collision's site
+// update, recorded by running the same collide<V> the CPU kernels run with
+// V = codegen::Expr, becomes
 //
 //   void collide(inout float f[q], float density)
 //
 // Each recorded operation reachable from the outputs becomes one statement;
 // shared subexpressions are computed once; coefficients are float literals;
 // only the populations the update reads are read, only those it changes written.
-// A collision that leaves the rest direction out is recorded with f_0 = 0, so
-// its rest terms fold away as they do on the CPU.
-#include <array>
-#include <cmath>
 #include <charconv>
 #include <sstream>
 #include <string>
 #include <string_view>
-#include <type_traits>
 #include <vector>
 
-#include "lbl/backend/gl/expression.hpp"
-#include "lbl/collision/absorption.hpp"
-#include "lbl/collision/collision.hpp"
+#include "lbl/codegen/expression.hpp"
 
 namespace lbl::glsl {
 
@@ -33,55 +27,11 @@ inline std::string float_literal(double v) {
     return s;
 }
 
-/// The recorded site update of a collision: its graph, the q output nodes and the input slots
-/// (0 .. q-1 the populations, q the density).
-template <int Q>
-struct SiteUpdate {
-    Graph graph;
-    std::array<int, Q> outputs{};
-};
-
-template <Collision C>
-SiteUpdate<C::descriptor::q> record(const C& collision) {
-    constexpr int q = C::descriptor::q;
-    SiteUpdate<q> update;
-    Recording recording(update.graph);
-    std::array<Expr, q> f;
-    for (int i = 0; i < q; ++i) f[i] = i == 0 && leaves_rest_out<C> ? Expr(0.0) : Expr::input(i);
-    collision.collide(f, Expr::input(q));
-    for (int i = 0; i < q; ++i) update.outputs[i] = f[i].id();
-    return update;
-}
-
-/// Evaluates a recorded update in double with the CPU's arithmetic (lbl::fma): the check that
-/// the graph is the CPU kernel's computation.
-template <int Q>
-std::array<double, Q> evaluate(const SiteUpdate<Q>& update, const std::type_identity_t<std::array<double, Q>>& f,
-                               double density) {
-    std::vector<double> value(static_cast<std::size_t>(update.graph.size()));
-    for (int id = 0; id < update.graph.size(); ++id) {
-        const Node& n = update.graph[id];
-        auto v = [&](int k) { return value[static_cast<std::size_t>(k)]; };
-        double& out = value[static_cast<std::size_t>(id)];
-        switch (n.op) {
-            case Op::literal: out = n.value; break;
-            case Op::input: out = n.input < Q ? f[static_cast<std::size_t>(n.input)] : density; break;
-            case Op::add: out = v(n.a) + v(n.b); break;
-            case Op::sub: out = v(n.a) - v(n.b); break;
-            case Op::mul: out = v(n.a) * v(n.b); break;
-            case Op::fma: out = lbl::fma(v(n.a), v(n.b), v(n.c)); break;
-            case Op::exp: out = std::exp(v(n.a)); break;
-        }
-    }
-    std::array<double, Q> result;
-    for (int i = 0; i < Q; ++i) result[i] = value[static_cast<std::size_t>(update.outputs[i])];
-    return result;
-}
-
 /// GLSL source of `void <name>(inout float f[q], float density)`.
 template <int Q>
-std::string glsl_function(const SiteUpdate<Q>& update, std::string_view name = "collide") {
-    const Graph& g = update.graph;
+std::string glsl_function(const codegen::SiteUpdate<Q>& update, std::string_view name = "collide") {
+    using codegen::Node, codegen::Op;
+    const codegen::Graph& g = update.graph;
     auto is_own_input = [&](int i) {  // f[i] left as it was: nothing to write
         const Node& n = g[update.outputs[i]];
         return n.op == Op::input && n.input == i;

@@ -31,7 +31,7 @@ std::string seed_texture_shader(const C& collision, long long n, const Boundarie
     for (int a = 0; a < 3; ++a) substitute(s, std::string("PERIODIC_") + "XYZ"[a], b.is_periodic(a) ? "true" : "false");
     substitute(s, "VELOCITIES", velocities_literal<D>());
     substitute(s, "DENSITY_AT_SOURCE", with_density ? "density[s.x + N * (s.y + N * s.z)]" : "1.0");
-    substitute(s, "COLLIDE", glsl_function(record(collision)));
+    substitute(s, "COLLIDE", glsl_function(codegen::record(collision)));
     return s;
 }
 

@@ -63,7 +63,7 @@ std::string stream_collide_shader(const C& collision, const Extents& e, const Bo
          with_density ? "layout(std430, binding = 3) readonly buffer Density { float density[]; };" : "");
     substitute(s, "COLLIDE_CALL", with_density ? "    float d = density[site];\n    if (d != 0.0) collide(f, d);"
                                                : "    collide(f, 1.0);");
-    substitute(s, "COLLIDE", glsl_function(record(collision)));
+    substitute(s, "COLLIDE", glsl_function(codegen::record(collision)));
     return s;
 }
 

@@ -1,23 +1,29 @@
 #pragma once
 // The symbolic value type: instantiating a collision's collide<V> with
-// glsl::Expr records its arithmetic as an expression graph instead of
-// computing it, and the graph is printed as GLSL (emit.hpp). Coefficients
-// arrive as literals, so a shader carries the scene's constants, not buffers.
+// codegen::Expr records its arithmetic as an expression graph instead of
+// computing it. A backend prints the graph in its language (the GLSL printer is
+// backend/gl/emit.hpp); evaluate() runs it in double with the CPU's arithmetic.
+// Coefficients arrive as literals, so generated code carries the scene's
+// constants, not buffers.
 //
 // The graph is hash-consed (one node per distinct expression, so common
 // subexpressions are shared) and folds the identities x*0, x*1, x+0, x-0 and
 // operations on two literals. It is recorded on the thread's current Graph,
 // set by a Recording scope.
+#include <array>
 #include <cmath>
 #include <map>
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
+#include "lbl/collision/absorption.hpp"
+#include "lbl/collision/collision.hpp"
 #include "lbl/core/value.hpp"
 
-namespace lbl::glsl {
+namespace lbl::codegen {
 
 enum class Op { literal, input, add, sub, mul, fma, exp };
 
@@ -49,7 +55,7 @@ private:
 namespace detail {
 inline thread_local Graph* current = nullptr;
 inline Graph& graph() {
-    if (!current) throw std::logic_error("glsl::Expr used outside a glsl::Recording scope");
+    if (!current) throw std::logic_error("codegen::Expr used outside a codegen::Recording scope");
     return *current;
 }
 }  // namespace detail
@@ -116,19 +122,71 @@ inline Expr exp(const Expr& x) {
     return Expr::from(detail::graph().add({Op::exp, 0.0, -1, x.id()}));
 }
 
-}  // namespace lbl::glsl
+}  // namespace lbl::codegen
 
 namespace lbl {
 
 template <>
-struct value_traits<glsl::Expr> {
+struct value_traits<codegen::Expr> {
     using scalar_type = double;  // coefficients are recorded in full precision, printed as literals
     static constexpr int lanes = 1;
-    static glsl::Expr constant(double c) { return glsl::Expr(c); }
-    static glsl::Expr fma(const glsl::Expr& a, const glsl::Expr& b, const glsl::Expr& c) {
-        return glsl::fma(a, b, c);
+    static codegen::Expr constant(double c) { return codegen::Expr(c); }
+    static codegen::Expr fma(const codegen::Expr& a, const codegen::Expr& b, const codegen::Expr& c) {
+        return codegen::fma(a, b, c);
     }
-    static glsl::Expr exp(const glsl::Expr& x) { return glsl::exp(x); }
+    static codegen::Expr exp(const codegen::Expr& x) { return codegen::exp(x); }
 };
 
 }  // namespace lbl
+
+namespace lbl::codegen {
+
+/// The recorded site update of a collision: its graph, the q output nodes and the input slots
+/// (0 .. q-1 the populations, q the density).
+template <int Q>
+struct SiteUpdate {
+    Graph graph;
+    std::array<int, Q> outputs{};
+};
+
+/// Runs the collision once on q symbolic populations and the symbolic density. A collision that
+/// leaves the rest direction out is recorded with f_0 = 0, so its rest terms fold away as they do
+/// on the CPU.
+template <Collision C>
+SiteUpdate<C::descriptor::q> record(const C& collision) {
+    constexpr int q = C::descriptor::q;
+    SiteUpdate<q> update;
+    Recording recording(update.graph);
+    std::array<Expr, q> f;
+    for (int i = 0; i < q; ++i) f[i] = i == 0 && leaves_rest_out<C> ? Expr(0.0) : Expr::input(i);
+    collision.collide(f, Expr::input(q));
+    for (int i = 0; i < q; ++i) update.outputs[i] = f[i].id();
+    return update;
+}
+
+/// Evaluates a recorded update in double with the CPU's arithmetic (lbl::fma): the check that
+/// the graph is the CPU kernel's computation.
+template <int Q>
+std::array<double, Q> evaluate(const SiteUpdate<Q>& update, const std::type_identity_t<std::array<double, Q>>& f,
+                               double density) {
+    std::vector<double> value(static_cast<std::size_t>(update.graph.size()));
+    for (int id = 0; id < update.graph.size(); ++id) {
+        const Node& n = update.graph[id];
+        auto v = [&](int k) { return value[static_cast<std::size_t>(k)]; };
+        double& out = value[static_cast<std::size_t>(id)];
+        switch (n.op) {
+            case Op::literal: out = n.value; break;
+            case Op::input: out = n.input < Q ? f[static_cast<std::size_t>(n.input)] : density; break;
+            case Op::add: out = v(n.a) + v(n.b); break;
+            case Op::sub: out = v(n.a) - v(n.b); break;
+            case Op::mul: out = v(n.a) * v(n.b); break;
+            case Op::fma: out = lbl::fma(v(n.a), v(n.b), v(n.c)); break;
+            case Op::exp: out = std::exp(v(n.a)); break;
+        }
+    }
+    std::array<double, Q> result;
+    for (int i = 0; i < Q; ++i) result[i] = value[static_cast<std::size_t>(update.outputs[i])];
+    return result;
+}
+
+}  // namespace lbl::codegen
