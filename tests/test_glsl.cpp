@@ -1,12 +1,14 @@
 // The GLSL of a collision comes from the same collide<V> the CPU runs: recorded
 // with the symbolic type, the graph computes exactly what collide<double> does,
 // and the printed function compiles with glslang. A collision defined here, in
-// a test file, gets its shader the same way, with no GL code touched.
+// a test file, gets its shader the same way, with no GL code touched. The
+// symbolic integer type prints GLSL integer arithmetic and computes as it does.
 #include <catch2/catch.hpp>
 
 #include <lbl/backend/gl/emit.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
 #include <lbl/codegen/expression.hpp>
+#include <lbl/codegen/integer.hpp>
 #include <lbl/collision/uncollided.hpp>
 
 #include <sstream>
@@ -151,4 +153,32 @@ TEST_CASE("a shader that does not compile is reported with its numbered source",
         CHECK(what.find("'y' : undeclared identifier") != std::string::npos);
         CHECK(what.find("   3  void main() { float x = y; }") != std::string::npos);
     }
+}
+
+TEST_CASE("symbolic integers fold, convert and parenthesise as GLSL needs", "[glsl][index]") {
+    using codegen::Bool, codegen::Int, codegen::Type;
+    const Int x = Int::variable("x", Type::int32), y = Int::variable("y", Type::int32);
+    const Int z = Int::variable("z", Type::int32);
+    const Int site = Int::variable("site", Type::uint32);
+    // A size-1 axis or a literal operand leaves no code.
+    CHECK(glsl::expression(x % 1) == "0");
+    CHECK(glsl::expression((x + 0) * 1 - 0) == "x");
+    CHECK(glsl::expression(x * 0 + site) == "site");
+    CHECK(glsl::expression(Int(3) * 4 + x) == "12 + x");
+    // Signed meets unsigned: converted, as C++ converts it; literals take the type they meet.
+    CHECK(glsl::expression(x + site) == "uint(x) + site");
+    CHECK(glsl::expression(site * 19 + x) == "site * 19u + uint(x)");
+    // Integer operators group from the left.
+    CHECK(glsl::expression(x - (y + z)) == "x - (y + z)");
+    CHECK(glsl::expression(x - y + z) == "x - y + z");
+    CHECK(glsl::expression(x * (y / z)) == "x * (y / z)");
+    CHECK(glsl::expression((x + y) % z) == "(x + y) % z");
+    CHECK(glsl::expression(Bool(false) || x < 3) == "x < 3");
+    CHECK(glsl::expression(Bool(true) && !(x >= 3)) == "!(x >= 3)");
+    CHECK(glsl::expression(x < 0 || x >= 5 || y < 0) == "x < 0 || x >= 5 || y < 0");
+    // 32-bit arithmetic, and refusals where GLSL leaves the result undefined.
+    CHECK(codegen::evaluate(site - 1, {{"site", 0}}) == 4294967295LL);
+    CHECK_THROWS_AS(codegen::evaluate(x % 3, {{"x", -1}}), std::domain_error);
+    CHECK_THROWS_AS(codegen::evaluate(x * 65536 * 65536, {{"x", 1}}), std::overflow_error);
+    CHECK_THROWS_AS(codegen::evaluate(x + 1, {}), std::invalid_argument);
 }
