@@ -2,7 +2,7 @@
 // The fused stream-collide step in gather (pull) form on the CPU:
 //   f_i(r, t+1) = [ (I + density(r) Omega) g(r) ]_i,   g_j(r) = f_j(r - c_j, t),
 // with g_j taken from the opposite face on a periodic axis, and the lattice's
-// inflow on an open one.
+// inflow on an open one (the pull rule of layout/pull.hpp, which the GPU shares).
 //
 // One kernel serves every value type V: a row is walked in groups of
 // lanes<V> consecutive sites (one site for a scalar, a SIMD batch otherwise).
@@ -27,6 +27,7 @@
 #include "lbl/core/block_mask.hpp"
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/lattice.hpp"
+#include "lbl/layout/pull.hpp"
 #include "lbl/streaming/streaming.hpp"
 
 namespace lbl {
@@ -74,17 +75,10 @@ inline bool parallel_rows(const Extents& e) { return e.sites() >= parallel_thres
 template <Descriptor D>
 std::array<long long, D::q> neighbour_rows(const Extents& e, const Boundaries& b, long long y, long long z, int sign) {
     std::array<long long, D::q> rows;
-    for (int i = 0; i < D::q; ++i) {
-        long long ny = y + sign * detail::velocity<D>(i, 1);
-        long long nz = z + sign * detail::velocity<D>(i, 2);
-        bool outside = false;
-        if (ny < 0 || ny >= e.ny) {
-            if (b.is_periodic(1)) ny = detail::wrap(ny, e.ny); else outside = true;
-        }
-        if (nz < 0 || nz >= e.nz) {
-            if (b.is_periodic(2)) nz = detail::wrap(nz, e.nz); else outside = true;
-        }
-        rows[i] = outside ? -1 : nz * e.ny + ny;
+    for (int i = 0; i < D::q; ++i) {  // a push to r + c is the pull rule's read of r - (-c)
+        const auto along_y = pull_along<long long>(y, -sign * detail::velocity<D>(i, 1), e.ny, b.is_periodic(1));
+        const auto along_z = pull_along<long long>(z, -sign * detail::velocity<D>(i, 2), e.nz, b.is_periodic(2));
+        rows[i] = along_y.outside || along_z.outside ? -1 : along_z.position * e.ny + along_y.position;
     }
     return rows;
 }
@@ -106,9 +100,12 @@ void fill_x_halo(Lat& lattice, Slot slot) {
         for (int i = 0; i < D::q; ++i) {
             const int cx = detail::velocity<D>(i, 0);
             if (cx == 0) continue;
-            const long long halo = cx > 0 ? -1 : e.nx;
-            const long long image = cx > 0 ? e.nx - 1 : 0;
-            cur[map.index(row, halo, slot(i))] = periodic ? cur[map.index(row, image, slot(i))] : inflow[i];
+            // The edge site's pull of direction i reads the halo at edge - cx: fill it with what the
+            // pull rule gives there.
+            const long long edge = cx > 0 ? 0 : e.nx - 1;
+            const auto from = pull_along<long long>(edge, cx, e.nx, periodic);
+            cur[map.index(row, edge - cx, slot(i))] =
+                from.outside ? inflow[i] : cur[map.index(row, from.position, slot(i))];
         }
     }
 }
