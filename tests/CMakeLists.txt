@@ -111,7 +111,7 @@ catch_discover_tests(lbl-glsl-tests TEST_PREFIX "glsl: ")
 
 # The GL runtime on OSMesa: generated shaders run and match the CPU.
 if(TARGET lbl::gl)
-    add_executable(lbl-gl-tests main.cpp test_gl.cpp test_gl_pruning.cpp test_gl_physical.cpp)
+    add_executable(lbl-gl-tests main.cpp test_gl.cpp test_gl_pruning.cpp test_gl_physical.cpp test_gl_index.cpp)
     target_link_libraries(lbl-gl-tests PRIVATE lbl::gl lbl_project_options Catch2::Catch2
         glslang::glslang glslang::glslang-default-resource-limits)
     catch_discover_tests(lbl-gl-tests TEST_PREFIX "gl: ")

@@ -152,6 +152,9 @@ TEST_CASE("100 GL compute steps match the CPU backend", "[gl]") {
     for (const Boundaries& b : {Boundaries::periodic(), Boundaries::open(), mixed}) {
         check_steps_match_cpu<layout::SoA>(*context, iso, Extents{12, 10, 9}, b);
         check_steps_match_cpu<layout::AoS>(*context, hg, Extents{12, 10, 9}, b);
+        // AoSoA's GPU buffer: blocks over the site numbers, the last one partial on these shapes.
+        check_steps_match_cpu<layout::AoSoA<8>>(*context, iso, Extents{12, 10, 9}, b);
+        check_steps_match_cpu<layout::AoSoA<4>>(*context, hg, Extents{5, 3, 7}, b);
     }
     const collision::TwoStream<D1Q2> ts(0.7);
     Boundaries open_x;
@@ -159,6 +162,7 @@ TEST_CASE("100 GL compute steps match the CPU backend", "[gl]") {
     for (const Boundaries& b : {Boundaries::periodic(), open_x}) {
         check_steps_match_cpu<layout::SoA>(*context, ts, Extents{301, 1, 1}, b);
         check_steps_match_cpu<layout::AoS>(*context, ts, Extents{301, 1, 1}, b);
+        check_steps_match_cpu<layout::AoSoA<8>>(*context, ts, Extents{301, 1, 1}, b);
     }
 }
 

@@ -118,6 +118,8 @@ TEST_CASE("every generated step variant compiles with glslang", "[gl][pruning]")
                     glsl::stream_collide_shader<layout::SoA>(collision, e, b, with_density), glsl::Stage::compute));
                 CHECK_NOTHROW(glsl::check_with_glslang(
                     glsl::stream_collide_shader<layout::AoS>(collision, e, b, with_density), glsl::Stage::compute));
+                CHECK_NOTHROW(glsl::check_with_glslang(
+                    glsl::stream_collide_shader<layout::AoSoA<8>>(collision, e, b, with_density), glsl::Stage::compute));
             }
     };
     check_all(Iso({0.9, 0.1}));

@@ -1,15 +1,19 @@
 // The GLSL of a collision comes from the same collide<V> the CPU runs: recorded
 // with the symbolic type, the graph computes exactly what collide<double> does,
 // and the printed function compiles with glslang. A collision defined here, in
-// a test file, gets its shader the same way, with no GL code touched. The
-// symbolic integer type prints GLSL integer arithmetic and computes as it does.
+// a test file, gets its shader the same way, with no GL code touched. The index
+// arithmetic (each layout's index, the site numbering, the pull) is recorded
+// with the symbolic integer type from the templates the C++ side runs, and
+// computes what they compute.
 #include <catch2/catch.hpp>
 
 #include <lbl/backend/gl/emit.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
+#include <lbl/backend/gl/index_functions.hpp>
 #include <lbl/codegen/expression.hpp>
 #include <lbl/codegen/integer.hpp>
 #include <lbl/collision/uncollided.hpp>
+#include <lbl/layout/pull.hpp>
 
 #include <sstream>
 
@@ -181,4 +185,107 @@ TEST_CASE("symbolic integers fold, convert and parenthesise as GLSL needs", "[gl
     CHECK_THROWS_AS(codegen::evaluate(x % 3, {{"x", -1}}), std::domain_error);
     CHECK_THROWS_AS(codegen::evaluate(x * 65536 * 65536, {{"x", 1}}), std::overflow_error);
     CHECK_THROWS_AS(codegen::evaluate(x + 1, {}), std::invalid_argument);
+}
+
+namespace {
+
+template <Layout L, int Q>
+void check_recorded_population(Extents e) {
+    using codegen::Int, codegen::Type;
+    const std::size_t sites = e.sites();
+    const Int index = L::template population<Q>(Int::variable("site", Type::uint32),
+                                                codegen::as_unsigned(Int::variable("i", Type::int32)),
+                                                Int(static_cast<long long>(sites)));
+    std::size_t mismatches = 0;
+    for (std::size_t s = 0; s < sites; ++s)
+        for (int i = 0; i < Q; ++i)
+            mismatches += codegen::evaluate(index, {{"site", static_cast<long long>(s)}, {"i", i}}) !=
+                          static_cast<long long>(L::template population<Q>(s, static_cast<std::size_t>(i), sites));
+    INFO(L::name << " q = " << Q << ", " << e.nx << " x " << e.ny << " x " << e.nz);
+    CHECK(mismatches == 0);
+}
+
+std::array<codegen::Int, 3> ivec3_variable(const std::string& name) {
+    using codegen::Int, codegen::Type;
+    return {Int::variable(name + ".x", Type::int32), Int::variable(name + ".y", Type::int32),
+            Int::variable(name + ".z", Type::int32)};
+}
+
+}  // namespace
+
+TEST_CASE("the recorded index arithmetic computes what the C++ templates compute", "[glsl][index]") {
+    Boundaries mixed = Boundaries::open();
+    mixed.axis[1] = BoundaryKind::periodic;
+    for (const Extents& e : {Extents{5, 3, 7}, Extents{1, 1, 9}, Extents{13, 2, 1}}) {
+        check_recorded_population<layout::AoS, 19>(e);
+        check_recorded_population<layout::SoA, 19>(e);
+        check_recorded_population<layout::AoSoA<8>, 19>(e);
+        check_recorded_population<layout::AoSoA<4>, 27>(e);
+
+        const codegen::Int site_variable = codegen::Int::variable("site", codegen::Type::uint32);
+        const auto coordinates = site_coordinates(codegen::as_signed(site_variable), e);
+        const auto number = site_number(ivec3_variable("r"), e);
+        for (const Boundaries& b : {Boundaries::periodic(), Boundaries::open(), mixed}) {
+            const auto pull = pull_source(ivec3_variable("r"), ivec3_variable("c"), e, b);
+            std::size_t mismatches = 0;
+            for (std::size_t site = 0; site < e.sites(); ++site) {
+                const auto r = site_coordinates(static_cast<long long>(site), e);
+                const codegen::Bindings at_site{{"site", static_cast<long long>(site)},
+                                                {"r.x", r[0]}, {"r.y", r[1]}, {"r.z", r[2]}};
+                for (int a = 0; a < 3; ++a) mismatches += codegen::evaluate(coordinates[a], at_site) != r[a];
+                mismatches += codegen::evaluate(number, at_site) != static_cast<long long>(site);
+                for (int i = 0; i < D3Q27::q; ++i) {
+                    const std::array<long long, 3> c{D3Q27::c[i][0], D3Q27::c[i][1], D3Q27::c[i][2]};
+                    codegen::Bindings at = at_site;
+                    at.insert({{"c.x", c[0]}, {"c.y", c[1]}, {"c.z", c[2]}});
+                    const Pull<long long> expected = pull_source(r, c, e, b);
+                    for (int a = 0; a < 3; ++a)
+                        mismatches += codegen::evaluate(pull.source[a], at) != expected.source[a];
+                    mismatches += codegen::evaluate(pull.outside, at) != expected.outside;
+                }
+            }
+            INFO(e.nx << " x " << e.ny << " x " << e.nz);
+            CHECK(mismatches == 0);
+        }
+    }
+}
+
+TEST_CASE("the generated index functions compile with glslang and keep the index of the GL buffers", "[glsl][index]") {
+    // The GPU buffers' index as the hand-written GLSL had it.
+    CHECK(glsl::population_function<layout::AoS, 19>(1080) ==
+          "uint population(uint site, int i) {\n    return site * 19u + uint(i);\n}\n");
+    CHECK(glsl::population_function<layout::SoA, 19>(1080) ==
+          "uint population(uint site, int i) {\n    return uint(i) * 1080u + site;\n}\n");
+    // A periodic axis, or one of a single site, leaves no code in the pull.
+    const std::string periodic_line = glsl::pull_function(Extents{1, 1, 9}, Boundaries::periodic());
+    CHECK(periodic_line.find("s.x = 0;") != std::string::npos);
+    CHECK(periodic_line.find("return false;") != std::string::npos);
+    const std::string open_line = glsl::pull_function(Extents{1, 1, 9}, Boundaries::open());
+    CHECK(open_line.find("return false;") == std::string::npos);
+
+    Boundaries mixed = Boundaries::open();
+    mixed.axis[1] = BoundaryKind::periodic;
+    auto shader = [](const std::string& population, Extents e, const Boundaries& b) {
+        return "#version 430\nlayout(local_size_x = 64) in;\n"
+               "layout(std430, binding = 0) writeonly buffer Result { uint result[]; };\n" +
+               population + glsl::site_coordinates_function(e) + glsl::site_number_function(e) +
+               glsl::pull_function(e, b) +
+               "void main() {\n"
+               "    uint site = gl_GlobalInvocationID.x;\n"
+               "    ivec3 r;\n"
+               "    site_coordinates(site, r);\n"
+               "    ivec3 s;\n"
+               "    bool outside = pull_source(r, ivec3(1, 0, -1), s);\n"
+               "    result[site] = outside ? 0u : population(site_number(s), 1);\n"
+               "}\n";
+    };
+    for (const Extents& e : {Extents{5, 3, 7}, Extents{1, 1, 9}, Extents{13, 2, 1}})
+        for (const Boundaries& b : {Boundaries::periodic(), Boundaries::open(), mixed}) {
+            CHECK_NOTHROW(glsl::check_with_glslang(shader(glsl::population_function<layout::AoS, 19>(e.sites()), e, b),
+                                                   glsl::Stage::compute));
+            CHECK_NOTHROW(glsl::check_with_glslang(shader(glsl::population_function<layout::SoA, 19>(e.sites()), e, b),
+                                                   glsl::Stage::compute));
+            CHECK_NOTHROW(glsl::check_with_glslang(
+                shader(glsl::population_function<layout::AoSoA<8>, 19>(e.sites()), e, b), glsl::Stage::compute));
+        }
 }

@@ -2,7 +2,7 @@
 // Array of structures: the q populations of a site are adjacent, as in the
 // seed's textures (all directional densities of a site together). SIMD access
 // to consecutive sites is a strided gather.
-#include <string>
+#include <type_traits>
 
 #include "lbl/layout/layout.hpp"
 
@@ -11,17 +11,14 @@ namespace lbl::layout {
 struct AoS {
     static constexpr std::string_view name = "AoS";
 
-    /// Unpadded index of the GPU buffers, in C++ and as GLSL (of `uint site` and `int i`).
+    /// Population i of the site at `position` in a buffer of `positions` sites (see layout.hpp).
+    template <int Q, class Int>
+    static constexpr Int population(const Int& position, const std::type_identity_t<Int>& i,
+                                    const std::type_identity_t<Int>& /*positions*/) {
+        return position * Q + i;
+    }
     template <int Q>
-    static constexpr std::size_t flat_index(std::size_t site, int i, std::size_t /*sites*/) {
-        return site * Q + static_cast<std::size_t>(i);
-    }
-    static std::string glsl_flat_index(int q, std::size_t /*sites*/) {
-        std::string s = "site * ";
-        s += std::to_string(q);
-        s += "u + uint(i)";
-        return s;
-    }
+    static constexpr std::size_t flat_size(std::size_t sites) { return sites * Q; }
 
     template <int Q>
     class mapping {
@@ -29,10 +26,10 @@ struct AoS {
         explicit mapping(const Extents& e) : rows_(e) {}
         [[nodiscard]] std::size_t size() const { return rows_.padded_sites() * Q; }
         [[nodiscard]] std::size_t operator()(std::size_t site, int i) const {
-            return rows_.position(site) * Q + static_cast<std::size_t>(i);
+            return population<Q>(rows_.position(site), static_cast<std::size_t>(i), rows_.padded_sites());
         }
         [[nodiscard]] std::size_t index(std::size_t row, long long x, int i) const {
-            return rows_.position(row, x) * Q + static_cast<std::size_t>(i);
+            return population<Q>(rows_.position(row, x), static_cast<std::size_t>(i), rows_.padded_sites());
         }
         template <class V, class T>
         V load(const T* buffer, std::size_t row, long long x, int i) const {

@@ -4,6 +4,8 @@
 // of B sites is one aligned load, the CPU analogue of the seed's four sites per
 // RGBA texel. A batch shifted by one site (the pull of an x-moving direction)
 // spans two blocks and is assembled from two loads and a blend.
+#include <type_traits>
+
 #include "lbl/layout/layout.hpp"
 
 namespace lbl::layout {
@@ -14,6 +16,16 @@ struct AoSoA {
                   "the block width is a power of two up to 16");
     static constexpr int block = B;
     static constexpr std::string_view name = "AoSoA";
+
+    /// Population i of the site at `position` in a buffer of `positions` sites (see layout.hpp).
+    template <int Q, class Int>
+    static constexpr Int population(const Int& position, const std::type_identity_t<Int>& i,
+                                    const std::type_identity_t<Int>& /*positions*/) {
+        return (position / B * Q + i) * B + position % B;
+    }
+    /// Whole blocks: the last one's lanes past the last site are unused.
+    template <int Q>
+    static constexpr std::size_t flat_size(std::size_t sites) { return (sites + B - 1) / B * B * Q; }
 
     template <int Q>
     class mapping {
@@ -64,7 +76,7 @@ struct AoSoA {
 
     private:
         [[nodiscard]] std::size_t at(std::size_t position, int i) const {
-            return (position / B * Q + static_cast<std::size_t>(i)) * B + position % B;
+            return population<Q>(position, static_cast<std::size_t>(i), rows_.padded_sites());
         }
         RowGeometry rows_;
     };

@@ -10,6 +10,13 @@
 // A layout type holds a mapping<q> built from the lattice extents, giving the
 // buffer size, the index of one population, and loads and stores of the
 // populations of lanes<V> consecutive sites of a row.
+//
+// Its index formula is written once, as the template
+// population<q>(position, i, positions) over an integer type: population i of
+// the site at `position` in a buffer that holds `positions` sites per
+// direction. The mapping calls it with the padded row position; the GPU
+// buffers, unpadded, call it with the site number (flat_size<q>(sites) entries),
+// and the GLSL index is the same template instantiated with codegen::Int.
 #include <array>
 #include <concepts>
 #include <cstddef>
@@ -47,6 +54,8 @@ concept Layout = requires(const typename L::template mapping<19>& m, std::size_t
                           float* p) {
     { L::name } -> std::convertible_to<std::string_view>;
     typename L::template mapping<19>;
+    { L::template population<19>(site, site, site) } -> std::same_as<std::size_t>;
+    { L::template flat_size<19>(site) } -> std::same_as<std::size_t>;
     { m.size() } -> std::same_as<std::size_t>;
     { m(site, i) } -> std::same_as<std::size_t>;
     { m.index(site, x, i) } -> std::same_as<std::size_t>;

@@ -3,7 +3,7 @@
 // so the populations of consecutive sites are adjacent: SIMD access is one
 // load or store. Consecutive direction arrays are skewed by two cache lines so
 // that the 2q streams of a step do not fall into the same cache sets.
-#include <string>
+#include <type_traits>
 
 #include "lbl/layout/layout.hpp"
 
@@ -13,17 +13,14 @@ struct SoA {
     static constexpr std::string_view name = "SoA";
     static constexpr std::size_t skew = 32;  ///< sites between direction arrays beyond the lattice
 
-    /// Unpadded index of the GPU buffers, in C++ and as GLSL (of `uint site` and `int i`).
+    /// Population i of the site at `position` in a buffer of `positions` sites (see layout.hpp).
+    template <int Q, class Int>
+    static constexpr Int population(const Int& position, const std::type_identity_t<Int>& i,
+                                    const std::type_identity_t<Int>& positions) {
+        return i * positions + position;
+    }
     template <int Q>
-    static constexpr std::size_t flat_index(std::size_t site, int i, std::size_t sites) {
-        return static_cast<std::size_t>(i) * sites + site;
-    }
-    static std::string glsl_flat_index(int /*q*/, std::size_t sites) {
-        std::string s = "uint(i) * ";
-        s += std::to_string(sites);
-        s += "u + site";
-        return s;
-    }
+    static constexpr std::size_t flat_size(std::size_t sites) { return sites * Q; }
 
     template <int Q>
     class mapping {
@@ -31,10 +28,10 @@ struct SoA {
         explicit mapping(const Extents& e) : rows_(e), stride_(rows_.padded_sites() + skew) {}
         [[nodiscard]] std::size_t size() const { return stride_ * Q; }
         [[nodiscard]] std::size_t operator()(std::size_t site, int i) const {
-            return static_cast<std::size_t>(i) * stride_ + rows_.position(site);
+            return population<Q>(rows_.position(site), static_cast<std::size_t>(i), stride_);
         }
         [[nodiscard]] std::size_t index(std::size_t row, long long x, int i) const {
-            return static_cast<std::size_t>(i) * stride_ + rows_.position(row, x);
+            return population<Q>(rows_.position(row, x), static_cast<std::size_t>(i), stride_);
         }
         template <class V, class T>
         V load(const T* buffer, std::size_t row, long long x, int i) const {

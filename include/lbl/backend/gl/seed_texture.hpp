@@ -16,7 +16,9 @@
 
 #include "lbl/backend/gl/context.hpp"
 #include "lbl/backend/cpu/stream_collide.hpp"
+#include "lbl/backend/gl/index_functions.hpp"
 #include "lbl/backend/gl/stream_collide_shader.hpp"
+#include "lbl/codegen/expression.hpp"
 #include "lbl/collision/vacuum.hpp"
 #include "lbl/core/density_field.hpp"
 
@@ -28,9 +30,10 @@ std::string seed_texture_shader(const C& collision, long long n, const Boundarie
     std::string s(templates::seed_texture);
     substitute(s, "Q", std::to_string(D::q));
     substitute(s, "N", std::to_string(n));
-    for (int a = 0; a < 3; ++a) substitute(s, std::string("PERIODIC_") + "XYZ"[a], b.is_periodic(a) ? "true" : "false");
     substitute(s, "VELOCITIES", velocities_literal<D>());
-    substitute(s, "DENSITY_AT_SOURCE", with_density ? "density[s.x + N * (s.y + N * s.z)]" : "1.0");
+    const Extents cube{n, n, n};
+    substitute(s, "INDEX_FUNCTIONS", site_number_function(cube) + pull_function(cube, b));
+    substitute(s, "DENSITY_AT_SOURCE", with_density ? "density[site_number(s)]" : "1.0");
     substitute(s, "COLLIDE", glsl_function(codegen::record(collision)));
     return s;
 }

@@ -1,8 +1,9 @@
 #pragma once
 // The lattice step on the GL backend: the generated compute shader, two
 // storage buffers swapped each step (the seed's ping-pong), the inflow (if a
-// face is open) and the density (if any) as buffers. Populations move to and
-// from a CPU Lattice of any layout.
+// face is open) and the density (if any) as buffers. The buffers are in layout
+// L, unpadded (AoS, SoA or AoSoA); populations move to and from a CPU Lattice
+// of any layout.
 #include <array>
 #include <chrono>
 #include <optional>
@@ -28,8 +29,8 @@ public:
         : context_(&context),
           extents_(lattice.extents()),
           program_(context, glsl::stream_collide_shader<L>(collision, extents_, lattice.boundaries(), density)),
-          current_(context, std::vector<float>(extents_.sites() * q)),
-          next_(context, std::vector<float>(extents_.sites() * q)) {
+          current_(context, std::vector<float>(L::template flat_size<q>(extents_.sites()))),
+          next_(context, std::vector<float>(L::template flat_size<q>(extents_.sites()))) {
         if (glsl::has_open_face(lattice.boundaries()))
             inflow_.emplace(context, std::vector<float>(lattice.inflow().begin(), lattice.inflow().end()));
         if (density) density_.emplace(context, density->values());
@@ -38,9 +39,9 @@ public:
 
     template <class Lat>
     void upload(const Lat& lattice) {
-        std::vector<float> flat(extents_.sites() * q);
+        std::vector<float> flat(L::template flat_size<q>(extents_.sites()));
         for (std::size_t s = 0; s < extents_.sites(); ++s)
-            for (int i = 0; i < q; ++i) flat[L::template flat_index<q>(s, i, extents_.sites())] = float(lattice(s, i));
+            for (int i = 0; i < q; ++i) flat[flat_index(s, i)] = float(lattice(s, i));
         current().write(flat);
     }
 
@@ -49,7 +50,7 @@ public:
         const std::vector<float> flat = current().read();
         for (std::size_t s = 0; s < extents_.sites(); ++s)
             for (int i = 0; i < q; ++i)
-                lattice(s, i) = static_cast<typename Lat::value_type>(flat[L::template flat_index<q>(s, i, extents_.sites())]);
+                lattice(s, i) = static_cast<typename Lat::value_type>(flat[flat_index(s, i)]);
     }
 
     /// Runs `steps` steps; returns the seconds the GPU took (to the end of the last one).
@@ -69,6 +70,10 @@ public:
     }
 
 private:
+    // The index the shader's population() computes: the same template, instantiated in C++.
+    [[nodiscard]] std::size_t flat_index(std::size_t site, int i) const {
+        return L::template population<q>(site, static_cast<std::size_t>(i), extents_.sites());
+    }
     const StorageBuffer& current() const { return flip_ ? next_ : current_; }
     const StorageBuffer& next() const { return flip_ ? current_ : next_; }
 

@@ -1,16 +1,20 @@
 #pragma once
 // The compute shader of one stream-collide step: the scaffolding in
-// shaders/stream_collide.comp with the scene's constants (extents, boundary
-// kinds, velocities, layout index arithmetic) as literals and the collision's
-// generated site update. Density and inflow stay buffers, declared only where
-// the scene has them: the inflow if a face is open, the density for a density
-// field. A collision that leaves the rest direction out has its rest slot
-// neither read nor written; a site of density 0 is not collided (the identity).
+// shaders/stream_collide.comp with the scene's constants (site count,
+// velocities) as literals, the generated index functions (the layout's index,
+// the site numbering and the pull, their extents and boundary kinds as
+// literals) and the collision's generated site update. Density and inflow stay
+// buffers, declared only where the scene has them: the inflow if a face is
+// open, the density for a density field. A collision that leaves the rest
+// direction out has its rest slot neither read nor written; a site of density 0
+// is not collided (the identity).
 #include <sstream>
 #include <string>
 
 #include "lbl/backend/gl/emit.hpp"
+#include "lbl/backend/gl/index_functions.hpp"
 #include "lbl/backend/gl/shader_templates.hpp"
+#include "lbl/codegen/expression.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/layout/layout.hpp"
 
@@ -42,23 +46,21 @@ inline bool has_open_face(const Boundaries& b) {
     return !b.is_periodic(0) || !b.is_periodic(1) || !b.is_periodic(2);
 }
 
-template <class L, Collision C>
+template <Layout L, Collision C>
 std::string stream_collide_shader(const C& collision, const Extents& e, const Boundaries& b, bool with_density) {
     using D = typename C::descriptor;
     std::string s(templates::stream_collide);
     substitute(s, "GROUP_SIZE", std::to_string(group_size));
     substitute(s, "Q", std::to_string(D::q));
-    substitute(s, "NX", std::to_string(e.nx));
-    substitute(s, "NY", std::to_string(e.ny));
-    substitute(s, "NZ", std::to_string(e.nz));
-    for (int a = 0; a < 3; ++a) substitute(s, std::string("PERIODIC_") + "XYZ"[a], b.is_periodic(a) ? "true" : "false");
+    substitute(s, "SITES", std::to_string(e.sites()));
     substitute(s, "VELOCITIES", velocities_literal<D>());
-    substitute(s, "LAYOUT_INDEX", L::glsl_flat_index(D::q, e.sites()));
+    substitute(s, "INDEX_FUNCTIONS", population_function<L, D::q>(e.sites()) + site_coordinates_function(e) +
+                                         site_number_function(e) + pull_function(e, b));
     substitute(s, "FIRST_DIRECTION", leaves_rest_out<C> ? "1" : "0");
     const bool open = has_open_face(b);
     substitute(s, "INFLOW_BUFFER", open ? "layout(std430, binding = 2) readonly buffer Inflow { float inflow[]; };" : "");
-    substitute(s, "PULL", open ? "from_outside ? inflow[i] : current[population(source, i)]"
-                               : "current[population(source, i)]");
+    substitute(s, "PULL", open ? "from_outside ? inflow[i] : current[population(site_number(s), i)]"
+                               : "current[population(site_number(s), i)]");
     substitute(s, "DENSITY_BUFFER",
          with_density ? "layout(std430, binding = 3) readonly buffer Density { float density[]; };" : "");
     substitute(s, "COLLIDE_CALL", with_density ? "    float d = density[site];\n    if (d != 0.0) collide(f, d);"
