@@ -180,6 +180,11 @@ TEST_CASE("symbolic integers fold, convert and parenthesise as GLSL needs", "[gl
     CHECK(glsl::expression(Bool(false) || x < 3) == "x < 3");
     CHECK(glsl::expression(Bool(true) && !(x >= 3)) == "!(x >= 3)");
     CHECK(glsl::expression(x < 0 || x >= 5 || y < 0) == "x < 0 || x >= 5 || y < 0");
+    const Int wrapped = codegen::select(x < 0, x + 5, codegen::select(x >= 5, x - 5, x));
+    CHECK(glsl::expression(wrapped) == "x < 0 ? x + 5 : (x >= 5 ? x - 5 : x)");
+    CHECK(glsl::expression(codegen::select(Bool(true), x, y)) == "x");
+    CHECK(codegen::evaluate(wrapped, {{"x", -1}}) == 4);
+    CHECK(codegen::evaluate(wrapped, {{"x", 5}}) == 0);
     // 32-bit arithmetic, and refusals where GLSL leaves the result undefined.
     CHECK(codegen::evaluate(site - 1, {{"site", 0}}) == 4294967295LL);
     CHECK_THROWS_AS(codegen::evaluate(x % 3, {{"x", -1}}), std::domain_error);

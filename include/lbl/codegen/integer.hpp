@@ -9,7 +9,7 @@
 // and uint. A literal takes the type of the operand it meets; a signed operand
 // that meets an unsigned one is converted, as C++ converts it. Operations on
 // literals fold, and so do x + 0, x - 0, x * 1, x * 0, x / 1, x % 1 and the
-// logic of a literal boolean, so a size-1 axis or a periodic face leaves no code.
+// logic and selects of a literal boolean, so a periodic face leaves no code.
 // evaluate() computes a tree with 32-bit arithmetic and refuses what GLSL leaves
 // undefined (signed overflow, % of a negative operand, division by zero), so a
 // test can run the recorded arithmetic on the CPU too.
@@ -34,6 +34,7 @@ enum class IntOp {
     add, sub, mul, div, mod,
     less, less_equal, greater, greater_equal, equal, not_equal,
     logical_and, logical_or, logical_not,
+    select,
 };
 
 struct IntNode {
@@ -41,7 +42,7 @@ struct IntNode {
     Type type;
     long long value = 0;   // literal (0 or 1 for a boolean)
     std::string name{};    // variable: its name in the generated code
-    std::shared_ptr<const IntNode> a{}, b{};
+    std::shared_ptr<const IntNode> a{}, b{}, c{};  // operands; of a select: condition, if true, if false
 };
 using IntNodePtr = std::shared_ptr<const IntNode>;
 
@@ -227,6 +228,14 @@ inline Bool operator>=(const Int& x, const Int& y) { return detail::comparison(I
 inline Bool operator==(const Int& x, const Int& y) { return detail::comparison(IntOp::equal, x, y); }
 inline Bool operator!=(const Int& x, const Int& y) { return detail::comparison(IntOp::not_equal, x, y); }
 
+/// condition ? x : y, with both computed (the generated code's ?: of integers, a select).
+inline Int select(const Bool& condition, const Int& x, const Int& y) {
+    if (detail::is_literal(condition.node())) return condition.node()->value ? x : y;
+    const Type type = detail::common_type(x.type(), y.type());
+    return Int::from(detail::node({IntOp::select, type, 0, {}, condition.node(), detail::converted(x.node(), type),
+                                   detail::converted(y.node(), type)}));
+}
+
 /// x as an unsigned integer (GLSL's uint(x)); a literal stays a literal.
 inline Int as_unsigned(const Int& x) { return Int::from(detail::converted(x.node(), Type::uint32)); }
 
@@ -262,6 +271,7 @@ inline long long evaluate(const IntNodePtr& n, const Bindings& variables) {
         case IntOp::logical_not: return evaluate(n->a, variables) == 0;
         case IntOp::logical_and: return evaluate(n->a, variables) && evaluate(n->b, variables);
         case IntOp::logical_or: return evaluate(n->a, variables) || evaluate(n->b, variables);
+        case IntOp::select: return evaluate(n->a, variables) ? evaluate(n->b, variables) : evaluate(n->c, variables);
         default: return detail::apply(n->op, n->a->type, evaluate(n->a, variables), evaluate(n->b, variables));
     }
 }

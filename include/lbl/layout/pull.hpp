@@ -7,11 +7,18 @@
 // The pull of direction i at site r reads site r - c_i: on a periodic axis
 // wrapped to the opposite face, beyond an open face the lattice's inflow.
 #include <array>
+#include <concepts>
 #include <utility>
 
 #include "lbl/core/extents.hpp"
 
 namespace lbl {
+
+/// condition ? x : y for built-in integers (codegen::select records it for the symbolic ones).
+template <std::integral T>
+constexpr T select(bool condition, T x, T y) {
+    return condition ? x : y;
+}
 
 /// The boolean type of an integer type's comparisons: bool, or the symbolic codegen::Bool.
 template <class Int>
@@ -27,10 +34,12 @@ struct AxisPull {
 
 template <class Int>
 AxisPull<Int> pull_along(const Int& x, const Int& c, long long n, bool periodic) {
+    // Velocities lie in the unit cube, so s lies in [-1, n]: at most one face away. Selects, not a
+    // division: the CPU kernel calls this per row and direction.
     const Int s = x - c;
-    // Velocities lie in the unit cube, so s >= -1 and s + n >= 0: GLSL's % needs non-negative operands.
-    AxisPull<Int> pull{(s + n) % n, false};
-    if (!periodic) pull.outside = s < 0 || s >= n;
+    const boolean_of<Int> below = s < 0, above = s >= n;
+    AxisPull<Int> pull{n == 1 ? Int(0) : select(below, Int(s + n), select(above, Int(s - n), s)), false};
+    if (!periodic) pull.outside = below || above;
     return pull;
 }
 

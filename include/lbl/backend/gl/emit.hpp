@@ -119,6 +119,7 @@ inline int precedence(codegen::IntOp op) {
         case IntOp::equal: case IntOp::not_equal: return 4;
         case IntOp::logical_and: return 3;
         case IntOp::logical_or: return 2;
+        case IntOp::select: return 1;
         default: return 9;
     }
 }
@@ -164,6 +165,9 @@ struct IntPrinter {
                 text += operand(n->a, precedence(n->op), false);
                 return text;
             }
+            case IntOp::select:  // a select among the operands is parenthesised, for the reader
+                return operand(n->a, precedence(n->op), false) + " ? " + operand(n->b, precedence(n->op), true) +
+                       " : " + operand(n->c, precedence(n->op), true);
             default:
                 return operand(n->a, precedence(n->op), false) + " " + std::string(symbol(n->op)) + " " +
                        operand(n->b, precedence(n->op), true);
@@ -207,8 +211,8 @@ inline std::string integer_function(std::string_view signature, const std::vecto
     std::vector<codegen::IntNodePtr> operands_first;
     auto visit = [&](auto& self, const codegen::IntNodePtr& n) -> void {
         if (uses[n.get()]++ > 0) return;
-        if (n->a) self(self, n->a);
-        if (n->b) self(self, n->b);
+        for (const auto& operand : {n->a, n->b, n->c})
+            if (operand) self(self, operand);
         operands_first.push_back(n);
     };
     for (const auto& v : values) visit(visit, v);

@@ -41,7 +41,7 @@ public:
     void upload(const Lat& lattice) {
         std::vector<float> flat(L::template flat_size<q>(extents_.sites()));
         for (std::size_t s = 0; s < extents_.sites(); ++s)
-            for (int i = 0; i < q; ++i) flat[flat_index(s, i)] = float(lattice(s, i));
+            for (int i = 0; i < q; ++i) flat[buffer_index(s, i)] = float(lattice(s, i));
         current().write(flat);
     }
 
@@ -50,7 +50,7 @@ public:
         const std::vector<float> flat = current().read();
         for (std::size_t s = 0; s < extents_.sites(); ++s)
             for (int i = 0; i < q; ++i)
-                lattice(s, i) = static_cast<typename Lat::value_type>(flat[flat_index(s, i)]);
+                lattice(s, i) = static_cast<typename Lat::value_type>(flat[buffer_index(s, i)]);
     }
 
     /// Runs `steps` steps; returns the seconds the GPU took (to the end of the last one).
@@ -71,7 +71,7 @@ public:
 
 private:
     // The index the shader's population() computes: the same template, instantiated in C++.
-    [[nodiscard]] std::size_t flat_index(std::size_t site, int i) const {
+    [[nodiscard]] std::size_t buffer_index(std::size_t site, int i) const {
         return L::template population<q>(site, static_cast<std::size_t>(i), extents_.sites());
     }
     const StorageBuffer& current() const { return flip_ ? next_ : current_; }
