@@ -152,7 +152,7 @@ TEST_CASE("100 GL compute steps match the CPU backend", "[gl]") {
     for (const Boundaries& b : {Boundaries::periodic(), Boundaries::open(), mixed}) {
         check_steps_match_cpu<layout::SoA>(*context, iso, Extents{12, 10, 9}, b);
         check_steps_match_cpu<layout::AoS>(*context, hg, Extents{12, 10, 9}, b);
-        // AoSoA's GPU buffer: blocks over the site numbers, the last one partial on these shapes.
+        // AoSoA's GPU buffer: blocks over the site numbers (the last one partial on 5 x 3 x 7 and 301 x 1 x 1).
         check_steps_match_cpu<layout::AoSoA<8>>(*context, iso, Extents{12, 10, 9}, b);
         check_steps_match_cpu<layout::AoSoA<4>>(*context, hg, Extents{5, 3, 7}, b);
     }

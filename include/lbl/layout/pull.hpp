@@ -35,7 +35,8 @@ struct AxisPull {
 template <class Int>
 AxisPull<Int> pull_along(const Int& x, const Int& c, long long n, bool periodic) {
     // Velocities lie in the unit cube, so s lies in [-1, n]: at most one face away. Selects, not a
-    // division: the CPU kernel calls this per row and direction.
+    // division: the CPU kernel calls this per row and direction. An axis of one site is position 0
+    // throughout, which leaves generated code nothing to compute.
     const Int s = x - c;
     const boolean_of<Int> below = s < 0, above = s >= n;
     AxisPull<Int> pull{n == 1 ? Int(0) : select(below, Int(s + n), select(above, Int(s - n), s)), false};
