@@ -11,6 +11,7 @@
 #include <lbl/scene/lighting.hpp>
 #include <lbl/backend/gl/seed_texture.hpp>
 #include <lbl/backend/gl/stream_collide.hpp>
+#include <lbl/codegen/expression.hpp>
 
 #include <optional>
 #include <sstream>
@@ -45,7 +46,7 @@ void check_site_update_on_gl(const gl::Context& context, const C& collision) {
     source << "#version 430\nlayout(local_size_x = 64) in;\n"
            << "layout(std430, binding = 0) buffer Populations { float populations[]; };\n"
            << "layout(std430, binding = 1) readonly buffer Density { float density_field[]; };\n"
-           << glsl::glsl_function(glsl::record(collision)) << "void main() {\n"
+           << glsl::glsl_function(codegen::record(collision)) << "void main() {\n"
            << "    uint site = gl_GlobalInvocationID.x;\n"
            << "    if (site >= " << sites << "u) return;\n"
            << "    float f[" << q << "];\n"
@@ -154,6 +155,9 @@ TEST_CASE("100 GL compute steps match the CPU backend", "[gl]") {
     for (const Boundaries& b : {Boundaries::periodic(), Boundaries::open(), mixed}) {
         check_steps_match_cpu<layout::SoA>(*context, iso, Extents{12, 10, 9}, b);
         check_steps_match_cpu<layout::AoS>(*context, hg, Extents{12, 10, 9}, b);
+        // AoSoA's GPU buffer: blocks over the site numbers (the last one partial on 5 x 3 x 7 and 301 x 1 x 1).
+        check_steps_match_cpu<layout::AoSoA<8>>(*context, iso, Extents{12, 10, 9}, b);
+        check_steps_match_cpu<layout::AoSoA<4>>(*context, hg, Extents{5, 3, 7}, b);
     }
     const collision::TwoStream<D1Q2> ts(0.7);
     Boundaries open_x;
@@ -161,6 +165,7 @@ TEST_CASE("100 GL compute steps match the CPU backend", "[gl]") {
     for (const Boundaries& b : {Boundaries::periodic(), open_x}) {
         check_steps_match_cpu<layout::SoA>(*context, ts, Extents{301, 1, 1}, b);
         check_steps_match_cpu<layout::AoS>(*context, ts, Extents{301, 1, 1}, b);
+        check_steps_match_cpu<layout::AoSoA<8>>(*context, ts, Extents{301, 1, 1}, b);
     }
 }
 

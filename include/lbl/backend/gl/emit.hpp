@@ -1,26 +1,27 @@
 #pragma once
-// Prints a collision's site update as a GLSL function, by running the same
-// collide<V> the CPU kernels run with V = glsl::Expr:
+// The GLSL printer of the symbolic types (lbl/codegen/). A collision's site
+// update, recorded by running the same collide<V> the CPU kernels run with
+// V = codegen::Expr, becomes
 //
 //   void collide(inout float f[q], float density)
 //
 // Each recorded operation reachable from the outputs becomes one statement;
 // shared subexpressions are computed once; coefficients are float literals;
 // only the populations the update reads are read, only those it changes written.
-// A collision that leaves the rest direction out is recorded with f_0 = 0, so
-// its rest terms fold away as they do on the CPU.
-#include <array>
-#include <cmath>
+//
+// Index arithmetic recorded with codegen::Int and codegen::Bool becomes a GLSL
+// function of int, uint and bool (integer_function), a node used twice
+// computed once.
 #include <charconv>
+#include <map>
 #include <sstream>
 #include <string>
 #include <string_view>
-#include <type_traits>
+#include <utility>
 #include <vector>
 
-#include "lbl/backend/gl/expression.hpp"
-#include "lbl/collision/absorption.hpp"
-#include "lbl/collision/collision.hpp"
+#include "lbl/codegen/expression.hpp"
+#include "lbl/codegen/integer.hpp"
 
 namespace lbl::glsl {
 
@@ -33,55 +34,11 @@ inline std::string float_literal(double v) {
     return s;
 }
 
-/// The recorded site update of a collision: its graph, the q output nodes and the input slots
-/// (0 .. q-1 the populations, q the density).
-template <int Q>
-struct SiteUpdate {
-    Graph graph;
-    std::array<int, Q> outputs{};
-};
-
-template <Collision C>
-SiteUpdate<C::descriptor::q> record(const C& collision) {
-    constexpr int q = C::descriptor::q;
-    SiteUpdate<q> update;
-    Recording recording(update.graph);
-    std::array<Expr, q> f;
-    for (int i = 0; i < q; ++i) f[i] = i == 0 && leaves_rest_out<C> ? Expr(0.0) : Expr::input(i);
-    collision.collide(f, Expr::input(q));
-    for (int i = 0; i < q; ++i) update.outputs[i] = f[i].id();
-    return update;
-}
-
-/// Evaluates a recorded update in double with the CPU's arithmetic (lbl::fma): the check that
-/// the graph is the CPU kernel's computation.
-template <int Q>
-std::array<double, Q> evaluate(const SiteUpdate<Q>& update, const std::type_identity_t<std::array<double, Q>>& f,
-                               double density) {
-    std::vector<double> value(static_cast<std::size_t>(update.graph.size()));
-    for (int id = 0; id < update.graph.size(); ++id) {
-        const Node& n = update.graph[id];
-        auto v = [&](int k) { return value[static_cast<std::size_t>(k)]; };
-        double& out = value[static_cast<std::size_t>(id)];
-        switch (n.op) {
-            case Op::literal: out = n.value; break;
-            case Op::input: out = n.input < Q ? f[static_cast<std::size_t>(n.input)] : density; break;
-            case Op::add: out = v(n.a) + v(n.b); break;
-            case Op::sub: out = v(n.a) - v(n.b); break;
-            case Op::mul: out = v(n.a) * v(n.b); break;
-            case Op::fma: out = lbl::fma(v(n.a), v(n.b), v(n.c)); break;
-            case Op::exp: out = std::exp(v(n.a)); break;
-        }
-    }
-    std::array<double, Q> result;
-    for (int i = 0; i < Q; ++i) result[i] = value[static_cast<std::size_t>(update.outputs[i])];
-    return result;
-}
-
 /// GLSL source of `void <name>(inout float f[q], float density)`.
 template <int Q>
-std::string glsl_function(const SiteUpdate<Q>& update, std::string_view name = "collide") {
-    const Graph& g = update.graph;
+std::string glsl_function(const codegen::SiteUpdate<Q>& update, std::string_view name = "collide") {
+    using codegen::Node, codegen::Op;
+    const codegen::Graph& g = update.graph;
     auto is_own_input = [&](int i) {  // f[i] left as it was: nothing to write
         const Node& n = g[update.outputs[i]];
         return n.op == Op::input && n.input == i;
@@ -125,6 +82,158 @@ std::string glsl_function(const SiteUpdate<Q>& update, std::string_view name = "
     }
     for (int i = 0; i < Q; ++i)
         if (!is_own_input(i)) s << "    f[" << i << "] = " << ref(update.outputs[i]) << ";\n";
+    s << "}\n";
+    return s.str();
+}
+
+/// One result of a generated integer function: `return`, or the out parameter (or component) it
+/// is stored in, with the GLSL type it has there.
+struct IntResult {
+    std::string target;
+    codegen::IntNodePtr value;
+    codegen::Type type;
+
+    IntResult(std::string target_, const codegen::Int& value_, codegen::Type type_)
+        : target(std::move(target_)), value(value_.node()), type(type_) {}
+    IntResult(std::string target_, const codegen::Bool& value_)
+        : target(std::move(target_)), value(value_.node()), type(codegen::Type::boolean) {}
+};
+
+namespace detail {
+
+inline std::string type_name(codegen::Type type) {
+    switch (type) {
+        case codegen::Type::uint32: return "uint";
+        case codegen::Type::boolean: return "bool";
+        default: return "int";
+    }
+}
+
+// GLSL's precedence, highest first; a literal, a name or a conversion is a primary expression.
+inline int precedence(codegen::IntOp op) {
+    using codegen::IntOp;
+    switch (op) {
+        case IntOp::logical_not: return 8;
+        case IntOp::mul: case IntOp::div: case IntOp::mod: return 7;
+        case IntOp::add: case IntOp::sub: return 6;
+        case IntOp::less: case IntOp::less_equal: case IntOp::greater: case IntOp::greater_equal: return 5;
+        case IntOp::equal: case IntOp::not_equal: return 4;
+        case IntOp::logical_and: return 3;
+        case IntOp::logical_or: return 2;
+        case IntOp::select: return 1;
+        default: return 9;
+    }
+}
+
+inline std::string_view symbol(codegen::IntOp op) {
+    using codegen::IntOp;
+    switch (op) {
+        case IntOp::add: return "+";
+        case IntOp::sub: return "-";
+        case IntOp::mul: return "*";
+        case IntOp::div: return "/";
+        case IntOp::mod: return "%";
+        case IntOp::less: return "<";
+        case IntOp::less_equal: return "<=";
+        case IntOp::greater: return ">";
+        case IntOp::greater_equal: return ">=";
+        case IntOp::equal: return "==";
+        case IntOp::not_equal: return "!=";
+        case IntOp::logical_and: return "&&";
+        case IntOp::logical_or: return "||";
+        default: return "?";
+    }
+}
+
+/// Prints integer trees; nodes in `names` (temporaries) are printed by name.
+struct IntPrinter {
+    const std::map<const codegen::IntNode*, std::string>& names;
+
+    [[nodiscard]] std::string operator()(const codegen::IntNodePtr& n) const {
+        using codegen::IntOp;
+        if (const auto it = names.find(n.get()); it != names.end()) return it->second;
+        switch (n->op) {
+            case IntOp::literal: {
+                if (n->type == codegen::Type::boolean) return n->value ? "true" : "false";
+                std::string text = std::to_string(n->value);
+                if (n->type == codegen::Type::uint32) text += 'u';
+                return n->value < 0 ? parenthesised(text) : text;
+            }
+            case IntOp::variable: return n->name;
+            case IntOp::convert: return type_name(n->type) + parenthesised((*this)(n->a));
+            case IntOp::logical_not: {
+                std::string text(1, '!');
+                text += operand(n->a, precedence(n->op), false);
+                return text;
+            }
+            case IntOp::select:  // a select among the operands is parenthesised, for the reader
+                return operand(n->a, precedence(n->op), false) + " ? " + operand(n->b, precedence(n->op), true) +
+                       " : " + operand(n->c, precedence(n->op), true);
+            default:
+                return operand(n->a, precedence(n->op), false) + " " + std::string(symbol(n->op)) + " " +
+                       operand(n->b, precedence(n->op), true);
+        }
+    }
+
+    // GLSL's binary operators group from the left: a right operand of equal precedence needs
+    // parentheses, except under && and ||, which are associative.
+    [[nodiscard]] std::string operand(const codegen::IntNodePtr& n, int parent, bool right) const {
+        const int own = names.count(n.get()) ? 9 : precedence(n->op);
+        const bool associative = n->op == codegen::IntOp::logical_and || n->op == codegen::IntOp::logical_or;
+        const std::string text = (*this)(n);
+        return own < parent || (right && own == parent && !associative) ? parenthesised(text) : text;
+    }
+
+    static std::string parenthesised(const std::string& text) {
+        std::string out(1, '(');
+        out += text;
+        out += ')';
+        return out;
+    }
+};
+
+}  // namespace detail
+
+/// GLSL text of a symbolic integer or boolean.
+inline std::string expression(const codegen::IntNodePtr& value) {
+    const std::map<const codegen::IntNode*, std::string> none;
+    return detail::IntPrinter{none}(value);
+}
+inline std::string expression(const codegen::Int& value) { return expression(value.node()); }
+inline std::string expression(const codegen::Bool& value) { return expression(value.node()); }
+
+/// GLSL source of the function `signature` computing `results` in order ("return" last, if at all).
+/// Each value is converted to its result's type; a node used more than once is computed once,
+/// into a temporary.
+inline std::string integer_function(std::string_view signature, const std::vector<IntResult>& results) {
+    std::vector<codegen::IntNodePtr> values;
+    for (const IntResult& r : results) values.push_back(codegen::detail::converted(r.value, r.type));
+    std::map<const codegen::IntNode*, int> uses;
+    std::vector<codegen::IntNodePtr> operands_first;
+    auto visit = [&](auto& self, const codegen::IntNodePtr& n) -> void {
+        if (uses[n.get()]++ > 0) return;
+        for (const auto& operand : {n->a, n->b, n->c})
+            if (operand) self(self, operand);
+        operands_first.push_back(n);
+    };
+    for (const auto& v : values) visit(visit, v);
+
+    std::map<const codegen::IntNode*, std::string> names;
+    const detail::IntPrinter print{names};
+    std::ostringstream s;
+    s << signature << " {\n";
+    for (const auto& n : operands_first) {
+        const bool leaf = n->op == codegen::IntOp::literal || n->op == codegen::IntOp::variable;
+        if (leaf || uses[n.get()] < 2) continue;
+        std::string name(1, 't');
+        name += std::to_string(names.size());
+        s << "    " << detail::type_name(n->type) << " " << name << " = " << print(n) << ";\n";
+        names.emplace(n.get(), name);
+    }
+    for (std::size_t k = 0; k < results.size(); ++k) {
+        if (results[k].target == "return") s << "    return " << print(values[k]) << ";\n";
+        else s << "    " << results[k].target << " = " << print(values[k]) << ";\n";
+    }
     s << "}\n";
     return s.str();
 }
