@@ -112,6 +112,8 @@ endif()
 # The scene kernels our tools and tests light scenes with, each compiled once.
 include(cmake/lblKernels.cmake)
 if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
+    lbl_eigenvalues_library()
+    target_link_libraries(lbl_eigenvalues PRIVATE lbl_project_options)
     lbl_add_kernels(lbl_kernels_cpu BACKENDS cpu LINK lbl_project_options)
     if(TARGET lbl::gl)
         lbl_add_kernels(lbl_kernels_gl BACKENDS gl LINK lbl_project_options)

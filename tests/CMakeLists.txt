@@ -38,7 +38,7 @@ catch_discover_tests(lbl-tests)
 # The OpenVDB reader and writer, where OpenVDB is installed.
 if(TARGET lbl::openvdb)
     add_executable(lbl-vdb-tests main.cpp test_openvdb.cpp)
-    target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2)
+    target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2 lbl_eigenvalues)
     target_compile_definitions(lbl-vdb-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
     catch_discover_tests(lbl-vdb-tests TEST_PREFIX "vdb: ")
 endif()
@@ -134,7 +134,7 @@ set_tests_properties(examples.quickstart PROPERTIES PASS_REGULAR_EXPRESSION "Gre
 find_package(Threads REQUIRED)
 find_package(glslang CONFIG REQUIRED)
 add_executable(lbl-glsl-tests main.cpp test_glsl.cpp)
-target_link_libraries(lbl-glsl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2
+target_link_libraries(lbl-glsl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_eigenvalues
     glslang::glslang glslang::glslang-default-resource-limits)
 catch_discover_tests(lbl-glsl-tests TEST_PREFIX "glsl: ")
 
@@ -149,7 +149,7 @@ endif()
 # lbl-cloud end to end, and its refusals of bad input.
 if(TARGET lbl::openvdb AND TARGET lbl-cloud)
     add_executable(lbl-cloud-tool-tests main.cpp test_cloud_tool.cpp)
-    target_link_libraries(lbl-cloud-tool-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2)
+    target_link_libraries(lbl-cloud-tool-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2 lbl_eigenvalues)
     target_compile_definitions(lbl-cloud-tool-tests PRIVATE LBL_CLOUD_TOOL="$<TARGET_FILE:lbl-cloud>"
         LBL_SHARED_DATA="${LBL_SHARED_DATA}")
     add_dependencies(lbl-cloud-tool-tests lbl-cloud)

@@ -19,9 +19,10 @@
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Core>
 
 #include "lbl/collision/collision.hpp"
+#include "lbl/core/eigen.hpp"
 
 namespace lbl::analysis {
 
@@ -68,7 +69,6 @@ StabilityReport von_neumann_matrix(const Matrix& lambda, std::span<const std::ar
     r.min_entry = lambda.minCoeff();
     const int n1 = samples, n2 = d > 1 ? samples : 1, n3 = d > 2 ? samples : 1;
     Eigen::MatrixXcd g(q, q);
-    Eigen::ComplexEigenSolver<Eigen::MatrixXcd> solver;
     for (int a = 0; a < n1; ++a)
         for (int b = 0; b < n2; ++b)
             for (int c = 0; c < n3; ++c) {
@@ -80,8 +80,7 @@ StabilityReport von_neumann_matrix(const Matrix& lambda, std::span<const std::ar
                     const Complex shift = std::polar(1.0, -phase);
                     for (int j = 0; j < q; ++j) g(i, j) = shift * lambda(i, j);
                 }
-                solver.compute(g, false);
-                for (const Complex& ev : solver.eigenvalues()) {
+                for (const Complex& ev : complex_eigenvalues(g)) {
                     const double m = std::abs(ev);
                     if (m > r.spectral_radius) {
                         r.spectral_radius = m;
@@ -92,7 +91,7 @@ StabilityReport von_neumann_matrix(const Matrix& lambda, std::span<const std::ar
     // Oscillation is a property of the local update (k = 0): a negative real eigenvalue of
     // Lambda_rho flips the sign of its mode each step. (At other k, streaming alone has
     // eigenvalues of -1: a pattern carried along, not a stiff mode.)
-    const Eigen::VectorXcd local = Eigen::EigenSolver<Eigen::MatrixXd>(lambda, false).eigenvalues();
+    const Eigen::VectorXcd local = eigenvalues(lambda);
     for (const auto& ev : local)
         if (ev.real() < 0 && std::abs(ev.imag()) < 1e-9) r.oscillation = std::max(r.oscillation, std::abs(ev));
     std::ostringstream why;

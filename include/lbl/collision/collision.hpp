@@ -9,8 +9,8 @@
 #include <string>
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
+#include "lbl/core/eigen.hpp"
 #include "lbl/descriptor/descriptor.hpp"
 
 namespace lbl {
@@ -63,9 +63,9 @@ namespace lbl {
 /// mode would grow without bound. `parameters` names the offending settings.
 template <int Q>
 void require_bounded_spectrum(const Eigen::Matrix<double, Q, Q>& lambda, const std::string& parameters) {
-    const Eigen::VectorXcd eigenvalues = Eigen::EigenSolver<Eigen::MatrixXd>(lambda, false).eigenvalues();
+    const Eigen::VectorXcd ev = lbl::eigenvalues(Eigen::MatrixXd(lambda));
     double radius = 0.0;
-    for (const auto& ev : eigenvalues) radius = std::max(radius, std::abs(ev));
+    for (const auto& e : ev) radius = std::max(radius, std::abs(e));
     if (radius <= 1.0 + 1e-9) return;
     std::ostringstream s;
     s << parameters << ": the update matrix has an eigenvalue of modulus " << radius

@@ -35,6 +35,7 @@
 #include <Eigen/Dense>
 
 #include "lbl/analysis/chandrasekhar.hpp"
+#include "lbl/core/eigen.hpp"
 #include "lbl/core/validate.hpp"
 
 namespace lbl::reference {
@@ -81,7 +82,7 @@ inline SlabSolution slab_ordinates_solve(double tau, double a, double g, int n) 
     A = mu.cwiseInverse().asDiagonal() * A;
     const Eigen::VectorXd b = (a / (4 * std::numbers::pi)) * beam.cwiseQuotient(mu);
 
-    const Eigen::EigenSolver<Eigen::MatrixXd> eigen(A);
+    const auto eigen = eigen_decomposition(A, true);
     if (eigen.info() != Eigen::Success) throw std::runtime_error("slab_ordinates: the eigenvalue solver did not converge");
     Eigen::VectorXd lambda(m);
     for (int k = 0; k < m; ++k) {

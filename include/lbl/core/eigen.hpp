@@ -1,0 +1,41 @@
+#pragma once
+// Eigenvalues of dense matrices, through Eigen's solvers, which take long to
+// compile (tens of seconds). These are templates so that a file instantiates
+// them only when it calls them, and a file compiled with LBL_EIGENVALUES_EXTERN
+// leaves them to the one file that instantiates them explicitly (the
+// lbl_eigenvalues library of cmake/lblKernels.cmake, which sets that macro for
+// everything that links it).
+#include <concepts>
+
+#include <Eigen/Eigenvalues>
+
+namespace lbl {
+
+/// Eigen's real eigen-decomposition of m (eigenvectors only when asked).
+template <class M = Eigen::MatrixXd>
+    requires std::same_as<M, Eigen::MatrixXd>
+Eigen::EigenSolver<M> eigen_decomposition(const M& m, bool eigenvectors) {
+    return Eigen::EigenSolver<M>(m, eigenvectors);
+}
+
+/// The eigenvalues of a real matrix.
+template <class M = Eigen::MatrixXd>
+    requires std::same_as<M, Eigen::MatrixXd>
+Eigen::VectorXcd eigenvalues(const M& m) {
+    return eigen_decomposition(m, false).eigenvalues();
+}
+
+/// The eigenvalues of a complex matrix.
+template <class M = Eigen::MatrixXcd>
+    requires std::same_as<M, Eigen::MatrixXcd>
+Eigen::VectorXcd complex_eigenvalues(const M& m) {
+    return Eigen::ComplexEigenSolver<M>(m, false).eigenvalues();
+}
+
+#ifdef LBL_EIGENVALUES_EXTERN
+extern template Eigen::EigenSolver<Eigen::MatrixXd> eigen_decomposition<Eigen::MatrixXd>(const Eigen::MatrixXd&, bool);
+extern template Eigen::VectorXcd eigenvalues<Eigen::MatrixXd>(const Eigen::MatrixXd&);
+extern template Eigen::VectorXcd complex_eigenvalues<Eigen::MatrixXcd>(const Eigen::MatrixXcd&);
+#endif
+
+}  // namespace lbl
