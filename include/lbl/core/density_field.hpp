@@ -11,6 +11,9 @@
 
 namespace lbl {
 
+/// A homogeneous medium: density 1 at every site (a kernel given it reads no density).
+struct UniformDensity {};
+
 template <std::floating_point T = float>
 class DensityField {
 public:

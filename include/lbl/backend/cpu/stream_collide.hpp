@@ -32,9 +32,6 @@
 
 namespace lbl {
 
-/// A homogeneous medium: density 1 at every site (no density buffer read).
-struct UniformDensity {};
-
 namespace detail {
 
 template <Descriptor D>

@@ -2,6 +2,11 @@
 // The GL backend of scene kernels: the generated compute step on storage
 // buffers (stream_collide.hpp), its densities read back for the residual. The
 // shader reads the density field and skips the collision at sites of density 0.
+//
+// A kernel's own part is its collision's generated site update (a string); the
+// rest, program, buffers and read-back, depends on the descriptor only and is
+// make_shader_stepper<D>, which lbl_add_kernels compiles once per descriptor
+// (the GL runtime's inline code is slow to compile in every kernel's file).
 #include <algorithm>
 #include <memory>
 #include <span>
@@ -15,15 +20,32 @@
 
 namespace lbl::gl {
 
+/// What the GL step needs of a collision.
+struct ShaderCollision {
+    std::string collide;                  ///< glsl::collide_function(collision)
+    int first_direction = 0;              ///< 1: the rest direction is left out
+    std::vector<double> fluence_weights;  ///< the collision's fluence_weights
+};
+
+template <Collision C>
+ShaderCollision shader_collision(const C& collision) {
+    const auto& w = fluence_weights<C>;
+    return {glsl::collide_function(collision), leaves_rest_out<C> ? 1 : 0, {w.begin(), w.end()}};
+}
+
 /// A GL solver as a scene stepper.
-template <Layout L, Collision C>
+template <Layout L, Descriptor D>
 class Stepper final : public scene::SceneStepper {
 public:
-    using D = typename C::descriptor;
-
     template <class Lat>
-    Stepper(const Context& context, const C& collision, const Lat& lattice, const DensityField<float>* density)
-        : host_(lattice.extents(), lattice.boundaries()), solver_(context, collision, lattice, density) {}
+    Stepper(const Context& context, const ShaderCollision& c, const Lat& lattice, const DensityField<float>* density)
+        : host_(lattice.extents(), lattice.boundaries()),
+          solver_(context,
+                  glsl::stream_collide_shader<L, D>(c.collide, c.first_direction, lattice.extents(),
+                                                    lattice.boundaries(), density != nullptr),
+                  lattice, density) {
+        std::copy_n(c.fluence_weights.begin(), D::q, fluence_weights_.begin());
+    }
 
     void advance(long long steps) override {
         for (long long done = 0; done < steps;) {
@@ -38,15 +60,29 @@ public:
     }
     void fluence(std::vector<float>& rho) override {
         solver_.download(host_);
-        host_.site_densities(rho, fluence_weights<C>);
+        host_.site_densities(rho, fluence_weights_);
     }
     [[nodiscard]] std::size_t sites() const override { return host_.sites(); }
     [[nodiscard]] Extents extents() const override { return host_.extents(); }
 
 private:
     Lattice<D, L, float> host_;
-    Solver<L, C> solver_;
+    ShaderSolver<L, D> solver_;
+    std::array<double, D::q> fluence_weights_{};
 };
+
+/// A GL scene stepper: an open SoA lattice with `inflow`, the density field, the collision's shader.
+template <Descriptor D>
+std::unique_ptr<scene::SceneStepper> make_shader_stepper(const Context& context, const ShaderCollision& collision,
+                                                         const Extents& extents, std::span<const double> inflow,
+                                                         const DensityField<float>& density) {
+    if (collision.fluence_weights.size() != std::size_t(D::q) || inflow.size() != std::size_t(D::q))
+        throw std::invalid_argument(std::string("a GL stepper on ") + std::string(D::name) + " needs " +
+                                    std::to_string(D::q) + " weights and inflows");
+    Lattice<D, layout::SoA, float> lattice(extents, Boundaries::open());
+    for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[std::size_t(i)]);
+    return std::make_unique<Stepper<layout::SoA, D>>(context, collision, lattice, &density);
+}
 
 struct SceneBackend {
     static constexpr scene::BackendKind kind = scene::BackendKind::gl;
@@ -60,10 +96,8 @@ struct SceneBackend {
     std::unique_ptr<scene::SceneStepper> make_stepper(const scene::Scene& scene, const C& collision,
                                                       const DensityField<float>& density,
                                                       std::span<const double> inflow) const {
-        using D = typename C::descriptor;
-        Lattice<D, layout::SoA, float> lattice(scene.extents, Boundaries::open());
-        for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[std::size_t(i)]);
-        return std::make_unique<Stepper<layout::SoA, C>>(*context, collision, lattice, &density);
+        return make_shader_stepper<typename C::descriptor>(*context, shader_collision(collision), scene.extents, inflow,
+                                                           density);
     }
     [[nodiscard]] static std::string name() { return "gl"; }
 

@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "lbl/backend/gl/context.hpp"
@@ -16,19 +17,20 @@
 
 namespace lbl::gl {
 
-template <Layout L, Collision C>
-class Solver {
+/// The step's program and buffers for a shader made by glsl::stream_collide_shader; Solver below
+/// makes the shader from a collision.
+template <Layout L, Descriptor D>
+class ShaderSolver {
 public:
-    using D = typename C::descriptor;
     static constexpr int q = D::q;
 
     /// `density`, if given, is copied to the GPU; the lattice supplies extents, boundaries and inflow.
     template <class Lat>
-    Solver(const Context& context, const C& collision, const Lat& lattice,
-           const DensityField<float>* density = nullptr)
+    ShaderSolver(const Context& context, const std::string& shader, const Lat& lattice,
+                 const DensityField<float>* density = nullptr)
         : context_(&context),
           extents_(lattice.extents()),
-          program_(context, glsl::stream_collide_shader<L>(collision, extents_, lattice.boundaries(), density)),
+          program_(context, shader),
           current_(context, std::vector<float>(L::template flat_size<q>(extents_.sites()))),
           next_(context, std::vector<float>(L::template flat_size<q>(extents_.sites()))) {
         if (glsl::has_open_face(lattice.boundaries()))
@@ -83,6 +85,19 @@ private:
     StorageBuffer current_, next_;
     std::optional<StorageBuffer> inflow_, density_;
     bool flip_ = false;
+};
+
+/// The step of a collision: its generated shader on a ShaderSolver.
+template <Layout L, Collision C>
+class Solver : public ShaderSolver<L, typename C::descriptor> {
+public:
+    using D = typename C::descriptor;
+
+    template <class Lat>
+    Solver(const Context& context, const C& collision, const Lat& lattice, const DensityField<float>* density = nullptr)
+        : ShaderSolver<L, D>(context, glsl::stream_collide_shader<L>(collision, lattice.extents(), lattice.boundaries(),
+                                                                     density != nullptr),
+                             lattice, density) {}
 };
 
 }  // namespace lbl::gl

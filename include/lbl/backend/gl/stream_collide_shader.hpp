@@ -46,9 +46,12 @@ inline bool has_open_face(const Boundaries& b) {
     return !b.is_periodic(0) || !b.is_periodic(1) || !b.is_periodic(2);
 }
 
-template <Layout L, Collision C>
-std::string stream_collide_shader(const C& collision, const Extents& e, const Boundaries& b, bool with_density) {
-    using D = typename C::descriptor;
+/// The step's shader for a collision given by its generated site update `collide` (a GLSL
+/// `void collide(inout float f[q], float density)`) and its first direction (1: the rest
+/// direction is left out).
+template <Layout L, Descriptor D>
+std::string stream_collide_shader(const std::string& collide, int first_direction, const Extents& e,
+                                  const Boundaries& b, bool with_density) {
     std::string s(templates::stream_collide);
     substitute(s, "GROUP_SIZE", std::to_string(group_size));
     substitute(s, "Q", std::to_string(D::q));
@@ -56,7 +59,7 @@ std::string stream_collide_shader(const C& collision, const Extents& e, const Bo
     substitute(s, "VELOCITIES", velocities_literal<D>());
     substitute(s, "INDEX_FUNCTIONS", population_function<L, D::q>(e.sites()) + site_coordinates_function(e) +
                                          site_number_function(e) + pull_function(e, b));
-    substitute(s, "FIRST_DIRECTION", leaves_rest_out<C> ? "1" : "0");
+    substitute(s, "FIRST_DIRECTION", std::to_string(first_direction));
     const bool open = has_open_face(b);
     substitute(s, "INFLOW_BUFFER", open ? "layout(std430, binding = 2) readonly buffer Inflow { float inflow[]; };" : "");
     substitute(s, "PULL", open ? "from_outside ? inflow[i] : current[population(site_number(s), i)]"
@@ -65,8 +68,20 @@ std::string stream_collide_shader(const C& collision, const Extents& e, const Bo
          with_density ? "layout(std430, binding = 3) readonly buffer Density { float density[]; };" : "");
     substitute(s, "COLLIDE_CALL", with_density ? "    float d = density[site];\n    if (d != 0.0) collide(f, d);"
                                                : "    collide(f, 1.0);");
-    substitute(s, "COLLIDE", glsl_function(codegen::record(collision)));
+    substitute(s, "COLLIDE", collide);
     return s;
+}
+
+/// The collision's generated site update, as stream_collide_shader takes it.
+template <Collision C>
+std::string collide_function(const C& collision) {
+    return glsl_function(codegen::record(collision));
+}
+
+template <Layout L, Collision C>
+std::string stream_collide_shader(const C& collision, const Extents& e, const Boundaries& b, bool with_density) {
+    return stream_collide_shader<L, typename C::descriptor>(collide_function(collision), leaves_rest_out<C> ? 1 : 0,
+                                                            e, b, with_density);
 }
 
 }  // namespace lbl::glsl
