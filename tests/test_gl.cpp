@@ -16,21 +16,14 @@
 #include <optional>
 #include <sstream>
 
+#include "gl_helpers.hpp"
 #include "helpers.hpp"
+
+using lbl::test::osmesa_or_skip;
 
 using namespace lbl;
 
 namespace {
-
-// An OSMesa context, or none (and a warning) where GL is unavailable.
-std::optional<gl::Context> osmesa_or_skip() {
-    try {
-        return gl::Context::osmesa();
-    } catch (const gl::Unavailable& e) {
-        WARN("GL tests skipped: " << e.what());
-        return std::nullopt;
-    }
-}
 
 template <class C>
 void check_site_update_on_gl(const gl::Context& context, const C& collision) {

@@ -15,20 +15,14 @@
 #include <set>
 #include <sstream>
 
+#include "gl_helpers.hpp"
 #include "helpers.hpp"
+
+using lbl::test::osmesa_or_skip;
 
 using namespace lbl;
 
 namespace {
-
-std::optional<gl::Context> osmesa_or_skip() {
-    try {
-        return gl::Context::osmesa();
-    } catch (const gl::Unavailable& e) {
-        WARN("GL tests skipped: " << e.what());
-        return std::nullopt;
-    }
-}
 
 const std::vector<Extents> odd_shapes = {Extents{5, 3, 7}, Extents{1, 1, 9}, Extents{13, 2, 1}};
 

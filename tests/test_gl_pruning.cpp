@@ -15,7 +15,10 @@
 #include <optional>
 #include <set>
 
+#include "gl_helpers.hpp"
 #include "helpers.hpp"
+
+using lbl::test::osmesa_or_skip;
 
 using namespace lbl;
 using D = D3Q19;
@@ -53,15 +56,6 @@ std::set<std::string> float_literals(const std::string& text) {
 std::string collide_function(const std::string& shader) {
     const std::size_t begin = shader.find("void collide("), end = shader.find("void main()");
     return shader.substr(begin, end - begin);
-}
-
-std::optional<gl::Context> osmesa_or_skip() {
-    try {
-        return gl::Context::osmesa();
-    } catch (const gl::Unavailable& e) {
-        WARN("GL tests skipped: " << e.what());
-        return std::nullopt;
-    }
 }
 
 /// A random density with empty blocks: the lower half of the lattice is 0.
