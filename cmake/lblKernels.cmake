@@ -28,7 +28,7 @@ function(lbl_kernel_ids out)
     set(${out} "${ids}" PARENT_SCOPE)
 endfunction()
 
-# lbl_eigenvalues: Eigen's eigensolvers (lbl/core/eigen.hpp) compiled once; whatever links it
+# lbl_eigenvalues: Eigen's eigensolver (lbl/core/eigen.hpp) compiled once; whatever links it
 # declares them extern instead of compiling them again (tens of seconds a file).
 function(lbl_eigenvalues_library)
     if(TARGET lbl_eigenvalues)
@@ -41,7 +41,6 @@ function(lbl_eigenvalues_library)
 
 template Eigen::EigenSolver<Eigen::MatrixXd> lbl::eigen_decomposition<Eigen::MatrixXd>(const Eigen::MatrixXd&, bool);
 template Eigen::VectorXcd lbl::eigenvalues<Eigen::MatrixXd>(const Eigen::MatrixXd&);
-template Eigen::VectorXcd lbl::complex_eigenvalues<Eigen::MatrixXcd>(const Eigen::MatrixXcd&);
 " @ONLY)
     add_library(lbl_eigenvalues STATIC "${source}")
     target_link_libraries(lbl_eigenvalues PUBLIC lbl::lbl)

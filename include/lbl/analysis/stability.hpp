@@ -68,7 +68,9 @@ StabilityReport von_neumann_matrix(const Matrix& lambda, std::span<const std::ar
     StabilityReport r;
     r.min_entry = lambda.minCoeff();
     const int n1 = samples, n2 = d > 1 ? samples : 1, n3 = d > 2 ? samples : 1;
-    Eigen::MatrixXcd g(q, q);
+    // G(k) = S + iT is analysed through its real form [[S, -T], [T, S]], whose eigenvalues are
+    // those of G and their conjugates: the same spectral radius, with one (real) eigensolver.
+    Eigen::MatrixXd g(2 * q, 2 * q);
     for (int a = 0; a < n1; ++a)
         for (int b = 0; b < n2; ++b)
             for (int c = 0; c < n3; ++c) {
@@ -78,9 +80,14 @@ StabilityReport von_neumann_matrix(const Matrix& lambda, std::span<const std::ar
                     double phase = 0.0;
                     for (int axis = 0; axis < d; ++axis) phase += k[axis] * velocities[std::size_t(i)][axis];
                     const Complex shift = std::polar(1.0, -phase);
-                    for (int j = 0; j < q; ++j) g(i, j) = shift * lambda(i, j);
+                    for (int j = 0; j < q; ++j) {
+                        const Complex v = shift * lambda(i, j);
+                        g(i, j) = g(q + i, q + j) = v.real();
+                        g(q + i, j) = v.imag();
+                        g(i, q + j) = -v.imag();
+                    }
                 }
-                for (const Complex& ev : complex_eigenvalues(g)) {
+                for (const Complex& ev : eigenvalues(g)) {
                     const double m = std::abs(ev);
                     if (m > r.spectral_radius) {
                         r.spectral_radius = m;

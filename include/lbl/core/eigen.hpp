@@ -25,17 +25,9 @@ Eigen::VectorXcd eigenvalues(const M& m) {
     return eigen_decomposition(m, false).eigenvalues();
 }
 
-/// The eigenvalues of a complex matrix.
-template <class M = Eigen::MatrixXcd>
-    requires std::same_as<M, Eigen::MatrixXcd>
-Eigen::VectorXcd complex_eigenvalues(const M& m) {
-    return Eigen::ComplexEigenSolver<M>(m, false).eigenvalues();
-}
-
 #ifdef LBL_EIGENVALUES_EXTERN
 extern template Eigen::EigenSolver<Eigen::MatrixXd> eigen_decomposition<Eigen::MatrixXd>(const Eigen::MatrixXd&, bool);
 extern template Eigen::VectorXcd eigenvalues<Eigen::MatrixXd>(const Eigen::MatrixXd&);
-extern template Eigen::VectorXcd complex_eigenvalues<Eigen::MatrixXcd>(const Eigen::MatrixXcd&);
 #endif
 
 }  // namespace lbl
