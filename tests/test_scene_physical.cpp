@@ -129,6 +129,25 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
     }
 }
 
+TEST_CASE("a medium's coefficients per voxel and per unit length", "[scene][physical]") {
+    // The seed's are per lattice step, one voxel: per voxel as they are, per length divided by h.
+    const scene::Medium seed{0.6, 0.2, 0.3};
+    CHECK(seed.per_voxel(0.5).sigma_s == 0.6);
+    CHECK(seed.per_voxel(0.5).sigma_t == 0.6 + 0.2);
+    CHECK(seed.per_length(0.5).sigma_s == 0.6 / 0.5);
+    CHECK(seed.per_length(0.5).sigma_a == 0.2 / 0.5);
+    CHECK(seed.per_length(0.5).voxel_size == 0.5);
+    // The physical model's are per unit length: per voxel times h, per length as they are.
+    const scene::Medium physical{0.6, 0.2, 0.3, scene::Model::physical};
+    CHECK(physical.per_voxel(0.5).sigma_s == 0.6 * 0.5);
+    CHECK(physical.per_voxel(0.5).sigma_t == (0.6 + 0.2) * 0.5);
+    CHECK(physical.per_length(0.5).sigma_s == 0.6);
+    CHECK(physical.per_length(0.5).sigma_a == 0.2);
+    // Times a huge voxel size they can overflow, and say so.
+    const scene::Medium dense{1e300, 0.0, 0.0, scene::Model::physical};
+    CHECK_THROWS_WITH(dense.per_voxel(1e10).validate(), Catch::Matchers::Contains("sigma_t per voxel = inf"));
+}
+
 TEST_CASE("physical scene: bad coefficients are refused, a coarse voxel warned about", "[scene][physical][validation]") {
     scene::Scene sc;
     sc.extents = {4, 4, 4};

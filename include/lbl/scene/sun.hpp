@@ -43,6 +43,13 @@ struct Sun {
         if (!(n > 0.0)) throw std::invalid_argument("sun direction is zero");
         return {direction[0] / n, direction[1] / n, direction[2] / n};
     }
+    /// The unit direction for the ray tracers (renderer, Monte Carlo), divided by Eigen's norm: it
+    /// may differ from unit_direction()'s hypot in the last bit.
+    [[nodiscard]] Eigen::Vector3d unit_vector() const {
+        (void)unit_direction();  // its checks
+        const Eigen::Vector3d d(direction[0], direction[1], direction[2]);
+        return d / d.norm();
+    }
     void validate() const {
         (void)unit_direction();
         require_in_range("sun intensity", intensity, Range{0.0, std::numeric_limits<double>::max()});
