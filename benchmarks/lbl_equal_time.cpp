@@ -97,8 +97,6 @@ int run(const Study& st) {
     const lbl::render::Camera camera = lbl::render::framing_camera(*scene.density, 1.0, st.width, st.height);
     lbl::render::Sky sky;
     sky.zenith = sky.horizon = Eigen::Vector3d::Constant(sky_radiance);
-    const lbl::render::Sun sun{{st.sun[0], st.sun[1], st.sun[2]}, 10.0};
-    const lbl::render::Medium medium{st.sigma_s, st.sigma_s + st.sigma_a, st.g};
     std::printf("cloud %lld^3, sigma_s %g, sigma_a %g, g %g per voxel, sun (%g, %g, %g)\n", st.size, st.sigma_s,
                 st.sigma_a, st.g, st.sun[0], st.sun[1], st.sun[2]);
 
@@ -157,7 +155,7 @@ int run(const Study& st) {
         lbl::render::RenderSettings rs;
         rs.mode = lbl::render::InScattering::single_plus_multiple;
         const auto r0 = Clock::now();
-        (void)lbl::render::render(big, v, medium, sun, sky, rs);
+        (void)lbl::render::render(big, v, scene.medium, scene.sun, sky, rs);
         const double seconds = light_seconds + since(r0);
         lbl::reference::ImageSettings s;
         s.time_budget_seconds = seconds;
@@ -215,7 +213,7 @@ int run(const Study& st) {
                 lbl::render::RenderSettings rs;
                 rs.mode = mode;
                 const auto r0 = Clock::now();
-                const auto image = lbl::render::render(camera, v, medium, sun, sky, rs);
+                const auto image = lbl::render::render(camera, v, scene.medium, scene.sun, sky, rs);
                 const double seconds = light_seconds + since(r0);
                 const double e = relative_mse(image, reference.radiance, mask);
                 const char* light_name = lattice_only ? "lattice" : "single+multiple";

@@ -51,13 +51,8 @@ std::vector<std::string> write_images(const ImageOptions& o, const scene::Scene&
     const std::vector<float> scattered = light.scattered();
     render::Volume volume{scene.extents, scene.voxel_size, scene.density->data(), nullptr, nullptr};
     volume.lattice_light = settings.mode == render::InScattering::lattice ? light.total.data() : scattered.data();
-    // The renderer takes coefficients per voxel length: the seed's per-step ones as they are,
-    // the physical model's per unit length times the voxel size.
-    const scene::Medium& m = scene.medium;
-    const double per_voxel = m.model == scene::Model::physical ? scene.voxel_size : 1.0;
-    const render::Medium medium{m.sigma_s * per_voxel, (m.sigma_s + m.sigma_a) * per_voxel, m.g};
-    const render::Sun sun{vec3(scene.sun.direction), scene.sun.intensity};
-    const render::Image image = render::render(camera_for(o, scene), volume, medium, sun, render::Sky{}, settings);
+    const render::Image image =
+        render::render(camera_for(o, scene), volume, scene.medium, scene.sun, render::Sky{}, settings);
     if (!o.output.empty()) {
         render::write_png(o.output, image, tone_map(o));
         written.push_back(o.output);

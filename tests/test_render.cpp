@@ -19,6 +19,8 @@
 
 using Catch::Matchers::Contains;
 using namespace lbl::render;
+using lbl::scene::Medium;
+using lbl::scene::Sun;
 
 namespace {
 
@@ -56,7 +58,7 @@ TEST_CASE("an empty scene renders exactly the sky background", "[render]") {
     const lbl::Extents e{8, 8, 8};
     const std::vector<float> density(e.sites(), 0.0f), light(e.sites(), 1.0f);
     const Volume volume{e, 1.0, density.data(), light.data(), nullptr};
-    const Medium medium{0.5, 1.0, 0.3};
+    const Medium medium{0.5, 0.5, 0.3};
     const Sky sky{{0.1, 0.2, 0.9}, {0.8, 0.7, 0.6}, {1, 1, 1}};
     // From the side and a little below the box's top: rays above, into and below the horizon.
     const Camera camera = camera_at({-12, 4, 6}, {4, 4, 4}, 24, 18);
@@ -81,7 +83,7 @@ TEST_CASE("a slab between the sun and a region shades it by exp(-optical depth)"
     // to 4 voxels, so below it T_sun = exp(-sigma_t * 4 / cos(tilt)).
     const long long n = 16;
     const lbl::Extents e{n, n, n};
-    const Medium medium{0.2, 0.3, 0.0};
+    const Medium medium{0.2, 0.3 - 0.2, 0.0};  // sigma_t = 0.3 exactly
     for (int axis = 0; axis < 3; ++axis) {
         std::vector<float> density(e.sites(), 0.0f);
         for (long long z = 0; z < n; ++z)
@@ -92,9 +94,9 @@ TEST_CASE("a slab between the sun and a region shades it by exp(-optical depth)"
                 }
         Eigen::Vector3d travel{0.2, 0.1, 0.15};
         travel[axis] = -1;  // from the high side of the axis down through the layer
-        const Sun sun{travel, 1.0};
+        const Sun sun{{travel.x(), travel.y(), travel.z()}, 1.0};
         const Eigen::Vector3d to_sun = -travel.normalized();
-        const double expected = std::exp(-medium.sigma_t * 4.0 / to_sun[axis]);
+        const double expected = std::exp(-medium.per_voxel(1.0).sigma_t * 4.0 / to_sun[axis]);
         const Volume volume{e, 1.0, density.data(), nullptr, nullptr};
         const std::vector<float> t_sun = sun_transmittance_grid(volume, medium, sun);
         REQUIRE(t_sun.size() == e.sites());
@@ -129,16 +131,16 @@ TEST_CASE("sunlight through a density ramp is attenuated by its integral", "[ren
     std::vector<float> density(e.sites());
     for (std::size_t s = 0; s < e.sites(); ++s)
         density[s] = float((double(s / std::size_t(n * n)) + 0.5) / double(n));
-    const Medium medium{0.3, 0.4, 0.0};
+    const Medium medium{0.3, 0.1, 0.0};
     const Sun sun{{0.25, -0.2, -1}, 1.0};
-    const Eigen::Vector3d to_sun = -sun.direction.normalized();
+    const Eigen::Vector3d to_sun = -sun.unit_vector();
     const std::vector<float> t_sun = sun_transmittance_grid({e, 1.0, density.data(), nullptr, nullptr}, medium, sun);
     const double top = double(n) - 0.5;
     for (long long z = 0; z < n; ++z) {
         const double z0 = double(z) + 0.5;
         const double depth = ((top * top - z0 * z0) / (2 * double(n)) + 0.5 * top / double(n)) / to_sun.z();
         // A column whose sunward ray leaves through the top, away from the sides.
-        CHECK(t_sun[e.site(12, 3, z)] == Approx(std::exp(-medium.sigma_t * depth)).margin(1e-5));
+        CHECK(t_sun[e.site(12, 3, z)] == Approx(std::exp(-medium.per_voxel(1.0).sigma_t * depth)).margin(1e-5));
     }
 }
 
@@ -149,13 +151,13 @@ TEST_CASE("single scattering of a thin uniform medium matches the closed form", 
     //   L = sigma_s I p(-1) (1 - exp(-2 sigma_t n)) / (2 sigma_t) + exp(-sigma_t n) horizon.
     const long long n = 16;
     const Volume volume{{n, n, n}, 1.0, nullptr, nullptr, nullptr};
-    const Medium medium{0.015, 0.02, 0.3};
+    const Medium medium{0.015, 0.005, 0.3};
     const Sun sun{{0, 0, -1}, 2.0};
     const Sky sky{{0.3, 0.3, 0.3}, {0.1, 0.2, 0.4}, {1, 1, 1}};
     Camera camera = camera_at({8, 8, 40}, {8, 8, 0}, 3, 3);
     camera.up = {0, 1, 0};
     camera.fov_y_degrees = 10;
-    const double st = medium.sigma_t, depth = double(n);
+    const double st = medium.per_voxel(volume.voxel_size).sigma_t, depth = double(n);
     const double single = medium.sigma_s * sun.intensity * normalised_hg(medium.g, -1.0) *
                           (1 - std::exp(-2 * st * depth)) / (2 * st);
     // Against a black sky the pixel is the scattered light alone.
@@ -191,7 +193,7 @@ TEST_CASE("forward scattering brightens the view towards the sun", "[render]") {
     const Camera camera = camera_at({30, 4, 4}, {0, 4, 4}, 5, 5);
     auto brightness = [&](double g) {
         const Image image =
-            render(camera, volume, Medium{0.1, 0.12, g}, sun, black, {InScattering::single_plus_multiple, 0.5});
+            render(camera, volume, Medium{0.1, 0.12 - 0.1, g}, sun, black, {InScattering::single_plus_multiple, 0.5});
         return image.at(2, 2, 0);
     };
     const float forward = brightness(0.6), isotropic = brightness(0.0), backward = brightness(-0.6);
@@ -213,12 +215,12 @@ TEST_CASE("the image is the same with the sun transmittance given or computed", 
                 density[e.site(x, y, z)] = r < 1 ? float(1 - r * r) : 0.0f;
                 light[e.site(x, y, z)] = float(z) / 20.0f;
             }
-    const Medium medium{0.4, 0.5, 0.5};
+    const Medium medium{0.4, 0.1, 0.5};
     const Camera camera = camera_at({-10, -8, 12}, {7, 6, 5}, 20, 16);
     const RenderSettings settings{InScattering::single_plus_multiple, 0.5};
     // From above, and from below and the side: shadows fall across block faces both ways.
     for (const Eigen::Vector3d& travel : {Eigen::Vector3d(0.4, -0.3, -0.8), Eigen::Vector3d(-0.5, 0.6, 0.4)}) {
-        const Sun sun{travel, 2.0};
+        const Sun sun{{travel.x(), travel.y(), travel.z()}, 2.0};
         Volume volume{e, 0.5, density.data(), light.data(), nullptr};
         const Image computed = render(camera, volume, medium, sun, Sky{}, settings);
         const std::vector<float> grid = sun_transmittance_grid(volume, medium, sun);
@@ -343,11 +345,16 @@ TEST_CASE("render parameters are checked, naming what is wrong", "[render]") {
     const Volume volume{{4, 4, 4}, 1.0, nullptr, nullptr, nullptr};
     const Camera camera = camera_at({-5, 2, 2}, {2, 2, 2}, 4, 3);
     const RenderSettings single{InScattering::single_plus_multiple, 0.5};
-    const Medium medium{0.5, 1.0, 0.0};
+    const Medium medium{0.5, 0.5, 0.0};
     CHECK_THROWS_WITH(render(camera, volume, medium, Sun{{0, 0, 0}, 1}, {}, single), Contains("sun direction is zero"));
-    CHECK_THROWS_WITH(render(camera, volume, Medium{-1, 1, 0}, {}, {}, single), Contains("sigma_s = -1"));
-    CHECK_THROWS_WITH(render(camera, volume, Medium{0.5, std::nan(""), 0}, {}, {}, single), Contains("sigma_t = nan"));
-    CHECK_THROWS_WITH(render(camera, volume, Medium{0.5, 1, 1}, {}, {}, single), Contains("g = 1"));
+    CHECK_THROWS_WITH(render(camera, volume, Medium{-1, 0.1, 0}, {}, {}, single), Contains("sigma_s = -1"));
+    CHECK_THROWS_WITH(render(camera, volume, Medium{0.5, std::nan(""), 0}, {}, {}, single), Contains("sigma_a = nan"));
+    CHECK_THROWS_WITH(render(camera, volume, Medium{0.5, 0.5, 1}, {}, {}, single), Contains("g = 1"));
+    // Physical coefficients per unit length overflow per voxel of a huge size.
+    Volume huge = volume;
+    huge.voxel_size = 1e10;
+    CHECK_THROWS_WITH(render(camera, huge, Medium{1e300, 0, 0, lbl::scene::Model::physical}, {}, {}, single),
+                      Contains("sigma_t per voxel = inf"));
     CHECK_THROWS_WITH(render(camera, volume, medium, {}, {}, {InScattering::single_plus_multiple, 0}),
                       Contains("step = 0"));
     CHECK_THROWS_WITH(render(camera, volume, medium, {}, {}, {InScattering::lattice, 0.5}), Contains("lattice_light"));

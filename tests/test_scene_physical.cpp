@@ -95,8 +95,6 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
     camera.fov_y_degrees = 40;
     render::Sky sky;
     sky.zenith = sky.horizon = Eigen::Vector3d::Constant(0.1);
-    const render::Sun sun{{1.0, 0.0, -1.0}, 3.0};
-    const render::Medium medium{0.15, 0.2, 0.0};
     reference::ImageSettings mc_settings;
     mc_settings.samples_per_pixel = 4000;
     const auto mc = reference::render_image(reference::volume_of(sc, 0.15, 0.05), reference::lighting_of(sc), camera,
@@ -107,8 +105,9 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
         const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
         const std::vector<float> scattered = light.scattered();
         const bool lattice_only = mode == render::InScattering::lattice;
-        const render::Volume volume{sc.extents, 1.0, nullptr, lattice_only ? light.total.data() : scattered.data(), nullptr};
-        const auto image = render::render(camera, volume, medium, sun, sky, {mode, 0.25});
+        const render::Volume volume{sc.extents, sc.voxel_size, nullptr,
+                                    lattice_only ? light.total.data() : scattered.data(), nullptr};
+        const auto image = render::render(camera, volume, sc.medium, sc.sun, sky, {mode, 0.25});
         double mse = 0, noise = 0;
         int n = 0;
         for (std::size_t i = 0; i < std::size_t(camera.width * camera.height); ++i) {

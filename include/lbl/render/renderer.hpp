@@ -33,6 +33,8 @@
 #include "lbl/phase/henyey_greenstein.hpp"
 #include "lbl/render/camera.hpp"
 #include "lbl/render/image.hpp"
+#include "lbl/scene/medium.hpp"
+#include "lbl/scene/sun.hpp"
 
 namespace lbl::render {
 
@@ -57,35 +59,6 @@ struct Volume {
               << (std::isnan(v) ? " is not a number; the valid range is [0, 1]" : " is outside the valid range [0, 1]");
             throw std::invalid_argument(m.str());
         }
-    }
-};
-
-struct Medium {
-    double sigma_s = 0, sigma_t = 0;  ///< per voxel length, multiplied by the density
-    double g = 0;                     ///< Henyey-Greenstein asymmetry, 0 = isotropic
-
-    void validate() const {
-        require_in_range("sigma_t", sigma_t, Range{0.0, infinity, Bound::closed, Bound::open});
-        // Scattering is part of extinction: an albedo above 1 would create light.
-        require_in_range("sigma_s", sigma_s, Range{0.0, sigma_t});
-        (void)phase::HenyeyGreenstein(g);  // its constructor checks |g| < 1
-    }
-};
-
-struct Sun {
-    Eigen::Vector3d direction{0, 0, -1};  ///< the direction sunlight travels; normalised where used
-    double intensity = 1;
-
-    /// The validated unit direction.
-    [[nodiscard]] Eigen::Vector3d unit_direction() const {
-        detail::require_finite("sun direction", direction);
-        const double n = direction.norm();
-        if (!(n > 0)) throw std::invalid_argument("sun direction is zero");
-        return direction / n;
-    }
-    void validate() const {
-        (void)unit_direction();
-        require_in_range("sun intensity", intensity, Range{0.0, infinity, Bound::closed, Bound::open});
     }
 };
 
@@ -238,18 +211,28 @@ struct EmptySpace {
     }
 };
 
-inline void validate_all(const Volume& volume, const Medium& medium, const Sun& sun) {
+/// What a march needs of the medium and the sun, from checked input.
+struct MarchInput {
+    scene::VoxelCoefficients medium;  ///< per voxel length of the volume
+    Eigen::Vector3d sun_direction;    ///< unit, the way sunlight travels
+};
+
+inline MarchInput checked_input(const Volume& volume, const scene::Medium& medium, const scene::Sun& sun) {
     volume.validate();
     medium.validate();
+    const scene::VoxelCoefficients per_voxel = medium.per_voxel(volume.voxel_size);
+    per_voxel.validate();
     sun.validate();
+    return {per_voxel, sun.unit_vector()};
 }
 
 /// sun_transmittance_grid on validated input; with only_near_density, sites no
 /// density lookup can read are left at 1 and cost nothing.
-[[nodiscard]] inline std::vector<float> sun_transmittance(const Volume& volume, const Medium& medium, const Sun& sun,
+[[nodiscard]] inline std::vector<float> sun_transmittance(const Volume& volume, const MarchInput& input,
                                                           const EmptySpace& empty, bool only_near_density) {
     const Extents& e = volume.extents;
-    const Eigen::Vector3d to_sun = -sun.unit_direction();
+    const double sigma_t = input.medium.sigma_t;
+    const Eigen::Vector3d to_sun = -input.sun_direction;
     int a = 0;
     for (int k = 1; k < 3; ++k)
         if (std::abs(to_sun[k]) > std::abs(to_sun[a])) a = k;
@@ -285,15 +268,15 @@ inline void validate_all(const Volume& volume, const Medium& medium, const Sun& 
                     continue;
                 }
                 if (!volume.density) {
-                    transmittance[s] = static_cast<float>(std::exp(-medium.sigma_t * t_exit));
+                    transmittance[s] = static_cast<float>(std::exp(-sigma_t * t_exit));
                     continue;
                 }
                 const long long own_plane = a == 0 ? x : a == 1 ? y : z;
                 double depth = 0, t = 0, rho = volume.density[s];
                 for (long long j = 0;;) {
                     const double t_block = empty.empty_block_exit(centre, to_sun, t, centre + t * to_sun);
-                    if (t_block >= t_exit) break;                // empty from here to the boundary
-                    if (medium.sigma_t * depth > opaque) break;  // the rest changes nothing a float shows
+                    if (t_block >= t_exit) break;         // empty from here to the boundary
+                    if (sigma_t * depth > opaque) break;  // the rest changes nothing a float shows
                     if (t_block >= 0) {
                         // The last centre plane inside the empty block: density 0 there and before it.
                         const auto last = static_cast<long long>(std::floor(t_block / t_slice));
@@ -313,7 +296,7 @@ inline void validate_all(const Volume& volume, const Medium& medium, const Sun& 
                     depth += 0.5 * (rho + next) * t_slice;
                     ++j, t = t_next, rho = next;
                 }
-                transmittance[s] = static_cast<float>(std::exp(-medium.sigma_t * depth));
+                transmittance[s] = static_cast<float>(std::exp(-sigma_t * depth));
             }
     return transmittance;
 }
@@ -326,11 +309,12 @@ inline void validate_all(const Volume& volume, const Medium& medium, const Sun& 
 /// follows, where trilinear density is bilinear in the plane, and sums the
 /// trapezoids: exact for a homogeneous box and for media layered along that
 /// axis, second order otherwise. Empty blocks are jumped over, and a march
-/// ends once the optical depth passes 30.
-[[nodiscard]] inline std::vector<float> sun_transmittance_grid(const Volume& volume, const Medium& medium,
-                                                               const Sun& sun) {
-    detail::validate_all(volume, medium, sun);
-    return detail::sun_transmittance(volume, medium, sun, detail::EmptySpace(volume), false);
+/// ends once the optical depth passes 30. The medium's coefficients are taken
+/// per voxel length of the volume (Medium::per_voxel).
+[[nodiscard]] inline std::vector<float> sun_transmittance_grid(const Volume& volume, const scene::Medium& medium,
+                                                               const scene::Sun& sun) {
+    const detail::MarchInput input = detail::checked_input(volume, medium, sun);
+    return detail::sun_transmittance(volume, input, detail::EmptySpace(volume), false);
 }
 
 /// Whether the ray through some pixel's centre meets the volume's box.
@@ -348,11 +332,12 @@ inline void validate_all(const Volume& volume, const Medium& medium, const Sun& 
     return false;
 }
 
-/// The image the camera sees: one ray per pixel centre, marched through the volume.
-[[nodiscard]] inline Image render(const Camera& camera, const Volume& volume, const Medium& medium, const Sun& sun,
-                                  const Sky& sky, const RenderSettings& settings) {
+/// The image the camera sees: one ray per pixel centre, marched through the volume. The medium's
+/// coefficients are taken per voxel length of the volume (Medium::per_voxel).
+[[nodiscard]] inline Image render(const Camera& camera, const Volume& volume, const scene::Medium& medium,
+                                  const scene::Sun& sun, const Sky& sky, const RenderSettings& settings) {
     camera.validate();
-    detail::validate_all(volume, medium, sun);
+    const detail::MarchInput input = detail::checked_input(volume, medium, sun);
     sky.validate();
     settings.validate();
     const bool single = settings.mode == InScattering::single_plus_multiple;
@@ -363,10 +348,11 @@ inline void validate_all(const Volume& volume, const Medium& medium, const Sun& 
     std::vector<float> own_sun_transmittance;
     const float* sun_transmittance = volume.sun_transmittance;
     if (single && !sun_transmittance) {
-        own_sun_transmittance = detail::sun_transmittance(volume, medium, sun, empty, true);
+        own_sun_transmittance = detail::sun_transmittance(volume, input, empty, true);
         sun_transmittance = own_sun_transmittance.data();
     }
-    const Eigen::Vector3d sun_direction = sun.unit_direction();
+    const Eigen::Vector3d& sun_direction = input.sun_direction;
+    const scene::VoxelCoefficients& per_voxel = input.medium;
     const phase::HenyeyGreenstein hg(medium.g);
     const double isotropic = 1.0 / (4.0 * std::numbers::pi);
     const Eigen::Vector3d size = detail::box_size(volume.extents);
@@ -402,8 +388,8 @@ inline void validate_all(const Volume& volume, const Medium& medium, const Sun& 
                     if (!(rho > 0)) continue;
                     const double light = volume.lattice_light ? at(volume.lattice_light) * isotropic : 0.0;
                     const double source =
-                        medium.sigma_s * rho * (single ? sun_phase * at(sun_transmittance) + light : light);
-                    const double extinction = medium.sigma_t * rho;
+                        per_voxel.sigma_s * rho * (single ? sun_phase * at(sun_transmittance) + light : light);
+                    const double extinction = per_voxel.sigma_t * rho;
                     // The source is taken as constant over the step; the step's own attenuation is exact.
                     const double segment_loss = -std::expm1(-extinction * dt);
                     scattered += transmittance * (extinction > 0 ? source / extinction * segment_loss : source * dt);
