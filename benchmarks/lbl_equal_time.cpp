@@ -110,7 +110,7 @@ int run(const Study& st) {
     };
 
     // The reference: Monte Carlo with the physical coefficients, long.
-    const auto volume = lbl::reference::volume_of(scene, st.sigma_s, st.sigma_a);
+    const auto volume = lbl::reference::volume_of(scene);
     const auto lighting = lbl::reference::lighting_of(scene);
     lbl::reference::ImageSettings ref_settings;
     ref_settings.time_budget_seconds = st.reference_seconds;

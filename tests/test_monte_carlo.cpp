@@ -19,6 +19,7 @@
 
 using namespace lbl::reference;
 using Catch::Matchers::Contains;
+using lbl::scene::Sun;
 
 TEST_CASE("H-function: moments and semi-infinite reflectances", "[monte_carlo][chandrasekhar]") {
     const lbl::analysis::HFunction h08(0.8);
@@ -133,13 +134,18 @@ lbl::render::Camera camera(int w, int h) {
     return c;
 }
 
+/// A medium with coefficients per unit world length, as the tracer takes them.
+lbl::scene::Medium physical_medium(double sigma_s, double sigma_a, double g) {
+    return {sigma_s, sigma_a, g, lbl::scene::Model::physical};
+}
+
 }  // namespace
 
 TEST_CASE("Monte Carlo images: an empty scene shows the sky exactly", "[monte_carlo][render]") {
     const lbl::Extents e{8, 8, 8};
     const lbl::DensityField<float> empty(e, std::vector<float>(e.sites(), 0.0f));
-    const Volume v{e, 1.0, &empty, 2.0, 0.5, 0.3};
-    const ImageResult r = render_image(v, {{0.3, 0.2, -1}, 2.0, 0.37}, camera(12, 10), {4, 0, 1});
+    const Volume v{e, 1.0, &empty, physical_medium(2.0, 0.5, 0.3)};
+    const ImageResult r = render_image(v, {Sun{{0.3, 0.2, -1}, 2.0}, 0.37}, camera(12, 10), {4, 0, 1});
     for (float x : r.radiance.rgb) REQUIRE(x == 0.37f);
     for (float x : r.standard_error.rgb) REQUIRE(x == 0.0f);
     CHECK(r.samples_per_pixel == 4);
@@ -151,12 +157,12 @@ TEST_CASE("Monte Carlo images: an absorbing cube attenuates the sky by Beer-Lamb
     // narrow centre pixel to within its spread.
     const lbl::Extents e{8, 8, 8};
     const auto density = lbl::test::density_field(e, [](long long, long long y, long long) { return y < 4 ? 0.5 : 1.0; });
-    const Volume v{e, 2.0, &density, 0.0, 0.1, 0.0};  // voxel size 2: world depth 8 per half
+    const Volume v{e, 2.0, &density, physical_medium(0.0, 0.1, 0.0)};  // voxel size 2: world depth 8 per half
     lbl::render::Camera c = camera(9, 9);
     c.position = {8, -40, 8};
     c.target = {8, 8, 8};
     c.fov_y_degrees = 1;
-    const ImageResult r = render_image(v, {{0, 0, -1}, 1.0, 1.0}, c, {20000, 0, 2});
+    const ImageResult r = render_image(v, {Sun{{0, 0, -1}, 1.0}, 1.0}, c, {20000, 0, 2});
     const double exact = std::exp(-0.1 * (0.5 * 8 + 1.0 * 8));
     const double mean = r.radiance.at(4, 4, 0), se = r.standard_error.at(4, 4, 0);
     INFO("radiance " << mean << " +- " << se << " exact " << exact);
@@ -172,12 +178,12 @@ TEST_CASE("Monte Carlo images: single scattering of the sun matches its closed f
     const lbl::Extents e{8, 8, 8};
     const auto density = lbl::test::density_field(e, [](long long, long long, long long z) { return z < 4 ? 1.0 : 0.5; });
     const double sigma_s = 0.001, sigma_a = 0.199, sigma_t = sigma_s + sigma_a, g = 0.5;
-    const Volume v{e, 1.0, &density, sigma_s, sigma_a, g};
+    const Volume v{e, 1.0, &density, physical_medium(sigma_s, sigma_a, g)};
     lbl::render::Camera c = camera(9, 9);
     c.position = {4, -40, 3};
     c.target = {4, 4, 3};
     c.fov_y_degrees = 1;
-    const ImageResult r = render_image(v, {{0, 0, -1}, 3.0, 0.0}, c, {20000, 0, 4});
+    const ImageResult r = render_image(v, {Sun{{0, 0, -1}, 3.0}, 0.0}, c, {20000, 0, 4});
     const double p = (1 - g * g) / (4 * std::numbers::pi * std::pow(1 + g * g, 1.5));
     const double exact = sigma_s * 3.0 * p * std::exp(-3 * sigma_t) * (1 - std::exp(-8 * sigma_t)) / sigma_t;
     const double mean = r.radiance.at(4, 4, 0), se = r.standard_error.at(4, 4, 0);
@@ -187,8 +193,8 @@ TEST_CASE("Monte Carlo images: single scattering of the sun matches its closed f
 
 TEST_CASE("Monte Carlo images: deterministic for a seed, error falls as 1/sqrt(samples)", "[monte_carlo][render]") {
     const lbl::Extents e{8, 8, 8};
-    const Volume v{e, 1.0, nullptr, 0.8, 0.1, 0.5};
-    const Lighting light{{0.4, 0.3, -1}, 1.0, 0.2};
+    const Volume v{e, 1.0, nullptr, physical_medium(0.8, 0.1, 0.5)};
+    const Lighting light{Sun{{0.4, 0.3, -1}, 1.0}, 0.2};
     const lbl::render::Camera c = camera(16, 12);
     const ImageResult a = render_image(v, light, c, {16, 0, 5}), b = render_image(v, light, c, {16, 0, 5});
     CHECK(a.radiance.rgb == b.radiance.rgb);
@@ -215,7 +221,7 @@ TEST_CASE("Monte Carlo images: deterministic for a seed, error falls as 1/sqrt(s
     CHECK(timed.seconds >= 0.02);
     CHECK(timed.samples_per_pixel % 4 == 0);
     CHECK(timed.samples_per_pixel >= 4);  // at least one whole pass, however busy the machine
-    CHECK_THROWS_WITH(render_image({e, 1.0, nullptr, -1.0, 0.1, 0.0}, light, c),
+    CHECK_THROWS_WITH(render_image({e, 1.0, nullptr, physical_medium(-1.0, 0.1, 0.0)}, light, c),
                       Contains("sigma_s = -1 is outside the valid range"));
     CHECK_THROWS_WITH(render_image(v, light, c, {0, 0, 1}), Contains("samples_per_pixel = 0 must be positive"));
 }

@@ -97,8 +97,7 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
     sky.zenith = sky.horizon = Eigen::Vector3d::Constant(0.1);
     reference::ImageSettings mc_settings;
     mc_settings.samples_per_pixel = 4000;
-    const auto mc = reference::render_image(reference::volume_of(sc, 0.15, 0.05), reference::lighting_of(sc), camera,
-                                            mc_settings);
+    const auto mc = reference::render_image(reference::volume_of(sc), reference::lighting_of(sc), camera, mc_settings);
     for (const auto lattice : {scene::LatticeKind::d3q19, scene::LatticeKind::d3q27})
     for (const auto mode : {render::InScattering::lattice, render::InScattering::single_plus_multiple}) {
         sc.lattice = lattice;

@@ -213,24 +213,22 @@ inline SlabResult slab(double tau, double albedo, double g, const Budget& budget
 
 // ---------------------------------------------------------------- images
 
-/// A density grid in physical units. Geometry as the renderer's: site (x, y, z)
+/// A density grid and its medium. Geometry as the renderer's: site (x, y, z)
 /// is the cell [x, x + 1] x [y, y + 1] x [z, z + 1] in voxels, scaled by
 /// voxel_size into world units; z is up. The density is piecewise constant per
 /// cell, the lattice's meaning of a site's density (one value for the whole
-/// site), not trilinear.
+/// site), not trilinear. The tracer takes the medium per unit world length
+/// (Medium::per_length).
 struct Volume {
     Extents extents{32, 32, 32};
     double voxel_size = 1;
     const DensityField<float>* density = nullptr;  ///< nullptr: density 1 in the whole box
-    double sigma_s = 0.9, sigma_a = 0.1;            ///< per unit world length at density 1
-    double g = 0;
+    scene::Medium medium{0.9, 0.1, 0.0, scene::Model::physical};
 
     void validate() const {
         extents.validate();
         require_in_range("voxel_size", voxel_size, Range{0.0, 1e30, Bound::open});
-        require_in_range("sigma_s", sigma_s, Range{0.0, 1e30});
-        require_in_range("sigma_a", sigma_a, Range{0.0, 1e30});
-        require_in_range("g", g, Range{-1.0, 1.0, Bound::open, Bound::open});
+        medium.validate();
         if (density) {
             const Extents& d = density->extents();
             if (d.nx != extents.nx || d.ny != extents.ny || d.nz != extents.nz)
@@ -240,32 +238,21 @@ struct Volume {
 };
 
 struct Lighting {
-    Eigen::Vector3d sun_direction{0, 0, -1};  ///< the way sunlight travels; need not be unit
-    double sun_irradiance = 1;                ///< on a plane facing the sun
-    double sky = 0;                           ///< isotropic sky radiance, seen by rays that leave
+    scene::Sun sun;
+    double sky = 0;  ///< isotropic sky radiance, seen by rays that leave
 
-    [[nodiscard]] Eigen::Vector3d unit_sun() const {
-        render::detail::require_finite("sun direction", sun_direction);
-        const double n = sun_direction.norm();
-        if (!(n > 0)) throw std::invalid_argument("sun direction is zero");
-        return sun_direction / n;
-    }
     void validate() const {
-        (void)unit_sun();
-        require_in_range("sun irradiance", sun_irradiance, Range{0.0, 1e30});
+        sun.validate();
         require_in_range("sky radiance", sky, Range{0.0, 1e30});
     }
 };
 
-/// An lbl scene's volume and lighting; the scene's medium holds the lattice's
-/// per-step coefficients, so the physical ones are given here.
-inline Volume volume_of(const scene::Scene& s, double sigma_s, double sigma_a) {
-    return {s.extents, s.voxel_size, s.density ? &*s.density : nullptr, sigma_s, sigma_a, s.medium.g};
+/// An lbl scene's volume (referring to its density field, not copying it) and lighting, the sun's
+/// direction made unit as the lattice makes it (Sun::unit_direction).
+inline Volume volume_of(const scene::Scene& s) {
+    return {s.extents, s.voxel_size, s.density ? &*s.density : nullptr, s.medium};
 }
-inline Lighting lighting_of(const scene::Scene& s) {
-    const auto d = s.sun.unit_direction();
-    return {{d[0], d[1], d[2]}, s.sun.intensity, s.sky};
-}
+inline Lighting lighting_of(const scene::Scene& s) { return {{s.sun.unit_direction(), s.sun.intensity}, s.sky}; }
 
 struct ImageResult {
     render::Image radiance;        ///< grey: the three channels are equal
@@ -284,10 +271,10 @@ struct Tracer {
     double sigma_t, majorant;  // per voxel length (the tracer works in voxels)
     double albedo;
 
-    Tracer(const Volume& vol, const Lighting& l)
-        : v(vol), sun(l.unit_sun()), irradiance(l.sun_irradiance), sky(l.sky),
-          sigma_t((vol.sigma_s + vol.sigma_a) * vol.voxel_size),
-          majorant(0), albedo(vol.sigma_s + vol.sigma_a > 0 ? vol.sigma_s / (vol.sigma_s + vol.sigma_a) : 0) {
+    Tracer(const Volume& vol, const Lighting& l) : Tracer(vol, l, vol.medium.per_length(vol.voxel_size)) {}
+    Tracer(const Volume& vol, const Lighting& l, const PhysicalCoefficients& c)
+        : v(vol), sun(l.sun.unit_vector()), irradiance(l.sun.intensity), sky(l.sky), sigma_t(c.cell_optical_thickness()),
+          majorant(0), albedo(c.sigma_t() > 0 ? c.sigma_s / c.sigma_t() : 0) {
         double max_density = 1;
         if (v.density) {
             const auto& d = v.density->values();
@@ -360,11 +347,11 @@ struct Tracer {
             // Next-event estimation towards the sun: light travelling along
             // `sun` scatters into -d, the way back to the camera.
             const double cos_sun = sun.dot(-d);
-            L += albedo * irradiance * hg_phase(v.g, cos_sun) * transmittance(x, -sun, rng);
+            L += albedo * irradiance * hg_phase(v.medium.g, cos_sun) * transmittance(x, -sun, rng);
             // Analog absorption: the path goes on with probability albedo, which
             // the next events' factor albedo already accounts for on average.
             if (rng.uniform() >= albedo) return L;
-            const double c = sample_hg_cosine(v.g, rng.uniform());
+            const double c = sample_hg_cosine(v.medium.g, rng.uniform());
             d = scatter_direction(d, c, rng.uniform());
             o = x;
         }
