@@ -95,20 +95,18 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
     camera.fov_y_degrees = 40;
     render::Sky sky;
     sky.zenith = sky.horizon = Eigen::Vector3d::Constant(0.1);
-    const render::Sun sun{{1.0, 0.0, -1.0}, 3.0};
-    const render::Medium medium{0.15, 0.2, 0.0};
     reference::ImageSettings mc_settings;
     mc_settings.samples_per_pixel = 4000;
-    const auto mc = reference::render_image(reference::volume_of(sc, 0.15, 0.05), reference::lighting_of(sc), camera,
-                                            mc_settings);
+    const auto mc = reference::render_image(reference::volume_of(sc), reference::lighting_of(sc), camera, mc_settings);
     for (const auto lattice : {scene::LatticeKind::d3q19, scene::LatticeKind::d3q27})
     for (const auto mode : {render::InScattering::lattice, render::InScattering::single_plus_multiple}) {
         sc.lattice = lattice;
         const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
         const std::vector<float> scattered = light.scattered();
         const bool lattice_only = mode == render::InScattering::lattice;
-        const render::Volume volume{sc.extents, 1.0, nullptr, lattice_only ? light.total.data() : scattered.data(), nullptr};
-        const auto image = render::render(camera, volume, medium, sun, sky, {mode, 0.25});
+        const render::Volume volume{sc.extents, sc.voxel_size, nullptr,
+                                    lattice_only ? light.total.data() : scattered.data(), nullptr};
+        const auto image = render::render(camera, volume, sc.medium, sc.sun, sky, {mode, 0.25});
         double mse = 0, noise = 0;
         int n = 0;
         for (std::size_t i = 0; i < std::size_t(camera.width * camera.height); ++i) {
@@ -127,6 +125,25 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
         CHECK(noise < 1e-3);
         CHECK(mse < (lattice_only ? 3e-3 : 8e-3));
     }
+}
+
+TEST_CASE("a medium's coefficients per voxel and per unit length", "[scene][physical]") {
+    // The seed's are per lattice step, one voxel: per voxel as they are, per length divided by h.
+    const scene::Medium seed{0.6, 0.2, 0.3};
+    CHECK(seed.per_voxel(0.5).sigma_s == 0.6);
+    CHECK(seed.per_voxel(0.5).sigma_t == 0.6 + 0.2);
+    CHECK(seed.per_length(0.5).sigma_s == 0.6 / 0.5);
+    CHECK(seed.per_length(0.5).sigma_a == 0.2 / 0.5);
+    CHECK(seed.per_length(0.5).voxel_size == 0.5);
+    // The physical model's are per unit length: per voxel times h, per length as they are.
+    const scene::Medium physical{0.6, 0.2, 0.3, scene::Model::physical};
+    CHECK(physical.per_voxel(0.5).sigma_s == 0.6 * 0.5);
+    CHECK(physical.per_voxel(0.5).sigma_t == (0.6 + 0.2) * 0.5);
+    CHECK(physical.per_length(0.5).sigma_s == 0.6);
+    CHECK(physical.per_length(0.5).sigma_a == 0.2);
+    // Times a huge voxel size they can overflow, and say so.
+    const scene::Medium dense{1e300, 0.0, 0.0, scene::Model::physical};
+    CHECK_THROWS_WITH(dense.per_voxel(1e10).validate(), Catch::Matchers::Contains("sigma_t per voxel = inf"));
 }
 
 TEST_CASE("physical scene: bad coefficients are refused, a coarse voxel warned about", "[scene][physical][validation]") {
