@@ -155,7 +155,8 @@ std::vector<Row> study_d1q2(bool quick) {
                 // Double: at 4096 sites the error is ~1e-6 of the peak, below what float can resolve.
                 lbl::Lattice<lbl::D1Q2, lbl::layout::SoA, double> lattice(lbl::Extents{n, 1, 1});
                 for (long long i = 0; i < n; ++i)  // equilibrium: half each way, photons per site = u dx
-                    lattice.set_site(std::size_t(i), {0.5 * initial[std::size_t(i)] * dx, 0.5 * initial[std::size_t(i)] * dx});
+                    lattice.set_site(std::size_t(i),
+                                     {0.5 * initial[std::size_t(i)] * dx, 0.5 * initial[std::size_t(i)] * dx});
                 for (long long t = 0; t < steps; ++t) lbl::cpu::stream_collide(lattice, collision);
                 for (long long i = 0; i < n; ++i) u[std::size_t(i)] = lattice.site_density(std::size_t(i)) / dx;
             });
@@ -202,7 +203,8 @@ constexpr double d3_time = 1.0 / 32.0, d3_variance0 = 0.01;
 std::vector<double> gaussian_3d(long long n, double variance) {
     const double dx = 1.0 / double(n);
     std::vector<double> g1(static_cast<std::size_t>(n)), u(static_cast<std::size_t>(n * n * n));
-    for (long long i = 0; i < n; ++i) g1[std::size_t(i)] = lbl::analysis::periodic_gaussian(double(i) * dx, 0.5, variance, 1.0);
+    for (long long i = 0; i < n; ++i)
+        g1[std::size_t(i)] = lbl::analysis::periodic_gaussian(double(i) * dx, 0.5, variance, 1.0);
     for (long long z = 0; z < n; ++z)
         for (long long y = 0; y < n; ++y)
             for (long long x = 0; x < n; ++x)
@@ -408,7 +410,8 @@ int run(const Options& o) {
         // The row where the default tolerance was first met, and the last one.
         const LightingRow* at_default = nullptr;
         for (const LightingRow& row : r.rows)
-            if (!at_default && row.residual <= lbl::scene::SteadyStateSettings{}.tolerance && row.steps >= r.min_steps) at_default = &row;
+            if (!at_default && row.residual <= lbl::scene::SteadyStateSettings{}.tolerance && row.steps >= r.min_steps)
+                at_default = &row;
         const LightingRow& last = r.rows.back();
         std::printf("lighting summary (%.1f s in all): reference %lld steps in %.1f s;", seconds_since(start),
                     r.reference_steps, r.reference_seconds);
@@ -416,8 +419,8 @@ int run(const Options& o) {
             std::printf(" at residual %.3g (step %lld, %.2f s) estimated error %.3g, true L1 %.3g, max %.3g;",
                         at_default->residual, at_default->steps, at_default->seconds, at_default->estimated_error,
                         at_default->l1_error, at_default->max_error);
-        std::printf(" finest: residual %.3g (step %lld, %.2f s) estimated %.3g, true L1 %.3g, max %.3g\n", last.residual,
-                    last.steps, last.seconds, last.estimated_error, last.l1_error, last.max_error);
+        std::printf(" finest: residual %.3g (step %lld, %.2f s) estimated %.3g, true L1 %.3g, max %.3g\n",
+                    last.residual, last.steps, last.seconds, last.estimated_error, last.l1_error, last.max_error);
     }
     std::printf("wrote %s\n", o.output.c_str());
     return 0;
@@ -426,8 +429,9 @@ int run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    CLI::App app{"lbl-accuracy: error against run time of the lattice and of finite differences, and the "
-                 "convergence of the lighting to steady state; writes CSV files"};
+    CLI::App app{
+        "lbl-accuracy: error against run time of the lattice and of finite differences, and the "
+        "convergence of the lighting to steady state; writes CSV files"};
     Options o;
     app.add_option("--output", o.output, "Folder for the CSV files (created if missing)")->required();
     app.add_option("--study", o.study, "Which study: d1q2, d3q19, lighting or all")

@@ -15,12 +15,12 @@
 //
 //   lbl-bench [--smoke] [google benchmark flags, e.g. --benchmark_format=json]
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <chrono>
-#include <memory>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -104,16 +104,23 @@ void step(benchmark::State& state, const C& collision, bool with_density) {
     double kernel = 0.0, stream = 0.0, copy = 0.0;
     for (auto _ : state) {
         const double t = seconds_of([&] {
-            for (int k = 0; k < 2; ++k) {
-                if (with_density) cpu::stream_collide<Exec>(lattice, collision, density);
-                else cpu::stream_collide<Exec>(lattice, collision);
-            }
-            benchmark::ClobberMemory();
-        }) / 2;
+                             for (int k = 0; k < 2; ++k) {
+                                 if (with_density) cpu::stream_collide<Exec>(lattice, collision, density);
+                                 else cpu::stream_collide<Exec>(lattice, collision);
+                             }
+                             benchmark::ClobberMemory();
+                         }) /
+                         2;
         state.SetIterationTime(t);
         kernel += t;
-        stream += seconds_of([&] { for (int k = 0; k < 2; ++k) cpu::stream_collide<Exec>(lattice, vacuum); }) / 2;
-        copy += seconds_of([&] { for (int k = 0; k < 2; ++k) copy_buffer<true>(a.data(), b.data(), copy_count); }) / 2;
+        stream += seconds_of([&] {
+                      for (int k = 0; k < 2; ++k) cpu::stream_collide<Exec>(lattice, vacuum);
+                  }) /
+                  2;
+        copy += seconds_of([&] {
+                    for (int k = 0; k < 2; ++k) copy_buffer<true>(a.data(), b.data(), copy_count);
+                }) /
+                2;
         benchmark::DoNotOptimize(b.data());
     }
     const double bytes = (2.0 * 19 + (with_density ? 1 : 0)) * sizeof(Real);
@@ -170,7 +177,9 @@ struct PruningVolume {
     DensityField<float> ones;
 
     explicit PruningVolume(DensityField<float> f)
-        : field(std::move(f)), sparse(field), ones(field.extents(), std::vector<float>(field.extents().sites(), 1.0f)) {}
+        : field(std::move(f)),
+          sparse(field),
+          ones(field.extents(), std::vector<float>(field.extents().sites(), 1.0f)) {}
     PruningVolume(const PruningVolume&) = delete;
 };
 
@@ -219,11 +228,15 @@ void pruning(benchmark::State& state, const PruningVolume& volume, const Full& f
     double full_time = 0.0, pruned_time = 0.0;
     for (auto _ : state) {
         const double t = seconds_of([&] {
-            for (int k = 0; k < 2; ++k) cpu::stream_collide(b, pruned, pruned_density);
-        }) / 2;
+                             for (int k = 0; k < 2; ++k) cpu::stream_collide(b, pruned, pruned_density);
+                         }) /
+                         2;
         state.SetIterationTime(t);
         pruned_time += t;
-        full_time += seconds_of([&] { for (int k = 0; k < 2; ++k) cpu::stream_collide(a, full, full_density); }) / 2;
+        full_time += seconds_of([&] {
+                         for (int k = 0; k < 2; ++k) cpu::stream_collide(a, full, full_density);
+                     }) /
+                     2;
     }
     const int moving = leaves_rest_out<Pruned> ? 18 : 19;
     const bool reads_density = !std::is_same_v<PrunedDensity, UniformDensity>;
@@ -269,9 +282,8 @@ void register_pruning(const std::string& name, const PruningVolume& (*volume)())
     add("iso/empty_blocks", [](benchmark::State& s, V v) { pruning(s, v, iso, v.field, iso, v.sparse); });
     add("hg/empty_blocks", [](benchmark::State& s, V v) { pruning(s, v, hg, v.field, hg, v.sparse); });
     // What lighting a non-absorbing volume picks, against the full kernel (for g = 0: the product).
-    add("iso/all", [](benchmark::State& s, V v) {
-        pruning(s, v, hg_isotropic_conserving, v.field, iso_no_absorption, v.sparse);
-    });
+    add("iso/all",
+        [](benchmark::State& s, V v) { pruning(s, v, hg_isotropic_conserving, v.field, iso_no_absorption, v.sparse); });
     add("hg/all", [](benchmark::State& s, V v) { pruning(s, v, hg_conserving, v.field, hg_no_absorption, v.sparse); });
 }
 
@@ -329,9 +341,11 @@ void register_layout(const std::string& layout, const std::vector<long long>& si
     add("stream_only/" + layout + "/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, vacuum, false); });
     add("stream_only/" + layout + "/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, vacuum, false); });
     add("step/" + layout + "/isotropic/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, isotropic, true); });
-    add("step/" + layout + "/isotropic/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, isotropic, true); });
+    add("step/" + layout + "/isotropic/scalar",
+        [](benchmark::State& s) { step<cpu::scalar, L, S>(s, isotropic, true); });
     add("step/" + layout + "/hg/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, henyey_greenstein, true); });
-    add("step/" + layout + "/hg/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, henyey_greenstein, true); });
+    add("step/" + layout + "/hg/scalar",
+        [](benchmark::State& s) { step<cpu::scalar, L, S>(s, henyey_greenstein, true); });
 }
 
 }  // namespace
@@ -357,7 +371,8 @@ int main(int argc, char** argv) {
             }
         }
 #endif
-        else args.push_back(argv[i]);
+        else
+            args.push_back(argv[i]);
     }
     if (smoke) gl_sizes = {8};
     smoke_run = smoke;
@@ -373,20 +388,21 @@ int main(int argc, char** argv) {
             for (int t : threads) copy->Args({n, t});
         copy->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
     }
-    for (auto* b : {benchmark::RegisterBenchmark("collide_only/isotropic/simd",
-                                                 [](benchmark::State& s) { collide_only<cpu::simd>(s, isotropic); }),
-                    benchmark::RegisterBenchmark("collide_only/isotropic/scalar",
-                                                 [](benchmark::State& s) { collide_only<cpu::scalar>(s, isotropic); }),
-                    benchmark::RegisterBenchmark("collide_only/hg/simd",
-                                                 [](benchmark::State& s) { collide_only<cpu::simd>(s, henyey_greenstein); }),
-                    benchmark::RegisterBenchmark("collide_only/hg/scalar",
-                                                 [](benchmark::State& s) { collide_only<cpu::scalar>(s, henyey_greenstein); })})
+    for (auto* b :
+         {benchmark::RegisterBenchmark("collide_only/isotropic/simd",
+                                       [](benchmark::State& s) { collide_only<cpu::simd>(s, isotropic); }),
+          benchmark::RegisterBenchmark("collide_only/isotropic/scalar",
+                                       [](benchmark::State& s) { collide_only<cpu::scalar>(s, isotropic); }),
+          benchmark::RegisterBenchmark("collide_only/hg/simd",
+                                       [](benchmark::State& s) { collide_only<cpu::simd>(s, henyey_greenstein); }),
+          benchmark::RegisterBenchmark("collide_only/hg/scalar",
+                                       [](benchmark::State& s) { collide_only<cpu::scalar>(s, henyey_greenstein); })})
         b->Unit(benchmark::kMillisecond);
 #if LBL_WITH_GL
     for (auto* b : {benchmark::RegisterBenchmark("gl_step/SoA/isotropic",
                                                  [](benchmark::State& s) { gl_step<layout::SoA>(s, isotropic); }),
-                    benchmark::RegisterBenchmark("gl_step/SoA/hg",
-                                                 [](benchmark::State& s) { gl_step<layout::SoA>(s, henyey_greenstein); }),
+                    benchmark::RegisterBenchmark(
+                        "gl_step/SoA/hg", [](benchmark::State& s) { gl_step<layout::SoA>(s, henyey_greenstein); }),
                     benchmark::RegisterBenchmark("gl_step/AoS/isotropic",
                                                  [](benchmark::State& s) { gl_step<layout::AoS>(s, isotropic); }),
                     benchmark::RegisterBenchmark("gl_texture_step/isotropic",

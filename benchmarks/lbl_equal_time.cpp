@@ -27,8 +27,8 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #ifdef _OPENMP
@@ -124,10 +124,12 @@ int run(const Study& st) {
     }
     noise = mask.empty() ? 0.0 : noise / double(mask.size());
     save("reference", reference.radiance);
-    std::printf("reference: Monte Carlo, %lld samples per pixel in %.1f s; %zu cloud pixels of %d; its own noise "
-                "(relative MSE) %.3g\n",
-                reference.samples_per_pixel, reference.seconds, mask.size(), st.width * st.height, noise);
-    std::fprintf(csv, "reference,physical,all,%lld spp,%.4g,%.4g\n", reference.samples_per_pixel, reference.seconds, noise);
+    std::printf(
+        "reference: Monte Carlo, %lld samples per pixel in %.1f s; %zu cloud pixels of %d; its own noise "
+        "(relative MSE) %.3g\n",
+        reference.samples_per_pixel, reference.seconds, mask.size(), st.width * st.height, noise);
+    std::fprintf(csv, "reference,physical,all,%lld spp,%.4g,%.4g\n", reference.samples_per_pixel, reference.seconds,
+                 noise);
 
     // Monte Carlo with less time: error against time.
     auto monte_carlo = [&](double seconds, std::uint64_t seed) {
@@ -174,8 +176,9 @@ int run(const Study& st) {
         std::fprintf(csv, "lbl_full_size,physical,single+multiple,%dx%d,%.4g,\n", big.width, big.height, seconds);
         std::fprintf(csv, "monte_carlo_full_size_noise,physical,all,%lld spp %dx%d,%.4g,%.4g\n", mc.samples_per_pixel,
                      big.width, big.height, mc.seconds, noise);
-        std::printf("  at %d x %d: lbl %.2f s; monte carlo in the same time %lld spp, its own noise (relative MSE) %.3g\n",
-                    big.width, big.height, seconds, mc.samples_per_pixel, noise);
+        std::printf(
+            "  at %d x %d: lbl %.2f s; monte carlo in the same time %lld spp, its own noise (relative MSE) %.3g\n",
+            big.width, big.height, seconds, mc.samples_per_pixel, noise);
     };
 
     // The lattice, each model (the physical one on each lattice), at each tolerance; the image in
@@ -191,8 +194,10 @@ int run(const Study& st) {
     for (const auto& [model, lattice] : runs) {
         scene.medium = lbl::scene::Medium{st.sigma_s, st.sigma_a, st.g, model};
         scene.lattice = lattice;
-        const std::string name =
-            lbl::scene::to_string(model) + (lattice ? std::string("-") + (*lattice == lbl::scene::LatticeKind::d3q27 ? "d3q27" : "d3q19") : "");
+        const std::string name = lbl::scene::to_string(model) +
+                                 (lattice ? std::string("-") +
+                                                (*lattice == lbl::scene::LatticeKind::d3q27 ? "d3q27" : "d3q19")
+                                          : "");
         for (double tol : st.tolerances) {
             lbl::scene::LightingSettings ls;
             ls.steady.tolerance = tol;
@@ -206,7 +211,8 @@ int run(const Study& st) {
                         light.kernel.c_str(), light.report.steps, light.uncollided_steps, light_seconds,
                         double(scene.extents.sites()) * q * 4 / 1048576.0);
             const std::vector<float> scattered = light.scattered();
-            for (const auto mode : {lbl::render::InScattering::lattice, lbl::render::InScattering::single_plus_multiple}) {
+            for (const auto mode :
+                 {lbl::render::InScattering::lattice, lbl::render::InScattering::single_plus_multiple}) {
                 const bool lattice_only = mode == lbl::render::InScattering::lattice;
                 lbl::render::Volume v{scene.extents, 1.0, scene.density->data(),
                                       lattice_only ? light.total.data() : scattered.data(), nullptr};
@@ -252,7 +258,8 @@ int main(int argc, char** argv) {
     app.add_option("--size", st.size, "sites along each edge of the generated cloud")->capture_default_str();
     app.add_option("--width", st.width, "image width")->capture_default_str();
     app.add_option("--height", st.height, "image height")->capture_default_str();
-    app.add_option("--reference-seconds", st.reference_seconds, "time budget of the reference image")->capture_default_str();
+    app.add_option("--reference-seconds", st.reference_seconds, "time budget of the reference image")
+        ->capture_default_str();
     app.add_option("--mc-seconds", st.mc_seconds, "Monte Carlo time budgets for error against time")->delimiter(',');
     app.add_option("--tolerances", st.tolerances, "steady-state tolerances of the lattice runs")->delimiter(',');
     app.add_option("--output", st.output, "CSV file (default: stdout)");
@@ -261,10 +268,15 @@ int main(int argc, char** argv) {
     app.add_option("--sigma-s", st.sigma_s, "scattering per voxel at density 1")->capture_default_str();
     app.add_option("--sigma-a", st.sigma_a, "absorption per voxel at density 1")->capture_default_str();
     app.add_option("--g", st.g, "Henyey-Greenstein asymmetry")->capture_default_str();
-    app.add_option("--sun", st.sun, "direction the sunlight travels, x,y,z")->expected(3)->delimiter(',')->capture_default_str();
-    app.add_option("--models", st.models, "lattice models to run: seed, physical")->delimiter(',')
+    app.add_option("--sun", st.sun, "direction the sunlight travels, x,y,z")
+        ->expected(3)
+        ->delimiter(',')
+        ->capture_default_str();
+    app.add_option("--models", st.models, "lattice models to run: seed, physical")
+        ->delimiter(',')
         ->check(CLI::IsMember({"seed", "physical"}));
-    app.add_option("--lattices", st.lattices, "lattices of the physical model: d3q19, d3q27")->delimiter(',')
+    app.add_option("--lattices", st.lattices, "lattices of the physical model: d3q19, d3q27")
+        ->delimiter(',')
         ->check(CLI::IsMember({"d3q19", "d3q27"}));
     app.add_flag("--quick", quick, "a 24^3 cloud, 32 x 24 pixels, seconds in all (smoke test)");
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;

@@ -310,8 +310,9 @@ int run(Options o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    CLI::App app{"lbl-slab-table: R and T of a slab under collimated normal incidence from lbl (D3Q27, D3Q19, the "
-                 "seed's model), Monte Carlo and discrete ordinates, over tau x albedo x g"};
+    CLI::App app{
+        "lbl-slab-table: R and T of a slab under collimated normal incidence from lbl (D3Q27, D3Q19, the "
+        "seed's model), Monte Carlo and discrete ordinates, over tau x albedo x g"};
     Options o;
     app.add_option("--output", o.output, "CSV file, one row per case (-: stdout)")->capture_default_str();
     app.add_option("--markdown", o.markdown, "Markdown table and summary to this file");

@@ -51,8 +51,8 @@ std::vector<std::string> write_images(const ImageOptions& o, const scene::Scene&
     const std::vector<float> scattered = light.scattered();
     render::Volume volume{scene.extents, scene.voxel_size, scene.density->data(), nullptr, nullptr};
     volume.lattice_light = settings.mode == render::InScattering::lattice ? light.total.data() : scattered.data();
-    const render::Image image =
-        render::render(camera_for(o, scene), volume, scene.medium, scene.sun, render::Sky{}, settings);
+    const render::Image image = render::render(camera_for(o, scene), volume, scene.medium, scene.sun, render::Sky{},
+                                               settings);
     if (!o.output.empty()) {
         render::write_png(o.output, image, tone_map(o));
         written.push_back(o.output);

@@ -59,7 +59,8 @@ DensityField<float> load_density(const VolumeOptions& o, std::string& source) {
 #if LBL_WITH_OPENVDB
             volume = io::read_vdb(o.input, o.grid);
 #else
-            throw std::invalid_argument("--input " + o.input + ": this build reads no .vdb files (OpenVDB was not found)");
+            throw std::invalid_argument("--input " + o.input +
+                                        ": this build reads no .vdb files (OpenVDB was not found)");
 #endif
         } else if (ext == ".vol") volume = io::read_mitsuba_vol(o.input);
         else throw std::invalid_argument("--input " + o.input + ": unknown volume format '" + ext + "' (.vdb or .vol)");
@@ -67,7 +68,8 @@ DensityField<float> load_density(const VolumeOptions& o, std::string& source) {
         throw std::invalid_argument(e.what());
     }
     if (volume.channels != 1)
-        throw std::invalid_argument(o.input + ": " + std::to_string(volume.channels) + " channels; a density needs one");
+        throw std::invalid_argument(o.input + ": " + std::to_string(volume.channels) +
+                                    " channels; a density needs one");
     volume.values = io::prepare_density(std::move(volume.values), volume.extents, o.normalize, o.input);
     if (o.up == "y") volume = y_up_to_z_up(volume);
     const Extents target = io::lattice_extents_for(volume.extents, o.size);

@@ -107,7 +107,8 @@ int run(Options o) {
     const double load_seconds = since(load_start);
     if (!o.image.output.empty() || !o.image.pfm.empty())
         if (!lbl::cloud::camera_sees_volume(o.image, scene))
-            std::fprintf(stderr, "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
+            std::fprintf(stderr,
+                         "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
     for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb})
         if (!path->empty()) make_parent_directory(*path);
 
@@ -120,7 +121,8 @@ int run(Options o) {
 #if LBL_WITH_GL
         const auto context = lbl::gl::Context::create(o.gl_platform);
         backend_name = "gl, " + context.renderer();
-        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels_gl(), lbl::scene::Device::gl(context));
+        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels_gl(),
+                                        lbl::scene::Device::gl(context));
 #endif
     }
     if (!light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());
@@ -167,27 +169,39 @@ int main(int argc, char** argv) {
     app.allow_config_extras(false);
     Options o;
     auto* volume = app.add_option_group("volume");
-    volume->add_option("--input", o.volume.input, "Density volume, .vdb (float or double grid) or .vol; none: generate one")
+    volume
+        ->add_option("--input", o.volume.input,
+                     "Density volume, .vdb (float or double grid) or .vol; none: generate one")
         ->check(CLI::ExistingFile);
     volume->add_option("--grid", o.volume.grid, "VDB grid to read (default: 'density', else the first scalar grid)");
     volume->add_option("--up", o.volume.up, "The input volume's up axis: z, or y (turned to z)")
-        ->check(CLI::IsMember({"y", "z"}))->capture_default_str();
-    volume->add_flag("--normalize", o.volume.normalize, "Divide densities by their maximum (else values above 1 are refused)");
+        ->check(CLI::IsMember({"y", "z"}))
+        ->capture_default_str();
+    volume->add_flag("--normalize", o.volume.normalize,
+                     "Divide densities by their maximum (else values above 1 are refused)");
     volume->add_option("--size", o.volume.size, "Lattice sites along the longest edge")->capture_default_str();
     volume->add_option("--seed", o.volume.seed, "Seed of the generated cloud")->capture_default_str();
     volume->add_option("--voxel-size", o.voxel_size, "World length of one site")->capture_default_str();
     auto* medium = app.add_option_group("medium and light");
-    medium->add_option("--model", o.model, "seed (per-step coefficients) or physical (per unit length, true absorption)")
-        ->check(CLI::IsMember({"seed", "physical"}))->capture_default_str();
-    medium->add_option("--lattice", o.lattice,
-                       "Lattice: d3q19, d3q27 (physical model only), or auto (d3q27 for the physical model, d3q19 "
-                       "for the seed's)")
-        ->check(CLI::IsMember({"auto", "d3q19", "d3q27"}))->capture_default_str();
-    medium->add_option("--sigma-s", o.sigma_s, "Scattering at density 1: per step (seed), per unit length (physical)")->capture_default_str();
-    medium->add_option("--sigma-a", o.sigma_a, "Absorption at density 1: per step (seed), per unit length (physical)")->capture_default_str();
+    medium
+        ->add_option("--model", o.model, "seed (per-step coefficients) or physical (per unit length, true absorption)")
+        ->check(CLI::IsMember({"seed", "physical"}))
+        ->capture_default_str();
+    medium
+        ->add_option("--lattice", o.lattice,
+                     "Lattice: d3q19, d3q27 (physical model only), or auto (d3q27 for the physical model, d3q19 "
+                     "for the seed's)")
+        ->check(CLI::IsMember({"auto", "d3q19", "d3q27"}))
+        ->capture_default_str();
+    medium->add_option("--sigma-s", o.sigma_s, "Scattering at density 1: per step (seed), per unit length (physical)")
+        ->capture_default_str();
+    medium->add_option("--sigma-a", o.sigma_a, "Absorption at density 1: per step (seed), per unit length (physical)")
+        ->capture_default_str();
     medium->add_option("--g", o.g, "Henyey-Greenstein asymmetry; 0 is isotropic")->capture_default_str();
     medium->add_option("--sun", o.sun, "Direction the sunlight travels, x,y,z (z up)")
-        ->expected(3)->delimiter(',')->capture_default_str();
+        ->expected(3)
+        ->delimiter(',')
+        ->capture_default_str();
     medium->add_option("--sun-intensity", o.sun_intensity, "Sun irradiance")->capture_default_str();
     medium->add_option("--sky", o.sky, "Isotropic sky radiance entering the lattice")->capture_default_str();
     auto* solver = app.add_option_group("solver");
@@ -196,22 +210,28 @@ int main(int argc, char** argv) {
     solver->add_option("--max-steps", o.max_steps, "Step limit")->capture_default_str();
     solver->add_option("--backend", o.backend, "cpu or gl")->check(CLI::IsMember({"cpu", "gl"}))->capture_default_str();
     solver->add_option("--gl", o.gl_platform, "GL platform for --backend gl")
-        ->check(CLI::IsMember({"osmesa", "egl"}))->capture_default_str();
+        ->check(CLI::IsMember({"osmesa", "egl"}))
+        ->capture_default_str();
     solver->add_option("--threads", o.threads, "CPU threads (0: OpenMP's default)")->capture_default_str();
     solver->add_option("--progress", o.progress, "Progress bar on stderr: auto (when a terminal), on, off")
-        ->check(CLI::IsMember({"auto", "on", "off"}))->capture_default_str();
+        ->check(CLI::IsMember({"auto", "on", "off"}))
+        ->capture_default_str();
     auto* image = app.add_option_group("camera and image");
     image->add_option("--camera", o.camera, "Camera position x,y,z (default: in front of the volume)")
-        ->expected(3)->delimiter(',');
+        ->expected(3)
+        ->delimiter(',');
     image->add_option("--target", o.target, "Point the camera looks at (default: the volume's centre)")
-        ->expected(3)->delimiter(',');
+        ->expected(3)
+        ->delimiter(',');
     image->add_option("--fov", o.image.fov, "Vertical field of view, degrees")->capture_default_str();
     image->add_option("--width", o.image.width, "Image width")->capture_default_str();
     image->add_option("--height", o.image.height, "Image height")->capture_default_str();
-    image->add_option("--light", o.image.light,
-                      "In-scattered light: lattice (the lattice alone) or single+multiple (exact single scattering "
-                      "of the sun plus the lattice's scattered light)")
-        ->check(CLI::IsMember({"lattice", "single+multiple"}))->capture_default_str();
+    image
+        ->add_option("--light", o.image.light,
+                     "In-scattered light: lattice (the lattice alone) or single+multiple (exact single scattering "
+                     "of the sun plus the lattice's scattered light)")
+        ->check(CLI::IsMember({"lattice", "single+multiple"}))
+        ->capture_default_str();
     image->add_option("--exposure", o.image.exposure, "Exposure before tone mapping")->capture_default_str();
     image->add_option("--march-step", o.image.march_step, "Ray-march step, in sites")->capture_default_str();
     auto* output = app.add_option_group("output");

@@ -57,12 +57,12 @@ int run(const Options& o, const Collision& collision, double formula) {
             }
             const auto context = lbl::gl::Context::create(o.gl_platform);
             std::fprintf(stderr, "lbl-diffusion: GL %s on %s\n", context.version().c_str(), context.renderer().c_str());
-            return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps,
-                                                          [&](auto& lattice, long long steps) {
-                                                              lbl::gl::Solver<L, Collision> gpu(context, collision, lattice);
-                                                              gpu.step(static_cast<int>(steps));
-                                                              gpu.download(lattice);
-                                                          });
+            return lbl::analysis::measure_diffusion<L, T>(
+                collision, extents, o.steps / 2, o.steps, [&](auto& lattice, long long steps) {
+                    lbl::gl::Solver<L, Collision> gpu(context, collision, lattice);
+                    gpu.step(static_cast<int>(steps));
+                    gpu.download(lattice);
+                });
         }
 #endif
         throw std::logic_error("unreachable: the backend was checked with the flags");
@@ -93,8 +93,9 @@ int dispatch(Options o) {
     lbl::require_positive("--size", o.size);
     if (o.backend == "gl") {
 #if !LBL_WITH_GL
-        throw std::invalid_argument("this build has no GL backend (OSMesa was not found when it was configured); "
-                                    "use --backend cpu");
+        throw std::invalid_argument(
+            "this build has no GL backend (OSMesa was not found when it was configured); "
+            "use --backend cpu");
 #endif
         if (o.precision != "float")
             throw std::invalid_argument("--backend gl computes in float; --precision double needs --backend cpu");
@@ -111,15 +112,15 @@ int dispatch(Options o) {
         // Formula (8) is for the isotropic model; the anisotropic one is checked against Green-Kubo alone.
         if constexpr (requires { lbl::analysis::diffusion_formula(c); })
             return run(o, c, lbl::analysis::diffusion_formula(c));
-        else
-            return run(o, c, std::nan(""));
+        else return run(o, c, std::nan(""));
     });
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    CLI::App app{"Measure the diffusion limit of a lattice model from a pulse, against formula (5)/(8) and Green-Kubo."};
+    CLI::App app{
+        "Measure the diffusion limit of a lattice model from a pulse, against formula (5)/(8) and Green-Kubo."};
     Options o;
     lbl::tool::add_model_options(app, o.model);
     app.add_option("--size", o.size_flag, "sites per edge [4096 for d1q2, 64 for d3q19]");

@@ -22,9 +22,11 @@ int main(int argc, char** argv) {
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     return lbl::tool::run("lbl-phase", [&] {
         const auto start = std::chrono::steady_clock::now();
-        for (double g : gs) lbl::collision::SeedAnisotropic<lbl::D3Q19>({sigma_s, sigma_a}, lbl::phase::HenyeyGreenstein(g));
-        std::printf("| g | discrete g, axial source | discrete g, diagonal source | D (Green-Kubo), sigma_s=%g sigma_a=%g |\n",
-                    sigma_s, sigma_a);
+        for (double g : gs)
+            lbl::collision::SeedAnisotropic<lbl::D3Q19>({sigma_s, sigma_a}, lbl::phase::HenyeyGreenstein(g));
+        std::printf(
+            "| g | discrete g, axial source | discrete g, diagonal source | D (Green-Kubo), sigma_s=%g sigma_a=%g |\n",
+            sigma_s, sigma_a);
         std::printf("|---|---|---|---|\n");
         for (double g : gs) {
             const lbl::phase::HenyeyGreenstein hg(g);
@@ -40,8 +42,9 @@ int main(int argc, char** argv) {
         const lbl::collision::SeedAnisotropic<lbl::D3Q19> g0({sigma_s, sigma_a}, lbl::phase::HenyeyGreenstein(0.0));
         const double formula = lbl::analysis::diffusion_formula(isotropic);
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        std::fprintf(stderr, "lbl-phase: %zu values of g in %.3f s; Green-Kubo D at g = 0 vs formula (8): relative error %.2e\n",
-                     gs.size(), seconds, std::abs(lbl::analysis::diffusion_numeric(g0) - formula) / formula);
+        std::fprintf(
+            stderr, "lbl-phase: %zu values of g in %.3f s; Green-Kubo D at g = 0 vs formula (8): relative error %.2e\n",
+            gs.size(), seconds, std::abs(lbl::analysis::diffusion_numeric(g0) - formula) / formula);
         return 0;
     });
 }

@@ -33,7 +33,9 @@ int main(int argc, char** argv) {
     app.add_option("--tau", tau, "optical thickness, > 0")->capture_default_str();
     app.add_option("--albedo", albedo, "single-scattering albedo, in [0, 1]")->capture_default_str();
     app.add_option("--g", g, "Henyey-Greenstein asymmetry, in (-1, 1)")->capture_default_str();
-    app.add_option("--res", res, "cells across the slab: one lattice, no extrapolation [extrapolated from max(32, 16 tau) and twice that]");
+    app.add_option(
+        "--res", res,
+        "cells across the slab: one lattice, no extrapolation [extrapolated from max(32, 16 tau) and twice that]");
     app.add_option("--model", model, "physical (calibrated) or seed (per-step coefficients)")
         ->check(CLI::IsMember({"physical", "seed"}))
         ->capture_default_str();
@@ -56,9 +58,10 @@ int main(int argc, char** argv) {
         const lbl::scene::SlabSolution s = lbl::scene::solve_slab(p, res);
         if (!s.converged) std::fprintf(stderr, "lbl-slab: warning: a lattice did not reach its steady state\n");
         if (json) {
-            std::printf("{\"R\": %.9g, \"T\": %.9g, \"T_direct\": %.9g, \"steps\": %lld, \"seconds\": %.6g, "
-                        "\"cells\": %lld, \"extrapolated\": %s, \"error\": ",
-                        s.R, s.T, s.T_direct, s.steps, s.seconds, s.cells, s.extrapolated ? "true" : "false");
+            std::printf(
+                "{\"R\": %.9g, \"T\": %.9g, \"T_direct\": %.9g, \"steps\": %lld, \"seconds\": %.6g, "
+                "\"cells\": %lld, \"extrapolated\": %s, \"error\": ",
+                s.R, s.T, s.T_direct, s.steps, s.seconds, s.cells, s.extrapolated ? "true" : "false");
             if (std::isnan(s.error)) std::printf("null}\n");
             else std::printf("%.3g}\n", s.error);
         } else {

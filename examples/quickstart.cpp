@@ -16,6 +16,6 @@ int main() {
 
     std::printf("photons in the volume: %.1f\n", lattice.total());
     std::printf("site density at the centre: %.4f\n", lattice.site_density(lattice.site(32, 32, 32)));
-    std::printf("diffusion coefficient: %.6f (formula 8), %.6f (Green-Kubo)\n",
-                analysis::diffusion_formula(collision), analysis::diffusion_numeric(collision));
+    std::printf("diffusion coefficient: %.6f (formula 8), %.6f (Green-Kubo)\n", analysis::diffusion_formula(collision),
+                analysis::diffusion_numeric(collision));
 }

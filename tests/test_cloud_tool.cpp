@@ -83,7 +83,8 @@ TEST_CASE("lbl-cloud lights a small generated cloud and writes PNG, PFM and VDB"
     CHECK(density.extents.nz <= 20);
     CHECK(light.values.size() > 0);
     CHECK(scattered.values.size() > 0);
-    for (const auto& f : fs::directory_iterator(d)) CHECK(f.path().filename().string().find(".tmp") == std::string::npos);
+    for (const auto& f : fs::directory_iterator(d))
+        CHECK(f.path().filename().string().find(".tmp") == std::string::npos);
 }
 
 TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool][validation]") {
@@ -138,8 +139,8 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
     refuses("--tolerance 0", "tolerance = 0");
 
     // The same bright volume is accepted when normalised.
-    const Result ok = run_tool("--input " + bright_vol.string() + " --normalize --size 12 --width 16 --height 12 --output " +
-                               png.string());
+    const Result ok = run_tool("--input " + bright_vol.string() +
+                               " --normalize --size 12 --width 16 --height 12 --output " + png.string());
     INFO(ok.err);
     CHECK(ok.status == 0);
     CHECK(fs::exists(png));
@@ -147,8 +148,8 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
 
 TEST_CASE("lbl-cloud warns when the camera misses the volume", "[tool]") {
     const fs::path png = work_dir() / "away.png";
-    const Result r = run_tool("--size 12 --width 16 --height 12 --camera -50,-50,-50 --target -100,-100,-100 --output " +
-                              png.string());
+    const Result r = run_tool(
+        "--size 12 --width 16 --height 12 --camera -50,-50,-50 --target -100,-100,-100 --output " + png.string());
     INFO(r.err);
     CHECK(r.status == 0);
     CHECK_THAT(r.err, Catch::Matchers::Contains("warning: the camera's view misses the volume"));
@@ -169,26 +170,30 @@ TEST_CASE("lbl-cloud warns of stable but oscillating settings, naming the decay 
     CHECK_THAT(stiff.out, Catch::Matchers::Contains("stable but oscillating"));
 }
 
-TEST_CASE("lbl-cloud --model physical: per-length coefficients, refused when negative, warned when coarse", "[tool][physical]") {
+TEST_CASE("lbl-cloud --model physical: per-length coefficients, refused when negative, warned when coarse",
+          "[tool][physical]") {
     const Result ok = run_tool("--size 12 --width 8 --height 8 --model physical --output " +
                                (work_dir() / "physical.png").string());
     INFO(ok.out << ok.err);
     CHECK(ok.status == 0);
     CHECK_THAT(ok.out, Catch::Matchers::Contains("D3Q27 physical isotropic"));  // the physical model's default
-    const Result bad = run_tool("--size 12 --model physical --sigma-s=-1 --output " + (work_dir() / "never.png").string());
+    const Result bad = run_tool("--size 12 --model physical --sigma-s=-1 --output " +
+                                (work_dir() / "never.png").string());
     CHECK(bad.status == 2);
     CHECK_THAT(bad.err, Catch::Matchers::Contains("sigma_s = -1 is outside the valid range [0, inf)"));
     CHECK_FALSE(fs::exists(work_dir() / "never.png"));
     // sigma_t 4 per unit length is valid for the physical model; one voxel of length 1 is 4 mean free paths.
-    const Result coarse = run_tool("--size 12 --width 8 --height 8 --model physical --sigma-s 3.5 --sigma-a 0.5 --output " +
-                                   (work_dir() / "coarse.png").string());
+    const Result coarse = run_tool(
+        "--size 12 --width 8 --height 8 --model physical --sigma-s 3.5 --sigma-a 0.5 --output " +
+        (work_dir() / "coarse.png").string());
     INFO(coarse.err);
     CHECK(coarse.status == 0);
-    CHECK_THAT(coarse.err, Catch::Matchers::Contains("sigma_t h = 4 > 1") &&
-                               Catch::Matchers::Contains("use a voxel size <= 0.25"));
+    CHECK_THAT(coarse.err,
+               Catch::Matchers::Contains("sigma_t h = 4 > 1") && Catch::Matchers::Contains("use a voxel size <= 0.25"));
 }
 
-TEST_CASE("lbl-cloud --lattice: D3Q27 and D3Q19 light the physical cloud alike; the seed's model is D3Q19's", "[tool][physical]") {
+TEST_CASE("lbl-cloud --lattice: D3Q27 and D3Q19 light the physical cloud alike; the seed's model is D3Q19's",
+          "[tool][physical]") {
     const fs::path d = work_dir();
     auto image = [&](const std::string& lattice) {
         const fs::path pfm = d / ("lattice-" + lattice + ".pfm");

@@ -49,7 +49,10 @@ TEST_CASE("D3Q19 tables follow the seed", "[descriptor]") {
         for (int a = 0; a < 3; ++a) CHECK(D3Q19::c[o][a] == -D3Q19::c[i][a]);
         if (i > 0) CHECK(o == (i % 2 == 1 ? i + 1 : i - 1));
         switch (direction_class<D3Q19>[i]) {
-            case DirectionClass::rest: CHECK(i == 0); CHECK(speed<D3Q19>[i] == 0.0); break;
+            case DirectionClass::rest:
+                CHECK(i == 0);
+                CHECK(speed<D3Q19>[i] == 0.0);
+                break;
             case DirectionClass::axial:
                 ++axial;
                 CHECK(i <= 6);

@@ -52,8 +52,8 @@ Eigen::MatrixXd global_update(const C& collision, const Extents& e) {
                 const auto r = static_cast<Eigen::Index>(e.site(x, y, z));
                 for (int i = 0; i < D::q; ++i) {
                     const long long c[3] = {D::c[i][0], D::d > 1 ? D::c[i][1] : 0, D::d > 2 ? D::c[i][2] : 0};
-                    const auto from = static_cast<Eigen::Index>(
-                        e.site(detail::wrap(x - c[0], e.nx), detail::wrap(y - c[1], e.ny), detail::wrap(z - c[2], e.nz)));
+                    const auto from = static_cast<Eigen::Index>(e.site(
+                        detail::wrap(x - c[0], e.nx), detail::wrap(y - c[1], e.ny), detail::wrap(z - c[2], e.nz)));
                     stream(r * D::q + i, from * D::q + i) = 1.0;
                     for (int j = 0; j < D::q; ++j) collide(r * D::q + i, r * D::q + j) = lambda(i, j);
                 }
@@ -101,7 +101,9 @@ TEST_CASE("D1Q2 at rho 1e-6, 0.5 and 1 - 1e-6: the flux decays by the predicted 
 }
 
 TEST_CASE("D3Q19 from sigma_t = 1e-6 to 1.999, sigma_a = 0, sigma_s = 0: uniform states follow Lambda^t", "[extreme]") {
-    struct Case { double sigma_s, sigma_a; };
+    struct Case {
+        double sigma_s, sigma_a;
+    };
     for (const auto& [s, a] : {Case{1e-6, 0.0}, Case{0.9, 0.1}, Case{1.999, 0.0}, Case{1.5, 0.0}, Case{0.0, 0.5}}) {
         const collision::SeedIsotropic<D3Q19> c({s, a});
         const auto report = analysis::von_neumann(c, 1.0, 6);

@@ -139,8 +139,8 @@ TEST_CASE("FTCS refuses D dt / dx^2 above its stability limit", "[finite_differe
     REQUIRE_THROWS_WITH(analysis::Ftcs1D(64, 1.0, 0.5, 0.15),
                         Catch::Contains("= 0.6") && Catch::Contains("limit 1/2") && Catch::Contains("(0, 0.5]"));
     CHECK_NOTHROW(analysis::Ftcs1D(64, 1.0, 0.5, 0.125));
-    REQUIRE_THROWS_WITH(analysis::Ftcs3D(8, 8, 8, 1.0, 0.5, 0.05), Catch::Contains("= 0.2") &&
-                                                                         Catch::Contains("limit 1/6"));
+    REQUIRE_THROWS_WITH(analysis::Ftcs3D(8, 8, 8, 1.0, 0.5, 0.05),
+                        Catch::Contains("= 0.2") && Catch::Contains("limit 1/6"));
     CHECK_NOTHROW(analysis::Ftcs3D(8, 8, 8, 1.0, 0.5, 0.04));
     CHECK_THROWS_WITH(analysis::Ftcs1D(64, -1.0, 0.1, 0.001), Catch::Contains("D = -1"));
     CHECK_THROWS_WITH(analysis::CrankNicolson1D(2, 1.0, 0.1, 0.001), Catch::Contains("at least 3"));

@@ -2,16 +2,16 @@
 // runs on OSMesa and computes what the CPU computes.
 #include <catch2/catch.hpp>
 
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
 #include <lbl/backend/gl/context.hpp>
 #include <lbl/backend/gl/emit.hpp>
 #include <lbl/backend/gl/glslang_check.hpp>
 #include <lbl/backend/gl/scene_backend.hpp>
-#include <lbl/kernels/lbl_kernels_gl.hpp>
-#include <lbl/scene/lighting.hpp>
 #include <lbl/backend/gl/seed_texture.hpp>
 #include <lbl/backend/gl/stream_collide.hpp>
 #include <lbl/codegen/expression.hpp>
+#include <lbl/kernels/lbl_kernels_cpu.hpp>
+#include <lbl/kernels/lbl_kernels_gl.hpp>
+#include <lbl/scene/lighting.hpp>
 
 #include <optional>
 #include <sstream>
@@ -193,7 +193,8 @@ TEST_CASE("the EGL device platform runs the same step", "[gl][egl]") {
         return;
     }
     INFO(context->version() << " on " << context->renderer());
-    check_steps_match_cpu<layout::SoA>(*context, collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.7)),
+    check_steps_match_cpu<layout::SoA>(*context,
+                                       collision::SeedAnisotropic<D3Q19>({0.9, 0.1}, phase::HenyeyGreenstein(0.7)),
                                        Extents{12, 10, 9}, Boundaries::open());
     CHECK_THROWS_WITH(gl::Context::create("wayland"), Catch::Matchers::Contains("not one of osmesa, egl"));
 }
@@ -286,8 +287,9 @@ TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
         // (measured 4.8e-7 = 1.7e-7 of the peak; with plain sums and contracting drivers 9.4e-5);
         // the physical model's exp differs by an ulp or two between xsimd and the driver.
         CHECK(l1 <= 1e-6 * sum);
-        INFO(scene::to_string(model) << ", g = " << g << ": largest difference " << worst << " of a peak " << peak << " after " << cpu.report.steps
-                    << " (CPU) and " << gpu.report.steps << " (GL) steps");
+        INFO(scene::to_string(model) << ", g = " << g << ": largest difference " << worst << " of a peak " << peak
+                                     << " after " << cpu.report.steps << " (CPU) and " << gpu.report.steps
+                                     << " (GL) steps");
         CHECK(worst <= 1e-6 * peak);
         CHECK(worst_uncollided <= 1e-5 * peak);
     }

@@ -57,10 +57,10 @@ std::vector<std::uint32_t> run_per_item(const gl::Context& context, const std::s
 template <Layout L, int Q>
 void check_population_index(const gl::Context& context, Extents e) {
     const std::size_t sites = e.sites(), size = L::template flat_size<Q>(sites);
-    const auto gpu = run_per_item(context, glsl::population_function<L, Q>(sites),
-                                  "    result[k] = population(k / " + std::to_string(Q) + "u, int(k % " +
-                                      std::to_string(Q) + "u));\n",
-                                  sites * Q, 1);
+    const auto gpu = run_per_item(
+        context, glsl::population_function<L, Q>(sites),
+        "    result[k] = population(k / " + std::to_string(Q) + "u, int(k % " + std::to_string(Q) + "u));\n", sites * Q,
+        1);
     std::size_t mismatches = 0, out_of_range = 0;
     std::set<std::size_t> used;
     for (std::size_t s = 0; s < sites; ++s)
@@ -72,8 +72,8 @@ void check_population_index(const gl::Context& context, Extents e) {
         }
     INFO(L::name << " q = " << Q << ", " << e.nx << " x " << e.ny << " x " << e.nz);
     CHECK(mismatches == 0);
-    CHECK(out_of_range == 0);          // inside the buffer the solver allocates
-    CHECK(used.size() == sites * Q);   // and every population in its own slot
+    CHECK(out_of_range == 0);         // inside the buffer the solver allocates
+    CHECK(used.size() == sites * Q);  // and every population in its own slot
 }
 
 }  // namespace
@@ -101,19 +101,21 @@ TEST_CASE("the generated site numbering and pull are the C++ ones, for every sit
                                              "](" + glsl::velocities_literal<D>() + ");\n" +
                                              glsl::site_coordinates_function(e) + glsl::site_number_function(e) +
                                              glsl::pull_function(e, b);
-            const std::string body =
-                "    uint site = k / " + std::to_string(q) + "u;\n"
-                "    ivec3 r;\n"
-                "    site_coordinates(site, r);\n"
-                "    ivec3 s;\n"
-                "    bool outside = pull_source(r, C[k % " + std::to_string(q) + "u], s);\n"
-                "    uint base = 6u * k;\n"
-                "    result[base] = site_number(r);\n"
-                "    result[base + 1u] = uint(s.x);\n"
-                "    result[base + 2u] = uint(s.y);\n"
-                "    result[base + 3u] = uint(s.z);\n"
-                "    result[base + 4u] = site_number(s);\n"
-                "    result[base + 5u] = outside ? 1u : 0u;\n";
+            const std::string body = "    uint site = k / " + std::to_string(q) +
+                                     "u;\n"
+                                     "    ivec3 r;\n"
+                                     "    site_coordinates(site, r);\n"
+                                     "    ivec3 s;\n"
+                                     "    bool outside = pull_source(r, C[k % " +
+                                     std::to_string(q) +
+                                     "u], s);\n"
+                                     "    uint base = 6u * k;\n"
+                                     "    result[base] = site_number(r);\n"
+                                     "    result[base + 1u] = uint(s.x);\n"
+                                     "    result[base + 2u] = uint(s.y);\n"
+                                     "    result[base + 3u] = uint(s.z);\n"
+                                     "    result[base + 4u] = site_number(s);\n"
+                                     "    result[base + 5u] = outside ? 1u : 0u;\n";
             const auto gpu = run_per_item(*context, declarations, body, e.sites() * q, 6);
             std::size_t mismatches = 0, rule_mismatches = 0, outside_count = 0;
             for (std::size_t site = 0; site < e.sites(); ++site) {

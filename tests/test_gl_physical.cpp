@@ -41,7 +41,8 @@ TEST_CASE("100 GL steps of the physical collision match the CPU", "[gl][physical
         return;
     }
     const PhysicalCoefficients c{3.0, 1.0, 0.2};
-    const double d3q19_hg = gl_against_cpu<D3Q19>(*context, collision::Physical<phase::HenyeyGreenstein>(c, phase::HenyeyGreenstein(0.7)));
+    const double d3q19_hg = gl_against_cpu<D3Q19>(
+        *context, collision::Physical<phase::HenyeyGreenstein>(c, phase::HenyeyGreenstein(0.7)));
     const double d3q27_hg = gl_against_cpu<D3Q27>(
         *context, collision::Physical<phase::HenyeyGreenstein, D3Q27>(c, phase::HenyeyGreenstein(0.7)));
     const double d3q27_iso = gl_against_cpu<D3Q27>(*context, collision::Physical<phase::Isotropic, D3Q27>(c));

@@ -71,7 +71,8 @@ DensityField<float> half_empty(Extents e, unsigned seed) {
 
 TEST_CASE("the generated step declares only the buffers an isotropic homogeneous scene uses", "[gl][pruning]") {
     const Extents e{12, 10, 9};
-    const std::string shader = glsl::stream_collide_shader<layout::SoA>(Iso({0.9, 0.1}), e, Boundaries::periodic(), false);
+    const std::string shader = glsl::stream_collide_shader<layout::SoA>(Iso({0.9, 0.1}), e, Boundaries::periodic(),
+                                                                        false);
     CHECK_FALSE(has(shader, "Density"));
     CHECK_FALSE(has(shader, "density["));
     CHECK_FALSE(has(shader, "Inflow"));  // no face is open
@@ -95,8 +96,8 @@ TEST_CASE("the generated step declares only the buffers an isotropic homogeneous
     CHECK_FALSE(has(hg, "const float"));  // literals inline, no table: none to leave out either
 
     // What is used is declared.
-    const std::string open_field =
-        glsl::stream_collide_shader<layout::SoA>(IsoPruned({0.9, 0.0}), e, Boundaries::open(), true);
+    const std::string open_field = glsl::stream_collide_shader<layout::SoA>(IsoPruned({0.9, 0.0}), e,
+                                                                            Boundaries::open(), true);
     CHECK(has(open_field, "buffer Inflow"));
     CHECK(has(open_field, "buffer Density"));
     CHECK(has(open_field, "const int FIRST = 1;"));  // no absorption: the rest slot is left out
@@ -117,7 +118,8 @@ TEST_CASE("every generated step variant compiles with glslang", "[gl][pruning]")
                 CHECK_NOTHROW(glsl::check_with_glslang(
                     glsl::stream_collide_shader<layout::AoS>(collision, e, b, with_density), glsl::Stage::compute));
                 CHECK_NOTHROW(glsl::check_with_glslang(
-                    glsl::stream_collide_shader<layout::AoSoA<8>>(collision, e, b, with_density), glsl::Stage::compute));
+                    glsl::stream_collide_shader<layout::AoSoA<8>>(collision, e, b, with_density),
+                    glsl::Stage::compute));
             }
     };
     check_all(Iso({0.9, 0.1}));

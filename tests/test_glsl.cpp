@@ -45,7 +45,8 @@ struct RingMixing {
     void collide(std::array<V, q>& f, const V& density) const {
         std::array<V, q> out = f;
         for (int i = 1; i < q; ++i) {
-            const V from_neighbours = constant<V>((1 - keep) / 2) * (f[1 + (i % (q - 1))] + f[1 + ((i + q - 3) % (q - 1))]);
+            const V from_neighbours = constant<V>((1 - keep) / 2) *
+                                      (f[1 + (i % (q - 1))] + f[1 + ((i + q - 3) % (q - 1))]);
             out[i] = f[i] + density * (from_neighbours - constant<V>(1 - keep) * f[i]);
         }
         f = out;
@@ -110,8 +111,9 @@ TEST_CASE("every generated collide function compiles with glslang", "[glsl]") {
         compute_shader(codegen::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0}))),
         glsl::Stage::compute));
     CHECK_NOTHROW(glsl::check_with_glslang(
-        compute_shader(codegen::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein, collision::non_absorbing>(
-            {0.9, 0.0}, phase::HenyeyGreenstein(0.8)))),
+        compute_shader(
+            codegen::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein, collision::non_absorbing>(
+                {0.9, 0.0}, phase::HenyeyGreenstein(0.8)))),
         glsl::Stage::compute));
 }
 
@@ -119,9 +121,9 @@ TEST_CASE("a generated collide reads only the populations it uses and writes onl
     // Without absorption the rest population is neither read nor computed.
     for (const std::string& source :
          {glsl::glsl_function(codegen::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0}))),
-          glsl::glsl_function(codegen::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein,
-                                                                      collision::non_absorbing>(
-              {0.9, 0.0}, phase::HenyeyGreenstein(0.8))))}) {
+          glsl::glsl_function(
+              codegen::record(collision::SeedAnisotropic<D3Q19, phase::HenyeyGreenstein, collision::non_absorbing>(
+                  {0.9, 0.0}, phase::HenyeyGreenstein(0.8))))}) {
         CHECK(source.find("f0") == std::string::npos);
         CHECK(source.find("float f1 = f[1];") != std::string::npos);
     }
@@ -142,8 +144,8 @@ TEST_CASE("generated GLSL is compact: shared terms once, constants as literals",
     // two compensated sums of the rest balance, four operations per direction each).
     CHECK(std::count(source.begin(), source.end(), '\n') < 20 * 19);
     // Without absorption there is no rest balance, and no compensated sum.
-    const std::string pruned =
-        glsl::glsl_function(codegen::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0})));
+    const std::string pruned = glsl::glsl_function(
+        codegen::record(collision::SeedIsotropic<D3Q19, collision::non_absorbing>({0.9, 0.0})));
     CHECK(std::count(pruned.begin(), pruned.end(), '\n') < 8 * 19);
 }
 
@@ -235,8 +237,8 @@ TEST_CASE("the recorded index arithmetic computes what the C++ templates compute
             std::size_t mismatches = 0;
             for (std::size_t site = 0; site < e.sites(); ++site) {
                 const auto r = site_coordinates(static_cast<long long>(site), e);
-                const codegen::Bindings at_site{{"site", static_cast<long long>(site)},
-                                                {"r.x", r[0]}, {"r.y", r[1]}, {"r.z", r[2]}};
+                const codegen::Bindings at_site{
+                    {"site", static_cast<long long>(site)}, {"r.x", r[0]}, {"r.y", r[1]}, {"r.z", r[2]}};
                 for (int a = 0; a < 3; ++a) mismatches += codegen::evaluate(coordinates[a], at_site) != r[a];
                 mismatches += codegen::evaluate(number, at_site) != static_cast<long long>(site);
                 for (int i = 0; i < D3Q27::q; ++i) {

@@ -53,5 +53,6 @@ TEST_CASE("broken volume files are refused with the file and the problem", "[io]
     CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(
                           write_file("lbl-neg.vol", header + i32(1) + i32(0) + i32(2) + i32(2) + i32(1)).string()),
                       Contains("not positive"));
-    CHECK(lbl::io::read_mitsuba_vol(write_file("lbl-ok.vol", good + std::string(32, '\0')).string()).values.size() == 8);
+    CHECK(lbl::io::read_mitsuba_vol(write_file("lbl-ok.vol", good + std::string(32, '\0')).string()).values.size() ==
+          8);
 }

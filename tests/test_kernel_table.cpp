@@ -35,7 +35,8 @@ TEST_CASE("kernel table: every scene's kernel is listed and every listed kernel 
                                               Catch::Matchers::Contains("the seed's model is defined on D3Q19"));
                             continue;
                         }
-                        for (const auto key : {scene::choose_kernel(sc, backend), scene::choose_uncollided_kernel(sc, backend)}) {
+                        for (const auto key :
+                             {scene::choose_kernel(sc, backend), scene::choose_uncollided_kernel(sc, backend)}) {
                             INFO(scene::kernel_id(key));
                             CHECK(listed(key));
                             CHECK(key.backend == backend);
@@ -55,7 +56,8 @@ TEST_CASE("kernel table: the choice follows the scene", "[kernel_table]") {
     auto key = scene::choose_kernel(sc, scene::BackendKind::cpu);
     CHECK(scene::kernel_id(key) == "cpu-d3q19-seed_isotropic-rest-masked");
     sc.medium.sigma_a = 0.0;
-    CHECK(scene::kernel_id(scene::choose_kernel(sc, scene::BackendKind::cpu)) == "cpu-d3q19-seed_isotropic-norest-masked");
+    CHECK(scene::kernel_id(scene::choose_kernel(sc, scene::BackendKind::cpu)) ==
+          "cpu-d3q19-seed_isotropic-norest-masked");
     CHECK(scene::kernel_id(scene::choose_uncollided_kernel(sc, scene::BackendKind::gl)) ==
           "gl-d3q19-seed_uncollided-norest-field");
     sc.medium = scene::Medium{0.9, 0.1, 0.85, scene::Model::physical};
@@ -86,11 +88,13 @@ TEST_CASE("kernel table: the compiled table holds every CPU kernel and refuses w
     scene::Scene sc;
     sc.extents = {4, 4, 4};
     const scene::KernelKey gl = scene::choose_kernel(sc, scene::BackendKind::gl);
-    CHECK_THROWS_WITH(table.find(gl), Catch::Matchers::Contains("this program has no kernel gl-d3q19-seed_isotropic-rest-field"));
+    CHECK_THROWS_WITH(table.find(gl),
+                      Catch::Matchers::Contains("this program has no kernel gl-d3q19-seed_isotropic-rest-field"));
     CHECK_THROWS_WITH(table.make(gl, sc, sc.medium, scene::Device::cpu()),
                       Catch::Matchers::Contains("runs on gl, not on cpu"));
     // A kernel made for a scene: its name, its lattice and its inflow.
-    const auto kernel = table.make(scene::choose_kernel(sc, scene::BackendKind::cpu), sc, sc.medium, scene::Device::cpu());
+    const auto kernel = table.make(scene::choose_kernel(sc, scene::BackendKind::cpu), sc, sc.medium,
+                                   scene::Device::cpu());
     CHECK(kernel->name() == "D3Q19 isotropic, homogeneous");
     CHECK(kernel->lattice().q == 19);
     CHECK(kernel->inflow(sc.sun, 0.0).size() == 19);
@@ -100,7 +104,8 @@ TEST_CASE("kernel table: the compiled table holds every CPU kernel and refuses w
     CHECK_THROWS_WITH(scene::light_scene(sc, {}, none), Catch::Matchers::Contains("this program has no kernel"));
 }
 
-TEST_CASE("kernel table: a D3Q27 scene lights as the D3Q19 one does, to the lattices' difference", "[kernel_table][physical]") {
+TEST_CASE("kernel table: a D3Q27 scene lights as the D3Q19 one does, to the lattices' difference",
+          "[kernel_table][physical]") {
     // The same physical cloud on both lattices: the same light entering, close fields, the
     // uncollided light equal where the sun runs along an axis.
     scene::Scene sc;

@@ -121,8 +121,8 @@ TEST_CASE("mirror symmetry of the lattice is preserved", "[lattice][symmetry]") 
                 for (long long x = 0; x < e.nx; ++x) {
                     const double v = lattice.site_density(e.site(x, y, z));
                     peak = std::max(peak, v);
-                    for (const std::size_t m : {e.site(e.nx - 1 - x, y, z), e.site(x, e.ny - 1 - y, z),
-                                                e.site(x, y, e.nz - 1 - z)})
+                    for (const std::size_t m :
+                         {e.site(e.nx - 1 - x, y, z), e.site(x, e.ny - 1 - y, z), e.site(x, y, e.nz - 1 - z)})
                         worst = std::max(worst, std::abs(v - lattice.site_density(m)));
                 }
         INFO("model " << model);

@@ -156,7 +156,8 @@ TEST_CASE("Monte Carlo images: an absorbing cube attenuates the sky by Beer-Lamb
     // sigma_t (0.5 + 1) 4 through the middle, the same for every ray of the
     // narrow centre pixel to within its spread.
     const lbl::Extents e{8, 8, 8};
-    const auto density = lbl::test::density_field(e, [](long long, long long y, long long) { return y < 4 ? 0.5 : 1.0; });
+    const auto density = lbl::test::density_field(e,
+                                                  [](long long, long long y, long long) { return y < 4 ? 0.5 : 1.0; });
     const Volume v{e, 2.0, &density, physical_medium(0.0, 0.1, 0.0)};  // voxel size 2: world depth 8 per half
     lbl::render::Camera c = camera(9, 9);
     c.position = {8, -40, 8};
@@ -176,7 +177,8 @@ TEST_CASE("Monte Carlo images: single scattering of the sun matches its closed f
     // sigma_t (1 + 0.5 * 4) and the scattering angle is 90 degrees:
     //   L = sigma_s E p_HG(0) exp(-3 sigma_t) (1 - exp(-8 sigma_t)) / sigma_t.
     const lbl::Extents e{8, 8, 8};
-    const auto density = lbl::test::density_field(e, [](long long, long long, long long z) { return z < 4 ? 1.0 : 0.5; });
+    const auto density = lbl::test::density_field(e,
+                                                  [](long long, long long, long long z) { return z < 4 ? 1.0 : 0.5; });
     const double sigma_s = 0.001, sigma_a = 0.199, sigma_t = sigma_s + sigma_a, g = 0.5;
     const Volume v{e, 1.0, &density, physical_medium(sigma_s, sigma_a, g)};
     lbl::render::Camera c = camera(9, 9);

@@ -22,8 +22,8 @@ namespace fs = std::filesystem;
 namespace {
 const fs::path data_dir = LBL_SHARED_DATA;
 
-using lbl::test::TempDir;
 using lbl::test::read_all;
+using lbl::test::TempDir;
 
 void write_bytes(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
 

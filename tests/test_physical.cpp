@@ -2,8 +2,8 @@
 // and the slab validation of docs/theory.md, section 14.
 #include <catch2/catch.hpp>
 
-#include <lbl/collision/physical.hpp>
 #include <lbl/analysis/chandrasekhar.hpp>
+#include <lbl/collision/physical.hpp>
 #include <lbl/scene/slab.hpp>
 
 #include <cmath>
@@ -81,8 +81,8 @@ TEMPLATE_TEST_CASE("phase matrix columns sum to 1 and keep the mean cosine g", "
     }
 }
 
-TEMPLATE_TEST_CASE("physical update: the kernel equals Lambda at the site's density, exp(-rho sigma_t l)",
-                   "[physical]", D3Q19, D3Q27) {
+TEMPLATE_TEST_CASE("physical update: the kernel equals Lambda at the site's density, exp(-rho sigma_t l)", "[physical]",
+                   D3Q19, D3Q27) {
     using D = TestType;
     const collision::Physical<phase::Isotropic, D> iso({0.7, 0.3, 0.4});
     const collision::Physical<phase::HenyeyGreenstein, D> hg({0.7, 0.3, 0.4}, phase::HenyeyGreenstein(0.6));

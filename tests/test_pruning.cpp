@@ -36,7 +36,8 @@ template <class S, class Exec, class C>
 void check_block_skipping_is_bitwise(const C& collision, long long steps) {
     const DensityField<float>& field = cloud();
     const SparseDensity<float> sparse(field);
-    Lattice<D, layout::SoA, float, S> full(field.extents(), Boundaries::open()), pruned(field.extents(), Boundaries::open());
+    Lattice<D, layout::SoA, float, S> full(field.extents(), Boundaries::open()),
+        pruned(field.extents(), Boundaries::open());
     light_from_sun(full);
     light_from_sun(pruned);
     for (long long t = 0; t < steps; ++t) {
@@ -52,7 +53,7 @@ void check_block_skipping_is_bitwise(const C& collision, long long steps) {
 TEST_CASE("the block mask marks the blocks of 16 sites of a row that are empty throughout", "[pruning]") {
     const Extents e{40, 3, 2};  // 3 blocks per row, the last one partial
     std::vector<float> v(e.sites(), 0.0f);
-    v[e.site(20, 1, 0)] = 0.5f;  // block 1 of row 1
+    v[e.site(20, 1, 0)] = 0.5f;    // block 1 of row 1
     v[e.site(39, 2, 1)] = 1e-30f;  // the partial block of row 5: any nonzero density collides
     const BlockMask mask(DensityField<float>(e, v));
     CHECK(mask.blocks() == 18);
@@ -133,7 +134,8 @@ namespace {
 template <class S, class Full, class Pruned>
 void check_no_absorption_matches(const Full& full_collision, const Pruned& pruned_collision, long long steps) {
     static const DensityField<float> field = scene::generate_cloud(scene::cumulus(Extents{32, 32, 32}, 1));
-    Lattice<D, layout::SoA, float, S> full(field.extents(), Boundaries::open()), pruned(field.extents(), Boundaries::open());
+    Lattice<D, layout::SoA, float, S> full(field.extents(), Boundaries::open()),
+        pruned(field.extents(), Boundaries::open());
     light_from_sun(full);
     light_from_sun(pruned);
     for (long long t = 0; t < steps; ++t) {

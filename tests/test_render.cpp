@@ -129,8 +129,7 @@ TEST_CASE("sunlight through a density ramp is attenuated by its integral", "[ren
     const long long n = 16;
     const lbl::Extents e{n, n, n};
     std::vector<float> density(e.sites());
-    for (std::size_t s = 0; s < e.sites(); ++s)
-        density[s] = float((double(s / std::size_t(n * n)) + 0.5) / double(n));
+    for (std::size_t s = 0; s < e.sites(); ++s) density[s] = float((double(s / std::size_t(n * n)) + 0.5) / double(n));
     const Medium medium{0.3, 0.1, 0.0};
     const Sun sun{{0.25, -0.2, -1}, 1.0};
     const Eigen::Vector3d to_sun = -sun.unit_vector();
@@ -192,8 +191,8 @@ TEST_CASE("forward scattering brightens the view towards the sun", "[render]") {
     const Sky black{{0, 0, 0}, {0, 0, 0}, {1, 1, 1}};
     const Camera camera = camera_at({30, 4, 4}, {0, 4, 4}, 5, 5);
     auto brightness = [&](double g) {
-        const Image image =
-            render(camera, volume, Medium{0.1, 0.12 - 0.1, g}, sun, black, {InScattering::single_plus_multiple, 0.5});
+        const Image image = render(camera, volume, Medium{0.1, 0.12 - 0.1, g}, sun, black,
+                                   {InScattering::single_plus_multiple, 0.5});
         return image.at(2, 2, 0);
     };
     const float forward = brightness(0.6), isotropic = brightness(0.0), backward = brightness(-0.6);
@@ -229,8 +228,7 @@ TEST_CASE("the image is the same with the sun transmittance given or computed", 
         CHECK(lbl::test::bitwise_equal(computed.rgb, given.rgb));
     }
     // The ball shows: some pixels differ from the sky behind them.
-    const Image image =
-        render(camera, {e, 0.5, density.data(), light.data(), nullptr}, medium, Sun{}, Sky{}, settings);
+    const Image image = render(camera, {e, 0.5, density.data(), light.data(), nullptr}, medium, Sun{}, Sky{}, settings);
     int cloudy = 0;
     for (int row = 0; row < camera.height; ++row)
         for (int column = 0; column < camera.width; ++column)
@@ -299,7 +297,7 @@ TEST_CASE("PFM files round-trip exactly, rows bottom to top", "[render]") {
     CHECK(std::memcmp(bytes.data(), header.data(), header.size()) == 0);
     float first;
     std::memcpy(&first, bytes.data() + header.size(), 4);  // little-endian on the test machine too
-    CHECK(first == image.at(3, 0, 0));                       // the bottom row comes first
+    CHECK(first == image.at(3, 0, 0));                     // the bottom row comes first
     CHECK_THROWS_WITH(read_pfm(dir / "absent.pfm"), Contains("cannot open"));
     std::ofstream(dir / "short.pfm", std::ios::binary) << "PF\n6 4\n-1\n1234";
     CHECK_THROWS_WITH(read_pfm(dir / "short.pfm"), Contains("truncated"));
@@ -372,5 +370,5 @@ TEST_CASE("view_sees_volume tells whether any pixel looks at the box", "[render]
     CHECK(view_sees_volume(camera_at({-10, 2, 2}, {2, 2, 2}, 16, 12), volume));
     CHECK_FALSE(view_sees_volume(camera_at({-10, 2, 2}, {-20, 2, 2}, 16, 12), volume));
     CHECK_FALSE(view_sees_volume(camera_at({-10, 2, 2}, {2, 40, 2}, 16, 12), volume));  // off to the side
-    CHECK(view_sees_volume(camera_at({1, 1, 1}, {-5, 1, 1}, 4, 3), volume));           // from inside
+    CHECK(view_sees_volume(camera_at({1, 1, 1}, {-5, 1, 1}, 4, 3), volume));            // from inside
 }

@@ -31,8 +31,8 @@ lbl::io::GridVolume volume(lbl::Extents e, std::vector<float> values) {
     return v;
 }
 
-using lbl::test::TempDir;
 using lbl::test::read_all;
+using lbl::test::TempDir;
 }  // namespace
 
 TEST_CASE("resample lattice extents keep the aspect ratio with the longest edge given", "[resample]") {
@@ -80,8 +80,7 @@ TEST_CASE("resample enlarging interpolates linearly between cell centres", "[res
 }
 
 TEST_CASE("resample shrinking averages the cells covered, keeping thin features", "[resample]") {
-    CHECK(lbl::io::resample(volume({4, 1, 1}, {0.0f, 0.0f, 0.0f, 1.0f}), {2, 1, 1}) ==
-          std::vector<float>{0.0f, 0.5f});
+    CHECK(lbl::io::resample(volume({4, 1, 1}, {0.0f, 0.0f, 0.0f, 1.0f}), {2, 1, 1}) == std::vector<float>{0.0f, 0.5f});
     // A one-cell sheet in nine cells: point sampling at output centres 1.5,
     // 4.5, 7.5 could miss it; the box keeps a third of it.
     std::vector<float> sheet(9, 0.0f);

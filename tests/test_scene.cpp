@@ -23,7 +23,6 @@ int direction_of(int x, int y, int z) {
     return -1;
 }
 
-
 template <class C, class Density>
 analysis::FluxBalance steady_budget(Extents e, const C& collision, const Density& density,
                                     const std::array<double, D::q>& inflow, double tolerance,
@@ -64,8 +63,8 @@ TEST_CASE("the sun is split over the tightest cone of lattice velocities, flux e
         CHECK(s.spread_degrees == Approx(0.0).margin(1e-6));
     }
     SECTION("any direction: non-negative, at most three velocities, flux vector = s") {
-        for (const std::array<double, 3> d : {std::array<double, 3>{0.3, 0.2, -1}, {-0.7, 0.1, -0.4}, {0.1, -0.9, 0.2},
-                                              {0.577, 0.577, 0.577}}) {
+        for (const std::array<double, 3> d :
+             {std::array<double, 3>{0.3, 0.2, -1}, {-0.7, 0.1, -0.4}, {0.1, -0.9, 0.2}, {0.577, 0.577, 0.577}}) {
             const auto s = scene::split_sun<D>(scene::Sun{d, 1});
             const auto u = scene::Sun{d, 1}.unit_direction();
             int used = 0;
@@ -81,8 +80,7 @@ TEST_CASE("the sun is split over the tightest cone of lattice velocities, flux e
         }
     }
     CHECK_THROWS_WITH(scene::split_sun<D>(scene::Sun{{0, 0, 0}, 1}), "sun direction is zero");
-    CHECK_THROWS_WITH(scene::split_sun<D>(scene::Sun{{NAN, 0, 1}, 1}),
-                      Catch::Matchers::Contains("non-finite"));
+    CHECK_THROWS_WITH(scene::split_sun<D>(scene::Sun{{NAN, 0, 1}, 1}), Catch::Matchers::Contains("non-finite"));
 }
 
 TEST_CASE("the sun along an axis crosses an empty lattice unchanged", "[scene]") {
@@ -133,8 +131,8 @@ TEST_CASE("at steady state inflow = outflow + absorbed", "[scene]") {
               false);
     }
     SECTION("isotropic, homogeneous") {
-        check(steady_budget(e, collision::SeedIsotropic<D>(ScatteringCoefficients{0.3, 0.1}), UniformDensity{},
-                            inflow, tolerance),
+        check(steady_budget(e, collision::SeedIsotropic<D>(ScatteringCoefficients{0.3, 0.1}), UniformDensity{}, inflow,
+                            tolerance),
               false);
     }
     SECTION("a collision that absorbs: the uncollided light") {
@@ -195,7 +193,8 @@ TEST_CASE("a thick slab casts a shadow; forward scattering lets more light throu
         return sum / double((x1 - x0) * e.ny * 3);
     };
     SECTION("a slab over half of the lattice") {
-        sc.density = test::density_field(e, [](long long x, auto, long long z) { return x < 8 && z >= 10 && z < 16 ? 1.0 : 0.0; });
+        sc.density = test::density_field(
+            e, [](long long x, auto, long long z) { return x < 8 && z >= 10 && z < 16 ? 1.0 : 0.0; });
         const auto l = scene::light_scene(sc, ls, kernels::lbl_kernels_cpu());
         const double shadow = below(l, 1, 5), lit = below(l, 11, 15);
         INFO("shadow " << shadow << ", lit " << lit);
@@ -226,8 +225,10 @@ TEST_CASE("scene settings are validated", "[scene][validation]") {
     CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()), Catch::Matchers::Contains("g = 1"));
     sc.medium = {};
     sc.sky = -1;
-    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()), Catch::Matchers::Contains("sky radiance = -1"));
+    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()),
+                      Catch::Matchers::Contains("sky radiance = -1"));
     sc.sky = 0;
     ls.steady.tolerance = 0;
-    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()), Catch::Matchers::Contains("tolerance = 0"));
+    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()),
+                      Catch::Matchers::Contains("tolerance = 0"));
 }

@@ -77,7 +77,8 @@ TEST_CASE("physical scene: the sun's uncollided fluence is exp(-tau) of its irra
     }
 }
 
-TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo reference", "[scene][physical][monte_carlo]") {
+TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo reference",
+          "[scene][physical][monte_carlo]") {
     // A homogeneous optically thin box (tau 2.4 across) lit by the sun along a lattice diagonal
     // and the sky, seen by the same camera. Measured relative MSE over the box's pixels: 1.3e-3
     // lattice-only, 4.3e-3 single + multiple (the renderer's single scattering samples a trilinear
@@ -99,32 +100,32 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
     mc_settings.samples_per_pixel = 4000;
     const auto mc = reference::render_image(reference::volume_of(sc), reference::lighting_of(sc), camera, mc_settings);
     for (const auto lattice : {scene::LatticeKind::d3q19, scene::LatticeKind::d3q27})
-    for (const auto mode : {render::InScattering::lattice, render::InScattering::single_plus_multiple}) {
-        sc.lattice = lattice;
-        const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
-        const std::vector<float> scattered = light.scattered();
-        const bool lattice_only = mode == render::InScattering::lattice;
-        const render::Volume volume{sc.extents, sc.voxel_size, nullptr,
-                                    lattice_only ? light.total.data() : scattered.data(), nullptr};
-        const auto image = render::render(camera, volume, sc.medium, sc.sun, sky, {mode, 0.25});
-        double mse = 0, noise = 0;
-        int n = 0;
-        for (std::size_t i = 0; i < std::size_t(camera.width * camera.height); ++i) {
-            const double r = mc.radiance.rgb[3 * i];
-            if (std::abs(r - 0.1) < 1e-6) continue;  // the sky
-            const double d = image.rgb[3 * i] - r, se = mc.standard_error.rgb[3 * i];
-            mse += d * d / (r * r);
-            noise += se * se / (r * r);
-            ++n;
+        for (const auto mode : {render::InScattering::lattice, render::InScattering::single_plus_multiple}) {
+            sc.lattice = lattice;
+            const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
+            const std::vector<float> scattered = light.scattered();
+            const bool lattice_only = mode == render::InScattering::lattice;
+            const render::Volume volume{sc.extents, sc.voxel_size, nullptr,
+                                        lattice_only ? light.total.data() : scattered.data(), nullptr};
+            const auto image = render::render(camera, volume, sc.medium, sc.sun, sky, {mode, 0.25});
+            double mse = 0, noise = 0;
+            int n = 0;
+            for (std::size_t i = 0; i < std::size_t(camera.width * camera.height); ++i) {
+                const double r = mc.radiance.rgb[3 * i];
+                if (std::abs(r - 0.1) < 1e-6) continue;  // the sky
+                const double d = image.rgb[3 * i] - r, se = mc.standard_error.rgb[3 * i];
+                mse += d * d / (r * r);
+                noise += se * se / (r * r);
+                ++n;
+            }
+            REQUIRE(n > 100);
+            mse /= n;
+            noise /= n;
+            INFO(light.kernel << ", " << (lattice_only ? "lattice" : "single + multiple") << ": relative MSE " << mse
+                              << ", Monte Carlo noise " << noise);
+            CHECK(noise < 1e-3);
+            CHECK(mse < (lattice_only ? 3e-3 : 8e-3));
         }
-        REQUIRE(n > 100);
-        mse /= n;
-        noise /= n;
-        INFO(light.kernel << ", " << (lattice_only ? "lattice" : "single + multiple") << ": relative MSE " << mse
-                          << ", Monte Carlo noise " << noise);
-        CHECK(noise < 1e-3);
-        CHECK(mse < (lattice_only ? 3e-3 : 8e-3));
-    }
 }
 
 TEST_CASE("a medium's coefficients per voxel and per unit length", "[scene][physical]") {
@@ -146,7 +147,8 @@ TEST_CASE("a medium's coefficients per voxel and per unit length", "[scene][phys
     CHECK_THROWS_WITH(dense.per_voxel(1e10).validate(), Catch::Matchers::Contains("sigma_t per voxel = inf"));
 }
 
-TEST_CASE("physical scene: bad coefficients are refused, a coarse voxel warned about", "[scene][physical][validation]") {
+TEST_CASE("physical scene: bad coefficients are refused, a coarse voxel warned about",
+          "[scene][physical][validation]") {
     scene::Scene sc;
     sc.extents = {4, 4, 4};
     sc.medium = scene::Medium{-0.1, 0.0, 0.0, scene::Model::physical};
@@ -158,6 +160,6 @@ TEST_CASE("physical scene: bad coefficients are refused, a coarse voxel warned a
     auto settings = tight();
     settings.steady.tolerance = 1e-4;
     const auto light = scene::light_scene(sc, settings, kernels::lbl_kernels_cpu());
-    CHECK_THAT(light.warning, Catch::Matchers::Contains("sigma_t h = 3 > 1") &&
-                                  Catch::Matchers::Contains("voxel size <= 0.333"));
+    CHECK_THAT(light.warning,
+               Catch::Matchers::Contains("sigma_t h = 3 > 1") && Catch::Matchers::Contains("voxel size <= 0.333"));
 }

@@ -55,7 +55,8 @@ void check_all_layouts(const C& collision, Extents e, Boundaries b, int steps, d
         CHECK(test::bitwise_equal(soa, aosoa));
         CHECK(test::bitwise_equal(soa, aosoa4));
         // The scalar kernel agrees with itself across layouts bitwise as well.
-        CHECK(test::bitwise_equal(reference, run<cpu::scalar, layout::AoSoA<8>, T>(collision, e, b, steps, with_density)));
+        CHECK(test::bitwise_equal(reference,
+                                  run<cpu::scalar, layout::AoSoA<8>, T>(collision, e, b, steps, with_density)));
         CHECK(test::bitwise_equal(reference, run<cpu::scalar, layout::AoS, T>(collision, e, b, steps, with_density)));
     }
 }

@@ -14,9 +14,9 @@
 #include <lbl/reference/monte_carlo.hpp>
 #include <lbl/reference/slab_ordinates.hpp>
 
+using Catch::Matchers::Contains;
 using lbl::reference::slab_ordinates;
 using lbl::reference::SlabSolution;
-using Catch::Matchers::Contains;
 
 TEST_CASE("Slab ordinates: a thick isotropic slab reflects as the H-function says", "[slab_ordinates]") {
     // Thick enough to be semi-infinite to far below the tolerance: the slab
@@ -118,7 +118,8 @@ TEST_CASE("Slab ordinates: agree with the Monte Carlo reference", "[slab_ordinat
 TEST_CASE("Slab ordinates: bad input is refused with the parameter named", "[slab_ordinates]") {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     CHECK_THROWS_AS(slab_ordinates(nan, 0.5, 0.0), std::invalid_argument);
-    CHECK_THROWS_WITH(slab_ordinates(nan, 0.5, 0.0), Contains("tau = nan is not a number; the valid range is (0, inf)"));
+    CHECK_THROWS_WITH(slab_ordinates(nan, 0.5, 0.0),
+                      Contains("tau = nan is not a number; the valid range is (0, inf)"));
     CHECK_THROWS_WITH(slab_ordinates(0.0, 0.5, 0.0), Contains("tau = 0 is outside the valid range (0, inf)"));
     CHECK_THROWS_WITH(slab_ordinates(HUGE_VAL, 0.5, 0.0), Contains("tau = inf is outside the valid range (0, inf)"));
     CHECK_THROWS_AS(slab_ordinates(1.0, 1.5, 0.0), std::invalid_argument);

@@ -6,14 +6,14 @@
 #include <lbl/analysis/guard.hpp>
 #include <lbl/analysis/stability.hpp>
 #include <lbl/backend/cpu/stream_collide.hpp>
-#include <lbl/collision/vacuum.hpp>
-#include <lbl/scene/steady_state.hpp>
 #include <lbl/collision/seed_anisotropic.hpp>
 #include <lbl/collision/seed_isotropic.hpp>
 #include <lbl/collision/two_stream.hpp>
+#include <lbl/collision/vacuum.hpp>
 #include <lbl/descriptor/d1q2.hpp>
 #include <lbl/descriptor/d3q19.hpp>
 #include <lbl/descriptor/d3q27.hpp>
+#include <lbl/scene/steady_state.hpp>
 
 using namespace lbl;
 
@@ -59,7 +59,7 @@ TEST_CASE("von Neumann: D3Q19 over sigma_t, stable throughout, oscillating near 
     INFO(stiff.reason);
     CHECK(stiff.verdict == analysis::Verdict::oscillating);
     CHECK(stiff.oscillation == Approx(0.999).epsilon(1e-9));  // the flux decays by 1 - sigma_t
-    CHECK(stiff.min_entry < 0);                                // 1 - sigma_t + sigma_s / 24 < 0
+    CHECK(stiff.min_entry < 0);                               // 1 - sigma_t + sigma_s / 24 < 0
     CHECK_THAT(stiff.reason, Catch::Matchers::Contains("negative entry"));
 }
 

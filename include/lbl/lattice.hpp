@@ -26,8 +26,8 @@
 #include "lbl/collision/seed_anisotropic.hpp"
 #include "lbl/collision/seed_coefficients.hpp"
 #include "lbl/collision/seed_isotropic.hpp"
-#include "lbl/collision/vacuum.hpp"
 #include "lbl/collision/two_stream.hpp"
+#include "lbl/collision/vacuum.hpp"
 
 #include "lbl/backend/cpu/simd.hpp"
 #include "lbl/backend/cpu/stream_collide.hpp"

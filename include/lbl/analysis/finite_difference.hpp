@@ -166,7 +166,8 @@ public:
     }
 
     void advance(std::vector<double>& u, long long steps) {
-        if (static_cast<long long>(u.size()) != n_) throw std::invalid_argument("Crank-Nicolson: field size differs from n");
+        if (static_cast<long long>(u.size()) != n_)
+            throw std::invalid_argument("Crank-Nicolson: field size differs from n");
         const std::size_t n = std::size_t(n_);
         for (long long t = 0; t < steps; ++t) {
             for (std::size_t i = 0; i < n; ++i) {

@@ -18,10 +18,10 @@
 namespace lbl::analysis {
 
 struct FluxBalance {
-    double inflow = 0.0;    ///< per step
-    double outflow = 0.0;   ///< per step
-    double absorbed = 0.0;  ///< per step
-    double total = 0.0;     ///< photons in the lattice
+    double inflow = 0.0;                   ///< per step
+    double outflow = 0.0;                  ///< per step
+    double absorbed = 0.0;                 ///< per step
+    double total = 0.0;                    ///< photons in the lattice
     std::array<double, 6> inflow_face{};   ///< per step, by face: face_index(axis, side)
     std::array<double, 6> outflow_face{};  ///< per step, by face: face_index(axis, side)
 

@@ -106,8 +106,8 @@ public:
             const double steps = double(step - last_step_);
             const double inflow = settings_.inflow_per_step * steps;
             const double scale = std::max(std::abs(last_total_) + inflow, 1e-300);
-            const double allowed =
-                inflow + scale * (settings_.round_off_per_check + settings_.round_off_per_step * steps);
+            const double allowed = inflow +
+                                   scale * (settings_.round_off_per_check + settings_.round_off_per_step * steps);
             if (std::isfinite(allowed) && total - last_total_ > allowed) {
                 std::ostringstream m;
                 m << "the run is unstable: between steps " << last_step_ << " and " << step

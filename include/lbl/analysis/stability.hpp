@@ -41,10 +41,10 @@ inline const char* to_string(Verdict v) {
 inline const char* key(Verdict v) { return v == Verdict::oscillating ? "oscillating" : to_string(v); }
 
 struct StabilityReport {
-    double spectral_radius = 0.0;       ///< max over k of the largest |eigenvalue| of G(k)
-    std::array<double, 3> worst_k{};    ///< the wave vector where it is reached
-    double oscillation = 0.0;           ///< largest |lambda| of Lambda_rho's negative real eigenvalues
-    double min_entry = 0.0;             ///< smallest entry of Lambda_rho
+    double spectral_radius = 0.0;     ///< max over k of the largest |eigenvalue| of G(k)
+    std::array<double, 3> worst_k{};  ///< the wave vector where it is reached
+    double oscillation = 0.0;         ///< largest |lambda| of Lambda_rho's negative real eigenvalues
+    double min_entry = 0.0;           ///< smallest entry of Lambda_rho
     Verdict verdict = Verdict::stable;
     std::string reason;
 };
@@ -58,9 +58,8 @@ inline constexpr double oscillation_threshold = 0.5;
 /// template only so that a file instantiates Eigen's eigensolvers when it calls it: they are
 /// slow to compile (a KernelTable carries one instantiation, see scene/kernel.hpp).
 template <class Matrix = Eigen::MatrixXd>
-    requires std::same_as<Matrix, Eigen::MatrixXd>
-StabilityReport von_neumann_matrix(const Matrix& lambda, std::span<const std::array<int, 3>> velocities, int d,
-                                   int samples = 12) {
+requires std::same_as<Matrix, Eigen::MatrixXd> StabilityReport
+von_neumann_matrix(const Matrix& lambda, std::span<const std::array<int, 3>> velocities, int d, int samples = 12) {
     using Complex = std::complex<double>;
     const int q = static_cast<int>(lambda.rows());
     if (lambda.cols() != q || static_cast<int>(velocities.size()) != q)
@@ -112,7 +111,8 @@ StabilityReport von_neumann_matrix(const Matrix& lambda, std::span<const std::ar
     } else {
         why << "every mode decays or is conserved (spectral radius " << r.spectral_radius << ")";
     }
-    if (r.min_entry < 0) why << "; Lambda has a negative entry (" << r.min_entry << "), so populations can turn negative";
+    if (r.min_entry < 0)
+        why << "; Lambda has a negative entry (" << r.min_entry << "), so populations can turn negative";
     r.reason = why.str();
     return r;
 }

@@ -30,18 +30,31 @@ namespace lbl::codegen {
 enum class Type { literal, int32, uint32, boolean };
 
 enum class IntOp {
-    literal, variable, convert,
-    add, sub, mul, div, mod,
-    less, less_equal, greater, greater_equal, equal, not_equal,
-    logical_and, logical_or, logical_not,
+    literal,
+    variable,
+    convert,
+    add,
+    sub,
+    mul,
+    div,
+    mod,
+    less,
+    less_equal,
+    greater,
+    greater_equal,
+    equal,
+    not_equal,
+    logical_and,
+    logical_or,
+    logical_not,
     select,
 };
 
 struct IntNode {
     IntOp op;
     Type type;
-    long long value = 0;   // literal (0 or 1 for a boolean)
-    std::string name{};    // variable: its name in the generated code
+    long long value = 0;                           // literal (0 or 1 for a boolean)
+    std::string name{};                            // variable: its name in the generated code
     std::shared_ptr<const IntNode> a{}, b{}, c{};  // operands; of a select: condition, if true, if false
 };
 using IntNodePtr = std::shared_ptr<const IntNode>;
@@ -232,7 +245,12 @@ inline Bool operator!=(const Int& x, const Int& y) { return detail::comparison(I
 inline Int select(const Bool& condition, const Int& x, const Int& y) {
     if (detail::is_literal(condition.node())) return condition.node()->value ? x : y;
     const Type type = detail::common_type(x.type(), y.type());
-    return Int::from(detail::node({IntOp::select, type, 0, {}, condition.node(), detail::converted(x.node(), type),
+    return Int::from(detail::node({IntOp::select,
+                                   type,
+                                   0,
+                                   {},
+                                   condition.node(),
+                                   detail::converted(x.node(), type),
                                    detail::converted(y.node(), type)}));
 }
 

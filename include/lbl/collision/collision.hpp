@@ -21,10 +21,10 @@ using Matrix = Eigen::Matrix<double, D::q, D::q>;
 template <class C>
 concept Collision = Descriptor<typename C::descriptor> &&
     requires(const C& c, std::array<double, C::descriptor::q>& f, std::array<float, C::descriptor::q>& g) {
-        { c.lambda() } -> std::convertible_to<Matrix<typename C::descriptor>>;
-        c.collide(f, 1.0);
-        c.collide(g, 1.0f);
-    };
+    { c.lambda() } -> std::convertible_to<Matrix<typename C::descriptor>>;
+    c.collide(f, 1.0);
+    c.collide(g, 1.0f);
+};
 
 /// Weight of direction i in a site's light density: C::fluence_weight where the collision's
 /// populations are not radiance-like (the physical model's carry flux), 1 otherwise.

@@ -37,8 +37,7 @@
 namespace lbl::collision {
 
 template <class Phase = phase::Isotropic, Descriptor D = D3Q19>
-    requires(D::d == 3)
-class Physical {
+requires(D::d == 3) class Physical {
 public:
     using descriptor = D;
     using phase_type = Phase;
@@ -100,7 +99,8 @@ public:
         const auto& exponent = [&]() -> const auto& {
             if constexpr (single) return exponent_float_;
             else return exponent_;
-        }();
+        }
+        ();
         // One exponential per link length present in D.
         std::array<V, 4> kept{};
         unroll<3>([&](auto k) {
@@ -118,7 +118,8 @@ public:
             const auto& gain = [&]() -> const auto& {
                 if constexpr (single) return gain_float_;
                 else return gain_;
-            }();
+            }
+            ();
             V scattered = interacting[1];
             unroll<q - 2>([&](auto k) { scattered = scattered + interacting[k + 2]; });
             unroll<q - 1>([&](auto k) {
@@ -129,7 +130,8 @@ public:
             const auto& scattering = [&]() -> const auto& {
                 if constexpr (single) return scattering_float_;
                 else return scattering_;
-            }();
+            }
+            ();
             const std::array<V, q> in = dense_product<false>(scattering, interacting);
             unroll<q - 1>([&](auto k) {
                 constexpr int i = k + 1;

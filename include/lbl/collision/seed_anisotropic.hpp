@@ -16,7 +16,7 @@
 namespace lbl::collision {
 
 template <Descriptor D, class Phase = phase::HenyeyGreenstein, Absorption A = absorbing>
-    requires has_rest<D>
+requires has_rest<D>
 class SeedAnisotropic {
 public:
     using descriptor = D;

@@ -33,8 +33,7 @@ struct ScatteringCoefficients {
         require_in_range("sigma_s", sigma_s, Range{0.0, 2.0, Bound::closed, Bound::open});
         // The exchange between rest and moving populations decays by -sigma_a per step.
         require_in_range("sigma_a", sigma_a, Range{0.0, 1.0, Bound::closed, Bound::open});
-        require_in_range("sigma_t = sigma_s + sigma_a", sigma_t(),
-                         Range{0.0, 2.0, Bound::open, Bound::open});
+        require_in_range("sigma_t = sigma_s + sigma_a", sigma_t(), Range{0.0, 2.0, Bound::open, Bound::open});
     }
 };
 
@@ -84,8 +83,7 @@ Matrix<D> phase_redistribution(const Phase& phase) {
 }
 
 template <Descriptor D, class Phase>
-    requires has_rest<D>
-Matrix<D> seed_lambda(const ScatteringCoefficients& s, const Phase& phase) {
+requires has_rest<D> Matrix<D> seed_lambda(const ScatteringCoefficients& s, const Phase& phase) {
     Matrix<D> m = s.sigma_s * phase_redistribution<D>(phase);
     for (int i = 1; i < D::q; ++i) {
         m(0, i) = s.sigma_a;

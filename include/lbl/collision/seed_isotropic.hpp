@@ -13,7 +13,7 @@
 namespace lbl::collision {
 
 template <Descriptor D, Absorption A = absorbing>
-    requires has_rest<D>
+requires has_rest<D>
 class SeedIsotropic {
 public:
     using descriptor = D;
@@ -22,7 +22,10 @@ public:
     static constexpr bool isotropic = true;
     static constexpr bool uses_rest = A::absorbs;
 
-    explicit SeedIsotropic(ScatteringCoefficients s) : s_(s) { s_.validate(); require_absorption<A>(s_); }
+    explicit SeedIsotropic(ScatteringCoefficients s) : s_(s) {
+        s_.validate();
+        require_absorption<A>(s_);
+    }
 
     [[nodiscard]] const ScatteringCoefficients& coefficients() const { return s_; }
     [[nodiscard]] Matrix<D> lambda() const { return seed_lambda<D>(s_, phase::Isotropic{}); }
@@ -32,8 +35,7 @@ public:
         const auto moving = moving_sum(f);
         const V source = f[0] + constant<V>(s_.sigma_s) * moving.sum;
         const V sigma_t = constant<V>(s_.sigma_t());
-        for (int i = 1; i < q; ++i)
-            f[i] = f[i] + density * (share(i, source) - sigma_t * f[i]);
+        for (int i = 1; i < q; ++i) f[i] = f[i] + density * (share(i, source) - sigma_t * f[i]);
         if constexpr (uses_rest) f[0] = f[0] + (moving - moving_sum(f));
     }
 

@@ -9,8 +9,7 @@
 namespace lbl::collision {
 
 template <Descriptor D>
-    requires(D::q == 2 && !has_rest<D>)
-class TwoStream {
+requires(D::q == 2 && !has_rest<D>) class TwoStream {
 public:
     using descriptor = D;
     static constexpr int q = D::q;

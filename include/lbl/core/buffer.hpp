@@ -38,7 +38,9 @@ struct BufferAllocator {
     void deallocate(T* p, std::size_t) noexcept { std::free(p); }
 
     template <class U>
-    bool operator==(const BufferAllocator<U>&) const noexcept { return true; }
+    bool operator==(const BufferAllocator<U>&) const noexcept {
+        return true;
+    }
 };
 
 template <class T>

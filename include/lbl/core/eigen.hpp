@@ -13,15 +13,13 @@ namespace lbl {
 
 /// Eigen's real eigen-decomposition of m (eigenvectors only when asked).
 template <class M = Eigen::MatrixXd>
-    requires std::same_as<M, Eigen::MatrixXd>
-Eigen::EigenSolver<M> eigen_decomposition(const M& m, bool eigenvectors) {
+requires std::same_as<M, Eigen::MatrixXd> Eigen::EigenSolver<M> eigen_decomposition(const M& m, bool eigenvectors) {
     return Eigen::EigenSolver<M>(m, eigenvectors);
 }
 
 /// The eigenvalues of a real matrix.
 template <class M = Eigen::MatrixXd>
-    requires std::same_as<M, Eigen::MatrixXd>
-Eigen::VectorXcd eigenvalues(const M& m) {
+requires std::same_as<M, Eigen::MatrixXd> Eigen::VectorXcd eigenvalues(const M& m) {
     return eigen_decomposition(m, false).eigenvalues();
 }
 

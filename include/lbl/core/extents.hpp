@@ -25,8 +25,8 @@ struct Extents {
         require_positive("nz", nz);
         constexpr long long limit = 1LL << 40;
         if (nx > limit / ny / nz)
-            throw std::invalid_argument("lattice " + std::to_string(nx) + " x " + std::to_string(ny) +
-                                        " x " + std::to_string(nz) + " has more than 2^40 sites");
+            throw std::invalid_argument("lattice " + std::to_string(nx) + " x " + std::to_string(ny) + " x " +
+                                        std::to_string(nz) + " has more than 2^40 sites");
     }
 };
 

@@ -43,8 +43,8 @@ public:
           next_(in_place ? 0 : current_.size(), T(0)) {
         for (int a = D::d; a < 3; ++a)
             if (extents_[a] != 1 && !boundaries_.is_periodic(a))
-                throw std::invalid_argument(std::string(D::name) + " has no velocity along axis " +
-                                            std::to_string(a) + ", so that axis must be periodic");
+                throw std::invalid_argument(std::string(D::name) + " has no velocity along axis " + std::to_string(a) +
+                                            ", so that axis must be periodic");
     }
 
     [[nodiscard]] const Extents& extents() const { return extents_; }
@@ -58,8 +58,9 @@ public:
     [[nodiscard]] std::size_t index(std::size_t site, int i) const {
         if constexpr (in_place) {
             if (steps_ % 2 != 0)
-                throw std::logic_error("an in-place lattice holds its populations after an even number of steps; "
-                                       "site densities are available after every step");
+                throw std::logic_error(
+                    "an in-place lattice holds its populations after an even number of steps; "
+                    "site densities are available after every step");
             return mapping_(site, D::opposite[i]);
         } else {
             return mapping_(site, i);

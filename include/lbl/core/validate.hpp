@@ -28,9 +28,11 @@ struct Range {
     [[nodiscard]] std::string to_string() const {
         std::ostringstream s;
         s << (low_bound == Bound::open ? '(' : '[');
-        if (std::isinf(low)) s << "-inf"; else s << low;
+        if (std::isinf(low)) s << "-inf";
+        else s << low;
         s << ", ";
-        if (std::isinf(high)) s << "inf"; else s << high;
+        if (std::isinf(high)) s << "inf";
+        else s << high;
         s << (high_bound == Bound::open ? ')' : ']');
         return s.str();
     }

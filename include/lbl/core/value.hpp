@@ -59,9 +59,8 @@ inline constexpr int lanes = value_traits<V>::lanes;
 /// small arrays of values by constants so that they stay in registers.
 template <int N, class Body>
 constexpr void unroll(Body&& body) {
-    [&]<int... k>(std::integer_sequence<int, k...>) {
-        (body(std::integral_constant<int, k>{}), ...);
-    }(std::make_integer_sequence<int, N>{});
+    [&]<int... k>(std::integer_sequence<int, k...>) { (body(std::integral_constant<int, k>{}), ...); }
+    (std::make_integer_sequence<int, N>{});
 }
 
 }  // namespace lbl

@@ -28,8 +28,7 @@ concept DescriptorTables = requires {
     { D::name } -> std::convertible_to<std::string_view>;
     { D::d } -> std::convertible_to<int>;
     { D::q } -> std::convertible_to<int>;
-    requires std::same_as<std::remove_cv_t<decltype(D::c)>,
-                          std::array<std::array<int, D::d>, D::q>>;
+    requires std::same_as<std::remove_cv_t<decltype(D::c)>, std::array<std::array<int, D::d>, D::q>>;
     requires std::same_as<std::remove_cv_t<decltype(D::opposite)>, std::array<int, D::q>>;
     requires std::same_as<std::remove_cv_t<decltype(D::weight)>, std::array<double, D::q>>;
 };

@@ -16,10 +16,10 @@
 namespace lbl::io {
 
 struct GridVolume {
-    Extents extents;                  ///< xres x yres x zres
+    Extents extents;  ///< xres x yres x zres
     int channels = 1;
-    std::array<float, 6> bounds{};    ///< xmin ymin zmin xmax ymax zmax
-    std::vector<float> values;        ///< x fastest, then y, z; channels innermost
+    std::array<float, 6> bounds{};  ///< xmin ymin zmin xmax ymax zmax
+    std::vector<float> values;      ///< x fastest, then y, z; channels innermost
 };
 
 /// Reads a Mitsuba .vol grid; throws std::runtime_error naming the file and what is wrong with it.
@@ -29,7 +29,8 @@ inline GridVolume read_mitsuba_vol(const std::string& path) {
     auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
     char magic[4] = {};
     if (!in.read(magic, 4) || std::memcmp(magic, "VOL", 3) != 0) throw fail("not a Mitsuba volume (no 'VOL' header)");
-    if (magic[3] != 3) throw fail("Mitsuba volume version " + std::to_string(int(magic[3])) + "; only version 3 is read");
+    if (magic[3] != 3)
+        throw fail("Mitsuba volume version " + std::to_string(int(magic[3])) + "; only version 3 is read");
     auto read_u32 = [&](const char* part) {
         unsigned char b[4];
         if (!in.read(reinterpret_cast<char*>(b), 4)) throw fail(std::string("the ") + part + " is truncated");

@@ -54,9 +54,9 @@ inline bool is_scalar_grid(const openvdb::GridBase& grid) {
 
 /// One grid as a .vdb file lists it, in file order.
 struct VdbEntry {
-    std::string name;                ///< as the file names it
-    std::string unique_name;         ///< what io::File::readGrid takes, "name[N]" for the N-th repeat
-    openvdb::GridBase::Ptr empty;    ///< an empty grid of the entry's type
+    std::string name;              ///< as the file names it
+    std::string unique_name;       ///< what io::File::readGrid takes, "name[N]" for the N-th repeat
+    openvdb::GridBase::Ptr empty;  ///< an empty grid of the entry's type
 };
 
 /// The file's list of grids, read the way io::File reads it, with the

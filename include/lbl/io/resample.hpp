@@ -54,7 +54,8 @@ inline std::vector<Taps> axis_taps(long long n_in, long long n_out) {
     for (long long i = 0; i < n_out; ++i) {
         Taps& t = taps[static_cast<std::size_t>(i)];
         if (n_out >= n_in) {
-            const double u = std::clamp((static_cast<double>(i) + 0.5) * ratio - 0.5, 0.0, static_cast<double>(n_in - 1));
+            const double u = std::clamp((static_cast<double>(i) + 0.5) * ratio - 0.5, 0.0,
+                                        static_cast<double>(n_in - 1));
             const long long i0 = std::min(static_cast<long long>(u), n_in - 1);
             const long long i1 = std::min(i0 + 1, n_in - 1);
             const double f = u - static_cast<double>(i0);
@@ -94,7 +95,8 @@ inline std::vector<float> resample_axis(const std::vector<float>& in, const Exte
                 const Taps& t = taps[static_cast<std::size_t>(along)];
                 double sum = 0.0;
                 for (std::size_t k = 0; k < t.index.size(); ++k)
-                    sum += t.weight[k] * static_cast<double>(in[base + static_cast<std::size_t>(t.index[k]) * in_stride]);
+                    sum += t.weight[k] *
+                           static_cast<double>(in[base + static_cast<std::size_t>(t.index[k]) * in_stride]);
                 out[to.site(x, y, z)] = static_cast<float>(sum);
             }
     return out;
@@ -143,8 +145,8 @@ inline std::vector<float> prepare_density(std::vector<float> values, const Exten
     auto voxel = [&](std::size_t i, float v) {
         const long long s = static_cast<long long>(i);
         std::ostringstream text;
-        text << source_name << ": density at voxel (" << s % extents.nx << ", " << s / extents.nx % extents.ny
-             << ", " << s / extents.nx / extents.ny << ") = " << v;
+        text << source_name << ": density at voxel (" << s % extents.nx << ", " << s / extents.nx % extents.ny << ", "
+             << s / extents.nx / extents.ny << ") = " << v;
         return text.str();
     };
     std::size_t max_at = 0;
@@ -156,8 +158,9 @@ inline std::vector<float> prepare_density(std::vector<float> values, const Exten
     }
     const float max = values.empty() ? 0.0f : values[max_at];
     if (max > 1.0f && !normalize)
-        throw std::invalid_argument(voxel(max_at, max) + ", the maximum, is above 1, the densest medium; "
-                                                         "--normalize divides every value by it");
+        throw std::invalid_argument(voxel(max_at, max) +
+                                    ", the maximum, is above 1, the densest medium; "
+                                    "--normalize divides every value by it");
     if (normalize && max > 0.0f)
         for (float& v : values) v /= max;
     return values;

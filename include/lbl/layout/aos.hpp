@@ -18,7 +18,9 @@ struct AoS {
         return position * Q + i;
     }
     template <int Q>
-    static constexpr std::size_t flat_size(std::size_t sites) { return sites * Q; }
+    static constexpr std::size_t flat_size(std::size_t sites) {
+        return sites * Q;
+    }
 
     template <int Q>
     class mapping {
@@ -37,7 +39,8 @@ struct AoS {
         }
         template <class V, class T>
         void store(T* buffer, std::size_t row, long long x, int i, const V& v) const {
-            detail::store_lanes<V>(buffer + index(row, x, i), [](int l) { return std::size_t(l) * Q; }, v);
+            detail::store_lanes<V>(
+                buffer + index(row, x, i), [](int l) { return std::size_t(l) * Q; }, v);
         }
 
     private:

@@ -25,7 +25,9 @@ struct AoSoA {
     }
     /// Whole blocks: the last one's lanes past the last site are unused.
     template <int Q>
-    static constexpr std::size_t flat_size(std::size_t sites) { return (sites + B - 1) / B * B * Q; }
+    static constexpr std::size_t flat_size(std::size_t sites) {
+        return (sites + B - 1) / B * B * Q;
+    }
 
     template <int Q>
     class mapping {
@@ -34,9 +36,7 @@ struct AoSoA {
 
         // One block of slack at the end keeps the two-block load of the last block in bounds.
         [[nodiscard]] std::size_t size() const { return (rows_.padded_sites() + B) * Q; }
-        [[nodiscard]] std::size_t operator()(std::size_t site, int i) const {
-            return at(rows_.position(site), i);
-        }
+        [[nodiscard]] std::size_t operator()(std::size_t site, int i) const { return at(rows_.position(site), i); }
         [[nodiscard]] std::size_t index(std::size_t row, long long x, int i) const {
             return at(rows_.position(row, x), i);
         }
@@ -70,7 +70,9 @@ struct AoSoA {
                 buffer[at(position, i)] = v;
             } else {
                 if (W <= B && position % B + W <= B) value_traits<V>::store(buffer + at(position, i), v);
-                else detail::store_lanes<V>(buffer, [&](int l) { return at(position + l, i); }, v);
+                else
+                    detail::store_lanes<V>(
+                        buffer, [&](int l) { return at(position + l, i); }, v);
             }
         }
 

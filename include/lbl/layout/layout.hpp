@@ -29,7 +29,7 @@ namespace lbl {
 
 /// The padded row geometry shared by all layouts. x runs from -halo to pitch - halo - 1.
 struct RowGeometry {
-    static constexpr std::size_t halo = 16;      ///< sites before x = 0 (64 bytes of float: aligned rows)
+    static constexpr std::size_t halo = 16;       ///< sites before x = 0 (64 bytes of float: aligned rows)
     static constexpr std::size_t max_lanes = 16;  ///< widest SIMD group the padding allows
 
     std::size_t nx = 1, rows = 1, pitch = 1;
@@ -45,13 +45,14 @@ struct RowGeometry {
     [[nodiscard]] std::size_t position(std::size_t row, long long x) const {
         return row * pitch + static_cast<std::size_t>(static_cast<long long>(halo) + x);
     }
-    [[nodiscard]] std::size_t position(std::size_t site) const { return position(site / nx, static_cast<long long>(site % nx)); }
+    [[nodiscard]] std::size_t position(std::size_t site) const {
+        return position(site / nx, static_cast<long long>(site % nx));
+    }
     [[nodiscard]] std::size_t padded_sites() const { return rows * pitch; }
 };
 
 template <class L>
-concept Layout = requires(const typename L::template mapping<19>& m, std::size_t site, long long x, int i,
-                          float* p) {
+concept Layout = requires(const typename L::template mapping<19>& m, std::size_t site, long long x, int i, float* p) {
     { L::name } -> std::convertible_to<std::string_view>;
     typename L::template mapping<19>;
     { L::template population<19>(site, site, site) } -> std::same_as<std::size_t>;

@@ -53,8 +53,7 @@ struct Pull {
 };
 
 template <class Int>
-Pull<Int> pull_source(const std::array<Int, 3>& r, const std::array<Int, 3>& c, const Extents& e,
-                      const Boundaries& b) {
+Pull<Int> pull_source(const std::array<Int, 3>& r, const std::array<Int, 3>& c, const Extents& e, const Boundaries& b) {
     Pull<Int> pull{{}, false};
     for (int a = 0; a < 3; ++a) {
         const AxisPull<Int> along = pull_along(r[a], c[a], e[a], b.is_periodic(a));

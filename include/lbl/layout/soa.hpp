@@ -20,7 +20,9 @@ struct SoA {
         return i * positions + position;
     }
     template <int Q>
-    static constexpr std::size_t flat_size(std::size_t sites) { return sites * Q; }
+    static constexpr std::size_t flat_size(std::size_t sites) {
+        return sites * Q;
+    }
 
     template <int Q>
     class mapping {

@@ -164,7 +164,10 @@ inline SlabCounts slab_photons(double tau, double albedo, double g, std::uint64_
             bool scattered = false;
             for (;;) {
                 z += mu * rng.exponential();
-                if (z < 0) { ++reflected; break; }
+                if (z < 0) {
+                    ++reflected;
+                    break;
+                }
                 if (z > tau) {
                     ++transmitted;
                     if (!scattered) ++direct;
@@ -273,8 +276,13 @@ struct Tracer {
 
     Tracer(const Volume& vol, const Lighting& l) : Tracer(vol, l, vol.medium.per_length(vol.voxel_size)) {}
     Tracer(const Volume& vol, const Lighting& l, const PhysicalCoefficients& c)
-        : v(vol), sun(l.sun.unit_vector()), irradiance(l.sun.intensity), sky(l.sky), sigma_t(c.cell_optical_thickness()),
-          majorant(0), albedo(c.sigma_t() > 0 ? c.sigma_s / c.sigma_t() : 0) {
+        : v(vol),
+          sun(l.sun.unit_vector()),
+          irradiance(l.sun.intensity),
+          sky(l.sky),
+          sigma_t(c.cell_optical_thickness()),
+          majorant(0),
+          albedo(c.sigma_t() > 0 ? c.sigma_s / c.sigma_t() : 0) {
         double max_density = 1;
         if (v.density) {
             const auto& d = v.density->values();

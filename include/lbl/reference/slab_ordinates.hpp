@@ -83,7 +83,8 @@ inline SlabSolution slab_ordinates_solve(double tau, double a, double g, int n) 
     const Eigen::VectorXd b = (a / (4 * std::numbers::pi)) * beam.cwiseQuotient(mu);
 
     const auto eigen = eigen_decomposition(A, true);
-    if (eigen.info() != Eigen::Success) throw std::runtime_error("slab_ordinates: the eigenvalue solver did not converge");
+    if (eigen.info() != Eigen::Success)
+        throw std::runtime_error("slab_ordinates: the eigenvalue solver did not converge");
     Eigen::VectorXd lambda(m);
     for (int k = 0; k < m; ++k) {
         const std::complex<double> z = eigen.eigenvalues()[k];
@@ -93,9 +94,10 @@ inline SlabSolution slab_ordinates_solve(double tau, double a, double g, int n) 
         // modes oscillate: refuse rather than keep half of each complex pair.
         if (std::abs(z.imag()) > 1e-9 * (1 + std::abs(z.real())))
             throw std::runtime_error("slab_ordinates: complex eigenvalue " + format_value(z.real()) + " + " +
-                                     format_value(z.imag()) + "i at tau = " + format_value(tau) + ", albedo = " +
-                                     format_value(a) + ", g = " + format_value(g) + ": the phase function truncated to " +
-                                     std::to_string(n) + " nodes per hemisphere amplifies some modes; use more nodes");
+                                     format_value(z.imag()) + "i at tau = " + format_value(tau) +
+                                     ", albedo = " + format_value(a) + ", g = " + format_value(g) +
+                                     ": the phase function truncated to " + std::to_string(n) +
+                                     " nodes per hemisphere amplifies some modes; use more nodes");
         lambda[k] = z.real();
     }
     const Eigen::MatrixXd V = eigen.eigenvectors().real();

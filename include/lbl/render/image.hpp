@@ -73,8 +73,8 @@ struct Image {
         require_positive("image width", width);
         require_positive("image height", height);
         if (rgb.size() != pixels() * 3)
-            throw std::invalid_argument("image of " + std::to_string(width) + " x " + std::to_string(height) +
-                                        " has " + std::to_string(rgb.size()) + " values; expected " +
+            throw std::invalid_argument("image of " + std::to_string(width) + " x " + std::to_string(height) + " has " +
+                                        std::to_string(rgb.size()) + " values; expected " +
                                         std::to_string(pixels() * 3));
     }
 };
@@ -94,15 +94,13 @@ struct ToneMap {
 [[nodiscard]] inline double tone_curve(double x, ToneCurve curve) {
     if (!(x > 0.0)) return 0.0;  // negatives and NaN show as black
     switch (curve) {
-    case ToneCurve::filmic: {
-        if (std::isinf(x)) return 1.0;
-        const double y = x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14);
-        return std::clamp(y, 0.0, 1.0);
-    }
-    case ToneCurve::reinhard:
-        return std::isinf(x) ? 1.0 : x / (1.0 + x);
-    case ToneCurve::clamp:
-        return std::min(x, 1.0);
+        case ToneCurve::filmic: {
+            if (std::isinf(x)) return 1.0;
+            const double y = x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14);
+            return std::clamp(y, 0.0, 1.0);
+        }
+        case ToneCurve::reinhard: return std::isinf(x) ? 1.0 : x / (1.0 + x);
+        case ToneCurve::clamp: return std::min(x, 1.0);
     }
     return 0.0;
 }

@@ -40,9 +40,9 @@ namespace lbl::render {
 
 struct Volume {
     Extents extents;
-    double voxel_size = 1;                ///< world length of one lattice unit
-    const float* density = nullptr;       ///< per site in [0, 1]; nullptr: density 1 in the whole box
-    const float* lattice_light = nullptr; ///< per site light density from the lattice solver; nullptr: none
+    double voxel_size = 1;                     ///< world length of one lattice unit
+    const float* density = nullptr;            ///< per site in [0, 1]; nullptr: density 1 in the whole box
+    const float* lattice_light = nullptr;      ///< per site light density from the lattice solver; nullptr: none
     const float* sun_transmittance = nullptr;  ///< optional precomputed sun_transmittance_grid
 
     void validate() const {
@@ -64,7 +64,7 @@ struct Volume {
 
 struct Sky {
     Eigen::Vector3d zenith{0.25, 0.45, 0.9}, horizon{0.75, 0.85, 1.0};  ///< background radiance, linear RGB
-    Eigen::Vector3d light_color{1, 1, 1};  ///< colour of the in-scattered light
+    Eigen::Vector3d light_color{1, 1, 1};                               ///< colour of the in-scattered light
 
     /// Background seen along a unit view direction: horizon at and below the
     /// horizon, zenith straight up, linear in the sine of the elevation between.
@@ -387,8 +387,8 @@ inline MarchInput checked_input(const Volume& volume, const scene::Medium& mediu
                     const double rho = volume.density ? at(volume.density) : 1.0;
                     if (!(rho > 0)) continue;
                     const double light = volume.lattice_light ? at(volume.lattice_light) * isotropic : 0.0;
-                    const double source =
-                        per_voxel.sigma_s * rho * (single ? sun_phase * at(sun_transmittance) + light : light);
+                    const double source = per_voxel.sigma_s * rho *
+                                          (single ? sun_phase * at(sun_transmittance) + light : light);
                     const double extinction = per_voxel.sigma_t * rho;
                     // The source is taken as constant over the step; the step's own attenuation is exact.
                     const double segment_loss = -std::expm1(-extinction * dt);

@@ -34,12 +34,12 @@ struct Ellipsoid {
 struct CloudParameters {
     Extents extents{64, 64, 64};
     std::vector<Ellipsoid> ellipsoids{Ellipsoid{}};
-    int steps = 40;              ///< automaton steps
-    int time_window = 8;         ///< last steps averaged
-    int smoothing_radius = 1;    ///< box filter radius in cells
-    double p_hum = 0.1;          ///< vapour re-seeding at an ellipsoid's centre, per step
-    double p_act = 0.001;        ///< activation re-seeding at an ellipsoid's centre, per step
-    double p_ext = 0.1;          ///< cloud extinction outside the ellipsoids, per step
+    int steps = 40;            ///< automaton steps
+    int time_window = 8;       ///< last steps averaged
+    int smoothing_radius = 1;  ///< box filter radius in cells
+    double p_hum = 0.1;        ///< vapour re-seeding at an ellipsoid's centre, per step
+    double p_act = 0.001;      ///< activation re-seeding at an ellipsoid's centre, per step
+    double p_ext = 0.1;        ///< cloud extinction outside the ellipsoids, per step
     std::uint64_t seed = 1;
 
     void validate() const {
@@ -61,8 +61,9 @@ inline CloudParameters cumulus(Extents extents, std::uint64_t seed = 1) {
     CloudParameters p;
     p.extents = extents;
     p.seed = seed;
-    p.ellipsoids = {Ellipsoid{{0.50, 0.50, 0.34}, {0.40, 0.30, 0.12}}, Ellipsoid{{0.38, 0.46, 0.48}, {0.20, 0.20, 0.20}},
-                    Ellipsoid{{0.60, 0.54, 0.52}, {0.20, 0.19, 0.24}}, Ellipsoid{{0.50, 0.50, 0.64}, {0.14, 0.14, 0.16}}};
+    p.ellipsoids = {
+        Ellipsoid{{0.50, 0.50, 0.34}, {0.40, 0.30, 0.12}}, Ellipsoid{{0.38, 0.46, 0.48}, {0.20, 0.20, 0.20}},
+        Ellipsoid{{0.60, 0.54, 0.52}, {0.20, 0.19, 0.24}}, Ellipsoid{{0.50, 0.50, 0.64}, {0.14, 0.14, 0.16}}};
     p.p_act = 0.005;
     return p;
 }

@@ -48,14 +48,16 @@ auto make_collision(const Scene& scene, const Medium& m) {
     if constexpr (K.collision == CollisionKind::seed_isotropic) {
         return collision::SeedIsotropic<D, A>(m.coefficients());
     } else if constexpr (K.collision == CollisionKind::seed_henyey_greenstein) {
-        return collision::SeedAnisotropic<D, phase::HenyeyGreenstein, A>(m.coefficients(), phase::HenyeyGreenstein(m.g));
+        return collision::SeedAnisotropic<D, phase::HenyeyGreenstein, A>(m.coefficients(),
+                                                                         phase::HenyeyGreenstein(m.g));
     } else if constexpr (K.collision == CollisionKind::seed_uncollided) {
         static_assert(K.rest == RestKind::norest, "the uncollided light has no rest direction");
         return collision::Uncollided<D>(m.coefficients());
     } else {
         static_assert(K.rest == RestKind::norest, "the physical model removes absorbed light: no rest direction");
         const PhysicalCoefficients c{m.sigma_s, m.sigma_a, scene.voxel_size};
-        if constexpr (K.collision == CollisionKind::physical_isotropic) return collision::Physical<phase::Isotropic, D>(c);
+        if constexpr (K.collision == CollisionKind::physical_isotropic)
+            return collision::Physical<phase::Isotropic, D>(c);
         else return collision::Physical<phase::HenyeyGreenstein, D>(c, phase::HenyeyGreenstein(m.g));
     }
 }
@@ -72,11 +74,11 @@ using density_of = std::conditional_t<K == DensityKind::masked, SparseDensity<fl
 template <class B>
 concept Backend = std::constructible_from<B, const Device&> &&
     requires(const B& b, const Scene& s, const collision::Physical<phase::Isotropic, D3Q19>& c,
-             const density_of<B::density> & d, std::span<const double> inflow) {
-        { B::kind } -> std::convertible_to<BackendKind>;
-        { B::density } -> std::convertible_to<DensityKind>;
-        { b.make_stepper(s, c, d, inflow) } -> std::same_as<std::unique_ptr<SceneStepper>>;
-    };
+             const density_of<B::density>& d, std::span<const double> inflow) {
+    { B::kind } -> std::convertible_to<BackendKind>;
+    { B::density } -> std::convertible_to<DensityKind>;
+    { b.make_stepper(s, c, d, inflow) } -> std::same_as<std::unique_ptr<SceneStepper>>;
+};
 
 template <KernelKey K>
 class CompiledKernel final : public SceneKernel {
@@ -103,8 +105,8 @@ public:
     [[nodiscard]] std::string name() const override {
         std::string s = kernel_name(K);
         s += scene_->density ? ", density field" : ", homogeneous";
-        const bool seed_scattering =
-            K.collision == CollisionKind::seed_isotropic || K.collision == CollisionKind::seed_henyey_greenstein;
+        const bool seed_scattering = K.collision == CollisionKind::seed_isotropic ||
+                                     K.collision == CollisionKind::seed_henyey_greenstein;
         if (seed_scattering && K.rest == RestKind::norest) s += ", no absorption";
         if constexpr (K.density == DensityKind::masked)
             if (sparse_->mask().empty_blocks() > 0)
@@ -131,7 +133,8 @@ public:
         if (inflow.size() != std::size_t(descriptor::q))
             throw std::invalid_argument("inflow for " + std::to_string(inflow.size()) + " directions; " +
                                         std::string(descriptor::name) + " has " + std::to_string(descriptor::q));
-        if constexpr (K.density == DensityKind::masked) return backend_.make_stepper(*scene_, collision_, *sparse_, inflow);
+        if constexpr (K.density == DensityKind::masked)
+            return backend_.make_stepper(*scene_, collision_, *sparse_, inflow);
         else return backend_.make_stepper(*scene_, collision_, *field_, inflow);
     }
 

@@ -42,7 +42,8 @@ constexpr auto header_only_entries(std::index_sequence<I...>) {
 /// The kernel table of backend B: every kernel of kernel_list.inc, compiled in the including file.
 template <BackendKind B>
 KernelTable header_only_kernels() {
-    static constexpr auto entries = detail::header_only_entries<B>(std::make_index_sequence<detail::kernel_count<B>()>{});
+    static constexpr auto entries = detail::header_only_entries<B>(
+        std::make_index_sequence<detail::kernel_count<B>()>{});
     return KernelTable(&analysis::von_neumann_matrix<Eigen::MatrixXd>, {std::span<const KernelEntry>(entries)});
 }
 

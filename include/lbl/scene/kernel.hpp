@@ -35,10 +35,10 @@ namespace lbl::scene {
 
 enum class BackendKind { cpu, gl };
 enum class CollisionKind {
-    seed_isotropic,              ///< eqs. (6)-(7)
-    seed_henyey_greenstein,      ///< the seed's phase-scaled model
-    seed_uncollided,             ///< the seed's sun light before its first interaction
-    physical_isotropic,          ///< collision/physical.hpp (also its uncollided light: sigma_s = 0)
+    seed_isotropic,          ///< eqs. (6)-(7)
+    seed_henyey_greenstein,  ///< the seed's phase-scaled model
+    seed_uncollided,         ///< the seed's sun light before its first interaction
+    physical_isotropic,      ///< collision/physical.hpp (also its uncollided light: sigma_s = 0)
     physical_henyey_greenstein,
 };
 enum class RestKind { rest, norest };
@@ -76,7 +76,8 @@ inline constexpr std::string_view token(DensityKind d) { return d == DensityKind
 /// "cpu-d3q19-physical_isotropic-norest-masked": the name lbl_add_kernels takes.
 inline std::string kernel_id(const KernelKey& k) {
     std::string id;
-    for (std::string_view t : {token(k.backend), token(k.lattice), token(k.collision), token(k.rest), token(k.density)}) {
+    for (std::string_view t :
+         {token(k.backend), token(k.lattice), token(k.collision), token(k.rest), token(k.density)}) {
         if (!id.empty()) id.push_back('-');
         id.append(t);
     }
@@ -85,8 +86,9 @@ inline std::string kernel_id(const KernelKey& k) {
 
 /// Every kernel lbl compiles (kernel_list.inc).
 inline constexpr auto all_kernel_keys = std::to_array<KernelKey>({
-#define LBL_KERNEL(backend, lattice, collision, rest, density)                                            \
-    KernelKey{BackendKind::backend, LatticeKind::lattice, CollisionKind::collision, RestKind::rest, DensityKind::density},
+#define LBL_KERNEL(backend, lattice, collision, rest, density)                                      \
+    KernelKey{BackendKind::backend, LatticeKind::lattice, CollisionKind::collision, RestKind::rest, \
+              DensityKind::density},
 #include "lbl/scene/kernel_list.inc"
 #undef LBL_KERNEL
 });
@@ -245,8 +247,8 @@ public:
     [[nodiscard]] const KernelEntry& find(const KernelKey& key) const {
         for (const KernelEntry& e : entries_)
             if (e.key == key) return e;
-        throw std::invalid_argument("this program has no kernel " + kernel_id(key) + " (" + kernel_name(key) +
-                                    " on " + std::string(token(key.backend)) +
+        throw std::invalid_argument("this program has no kernel " + kernel_id(key) + " (" + kernel_name(key) + " on " +
+                                    std::string(token(key.backend)) +
                                     "); list it in its lbl_add_kernels() or link the kernels of that backend");
     }
     [[nodiscard]] std::unique_ptr<SceneKernel> make(const KernelKey& key, const Scene& scene, const Medium& medium,

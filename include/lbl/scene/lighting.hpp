@@ -37,9 +37,9 @@ struct Illumination {
     SteadyStateReport report;
     long long uncollided_steps = 0;
     double uncollided_seconds = 0.0;
-    std::string kernel;             ///< the kernel the scene chose
+    std::string kernel;                   ///< the kernel the scene chose
     analysis::StabilityReport stability;  ///< von Neumann analysis of the kernel at the scene's largest density
-    std::string warning;            ///< non-empty for stable but oscillating settings: the decay factor
+    std::string warning;                  ///< non-empty for stable but oscillating settings: the decay factor
 
     /// Light that has scattered at least once: total - uncollided (total if no uncollided field).
     [[nodiscard]] std::vector<float> scattered() const {

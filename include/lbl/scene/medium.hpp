@@ -54,8 +54,8 @@ struct Medium {
 
     /// "sigma_s = 0.9, sigma_a = 0.1, g = 0" (", physical model" for the physical one), for messages.
     [[nodiscard]] std::string describe() const {
-        return "sigma_s = " + format_value(sigma_s) + ", sigma_a = " + format_value(sigma_a) + ", g = " + format_value(g) +
-               (model == Model::physical ? ", physical model" : "");
+        return "sigma_s = " + format_value(sigma_s) + ", sigma_a = " + format_value(sigma_a) +
+               ", g = " + format_value(g) + (model == Model::physical ? ", physical model" : "");
     }
     void validate() const {
         if (model == Model::seed) coefficients().validate();

@@ -20,12 +20,12 @@ enum class LatticeKind { d3q19, d3q27 };
 
 struct Scene {
     Extents extents{128, 128, 128};
-    double voxel_size = 1.0;                     ///< world length of one site, for output files and the camera
+    double voxel_size = 1.0;  ///< world length of one site, for output files and the camera
     Medium medium;
     std::optional<DensityField<float>> density;  ///< none: density 1 everywhere
     Sun sun;
-    double sky = 0.0;                            ///< isotropic sky radiance entering every face
-    std::optional<LatticeKind> lattice;          ///< none: the model's default (scene/kernel.hpp)
+    double sky = 0.0;                    ///< isotropic sky radiance entering every face
+    std::optional<LatticeKind> lattice;  ///< none: the model's default (scene/kernel.hpp)
 
     /// The largest medium density a site sees: where the collision is stiffest.
     [[nodiscard]] double max_density() const {

@@ -121,9 +121,10 @@ inline SlabRun slab_run(const SlabProblem& p, long long cells, const SteadyState
     if (p.model == Model::physical) {
         const PhysicalCoefficients c = slab_coefficients(p, cells);
         auto run = [&]<class D>(D) {
-            const auto direct =
-                slab_steady_state(collision::Physical<phase::Isotropic, D>({0.0, p.tau, c.voxel_size}), cells, settings);
-            if (p.g == 0.0) return take(slab_steady_state(collision::Physical<phase::Isotropic, D>(c), cells, settings), direct);
+            const auto direct = slab_steady_state(collision::Physical<phase::Isotropic, D>({0.0, p.tau, c.voxel_size}),
+                                                  cells, settings);
+            if (p.g == 0.0)
+                return take(slab_steady_state(collision::Physical<phase::Isotropic, D>(c), cells, settings), direct);
             const collision::Physical<phase::HenyeyGreenstein, D> hg(c, phase::HenyeyGreenstein(p.g));
             take(slab_steady_state(hg, cells, settings), direct);
         };
@@ -133,7 +134,9 @@ inline SlabRun slab_run(const SlabProblem& p, long long cells, const SteadyState
         const ScatteringCoefficients s{p.albedo * p.tau / double(cells), (1.0 - p.albedo) * p.tau / double(cells)};
         const auto direct = slab_steady_state(collision::Uncollided<D3Q19>(s), cells, settings);
         if (p.g == 0.0) take(slab_steady_state(collision::SeedIsotropic<D3Q19>(s), cells, settings), direct);
-        else take(slab_steady_state(collision::SeedAnisotropic<D3Q19>(s, phase::HenyeyGreenstein(p.g)), cells, settings), direct);
+        else
+            take(slab_steady_state(collision::SeedAnisotropic<D3Q19>(s, phase::HenyeyGreenstein(p.g)), cells, settings),
+                 direct);
     }
     return r;
 }
@@ -147,12 +150,12 @@ inline long long default_slab_cells(double tau) {
 
 struct SlabSolution {
     double R = 0.0, T = 0.0, T_direct = 0.0;
-    long long cells = 0;        ///< the coarser of the two extrapolated lattices, or the one run
+    long long cells = 0;  ///< the coarser of the two extrapolated lattices, or the one run
     bool extrapolated = false;
     /// Estimated |error| of R and T against the model's converged (cells -> infinity) value: the
     /// change of the extrapolation from (cells / 2, cells) to (cells, 2 cells); NaN for one run.
     double error = std::numeric_limits<double>::quiet_NaN();
-    long long steps = 0;        ///< all runs together
+    long long steps = 0;  ///< all runs together
     double seconds = 0.0;
     bool converged = true;
 };

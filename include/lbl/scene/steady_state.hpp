@@ -35,11 +35,11 @@ concept Stepper = requires(S& s, long long n, std::vector<float>& rho) {
 };
 
 struct SteadyStateSettings {
-    double tolerance = 1e-5;     ///< residual to stop at
-    long long max_steps = 20000; ///< step limit
-    int check_interval = 10;     ///< steps between residual checks (even: in-place lattices)
-    long long min_steps = 0;     ///< at least this many (e.g. the lattice's crossing time)
-    int progress = -1;           ///< progress bar: -1 when stderr is a terminal, 0 off, 1 on
+    double tolerance = 1e-5;        ///< residual to stop at
+    long long max_steps = 20000;    ///< step limit
+    int check_interval = 10;        ///< steps between residual checks (even: in-place lattices)
+    long long min_steps = 0;        ///< at least this many (e.g. the lattice's crossing time)
+    int progress = -1;              ///< progress bar: -1 when stderr is a terminal, 0 off, 1 on
     analysis::GuardSettings guard;  ///< the run-time guard's inflow per step and round-off allowance
 
     void validate() const {
@@ -59,7 +59,7 @@ struct ResidualSample {
 struct SteadyStateReport {
     long long steps = 0;
     double residual = std::numeric_limits<double>::quiet_NaN();
-    double rate = std::numeric_limits<double>::quiet_NaN();  ///< estimated error decay per step
+    double rate = std::numeric_limits<double>::quiet_NaN();             ///< estimated error decay per step
     double estimated_error = std::numeric_limits<double>::quiet_NaN();  ///< relative L1, to steady state
     bool converged = false;
     double seconds = 0.0;
@@ -82,12 +82,16 @@ inline double relative_change(const std::vector<float>& now, const std::vector<f
 /// The stepper's extents where it has them; otherwise its sites as one row (the guard names site indices).
 template <Stepper S>
 Extents stepper_extents(const S& stepper) {
-    if constexpr (requires { { stepper.extents() } -> std::convertible_to<Extents>; }) return stepper.extents();
+    if constexpr (requires {
+                      { stepper.extents() } -> std::convertible_to<Extents>;
+                  })
+        return stepper.extents();
     else return Extents{static_cast<long long>(stepper.sites()), 1, 1};
 }
 
 template <Stepper S>
-SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings& settings, const std::string& label = "steady state") {
+SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings& settings,
+                                          const std::string& label = "steady state") {
     settings.validate();
     SteadyStateReport report;
     ProgressBar bar(stderr, settings.progress);

@@ -59,9 +59,9 @@ struct Sun {
 /// The sun's share of each direction's inflow (per unit irradiance) and the split's error.
 template <Descriptor D>
 struct SunSplit {
-    std::array<double, D::q> inflow{};  ///< f_i per unit irradiance
-    double spread_degrees = 0.0;         ///< largest angle between s and a velocity carrying light
-    double mean_deviation_degrees = 0.0; ///< flux-weighted mean of those angles
+    std::array<double, D::q> inflow{};    ///< f_i per unit irradiance
+    double spread_degrees = 0.0;          ///< largest angle between s and a velocity carrying light
+    double mean_deviation_degrees = 0.0;  ///< flux-weighted mean of those angles
 };
 
 template <Descriptor D>
@@ -123,14 +123,16 @@ SunSplit<D> split_sun(const Sun& sun) {
         }
     };
     choose(choose, 0, 0);
-    if (!std::isfinite(best_cost)) throw std::logic_error(std::string(D::name) + ": no velocities span the sun direction");
+    if (!std::isfinite(best_cost))
+        throw std::logic_error(std::string(D::name) + ": no velocities span the sun direction");
     return best;
 }
 
 /// Inflow per direction for a sun and an isotropic sky of radiance `sky`; the sky enters
 /// direction i as 4 pi sky sky_weight_i (a collision's sky_weights; the descriptor's weights by default).
 template <Descriptor D>
-std::array<double, D::q> sun_and_sky_inflow(const Sun& sun, double sky, const std::array<double, D::q>& sky_weight = D::weight) {
+std::array<double, D::q> sun_and_sky_inflow(const Sun& sun, double sky,
+                                            const std::array<double, D::q>& sky_weight = D::weight) {
     sun.validate();
     require_in_range("sky radiance", sky, Range{0.0, std::numeric_limits<double>::max()});
     const SunSplit<D> split = split_sun<D>(sun);

@@ -101,8 +101,8 @@ void fill_x_halo(Lat& lattice, Slot slot) {
             // pull rule gives there.
             const long long edge = cx > 0 ? 0 : e.nx - 1;
             const auto from = pull_along<long long>(edge, cx, e.nx, periodic);
-            cur[map.index(row, edge - cx, slot(i))] =
-                from.outside ? inflow[i] : cur[map.index(row, from.position, slot(i))];
+            cur[map.index(row, edge - cx, slot(i))] = from.outside ? inflow[i]
+                                                                   : cur[map.index(row, from.position, slot(i))];
         }
     }
 }
@@ -143,8 +143,8 @@ std::array<V, Lat::q> inflow_values(const Lat& lattice) {
 /// from buffer slot slot(i) of its source row at x0 - c_ix, or the inflow where that row is outside;
 /// directions before `first` are 0.
 template <class V, Descriptor D, int first, class Map, class T, class Slot>
-std::array<V, D::q> gather(const Map& map, const T* buffer, const std::array<long long, D::q>& source_row,
-                           long long x0, const std::array<V, D::q>& inflow, Slot slot) {
+std::array<V, D::q> gather(const Map& map, const T* buffer, const std::array<long long, D::q>& source_row, long long x0,
+                           const std::array<V, D::q>& inflow, Slot slot) {
     std::array<V, D::q> f;
     for (int i = 0; i < first; ++i) f[i] = V(0);
     for (int i = first; i < D::q; ++i)
@@ -221,7 +221,8 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
                     map.template store<V>(buffer, target, x, i, f[i]);
                 } else {  // lanes past the row end would land on real sites
                     alignas(64) std::array<T, W> lane;
-                    if constexpr (W == 1) lane[0] = f[i]; else f[i].store_aligned(lane.data());
+                    if constexpr (W == 1) lane[0] = f[i];
+                    else f[i].store_aligned(lane.data());
                     for (int l = 0; l < valid; ++l) buffer[map.index(target, x + l, i)] = lane[l];
                 }
             }
@@ -281,7 +282,7 @@ void in_place_local_step(Lat& lattice, const C& collision, const Density& densit
 /// One lattice step: stream and collide every site, with the lattice's streaming pattern.
 template <class Exec = simd, Descriptor D, Layout L, std::floating_point T, streaming::Pattern S, Collision C,
           class Density = UniformDensity>
-    requires std::is_same_v<typename C::descriptor, D>
+requires std::is_same_v<typename C::descriptor, D>
 void stream_collide(Lattice<D, L, T, S>& lattice, const C& collision, const Density& density = {}) {
     using V = typename Exec::template value<T>;
     static_assert(lanes<V> <= static_cast<int>(RowGeometry::max_lanes), "SIMD groups wider than the row padding");

@@ -31,38 +31,42 @@ public:
 
 /// The GL entry points the GPU path calls, loaded from the context.
 struct Functions {
-#define LBL_GL_FUNCTIONS(X)                                                                                  \
-    X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETINTEGERVPROC, GetIntegerv) X(PFNGLGETERRORPROC, GetError)    \
-    X(PFNGLCREATESHADERPROC, CreateShader) X(PFNGLSHADERSOURCEPROC, ShaderSource)                          \
-    X(PFNGLCOMPILESHADERPROC, CompileShader) X(PFNGLGETSHADERIVPROC, GetShaderiv)                          \
-    X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog) X(PFNGLDELETESHADERPROC, DeleteShader)                  \
-    X(PFNGLCREATEPROGRAMPROC, CreateProgram) X(PFNGLATTACHSHADERPROC, AttachShader)                        \
-    X(PFNGLLINKPROGRAMPROC, LinkProgram) X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                            \
-    X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog) X(PFNGLDELETEPROGRAMPROC, DeleteProgram)              \
-    X(PFNGLUSEPROGRAMPROC, UseProgram) X(PFNGLGENBUFFERSPROC, GenBuffers)                                  \
-    X(PFNGLDELETEBUFFERSPROC, DeleteBuffers) X(PFNGLBINDBUFFERPROC, BindBuffer)                            \
-    X(PFNGLBUFFERDATAPROC, BufferData) X(PFNGLBUFFERSUBDATAPROC, BufferSubData)                            \
-    X(PFNGLGETBUFFERSUBDATAPROC, GetBufferSubData)                      \
-    X(PFNGLBINDBUFFERBASEPROC, BindBufferBase) X(PFNGLDISPATCHCOMPUTEPROC, DispatchCompute)                \
-    X(PFNGLMEMORYBARRIERPROC, MemoryBarrier) X(PFNGLFINISHPROC, Finish)                                   \
-    X(PFNGLGENTEXTURESPROC, GenTextures) X(PFNGLDELETETEXTURESPROC, DeleteTextures)                       \
-    X(PFNGLBINDTEXTUREPROC, BindTexture) X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                \
-    X(PFNGLTEXPARAMETERIPROC, TexParameteri) X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                     \
-    X(PFNGLGETTEXIMAGEPROC, GetTexImage) X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                     \
-    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers) X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)       \
-    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                                                \
-    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)                                            \
-    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays) X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)       \
-    X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray) X(PFNGLDRAWARRAYSPROC, DrawArrays)                       \
-    X(PFNGLVIEWPORTPROC, Viewport)
+#define LBL_GL_FUNCTIONS(X)                                                                                            \
+    X(PFNGLGETSTRINGPROC, GetString)                                                                                   \
+    X(PFNGLGETINTEGERVPROC, GetIntegerv) X(PFNGLGETERRORPROC, GetError) X(PFNGLCREATESHADERPROC, CreateShader)         \
+        X(PFNGLSHADERSOURCEPROC, ShaderSource) X(PFNGLCOMPILESHADERPROC, CompileShader)                                \
+            X(PFNGLGETSHADERIVPROC, GetShaderiv) X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog) X(                     \
+                PFNGLDELETESHADERPROC, DeleteShader) X(PFNGLCREATEPROGRAMPROC, CreateProgram)                          \
+                X(PFNGLATTACHSHADERPROC, AttachShader) X(PFNGLLINKPROGRAMPROC, LinkProgram) X(                         \
+                    PFNGLGETPROGRAMIVPROC, GetProgramiv) X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog)              \
+                    X(PFNGLDELETEPROGRAMPROC, DeleteProgram) X(PFNGLUSEPROGRAMPROC, UseProgram) X(                     \
+                        PFNGLGENBUFFERSPROC, GenBuffers) X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                      \
+                        X(PFNGLBINDBUFFERPROC, BindBuffer) X(PFNGLBUFFERDATAPROC, BufferData) X(                       \
+                            PFNGLBUFFERSUBDATAPROC, BufferSubData) X(PFNGLGETBUFFERSUBDATAPROC, GetBufferSubData)      \
+                            X(PFNGLBINDBUFFERBASEPROC, BindBufferBase) X(PFNGLDISPATCHCOMPUTEPROC, DispatchCompute) X( \
+                                PFNGLMEMORYBARRIERPROC, MemoryBarrier) X(PFNGLFINISHPROC, Finish)                      \
+                                X(PFNGLGENTEXTURESPROC, GenTextures) X(PFNGLDELETETEXTURESPROC, DeleteTextures) X(     \
+                                    PFNGLBINDTEXTUREPROC, BindTexture) X(PFNGLTEXIMAGE2DPROC, TexImage2D)              \
+                                    X(PFNGLTEXPARAMETERIPROC, TexParameteri) X(PFNGLACTIVETEXTUREPROC, ActiveTexture)  \
+                                        X(PFNGLGETTEXIMAGEPROC, GetTexImage)                                           \
+                                            X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                               \
+                                                X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                     \
+                                                    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                       \
+                                                        X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)         \
+                                                            X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus) \
+                                                                X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)           \
+                                                                    X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays) \
+                                                                        X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)   \
+                                                                            X(PFNGLDRAWARRAYSPROC, DrawArrays)         \
+                                                                                X(PFNGLVIEWPORTPROC, Viewport)
 #define LBL_GL_DECLARE(type, name) type name = nullptr;
     LBL_GL_FUNCTIONS(LBL_GL_DECLARE)
 #undef LBL_GL_DECLARE
 
     template <class Loader>
     void load(Loader get) {
-#define LBL_GL_LOAD(type, name)                                                                   \
-    name = reinterpret_cast<type>(get("gl" #name));                                             \
+#define LBL_GL_LOAD(type, name)                     \
+    name = reinterpret_cast<type>(get("gl" #name)); \
     if (!name) throw Unavailable("the GL implementation has no gl" #name);
         LBL_GL_FUNCTIONS(LBL_GL_LOAD)
 #undef LBL_GL_LOAD
@@ -75,9 +79,17 @@ public:
     /// Mesa's off-screen renderer: always software (llvmpipe).
     static Context osmesa() {
         Context c;
-        const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE,
-                                  OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 4,
-                                  OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
+        const int attributes[] = {OSMESA_FORMAT,
+                                  OSMESA_RGBA,
+                                  OSMESA_DEPTH_BITS,
+                                  0,
+                                  OSMESA_PROFILE,
+                                  OSMESA_CORE_PROFILE,
+                                  OSMESA_CONTEXT_MAJOR_VERSION,
+                                  4,
+                                  OSMESA_CONTEXT_MINOR_VERSION,
+                                  5,
+                                  0};
         c.osmesa_ = OSMesaCreateContextAttribs(attributes, nullptr);
         if (!c.osmesa_) throw Unavailable("OSMesa could not create an OpenGL 4.5 core context");
         c.surface_.resize(4 * 4 * 4);
@@ -91,9 +103,10 @@ public:
     static Context egl() {
 #if LBL_GL_WITH_EGL
         auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
-        auto query_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
-        auto platform_display =
-            reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+        auto query_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(
+            eglGetProcAddress("eglQueryDeviceStringEXT"));
+        auto platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+            eglGetProcAddress("eglGetPlatformDisplayEXT"));
         if (!query_devices || !query_string || !platform_display)
             throw Unavailable("EGL has no device platform (EGL_EXT_device_enumeration, EGL_EXT_platform_device)");
         EGLDeviceEXT devices[16];
@@ -118,9 +131,9 @@ public:
         EGLConfig config = nullptr;
         EGLint configs = 0;
         eglChooseConfig(c.display_, config_attributes, &config, 1, &configs);
-        const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
-                                             EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-                                             EGL_NONE};
+        const EGLint context_attributes[] = {
+            EGL_CONTEXT_MAJOR_VERSION,           4,       EGL_CONTEXT_MINOR_VERSION, 5, EGL_CONTEXT_OPENGL_PROFILE_MASK,
+            EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
         c.egl_ = eglCreateContext(c.display_, configs ? config : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, context_attributes);
         if (c.egl_ == EGL_NO_CONTEXT) throw Unavailable("EGL could not create an OpenGL 4.5 core context");
         if (!eglMakeCurrent(c.display_, EGL_NO_SURFACE, EGL_NO_SURFACE, c.egl_))
@@ -280,8 +293,8 @@ public:
         const long long bytes = static_cast<long long>(data.size_bytes());
         if (bytes > context.max_storage_block())
             throw std::invalid_argument("a buffer of " + std::to_string(bytes) + " bytes exceeds the GL limit of " +
-                                        std::to_string(context.max_storage_block()) +
-                                        " bytes per storage buffer (" + context.renderer() + ")");
+                                        std::to_string(context.max_storage_block()) + " bytes per storage buffer (" +
+                                        context.renderer() + ")");
         gl_->GenBuffers(1, &buffer_);
         gl_->BindBuffer(GL_SHADER_STORAGE_BUFFER, buffer_);
         gl_->BufferData(GL_SHADER_STORAGE_BUFFER, bytes, data.data(), GL_DYNAMIC_COPY);

@@ -114,10 +114,17 @@ inline int precedence(codegen::IntOp op) {
     using codegen::IntOp;
     switch (op) {
         case IntOp::logical_not: return 8;
-        case IntOp::mul: case IntOp::div: case IntOp::mod: return 7;
-        case IntOp::add: case IntOp::sub: return 6;
-        case IntOp::less: case IntOp::less_equal: case IntOp::greater: case IntOp::greater_equal: return 5;
-        case IntOp::equal: case IntOp::not_equal: return 4;
+        case IntOp::mul:
+        case IntOp::div:
+        case IntOp::mod: return 7;
+        case IntOp::add:
+        case IntOp::sub: return 6;
+        case IntOp::less:
+        case IntOp::less_equal:
+        case IntOp::greater:
+        case IntOp::greater_equal: return 5;
+        case IntOp::equal:
+        case IntOp::not_equal: return 4;
         case IntOp::logical_and: return 3;
         case IntOp::logical_or: return 2;
         case IntOp::select: return 1;

@@ -11,7 +11,8 @@ inline std::string numbered(const std::string& source) {
     std::istringstream in(source);
     std::ostringstream out;
     std::string line;
-    for (int n = 1; std::getline(in, line); ++n) out << (n < 10 ? "   " : n < 100 ? "  " : n < 1000 ? " " : "") << n << "  " << line << '\n';
+    for (int n = 1; std::getline(in, line); ++n)
+        out << (n < 10 ? "   " : n < 100 ? "  " : n < 1000 ? " " : "") << n << "  " << line << '\n';
     return out.str();
 }
 

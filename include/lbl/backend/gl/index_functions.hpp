@@ -56,11 +56,10 @@ inline std::string site_number_function(const Extents& e) {
 inline std::string pull_function(const Extents& e, const Boundaries& b) {
     using codegen::Type;
     const auto pull = pull_source(detail::ivec3_variable("r"), detail::ivec3_variable("c"), e, b);
-    return integer_function("bool pull_source(ivec3 r, ivec3 c, out ivec3 s)",
-                            {{"s.x", pull.source[0], Type::int32},
-                             {"s.y", pull.source[1], Type::int32},
-                             {"s.z", pull.source[2], Type::int32},
-                             {"return", pull.outside}});
+    return integer_function("bool pull_source(ivec3 r, ivec3 c, out ivec3 s)", {{"s.x", pull.source[0], Type::int32},
+                                                                                {"s.y", pull.source[1], Type::int32},
+                                                                                {"s.z", pull.source[2], Type::int32},
+                                                                                {"return", pull.outside}});
 }
 
 }  // namespace lbl::glsl

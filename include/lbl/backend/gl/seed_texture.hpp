@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "lbl/backend/gl/context.hpp"
 #include "lbl/backend/cpu/stream_collide.hpp"
+#include "lbl/backend/gl/context.hpp"
 #include "lbl/backend/gl/index_functions.hpp"
 #include "lbl/backend/gl/stream_collide_shader.hpp"
 #include "lbl/codegen/expression.hpp"
@@ -49,14 +49,15 @@ public:
     static constexpr int q = D::q;
 
     template <class Lat>
-    SeedTextureSolver(const Context& context, const C& collision, const Lat& lattice, const DensityField<float>& density)
+    SeedTextureSolver(const Context& context, const C& collision, const Lat& lattice,
+                      const DensityField<float>& density)
         : gl_(&context.gl()),
           n_(cube_edge(lattice.extents())),
           width_(static_cast<int>(n_ * n_ / 4)),
           height_(static_cast<int>(n_ * q)),
-          program_(context, {{GL_VERTEX_SHADER, std::string(glsl::templates::fullscreen)},
-                             {GL_FRAGMENT_SHADER,
-                              glsl::seed_texture_shader(collision, n_, lattice.boundaries(), true)}}),
+          program_(context,
+                   {{GL_VERTEX_SHADER, std::string(glsl::templates::fullscreen)},
+                    {GL_FRAGMENT_SHADER, glsl::seed_texture_shader(collision, n_, lattice.boundaries(), true)}}),
           inflow_(context, std::vector<float>(lattice.inflow().begin(), lattice.inflow().end())),
           density_(context, density.values()) {
         GLint max_size = 0;
@@ -94,7 +95,8 @@ public:
         Lat streamed = lattice;
         cpu::stream_collide(streamed, collision::Vacuum<D>{});
         std::vector<float> texels(static_cast<std::size_t>(width_) * height_ * 4);
-        for_each_population([&](std::size_t site, int m, std::size_t texel) { texels[texel] = float(streamed(site, m)); });
+        for_each_population(
+            [&](std::size_t site, int m, std::size_t texel) { texels[texel] = float(streamed(site, m)); });
         gl_->BindTexture(GL_TEXTURE_2D, texture_[current_]);
         gl_->TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, width_, height_, 0, GL_RGBA, GL_FLOAT, texels.data());
     }
@@ -132,9 +134,9 @@ public:
 private:
     static long long cube_edge(const Extents& e) {
         if (e.nx != e.ny || e.ny != e.nz || e.nx % 4 != 0)
-            throw std::invalid_argument("the seed's texture packing needs an N x N x N lattice with N divisible by 4, not " +
-                                        std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " +
-                                        std::to_string(e.nz));
+            throw std::invalid_argument(
+                "the seed's texture packing needs an N x N x N lattice with N divisible by 4, not " +
+                std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz));
         return e.nx;
     }
 

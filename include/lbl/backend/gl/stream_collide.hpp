@@ -51,8 +51,7 @@ public:
     void download(Lat& lattice) const {
         const std::vector<float> flat = current().read();
         for (std::size_t s = 0; s < extents_.sites(); ++s)
-            for (int i = 0; i < q; ++i)
-                lattice(s, i) = static_cast<typename Lat::value_type>(flat[buffer_index(s, i)]);
+            for (int i = 0; i < q; ++i) lattice(s, i) = static_cast<typename Lat::value_type>(flat[buffer_index(s, i)]);
     }
 
     /// Runs `steps` steps; returns the seconds the GPU took (to the end of the last one).
@@ -95,9 +94,10 @@ public:
 
     template <class Lat>
     Solver(const Context& context, const C& collision, const Lat& lattice, const DensityField<float>* density = nullptr)
-        : ShaderSolver<L, D>(context, glsl::stream_collide_shader<L>(collision, lattice.extents(), lattice.boundaries(),
-                                                                     density != nullptr),
-                             lattice, density) {}
+        : ShaderSolver<L, D>(
+              context,
+              glsl::stream_collide_shader<L>(collision, lattice.extents(), lattice.boundaries(), density != nullptr),
+              lattice, density) {}
 };
 
 }  // namespace lbl::gl

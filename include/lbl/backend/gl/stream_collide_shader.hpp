@@ -42,9 +42,7 @@ std::string velocities_literal() {
 }
 
 /// Whether light enters through some face: only then does a shader read an inflow.
-inline bool has_open_face(const Boundaries& b) {
-    return !b.is_periodic(0) || !b.is_periodic(1) || !b.is_periodic(2);
-}
+inline bool has_open_face(const Boundaries& b) { return !b.is_periodic(0) || !b.is_periodic(1) || !b.is_periodic(2); }
 
 /// The step's shader for a collision given by its generated site update `collide` (a GLSL
 /// `void collide(inout float f[q], float density)`) and its first direction (1: the rest
@@ -57,17 +55,21 @@ std::string stream_collide_shader(const std::string& collide, int first_directio
     substitute(s, "Q", std::to_string(D::q));
     substitute(s, "SITES", std::to_string(e.sites()));
     substitute(s, "VELOCITIES", velocities_literal<D>());
-    substitute(s, "INDEX_FUNCTIONS", population_function<L, D::q>(e.sites()) + site_coordinates_function(e) +
-                                         site_number_function(e) + pull_function(e, b));
+    substitute(s, "INDEX_FUNCTIONS",
+               population_function<L, D::q>(e.sites()) + site_coordinates_function(e) + site_number_function(e) +
+                   pull_function(e, b));
     substitute(s, "FIRST_DIRECTION", std::to_string(first_direction));
     const bool open = has_open_face(b);
-    substitute(s, "INFLOW_BUFFER", open ? "layout(std430, binding = 2) readonly buffer Inflow { float inflow[]; };" : "");
-    substitute(s, "PULL", open ? "from_outside ? inflow[i] : current[population(site_number(s), i)]"
-                               : "current[population(site_number(s), i)]");
+    substitute(s, "INFLOW_BUFFER",
+               open ? "layout(std430, binding = 2) readonly buffer Inflow { float inflow[]; };" : "");
+    substitute(s, "PULL",
+               open ? "from_outside ? inflow[i] : current[population(site_number(s), i)]"
+                    : "current[population(site_number(s), i)]");
     substitute(s, "DENSITY_BUFFER",
-         with_density ? "layout(std430, binding = 3) readonly buffer Density { float density[]; };" : "");
-    substitute(s, "COLLIDE_CALL", with_density ? "    float d = density[site];\n    if (d != 0.0) collide(f, d);"
-                                               : "    collide(f, 1.0);");
+               with_density ? "layout(std430, binding = 3) readonly buffer Density { float density[]; };" : "");
+    substitute(
+        s, "COLLIDE_CALL",
+        with_density ? "    float d = density[site];\n    if (d != 0.0) collide(f, d);" : "    collide(f, 1.0);");
     substitute(s, "COLLIDE", collide);
     return s;
 }
@@ -80,8 +82,8 @@ std::string collide_function(const C& collision) {
 
 template <Layout L, Collision C>
 std::string stream_collide_shader(const C& collision, const Extents& e, const Boundaries& b, bool with_density) {
-    return stream_collide_shader<L, typename C::descriptor>(collide_function(collision), leaves_rest_out<C> ? 1 : 0,
-                                                            e, b, with_density);
+    return stream_collide_shader<L, typename C::descriptor>(collide_function(collision), leaves_rest_out<C> ? 1 : 0, e,
+                                                            b, with_density);
 }
 
 }  // namespace lbl::glsl
