@@ -32,7 +32,7 @@ struct Options {
     double voxel_size = 1.0;
     // Medium and light
     double sigma_s = 0.9, sigma_a = 0.1, g = 0.0;
-    std::string model = "seed", lattice = "auto";
+    std::string model = "seed", lattice = "d3q19";
     Vec sun{1.0, 0.0, -1.0};
     double sun_intensity = 10.0, sky = 0.15;
     // Solver
@@ -88,8 +88,7 @@ int run(Options o) {
                                       o.model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed};
     scene.sun = lbl::scene::Sun{{o.sun[0], o.sun[1], o.sun[2]}, o.sun_intensity};
     scene.sky = o.sky;
-    if (o.lattice != "auto")
-        scene.lattice = o.lattice == "d3q27" ? lbl::scene::LatticeKind::d3q27 : lbl::scene::LatticeKind::d3q19;
+    scene.lattice = o.lattice == "d3q27" ? lbl::scene::LatticeKind::d3q27 : lbl::scene::LatticeKind::d3q19;
     scene.medium.validate();
     (void)lbl::scene::choose_kernel(scene, lbl::scene::BackendKind::cpu);  // refuses a lattice the model lacks
     scene.sun.validate();
@@ -189,9 +188,9 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     medium
         ->add_option("--lattice", o.lattice,
-                     "Lattice: d3q19, d3q27 (physical model only), or auto (d3q27 for the physical model, d3q19 "
-                     "for the seed's)")
-        ->check(CLI::IsMember({"auto", "d3q19", "d3q27"}))
+                     "Lattice: d3q19, or d3q27 (physical model only: a few percent more accurate for "
+                     "forward scattering, 1.4-1.8x the time and memory)")
+        ->check(CLI::IsMember({"d3q19", "d3q27"}))
         ->capture_default_str();
     medium->add_option("--sigma-s", o.sigma_s, "Scattering at density 1: per step (seed), per unit length (physical)")
         ->capture_default_str();

@@ -176,7 +176,7 @@ TEST_CASE("lbl-cloud --model physical: per-length coefficients, refused when neg
                                (work_dir() / "physical.png").string());
     INFO(ok.out << ok.err);
     CHECK(ok.status == 0);
-    CHECK_THAT(ok.out, Catch::Matchers::Contains("D3Q27 physical isotropic"));  // the physical model's default
+    CHECK_THAT(ok.out, Catch::Matchers::Contains("D3Q19 physical isotropic"));  // the default lattice
     const Result bad = run_tool("--size 12 --model physical --sigma-s=-1 --output " +
                                 (work_dir() / "never.png").string());
     CHECK(bad.status == 2);

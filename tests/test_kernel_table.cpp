@@ -61,8 +61,11 @@ TEST_CASE("kernel table: the choice follows the scene", "[kernel_table]") {
     CHECK(scene::kernel_id(scene::choose_uncollided_kernel(sc, scene::BackendKind::gl)) ==
           "gl-d3q19-seed_uncollided-norest-field");
     sc.medium = scene::Medium{0.9, 0.1, 0.85, scene::Model::physical};
-    key = scene::choose_kernel(sc, scene::BackendKind::cpu);  // the physical model's default lattice
-    CHECK(scene::kernel_id(key) == "cpu-d3q27-physical_henyey_greenstein-norest-masked");
+    key = scene::choose_kernel(sc, scene::BackendKind::cpu);  // D3Q19 unless the scene asks
+    CHECK(scene::kernel_id(key) == "cpu-d3q19-physical_henyey_greenstein-norest-masked");
+    sc.lattice = scene::LatticeKind::d3q27;
+    CHECK(scene::kernel_id(scene::choose_kernel(sc, scene::BackendKind::cpu)) ==
+          "cpu-d3q27-physical_henyey_greenstein-norest-masked");
     CHECK(scene::kernel_id(scene::choose_uncollided_kernel(sc, scene::BackendKind::cpu)) ==
           "cpu-d3q27-physical_isotropic-norest-masked");
     const scene::Medium u = scene::uncollided_medium(sc.medium);

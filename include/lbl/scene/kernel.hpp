@@ -99,12 +99,10 @@ inline constexpr DensityKind density_kind(BackendKind b) {
     return b == BackendKind::cpu ? DensityKind::masked : DensityKind::field;
 }
 
-/// The lattice the scene is lit on: its own choice, else its model's default (D3Q27 for the
-/// physical model, docs/validation.md; D3Q19, the seed's own lattice, for the seed's).
-inline LatticeKind scene_lattice(const Scene& scene) {
-    if (scene.lattice) return *scene.lattice;
-    return scene.medium.model == Model::physical ? LatticeKind::d3q27 : LatticeKind::d3q19;
-}
+/// The lattice the scene is lit on: its own choice, else D3Q19. For the physical model D3Q27 is a
+/// few percent more accurate on forward-scattering clouds and slabs, no better on the default
+/// cloud, and costs 1.4-1.8 times the time and 1.42 times the memory (docs/validation.md).
+inline LatticeKind scene_lattice(const Scene& scene) { return scene.lattice.value_or(LatticeKind::d3q19); }
 
 /// The kernel that lights `scene` on `backend`: the model, the isotropic O(q) update unless the
 /// phase is anisotropic, the rest direction only where the seed's model absorbs.
