@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <lbl/core/extents.hpp>
+
 #include <lbl/core/density_field.hpp>
 #include <lbl/scene/lighting.hpp>
 #include <lbl/scene/scene.hpp>
@@ -45,5 +47,31 @@ bool camera_sees_volume(const ImageOptions& o, const scene::Scene& scene);
 /// Renders the lit scene and writes the PNG and PFM asked for; returns the files written.
 std::vector<std::string> write_images(const ImageOptions& o, const scene::Scene& scene,
                                       const scene::Illumination& light);
+
+/// Every flag of lbl-cloud (lbl_cloud.cpp parses them; a scene file holds the same).
+struct Options {
+    using Vec = std::vector<double>;
+
+    lbl::cloud::VolumeOptions volume;
+    double voxel_size = 1.0;
+    // Medium and light
+    double sigma_s = 0.9, sigma_a = 0.1, g = 0.0;
+    std::string model = "seed", lattice = "d3q19";
+    Vec sun{1.0, 0.0, -1.0};
+    double sun_intensity = 10.0, sky = 0.15;
+    // Solver
+    double tolerance = 1e-5;
+    long long max_steps = 20000;
+    std::string backend = "cpu", gl_platform = "osmesa", progress = "auto";
+    int threads = 0;
+    // Camera and image
+    std::optional<Vec> camera, target;
+    lbl::cloud::ImageOptions image;
+    // Output
+    std::string vdb;
+};
+
+/// Lights the scene the options describe, writes the files and the summary; the exit status.
+int run(Options o);
 
 }  // namespace lbl::cloud

@@ -1,0 +1,140 @@
+// lbl-cloud's run: the scene from the flags, the lighting on the backend asked
+// for, the picture and the light field, the summary.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <omp.h>
+
+#include <lbl/kernels/lbl_kernels_cpu.hpp>
+#include <lbl/scene/lighting.hpp>
+#if LBL_WITH_GL
+#include <lbl/backend/gl/context.hpp>
+#include <lbl/kernels/lbl_kernels_gl.hpp>
+#endif
+
+#include "cloud_parts.hpp"
+
+namespace lbl::cloud {
+
+namespace {
+
+std::string dims(const lbl::Extents& e) {
+    return std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz);
+}
+
+void make_parent_directory(const std::string& path) {
+    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+    if (parent.empty()) return;
+    std::error_code ec;
+    std::filesystem::create_directories(parent, ec);
+    if (ec) throw std::runtime_error(path + ": cannot create the directory " + parent.string() + ": " + ec.message());
+}
+
+void check_options(const Options& o) {
+    lbl::require_positive("--size", o.volume.size);
+    lbl::require_positive("--width", o.image.width);
+    lbl::require_positive("--height", o.image.height);
+    lbl::require_in_range("--threads", o.threads, lbl::Range{0.0, 4096.0});
+    if (o.image.output.empty() && o.image.pfm.empty() && o.vdb.empty())
+        throw std::invalid_argument("nothing to write: give --output, --pfm or --vdb");
+    if (!o.vdb.empty() && !has_openvdb())
+        throw std::invalid_argument("--vdb: this build writes no .vdb files (OpenVDB was not found)");
+#if !LBL_WITH_GL
+    if (o.backend == "gl") throw std::invalid_argument("--backend gl: this build has no GL runtime (OSMesa)");
+#endif
+}
+
+}  // namespace
+
+int run(Options o) {
+    if (o.camera) o.image.camera = std::array<double, 3>{(*o.camera)[0], (*o.camera)[1], (*o.camera)[2]};
+    if (o.target) o.image.target = std::array<double, 3>{(*o.target)[0], (*o.target)[1], (*o.target)[2]};
+    check_options(o);
+    const auto start = std::chrono::steady_clock::now();
+    auto since = [](auto t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); };
+    if (o.threads > 0) omp_set_num_threads(o.threads);
+
+    // Everything the flags can get wrong is checked before the long part.
+    lbl::scene::Scene scene;
+    scene.voxel_size = o.voxel_size;
+    scene.medium = lbl::scene::Medium{o.sigma_s, o.sigma_a, o.g,
+                                      o.model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed};
+    scene.sun = lbl::scene::Sun{{o.sun[0], o.sun[1], o.sun[2]}, o.sun_intensity};
+    scene.sky = o.sky;
+    scene.lattice = o.lattice == "d3q27" ? lbl::scene::LatticeKind::d3q27 : lbl::scene::LatticeKind::d3q19;
+    scene.medium.validate();
+    (void)lbl::scene::choose_kernel(scene, lbl::scene::BackendKind::cpu);  // refuses a lattice the model lacks
+    scene.sun.validate();
+    lbl::scene::LightingSettings settings;
+    settings.steady.tolerance = o.tolerance;
+    settings.steady.max_steps = o.max_steps;
+    settings.steady.progress = o.progress == "auto" ? -1 : o.progress == "on" ? 1 : 0;
+    settings.steady.validate();
+    check_image_options(o.image);
+
+    const auto load_start = std::chrono::steady_clock::now();
+    std::string source;
+    scene.density = load_density(o.volume, source);
+    scene.extents = scene.density->extents();
+    const double load_seconds = since(load_start);
+    if (!o.image.output.empty() || !o.image.pfm.empty())
+        if (!camera_sees_volume(o.image, scene))
+            std::fprintf(stderr,
+                         "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
+    for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb})
+        if (!path->empty()) make_parent_directory(*path);
+
+    // Lighting.
+    std::string backend_name = "cpu, " + std::to_string(omp_get_max_threads()) + " threads";
+    lbl::scene::Illumination light;
+    if (o.backend == "cpu") {
+        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels_cpu());
+    } else {
+#if LBL_WITH_GL
+        const auto context = lbl::gl::Context::create(o.gl_platform);
+        backend_name = "gl, " + context.renderer();
+        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels_gl(),
+                                        lbl::scene::Device::gl(context));
+#endif
+    }
+    if (!light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());
+    if (!light.report.converged)
+        std::fprintf(stderr, "lbl-cloud: warning: not converged: residual %.3g after %lld steps (tolerance %.3g)\n",
+                     light.report.residual, light.report.steps, o.tolerance);
+
+    // Image and light field.
+    const auto render_start = std::chrono::steady_clock::now();
+    std::vector<std::string> written = write_images(o.image, scene, light);
+    const double render_seconds = since(render_start);
+    if (!o.vdb.empty()) {
+        write_light_vdb(o.vdb, scene, light.total, light.scattered());
+        written.push_back(o.vdb);
+    }
+
+    // Summary.
+    const auto& r = light.report;
+    std::printf("lbl-cloud summary\n");
+    std::printf("  %-15s %s\n", "volume", source.c_str());
+    std::printf("  %-15s %s = %zu sites, %s\n", "lattice", dims(scene.extents).c_str(), scene.extents.sites(),
+                light.kernel.c_str());
+    std::printf("  %-15s %s\n", "backend", backend_name.c_str());
+    std::printf("  %-15s %s (spectral radius %.6g, oscillation %.3g per step)\n", "stability",
+                lbl::analysis::to_string(light.stability.verdict), light.stability.spectral_radius,
+                light.stability.oscillation);
+    std::printf("  %-15s %lld to steady state + %lld uncollided\n", "steps", r.steps, light.uncollided_steps);
+    std::printf("  %-15s %.3g (tolerance %.3g, %s); estimated error %.2g\n", "residual", r.residual, o.tolerance,
+                r.converged ? "converged" : "NOT converged", r.estimated_error);
+    std::printf("  %-15s %.2f s volume, %.2f s lighting (%.0f MLUPS), %.2f s image\n", "time", load_seconds,
+                r.seconds + light.uncollided_seconds, light.mlups(), render_seconds);
+    std::printf("  %-15s %.2f s\n", "total", since(start));
+    std::string files;
+    for (const auto& f : written) files += (files.empty() ? "" : ", ") + f;
+    std::printf("  %-15s %s\n", "files", files.empty() ? "none" : files.c_str());
+    return r.converged ? 0 : 3;
+}
+
+}  // namespace lbl::cloud
