@@ -31,34 +31,32 @@ public:
 
 /// The GL entry points the GPU path calls, loaded from the context.
 struct Functions {
-#define LBL_GL_FUNCTIONS(X)                                                                                            \
-    X(PFNGLGETSTRINGPROC, GetString)                                                                                   \
-    X(PFNGLGETINTEGERVPROC, GetIntegerv) X(PFNGLGETERRORPROC, GetError) X(PFNGLCREATESHADERPROC, CreateShader)         \
-        X(PFNGLSHADERSOURCEPROC, ShaderSource) X(PFNGLCOMPILESHADERPROC, CompileShader)                                \
-            X(PFNGLGETSHADERIVPROC, GetShaderiv) X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog) X(                     \
-                PFNGLDELETESHADERPROC, DeleteShader) X(PFNGLCREATEPROGRAMPROC, CreateProgram)                          \
-                X(PFNGLATTACHSHADERPROC, AttachShader) X(PFNGLLINKPROGRAMPROC, LinkProgram) X(                         \
-                    PFNGLGETPROGRAMIVPROC, GetProgramiv) X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog)              \
-                    X(PFNGLDELETEPROGRAMPROC, DeleteProgram) X(PFNGLUSEPROGRAMPROC, UseProgram) X(                     \
-                        PFNGLGENBUFFERSPROC, GenBuffers) X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                      \
-                        X(PFNGLBINDBUFFERPROC, BindBuffer) X(PFNGLBUFFERDATAPROC, BufferData) X(                       \
-                            PFNGLBUFFERSUBDATAPROC, BufferSubData) X(PFNGLGETBUFFERSUBDATAPROC, GetBufferSubData)      \
-                            X(PFNGLBINDBUFFERBASEPROC, BindBufferBase) X(PFNGLDISPATCHCOMPUTEPROC, DispatchCompute) X( \
-                                PFNGLMEMORYBARRIERPROC, MemoryBarrier) X(PFNGLFINISHPROC, Finish)                      \
-                                X(PFNGLGENTEXTURESPROC, GenTextures) X(PFNGLDELETETEXTURESPROC, DeleteTextures) X(     \
-                                    PFNGLBINDTEXTUREPROC, BindTexture) X(PFNGLTEXIMAGE2DPROC, TexImage2D)              \
-                                    X(PFNGLTEXPARAMETERIPROC, TexParameteri) X(PFNGLACTIVETEXTUREPROC, ActiveTexture)  \
-                                        X(PFNGLGETTEXIMAGEPROC, GetTexImage)                                           \
-                                            X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                               \
-                                                X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                     \
-                                                    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                       \
-                                                        X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)         \
-                                                            X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus) \
-                                                                X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)           \
-                                                                    X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays) \
-                                                                        X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)   \
-                                                                            X(PFNGLDRAWARRAYSPROC, DrawArrays)         \
-                                                                                X(PFNGLVIEWPORTPROC, Viewport)
+// clang-format off: one entry point a column pair, as the list reads
+#define LBL_GL_FUNCTIONS(X)                                                                                  \
+    X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETINTEGERVPROC, GetIntegerv) X(PFNGLGETERRORPROC, GetError)    \
+    X(PFNGLCREATESHADERPROC, CreateShader) X(PFNGLSHADERSOURCEPROC, ShaderSource)                          \
+    X(PFNGLCOMPILESHADERPROC, CompileShader) X(PFNGLGETSHADERIVPROC, GetShaderiv)                          \
+    X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog) X(PFNGLDELETESHADERPROC, DeleteShader)                  \
+    X(PFNGLCREATEPROGRAMPROC, CreateProgram) X(PFNGLATTACHSHADERPROC, AttachShader)                        \
+    X(PFNGLLINKPROGRAMPROC, LinkProgram) X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                            \
+    X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog) X(PFNGLDELETEPROGRAMPROC, DeleteProgram)              \
+    X(PFNGLUSEPROGRAMPROC, UseProgram) X(PFNGLGENBUFFERSPROC, GenBuffers)                                  \
+    X(PFNGLDELETEBUFFERSPROC, DeleteBuffers) X(PFNGLBINDBUFFERPROC, BindBuffer)                            \
+    X(PFNGLBUFFERDATAPROC, BufferData) X(PFNGLBUFFERSUBDATAPROC, BufferSubData)                            \
+    X(PFNGLGETBUFFERSUBDATAPROC, GetBufferSubData)                      \
+    X(PFNGLBINDBUFFERBASEPROC, BindBufferBase) X(PFNGLDISPATCHCOMPUTEPROC, DispatchCompute)                \
+    X(PFNGLMEMORYBARRIERPROC, MemoryBarrier) X(PFNGLFINISHPROC, Finish)                                   \
+    X(PFNGLGENTEXTURESPROC, GenTextures) X(PFNGLDELETETEXTURESPROC, DeleteTextures)                       \
+    X(PFNGLBINDTEXTUREPROC, BindTexture) X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                \
+    X(PFNGLTEXPARAMETERIPROC, TexParameteri) X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                     \
+    X(PFNGLGETTEXIMAGEPROC, GetTexImage) X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                     \
+    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers) X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)       \
+    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                                                \
+    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)                                            \
+    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays) X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)       \
+    X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray) X(PFNGLDRAWARRAYSPROC, DrawArrays)                       \
+    X(PFNGLVIEWPORTPROC, Viewport)
+// clang-format on
 #define LBL_GL_DECLARE(type, name) type name = nullptr;
     LBL_GL_FUNCTIONS(LBL_GL_DECLARE)
 #undef LBL_GL_DECLARE
