@@ -31,7 +31,8 @@ public:
 
 /// The GL entry points the GPU path calls, loaded from the context.
 struct Functions {
-// clang-format off: one entry point a column pair, as the list reads
+// The list keeps its two-column layout.
+// clang-format off
 #define LBL_GL_FUNCTIONS(X)                                                                                  \
     X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETINTEGERVPROC, GetIntegerv) X(PFNGLGETERRORPROC, GetError)    \
     X(PFNGLCREATESHADERPROC, CreateShader) X(PFNGLSHADERSOURCEPROC, ShaderSource)                          \
