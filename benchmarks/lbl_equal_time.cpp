@@ -26,7 +26,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -183,21 +182,20 @@ int run(const Study& st) {
 
     // The lattice, each model (the physical one on each lattice), at each tolerance; the image in
     // both lighting modes.
-    std::vector<std::pair<lbl::scene::Model, std::optional<lbl::scene::LatticeKind>>> runs;
+    std::vector<std::pair<lbl::scene::Model, lbl::scene::LatticeKind>> runs;
     for (const std::string& m : st.models) {
-        if (m == "seed") runs.emplace_back(lbl::scene::Model::seed, std::nullopt);
+        if (m == "seed") runs.emplace_back(lbl::scene::Model::seed, lbl::scene::LatticeKind::d3q19);
         else
             for (const std::string& l : st.lattices)
-                runs.emplace_back(lbl::scene::Model::physical,
-                                  l == "d3q27" ? lbl::scene::LatticeKind::d3q27 : lbl::scene::LatticeKind::d3q19);
+                runs.emplace_back(lbl::scene::Model::physical, lbl::scene::parse_lattice(l));
     }
     for (const auto& [model, lattice] : runs) {
         scene.medium = lbl::scene::Medium{st.sigma_s, st.sigma_a, st.g, model};
         scene.lattice = lattice;
-        const std::string name = lbl::scene::to_string(model) +
-                                 (lattice ? std::string("-") +
-                                                (*lattice == lbl::scene::LatticeKind::d3q27 ? "d3q27" : "d3q19")
-                                          : "");
+        // "seed", "physical-d3q19", "physical-d3q27": the seed's model has one lattice.
+        const std::string name = lbl::scene::to_string(model) + (model == lbl::scene::Model::physical
+                                                                     ? "-" + std::string(lbl::scene::token(lattice))
+                                                                     : std::string());
         for (double tol : st.tolerances) {
             lbl::scene::LightingSettings ls;
             ls.steady.tolerance = tol;
@@ -206,7 +204,7 @@ int run(const Study& st) {
             const auto t0 = Clock::now();
             const auto light = lbl::scene::light_scene(scene, ls, lbl::kernels::lbl_kernels_cpu());
             const double light_seconds = since(t0);
-            const int q = lattice && *lattice == lbl::scene::LatticeKind::d3q27 ? 27 : 19;
+            const int q = lattice == lbl::scene::LatticeKind::d3q27 ? 27 : 19;
             std::printf("lbl %-14s %s: %lld + %lld steps, %.2f s lighting, populations %.0f MiB\n", name.c_str(),
                         light.kernel.c_str(), light.report.steps, light.uncollided_steps, light_seconds,
                         double(scene.extents.sites()) * q * 4 / 1048576.0);

@@ -118,7 +118,7 @@ Row solve_row(double tau, double albedo, double g, const Options& o) {
     };
     lbl::scene::SlabProblem p{tau, albedo, g};
     r.d3q27 = lattice(p, "D3Q27");
-    p.lattice = lbl::scene::SlabLattice::d3q19;
+    p.lattice = lbl::scene::LatticeKind::d3q19;
     r.d3q19 = lattice(p, "D3Q19");
     p.model = lbl::scene::Model::seed;
     r.seed = lattice(p, "seed");

@@ -65,9 +65,9 @@ int run(Options o) {
                                       o.model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed};
     scene.sun = lbl::scene::Sun{{o.sun[0], o.sun[1], o.sun[2]}, o.sun_intensity};
     scene.sky = o.sky;
-    scene.lattice = o.lattice == "d3q27" ? lbl::scene::LatticeKind::d3q27 : lbl::scene::LatticeKind::d3q19;
+    scene.lattice = lbl::scene::parse_lattice(o.lattice);
     scene.medium.validate();
-    (void)lbl::scene::choose_kernel(scene, lbl::scene::BackendKind::cpu);  // refuses a lattice the model lacks
+    lbl::scene::require_model_lattice(scene);
     scene.sun.validate();
     lbl::scene::LightingSettings settings;
     settings.steady.tolerance = o.tolerance;

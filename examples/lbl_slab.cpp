@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
         if (res) lbl::require_positive("--res", *res);
         lbl::scene::SlabProblem p{tau, albedo, g};
         p.model = model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed;
-        p.lattice = lattice == "d3q27" ? lbl::scene::SlabLattice::d3q27 : lbl::scene::SlabLattice::d3q19;
+        p.lattice = lbl::scene::parse_lattice(lattice);
         if (res && p.model == lbl::scene::Model::physical)
             if (const auto w = lbl::resolution_warning(lbl::scene::slab_coefficients(p, *res)); !w.empty())
                 std::fprintf(stderr, "lbl-slab: warning: %s\n", w.c_str());

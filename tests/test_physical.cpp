@@ -186,7 +186,7 @@ TEST_CASE("semi-infinite isotropic albedo 0.8: R within 0.02 of Chandrasekhar", 
     CHECK(s.R == Approx(0.2703).margin(1e-3));
     CHECK(s.error < 1e-3);
     scene::SlabProblem d3q19{16.0, 0.8, 0.0};
-    d3q19.lattice = scene::SlabLattice::d3q19;
+    d3q19.lattice = scene::LatticeKind::d3q19;
     const auto r = scene::solve_slab(d3q19);
     INFO("D3Q19: R = " << r.R);
     CHECK(r.R == Approx(0.2636).margin(1e-3));  // D3Q19's own limit, 0.022 short: why D3Q27 is the default

@@ -99,24 +99,26 @@ inline constexpr DensityKind density_kind(BackendKind b) {
     return b == BackendKind::cpu ? DensityKind::masked : DensityKind::field;
 }
 
-/// The lattice the scene is lit on: its own choice, else D3Q19. For the physical model D3Q27 is a
-/// few percent more accurate on forward-scattering clouds and slabs, no better on the default
-/// cloud, and costs 1.4-1.8 times the time and 1.42 times the memory (docs/validation.md).
-inline LatticeKind scene_lattice(const Scene& scene) { return scene.lattice.value_or(LatticeKind::d3q19); }
+/// Refuses a lattice the scene's model is not defined on: the seed's is D3Q19's (eqs. 6-7). D3Q19 is
+/// the default: for the physical model D3Q27 is a few percent more accurate on forward-scattering
+/// clouds and slabs, no better on the default cloud, at 1.4-1.8 times the time and 1.42 times the
+/// memory (docs/validation.md).
+inline void require_model_lattice(const Scene& scene) {
+    if (scene.medium.model == Model::seed && scene.lattice != LatticeKind::d3q19)
+        throw std::invalid_argument("the seed's model is defined on D3Q19 (eqs. 6-7); " +
+                                    std::string(token(scene.lattice)) + " lights the physical model only");
+}
 
 /// The kernel that lights `scene` on `backend`: the model, the isotropic O(q) update unless the
 /// phase is anisotropic, the rest direction only where the seed's model absorbs.
 inline KernelKey choose_kernel(const Scene& scene, BackendKind backend) {
-    const LatticeKind lattice = scene_lattice(scene);
+    require_model_lattice(scene);
     const Medium& m = scene.medium;
-    KernelKey k{backend, lattice, CollisionKind::seed_isotropic, RestKind::norest, density_kind(backend)};
+    KernelKey k{backend, scene.lattice, CollisionKind::seed_isotropic, RestKind::norest, density_kind(backend)};
     if (m.model == Model::physical) {
         k.collision = m.isotropic() ? CollisionKind::physical_isotropic : CollisionKind::physical_henyey_greenstein;
         return k;
     }
-    if (lattice != LatticeKind::d3q19)
-        throw std::invalid_argument("the seed's model is defined on D3Q19 (eqs. 6-7); " + std::string(token(lattice)) +
-                                    " lights the physical model only");
     k.collision = m.isotropic() ? CollisionKind::seed_isotropic : CollisionKind::seed_henyey_greenstein;
     k.rest = m.sigma_a == 0.0 ? RestKind::norest : RestKind::rest;
     return k;
@@ -131,17 +133,14 @@ inline Medium uncollided_medium(const Medium& m) {
 
 /// The kernel of the sun's uncollided light.
 inline KernelKey choose_uncollided_kernel(const Scene& scene, BackendKind backend) {
-    KernelKey k{backend, scene_lattice(scene), CollisionKind::physical_isotropic, RestKind::norest,
-                density_kind(backend)};
-    if (scene.medium.model == Model::seed) {
-        if (k.lattice != LatticeKind::d3q19) (void)choose_kernel(scene, backend);  // the same refusal
-        k.collision = CollisionKind::seed_uncollided;
-    }
+    require_model_lattice(scene);
+    KernelKey k{backend, scene.lattice, CollisionKind::physical_isotropic, RestKind::norest, density_kind(backend)};
+    if (scene.medium.model == Model::seed) k.collision = CollisionKind::seed_uncollided;
     return k;
 }
 
-/// What a key computes, e.g. "D3Q19 physical Henyey-Greenstein, no absorption" (the density part
-/// is the kernel's: it knows its blocks).
+/// What a key computes, e.g. "D3Q19 physical Henyey-Greenstein" (the rest is the made kernel's:
+/// SceneKernel::name adds what its medium and density leave out).
 inline std::string kernel_name(const KernelKey& k) {
     std::string s = k.lattice == LatticeKind::d3q19 ? "D3Q19" : "D3Q27";
     switch (k.collision) {

@@ -60,11 +60,6 @@ inline long long uncollided_steps(const Extents& e) {
     return n + n % 2;
 }
 
-/// The physical model's coefficients for the scene: the medium's per unit length, the voxel size.
-inline PhysicalCoefficients physical_coefficients(const Scene& scene) {
-    return {scene.medium.sigma_s, scene.medium.sigma_a, scene.voxel_size};
-}
-
 /// Photons entering a kernel's open lattice per step with `inflow` (what the run-time guard allows).
 inline double kernel_inflow_per_step(const SceneKernel& kernel, const Extents& e, const std::vector<double>& inflow) {
     const LatticeInfo info = kernel.lattice();
@@ -92,7 +87,7 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     result.stability = analysis::require_stable(kernels.stability(*kernel, scene.max_density()), parameters);
     result.warning = analysis::stability_warning(result.stability, parameters);
     if (scene.medium.model == Model::physical) {
-        const std::string coarse = resolution_warning(physical_coefficients(scene));
+        const std::string coarse = resolution_warning(scene.medium.per_length(scene.voxel_size));
         if (!coarse.empty()) result.warning += (result.warning.empty() ? "" : "; ") + coarse;
     }
     {

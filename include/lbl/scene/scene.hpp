@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/extents.hpp"
@@ -18,14 +20,21 @@ namespace lbl::scene {
 /// The lattice a scene is lit on: D3Q19 (the seed's) or D3Q27 (Lebedev's weights, exact to degree 7).
 enum class LatticeKind { d3q19, d3q27 };
 
+/// "d3q19" or "d3q27" as a LatticeKind (the names the tools' --lattice takes).
+inline LatticeKind parse_lattice(std::string_view name) {
+    if (name == "d3q19") return LatticeKind::d3q19;
+    if (name == "d3q27") return LatticeKind::d3q27;
+    throw std::invalid_argument("lattice " + std::string(name) + ": expected d3q19 or d3q27");
+}
+
 struct Scene {
     Extents extents{128, 128, 128};
     double voxel_size = 1.0;  ///< world length of one site, for output files and the camera
     Medium medium;
     std::optional<DensityField<float>> density;  ///< none: density 1 everywhere
     Sun sun;
-    double sky = 0.0;                    ///< isotropic sky radiance entering every face
-    std::optional<LatticeKind> lattice;  ///< none: the model's default (scene/kernel.hpp)
+    double sky = 0.0;                          ///< isotropic sky radiance entering every face
+    LatticeKind lattice = LatticeKind::d3q19;  ///< D3Q27 for the physical model only (scene/kernel.hpp)
 
     /// The largest medium density a site sees: where the collision is stiffest.
     [[nodiscard]] double max_density() const {

@@ -63,9 +63,6 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
 
 // ---------------------------------------------------------------- a slab problem, solved
 
-/// The physical model's velocity set (the seed's is D3Q19).
-enum class SlabLattice { d3q27, d3q19 };
-
 /// A plane-parallel slab of optical thickness tau under collimated normal incidence.
 ///   physical: sigma_t = tau per unit thickness, h = 1 / cells, true absorption.
 ///   seed: the seed's per-step coefficients sigma_s = albedo tau / cells, sigma_a = (1 - albedo)
@@ -76,7 +73,7 @@ struct SlabProblem {
     double albedo = 0.9;
     double g = 0.0;
     Model model = Model::physical;
-    SlabLattice lattice = SlabLattice::d3q27;
+    LatticeKind lattice = LatticeKind::d3q27;  ///< the physical model's (the seed's is D3Q19)
 
     void validate() const {
         require_in_range("tau", tau, Range{0.0, infinity, Bound::open, Bound::open});
@@ -128,7 +125,7 @@ inline SlabRun slab_run(const SlabProblem& p, long long cells, const SteadyState
             const collision::Physical<phase::HenyeyGreenstein, D> hg(c, phase::HenyeyGreenstein(p.g));
             take(slab_steady_state(hg, cells, settings), direct);
         };
-        if (p.lattice == SlabLattice::d3q27) run(D3Q27{});
+        if (p.lattice == LatticeKind::d3q27) run(D3Q27{});
         else run(D3Q19{});
     } else {
         const ScatteringCoefficients s{p.albedo * p.tau / double(cells), (1.0 - p.albedo) * p.tau / double(cells)};
