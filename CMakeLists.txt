@@ -109,16 +109,9 @@ if(LBL_BUILD_EXAMPLES OR LBL_BUILD_BENCHMARKS)
     include(cmake/lblTools.cmake)
 endif()
 
-# The scene kernels our tools and tests light scenes with, each compiled once.
+# lbl_add_kernels; the scene kernels our tools and tests light scenes with, and
+# Eigen's eigensolvers, are built in kernels/ (added last).
 include(cmake/lblKernels.cmake)
-if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
-    lbl_eigenvalues_library()
-    target_link_libraries(lbl_eigenvalues PRIVATE lbl_project_options)
-    lbl_add_kernels(lbl_kernels_cpu BACKENDS cpu LINK lbl_project_options)
-    if(TARGET lbl::gl)
-        lbl_add_kernels(lbl_kernels_gl BACKENDS gl LINK lbl_project_options)
-    endif()
-endif()
 
 if(LBL_BUILD_EXAMPLES)
     add_subdirectory(examples)
@@ -129,4 +122,9 @@ if(LBL_BUILD_TESTS)
 endif()
 if(LBL_BUILD_BENCHMARKS)
     add_subdirectory(benchmarks)
+endif()
+
+# The scene kernels, last: see kernels/CMakeLists.txt.
+if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
+    add_subdirectory(kernels)
 endif()

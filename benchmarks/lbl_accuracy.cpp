@@ -21,7 +21,7 @@
 #include <lbl/analysis/finite_difference.hpp>
 #include <lbl/backend/cpu/stepper.hpp>
 #include <lbl/io/atomic_file.hpp>
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/lattice.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/lighting.hpp>
@@ -301,7 +301,7 @@ LightingResult study_lighting(bool quick) {
     const int k = steady.check_interval;
     out.min_steps = steady.min_steps;
     // The kernel light_scene picks for the scene, on the CPU.
-    const lbl::scene::KernelTable kernels = lbl::kernels::lbl_kernels_cpu();
+    const lbl::scene::KernelTable kernels = lbl::kernels::lbl_kernels();
     const auto kernel = kernels.make(lbl::scene::choose_kernel(scene, lbl::scene::BackendKind::cpu), scene,
                                      scene.medium, lbl::scene::Device::cpu());
     const std::vector<double> inflow = kernel->inflow(scene.sun, scene.sky);

@@ -36,7 +36,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/lattice.hpp>
 #include <lbl/reference/monte_carlo.hpp>
 #include <lbl/render/renderer.hpp>
@@ -202,7 +202,7 @@ int run(const Study& st) {
             ls.steady.max_steps = 100000;
             ls.steady.progress = 0;
             const auto t0 = Clock::now();
-            const auto light = lbl::scene::light_scene(scene, ls, lbl::kernels::lbl_kernels_cpu());
+            const auto light = lbl::scene::light_scene(scene, ls, lbl::kernels::lbl_kernels());
             const double light_seconds = since(t0);
             const int q = lattice == lbl::scene::LatticeKind::d3q27 ? 27 : 19;
             std::printf("lbl %-14s %s: %lld + %lld steps, %.2f s lighting, populations %.0f MiB\n", name.c_str(),

@@ -1,8 +1,8 @@
 #pragma once
 // lbl-cloud's parts, each its own translation unit so that a change to one
-// rebuilds only it: the volume (reading, generating, writing the light field:
-// cloud_volume.cpp) and the picture (camera, renderer, image files:
-// cloud_image.cpp). lbl_cloud.cpp holds the flags and the lighting.
+// rebuilds only it: the volume (reading, generating: cloud_volume.cpp), its
+// OpenVDB files (cloud_vdb.cpp) and the picture (camera, renderer, image files:
+// cloud_image.cpp); lbl_cloud.cpp holds the flags, cloud_run.cpp the run.
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -12,6 +12,7 @@
 #include <lbl/core/extents.hpp>
 
 #include <lbl/core/density_field.hpp>
+#include <lbl/io/mitsuba_vol.hpp>
 #include <lbl/scene/lighting.hpp>
 #include <lbl/scene/scene.hpp>
 
@@ -26,8 +27,10 @@ struct VolumeOptions {
 
 /// The density field: read and resampled, or generated; `source` says which.
 DensityField<float> load_density(const VolumeOptions& o, std::string& source);
-/// Whether this build reads and writes .vdb files.
+/// Whether this build reads and writes .vdb files (cloud_vdb.cpp, as the two below).
 bool has_openvdb();
+/// One float or double grid of a .vdb file, dense (io::read_vdb).
+io::GridVolume read_vdb_volume(const std::string& path, const std::string& grid);
 /// The light field as OpenVDB float grids: density, light, light_scattered.
 void write_light_vdb(const std::string& path, const scene::Scene& scene, const std::vector<float>& light,
                      const std::vector<float>& scattered);

@@ -9,11 +9,10 @@
 
 #include <omp.h>
 
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/scene/lighting.hpp>
 #if LBL_WITH_GL
 #include <lbl/backend/gl/context.hpp>
-#include <lbl/kernels/lbl_kernels_gl.hpp>
 #endif
 
 #include "cloud_parts.hpp"
@@ -92,12 +91,12 @@ int run(Options o) {
     std::string backend_name = "cpu, " + std::to_string(omp_get_max_threads()) + " threads";
     lbl::scene::Illumination light;
     if (o.backend == "cpu") {
-        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels_cpu());
+        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels());
     } else {
 #if LBL_WITH_GL
         const auto context = lbl::gl::Context::create(o.gl_platform);
         backend_name = "gl, " + context.renderer();
-        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels_gl(),
+        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels(),
                                         lbl::scene::Device::gl(context));
 #endif
     }

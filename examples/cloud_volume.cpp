@@ -1,13 +1,8 @@
-// lbl-cloud's volume: a .vdb or .vol file read and resampled, or a generated
-// cumulus; the light field written as OpenVDB grids.
+// lbl-cloud's volume: a .vdb or .vol file read and resampled, or a generated cumulus.
 #include <filesystem>
-#include <span>
 #include <stdexcept>
 
 #include <lbl/io/mitsuba_vol.hpp>
-#if LBL_WITH_OPENVDB
-#include <lbl/io/openvdb.hpp>
-#endif
 #include <lbl/io/resample.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 
@@ -37,14 +32,6 @@ io::GridVolume y_up_to_z_up(const io::GridVolume& in) {
 
 }  // namespace
 
-bool has_openvdb() {
-#if LBL_WITH_OPENVDB
-    return true;
-#else
-    return false;
-#endif
-}
-
 DensityField<float> load_density(const VolumeOptions& o, std::string& source) {
     if (o.input.empty()) {
         source = "generated cumulus, seed " + std::to_string(o.seed);
@@ -56,12 +43,7 @@ DensityField<float> load_density(const VolumeOptions& o, std::string& source) {
     // A file that cannot be read is bad input, as a bad flag is: exit status 2.
     try {
         if (ext == ".vdb") {
-#if LBL_WITH_OPENVDB
-            volume = io::read_vdb(o.input, o.grid);
-#else
-            throw std::invalid_argument("--input " + o.input +
-                                        ": this build reads no .vdb files (OpenVDB was not found)");
-#endif
+volume = read_vdb_volume(o.input, o.grid);
         } else if (ext == ".vol") volume = io::read_mitsuba_vol(o.input);
         else throw std::invalid_argument("--input " + o.input + ": unknown volume format '" + ext + "' (.vdb or .vol)");
     } catch (const std::runtime_error& e) {
@@ -75,19 +57,6 @@ DensityField<float> load_density(const VolumeOptions& o, std::string& source) {
     const Extents target = io::lattice_extents_for(volume.extents, o.size);
     source = o.input + " (" + dims(volume.extents) + ")";
     return DensityField<float>(target, io::resample(volume, target));
-}
-
-void write_light_vdb([[maybe_unused]] const std::string& path, [[maybe_unused]] const scene::Scene& scene,
-                     [[maybe_unused]] const std::vector<float>& light,
-                     [[maybe_unused]] const std::vector<float>& scattered) {
-#if LBL_WITH_OPENVDB
-    const auto values = [](const std::vector<float>& v) { return std::span<const float>(v.data(), v.size()); };
-    io::write_vdb(path, {{"density", scene.extents, scene.voxel_size, values(scene.density->values())},
-                         {"light", scene.extents, scene.voxel_size, values(light)},
-                         {"light_scattered", scene.extents, scene.voxel_size, values(scattered)}});
-#else
-    throw std::invalid_argument("--vdb: this build writes no .vdb files (OpenVDB was not found)");
-#endif
 }
 
 }  // namespace lbl::cloud

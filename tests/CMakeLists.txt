@@ -25,7 +25,7 @@ add_executable(lbl-tests
     test_scene_physical.cpp
     test_slab_ordinates.cpp
     test_kernel_table.cpp)
-target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_kernels_cpu)
+target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_kernels)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
 target_compile_definitions(lbl-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
@@ -111,7 +111,7 @@ if(TARGET lbl::openvdb)
 endif()
 add_test(NAME consumer.find_package COMMAND ${CMAKE_COMMAND}
     -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-    -DWORK_DIR=${LBL_CONSUMER_DIR} -DWITH_GL=${LBL_CONSUMER_GL} -DWITH_OPENVDB=${LBL_CONSUMER_OPENVDB}
+    "-DGENERATOR=${CMAKE_GENERATOR}" -DWORK_DIR=${LBL_CONSUMER_DIR} -DWITH_GL=${LBL_CONSUMER_GL} -DWITH_OPENVDB=${LBL_CONSUMER_OPENVDB}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer.find_package PROPERTIES FIXTURES_SETUP lbl_consumer)
 if(TARGET lbl::gl)
@@ -142,7 +142,7 @@ catch_discover_tests(lbl-glsl-tests TEST_PREFIX "glsl: ")
 if(TARGET lbl::gl)
     add_executable(lbl-gl-tests main.cpp test_gl.cpp test_gl_pruning.cpp test_gl_physical.cpp test_gl_index.cpp)
     target_link_libraries(lbl-gl-tests PRIVATE lbl::gl lbl_project_options Catch2::Catch2
-        glslang::glslang glslang::glslang-default-resource-limits lbl_kernels_cpu lbl_kernels_gl)
+        glslang::glslang glslang::glslang-default-resource-limits lbl_kernels)
     catch_discover_tests(lbl-gl-tests TEST_PREFIX "gl: ")
 endif()
 

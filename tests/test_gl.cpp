@@ -9,8 +9,7 @@
 #include <lbl/backend/gl/seed_texture.hpp>
 #include <lbl/backend/gl/stream_collide.hpp>
 #include <lbl/codegen/expression.hpp>
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
-#include <lbl/kernels/lbl_kernels_gl.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/scene/lighting.hpp>
 
 #include <optional>
@@ -268,8 +267,8 @@ TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
                                    std::pair{0.0, scene::Model::physical}, std::pair{0.6, scene::Model::physical}}) {
         sc.medium.g = g;
         sc.medium.model = model;
-        const auto cpu = scene::light_scene(sc, ls, kernels::lbl_kernels_cpu());
-        const auto gpu = scene::light_scene(sc, ls, kernels::lbl_kernels_gl(), scene::Device::gl(*context));
+        const auto cpu = scene::light_scene(sc, ls, kernels::lbl_kernels());
+        const auto gpu = scene::light_scene(sc, ls, kernels::lbl_kernels(), scene::Device::gl(*context));
         REQUIRE(cpu.report.residual < 1e-6);
         REQUIRE(gpu.report.residual < 1e-6);
         double peak = 0, worst = 0, worst_uncollided = 0;

@@ -6,8 +6,7 @@
 #include <lbl/backend/gl/glslang_check.hpp>
 #include <lbl/backend/gl/scene_backend.hpp>
 #include <lbl/collision/uncollided.hpp>
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
-#include <lbl/kernels/lbl_kernels_gl.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/lighting.hpp>
 
@@ -184,8 +183,8 @@ TEST_CASE("CPU and GL light a non-absorbing cloud with the pruned kernels alike"
     ls.steady.tolerance = 1e-12;
     ls.steady.max_steps = 600;
     ls.steady.progress = 0;
-    const auto cpu = scene::light_scene(sc, ls, kernels::lbl_kernels_cpu());
-    const auto gpu = scene::light_scene(sc, ls, kernels::lbl_kernels_gl(), scene::Device::gl(*context));
+    const auto cpu = scene::light_scene(sc, ls, kernels::lbl_kernels());
+    const auto gpu = scene::light_scene(sc, ls, kernels::lbl_kernels(), scene::Device::gl(*context));
     CHECK(has(cpu.kernel, "no absorption, empty blocks skipped"));
     double l1 = 0, sum = 0;
     for (std::size_t s = 0; s < cpu.total.size(); ++s) {

@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <set>
+#include <span>
 #include <string>
+#include <vector>
 
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/scene/kernel.hpp>
 #include <lbl/scene/lighting.hpp>
 
@@ -76,22 +78,28 @@ TEST_CASE("kernel table: the choice follows the scene", "[kernel_table]") {
           "gl-d3q19-physical_henyey_greenstein-norest-field");
 }
 
-TEST_CASE("kernel table: the compiled table holds every CPU kernel and refuses what it lacks", "[kernel_table]") {
-    const scene::KernelTable table = kernels::lbl_kernels_cpu();
-    std::size_t cpu = 0;
+TEST_CASE("kernel table: the compiled table holds every kernel of its backends and refuses what it lacks",
+          "[kernel_table]") {
+    // lbl_kernels holds every CPU kernel, and every GL kernel where the build has GL.
+    const scene::KernelTable table = kernels::lbl_kernels();
+    const bool has_gl = std::any_of(table.entries().begin(), table.entries().end(),
+                                    [](const scene::KernelEntry& e) { return e.key.backend == scene::BackendKind::gl; });
+    std::size_t listed = 0;
     for (const auto& k : scene::all_kernel_keys) {
-        if (k.backend != scene::BackendKind::cpu) {
-            CHECK_FALSE(table.contains(k));
-            continue;
-        }
-        ++cpu;
-        CHECK(table.contains(k));
+        const bool expected = k.backend == scene::BackendKind::cpu || has_gl;
+        CHECK(table.contains(k) == expected);
+        listed += expected ? 1 : 0;
     }
-    CHECK(table.entries().size() == cpu);
+    CHECK(table.entries().size() == listed);
+    // A table of the CPU kernels only refuses a GL one by name.
+    std::vector<scene::KernelEntry> cpu_entries;
+    for (const auto& e : table.entries())
+        if (e.key.backend == scene::BackendKind::cpu) cpu_entries.push_back(e);
+    const scene::KernelTable cpu_only(nullptr, {std::span<const scene::KernelEntry>(cpu_entries)});
     scene::Scene sc;
     sc.extents = {4, 4, 4};
     const scene::KernelKey gl = scene::choose_kernel(sc, scene::BackendKind::gl);
-    CHECK_THROWS_WITH(table.find(gl),
+    CHECK_THROWS_WITH(cpu_only.find(gl),
                       Catch::Matchers::Contains("this program has no kernel gl-d3q19-seed_isotropic-rest-field"));
     CHECK_THROWS_WITH(table.make(gl, sc, sc.medium, scene::Device::cpu()),
                       Catch::Matchers::Contains("runs on gl, not on cpu"));
@@ -120,7 +128,7 @@ TEST_CASE("kernel table: a D3Q27 scene lights as the D3Q19 one does, to the latt
     scene::LightingSettings ls;
     ls.steady.progress = 0;
     ls.steady.tolerance = 1e-7;
-    const scene::KernelTable table = kernels::lbl_kernels_cpu();
+    const scene::KernelTable table = kernels::lbl_kernels();
     sc.lattice = scene::LatticeKind::d3q19;
     const auto q19 = scene::light_scene(sc, ls, table);
     sc.lattice = scene::LatticeKind::d3q27;

@@ -8,7 +8,7 @@
 #include <lbl/backend/cpu/stepper.hpp>
 #include <lbl/collision/physical.hpp>
 #include <lbl/collision/uncollided.hpp>
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/lighting.hpp>
 #include <lbl/scene/sun.hpp>
@@ -211,7 +211,7 @@ TEST_CASE("a scene's kernel leaves out what the scene does not need, and says so
     sc.medium = scene::Medium{0.9, 0.0, 0.0};
     sc.density = DensityField<float>(e, v);
     // What the chosen kernel says it is, once made for the scene.
-    const scene::KernelTable table = kernels::lbl_kernels_cpu();
+    const scene::KernelTable table = kernels::lbl_kernels();
     auto name = [&](const scene::Scene& s) {
         return table.make(scene::choose_kernel(s, scene::BackendKind::cpu), s, s.medium, scene::Device::cpu())->name();
     };
@@ -254,7 +254,7 @@ TEST_CASE("lighting a non-absorbing cloud with the pruned kernels matches the fu
     ls.steady.tolerance = 1e-12;
     ls.steady.max_steps = 400;
     ls.uncollided = false;
-    const auto pruned = scene::light_scene(sc, ls, kernels::lbl_kernels_cpu());
+    const auto pruned = scene::light_scene(sc, ls, kernels::lbl_kernels());
     REQUIRE(pruned.kernel.find("no absorption, empty blocks skipped") != std::string::npos);
     // The full kernels on the same lattice and steps.
     Lattice<D, layout::SoA, float, streaming::in_place> lattice(sc.extents, Boundaries::open());

@@ -6,7 +6,7 @@
 #include <lbl/analysis/flux.hpp>
 #include <lbl/backend/cpu/stepper.hpp>
 #include <lbl/collision/uncollided.hpp>
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/scene/lighting.hpp>
 #include <lbl/scene/sun.hpp>
 
@@ -91,7 +91,7 @@ TEST_CASE("the sun along an axis crosses an empty lattice unchanged", "[scene]")
     sc.sun = scene::Sun{{0, 0, -1}, 2.5};
     scene::LightingSettings ls;
     ls.steady.progress = 0;
-    const auto light = scene::light_scene(sc, ls, kernels::lbl_kernels_cpu());
+    const auto light = scene::light_scene(sc, ls, kernels::lbl_kernels());
     CHECK(light.report.converged);
     // Every site, the far face included, holds exactly the inflow, all on the sun's velocity.
     for (float u : light.total) CHECK(u == 2.5f);
@@ -195,7 +195,7 @@ TEST_CASE("a thick slab casts a shadow; forward scattering lets more light throu
     SECTION("a slab over half of the lattice") {
         sc.density = test::density_field(
             e, [](long long x, auto, long long z) { return x < 8 && z >= 10 && z < 16 ? 1.0 : 0.0; });
-        const auto l = scene::light_scene(sc, ls, kernels::lbl_kernels_cpu());
+        const auto l = scene::light_scene(sc, ls, kernels::lbl_kernels());
         const double shadow = below(l, 1, 5), lit = below(l, 11, 15);
         INFO("shadow " << shadow << ", lit " << lit);
         CHECK(shadow < 0.3 * lit);
@@ -206,9 +206,9 @@ TEST_CASE("a thick slab casts a shadow; forward scattering lets more light throu
     SECTION("g = +0.7 against g = -0.7 through a full slab") {
         sc.density = test::density_field(e, [](auto, auto, long long z) { return z >= 10 && z < 16 ? 1.0 : 0.0; });
         sc.medium = scene::Medium{0.9, 0.1, 0.7};
-        const double forward = below(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()), 0, e.nx);
+        const double forward = below(scene::light_scene(sc, ls, kernels::lbl_kernels()), 0, e.nx);
         sc.medium.g = -0.7;
-        const double backward = below(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()), 0, e.nx);
+        const double backward = below(scene::light_scene(sc, ls, kernels::lbl_kernels()), 0, e.nx);
         INFO("forward " << forward << ", backward " << backward);
         CHECK(forward > 1.2 * backward);
     }
@@ -219,16 +219,16 @@ TEST_CASE("scene settings are validated", "[scene][validation]") {
     sc.extents = Extents{4, 4, 4};
     scene::LightingSettings ls;
     sc.sun.direction = {0, 0, 0};
-    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()), "sun direction is zero");
+    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels()), "sun direction is zero");
     sc.sun = {};
     sc.medium.g = 1.0;
-    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()), Catch::Matchers::Contains("g = 1"));
+    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels()), Catch::Matchers::Contains("g = 1"));
     sc.medium = {};
     sc.sky = -1;
-    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()),
+    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels()),
                       Catch::Matchers::Contains("sky radiance = -1"));
     sc.sky = 0;
     ls.steady.tolerance = 0;
-    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels_cpu()),
+    CHECK_THROWS_WITH(scene::light_scene(sc, ls, kernels::lbl_kernels()),
                       Catch::Matchers::Contains("tolerance = 0"));
 }

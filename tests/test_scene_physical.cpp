@@ -7,7 +7,7 @@
 
 #include <lbl/backend/cpu/stepper.hpp>
 #include <lbl/collision/physical.hpp>
-#include <lbl/kernels/lbl_kernels_cpu.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/reference/monte_carlo.hpp>
 #include <lbl/render/renderer.hpp>
 #include <lbl/scene/lighting.hpp>
@@ -41,7 +41,7 @@ TEST_CASE("physical scene: a non-absorbing medium under the sky alone has fluenc
         sc.lattice = scene::LatticeKind::d3q19;  // the numbers above are D3Q19's
         sc.sun.intensity = 0.0;
         sc.sky = 0.2;
-        const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
+        const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels());
         CHECK_THAT(light.kernel, Catch::Matchers::Contains("D3Q19 physical"));
         const double expected = 4 * std::numbers::pi * 0.2;
         double worst = 0;
@@ -68,7 +68,7 @@ TEST_CASE("physical scene: the sun's uncollided fluence is exp(-tau) of its irra
     sc.sun = scene::Sun{{0, 0, -1}, 2.0};
     for (const auto lattice : {scene::LatticeKind::d3q19, scene::LatticeKind::d3q27}) {
         sc.lattice = lattice;
-        const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
+        const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels());
         for (long long z = 0; z < sc.extents.nz; ++z) {
             const double depth = double(sc.extents.nz - z) * sc.voxel_size;  // links crossed to reach site z
             const double expected = 2.0 * std::exp(-0.8 * depth);
@@ -102,7 +102,7 @@ TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo refere
     for (const auto lattice : {scene::LatticeKind::d3q19, scene::LatticeKind::d3q27})
         for (const auto mode : {render::InScattering::lattice, render::InScattering::single_plus_multiple}) {
             sc.lattice = lattice;
-            const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels_cpu());
+            const auto light = scene::light_scene(sc, tight(), kernels::lbl_kernels());
             const std::vector<float> scattered = light.scattered();
             const bool lattice_only = mode == render::InScattering::lattice;
             const render::Volume volume{sc.extents, sc.voxel_size, nullptr,
@@ -159,7 +159,7 @@ TEST_CASE("physical scene: bad coefficients are refused, a coarse voxel warned a
     sc.medium = scene::Medium{2.5, 0.5, 0.0, scene::Model::physical};
     auto settings = tight();
     settings.steady.tolerance = 1e-4;
-    const auto light = scene::light_scene(sc, settings, kernels::lbl_kernels_cpu());
+    const auto light = scene::light_scene(sc, settings, kernels::lbl_kernels());
     CHECK_THAT(light.warning,
                Catch::Matchers::Contains("sigma_t h = 3 > 1") && Catch::Matchers::Contains("voxel size <= 0.333"));
 }

@@ -2,7 +2,7 @@
 # consumer that uses only find_package(lbl CONFIG REQUIRED [COMPONENTS gl
 # openvdb]) (WITH_GL, WITH_OPENVDB), and runs its lbl::lbl program; the
 # consumer.gl and consumer.openvdb tests run the others. A component asked for
-# and missing must fail the configuration with a reason.
+# and missing must fail the configuration with a reason. GENERATOR: the build's own.
 file(REMOVE_RECURSE ${WORK_DIR})
 function(step)
     execute_process(COMMAND ${ARGN} RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE out)
@@ -12,7 +12,7 @@ function(step)
     set(last_output "${out}" PARENT_SCOPE)
 endfunction()
 step(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix --component development)
-step(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/build -DCMAKE_BUILD_TYPE=Release
+step(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/build -G ${GENERATOR} -DCMAKE_BUILD_TYPE=Release
      -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DWITH_GL=${WITH_GL} -DWITH_OPENVDB=${WITH_OPENVDB})
 step(${CMAKE_COMMAND} --build ${WORK_DIR}/build --parallel 2)
 step(${WORK_DIR}/build/lbl-consumer)
@@ -33,7 +33,7 @@ if(WITH_GL)
 else()
     set(reason "component gl: this installation of lbl was built without it")
 endif()
-execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/refused -DCMAKE_BUILD_TYPE=Release
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/refused -G ${GENERATOR} -DCMAKE_BUILD_TYPE=Release
     -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DWITH_GL=ON -DCMAKE_DISABLE_FIND_PACKAGE_PkgConfig=ON
     RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE out)
 if(status EQUAL 0 OR NOT out MATCHES "${reason}")
