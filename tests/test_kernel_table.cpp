@@ -82,8 +82,9 @@ TEST_CASE("kernel table: the compiled table holds every kernel of its backends a
           "[kernel_table]") {
     // lbl_kernels holds every CPU kernel, and every GL kernel where the build has GL.
     const scene::KernelTable table = kernels::lbl_kernels();
-    const bool has_gl = std::any_of(table.entries().begin(), table.entries().end(),
-                                    [](const scene::KernelEntry& e) { return e.key.backend == scene::BackendKind::gl; });
+    const bool has_gl = std::any_of(table.entries().begin(), table.entries().end(), [](const scene::KernelEntry& e) {
+        return e.key.backend == scene::BackendKind::gl;
+    });
     std::size_t listed = 0;
     for (const auto& k : scene::all_kernel_keys) {
         const bool expected = k.backend == scene::BackendKind::cpu || has_gl;
