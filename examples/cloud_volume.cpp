@@ -42,9 +42,8 @@ DensityField<float> load_density(const VolumeOptions& o, std::string& source) {
     io::GridVolume volume;
     // A file that cannot be read is bad input, as a bad flag is: exit status 2.
     try {
-        if (ext == ".vdb") {
-            volume = read_vdb_volume(o.input, o.grid);
-        } else if (ext == ".vol") volume = io::read_mitsuba_vol(o.input);
+        if (ext == ".vdb") volume = read_vdb_volume(o.input, o.grid);
+        else if (ext == ".vol") volume = io::read_mitsuba_vol(o.input);
         else throw std::invalid_argument("--input " + o.input + ": unknown volume format '" + ext + "' (.vdb or .vol)");
     } catch (const std::runtime_error& e) {
         throw std::invalid_argument(e.what());
