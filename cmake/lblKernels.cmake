@@ -183,10 +183,10 @@ ${entries}    };
 #include <lbl/scene/compiled_kernel.hpp>
 
 ${runtime}" @ONLY)
-        list(APPEND sources "${dir}/gl_runtime.cpp")
+        list(PREPEND sources "${dir}/gl_runtime.cpp")
     endif()
     lbl_eigenvalues_library()
-    # The table first: it would otherwise finish alone after the kernels.
+    # The table and the GL runtime first: they would otherwise finish alone after the kernels.
     add_library(${name} STATIC "${dir}/table.cpp" ${sources})
     target_link_libraries(${name} PUBLIC lbl_eigenvalues)
     # The kernels share their headers: parsed once.
