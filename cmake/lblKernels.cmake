@@ -127,6 +127,13 @@ function(lbl_add_kernels name)
         string(APPEND declarations "extern template ${signature};\n")
         string(APPEND entries "    lbl::scene::KernelEntry{${key}, &lbl::scene::make_kernel<${key}>},\n")
     endforeach()
+    # The longest first (the dense product of an anisotropic phase, the largest lattice first), so
+    # that none of them is left to finish alone.
+    list(SORT groups ORDER DESCENDING)
+    set(anisotropic "${groups}")
+    list(FILTER anisotropic INCLUDE REGEX "henyey_greenstein")
+    list(FILTER groups EXCLUDE REGEX "henyey_greenstein")
+    list(PREPEND groups ${anisotropic})
     foreach(group IN LISTS groups)
         string(MAKE_C_IDENTIFIER "${group}" g)
         list(JOIN group_${g}_kernels ", " kernel_names)
