@@ -11,9 +11,11 @@
 // the sky (the cloud), eps = 1e-4; the reference's own noise,
 // mean(se^2 / (r^2 + eps)), is printed beside it.
 //
-// --sigma-s, --sigma-a, --g and --sun change the medium and the sun (e.g. a
-// forward-scattering cloud of albedo 0.999, g 0.85); --models and --lattices
-// choose the runs (the physical model on D3Q19 and D3Q27 by default).
+// --sigma-s, --sigma-a, --g or --phase cloud, --sun, --size and the image size
+// change the scene (e.g. a forward-scattering cloud of albedo 0.999, g 0.85);
+// --models, --lattices, --truncations (delta-m, none) and --in-scattering
+// (directional, isotropic) choose the runs: each combination of the physical
+// model's, against the same reference, to measure what each piece gives.
 //
 // At lbl-cloud's 640 x 480 the lattice's time barely changes; Monte Carlo given
 // that time is measured by its own standard errors (it is unbiased).
@@ -39,6 +41,7 @@
 #include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/lattice.hpp>
 #include <lbl/reference/monte_carlo.hpp>
+#include <lbl/render/lit_scene.hpp>
 #include <lbl/render/renderer.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/lighting.hpp>
@@ -61,6 +64,10 @@ struct Study {
     std::vector<double> mc_seconds{0.5, 1, 2, 4, 8, 16, 32, 64};
     std::vector<double> tolerances{1e-2, 1e-3, 1e-4, 1e-5};
     double sigma_s = 0.9, sigma_a = 0.1, g = 0.0;  // per voxel (the voxel size is 1)
+    std::string phase = "hg";
+    double droplet_diameter = 20.0;
+    std::vector<std::string> truncations{"delta-m"};        // the physical model's
+    std::vector<std::string> in_scattering{"directional"};  // of the lattice's light in the picture
     std::vector<double> sun{1.0, 0.0, -1.0};
     std::vector<std::string> models{"seed", "physical"};
     std::vector<std::string> lattices{"d3q19", "d3q27"};  // the physical model's
@@ -85,19 +92,26 @@ double relative_mse(const lbl::render::Image& x, const lbl::render::Image& r, co
     return mask.empty() ? 0.0 : s / double(mask.size());
 }
 
+lbl::scene::Medium medium_of(const Study& st, lbl::scene::Model model) {
+    lbl::scene::Medium m{st.sigma_s, st.sigma_a, st.g, model};
+    if (st.phase == "cloud") m.phase = lbl::phase::PhaseKind::cloud;
+    m.droplet_diameter = st.droplet_diameter;
+    return m;
+}
+
 int run(const Study& st) {
     lbl::scene::Scene scene;
     scene.density = lbl::scene::generate_cloud(lbl::scene::cumulus(lbl::Extents{st.size, st.size, st.size}, 1));
     scene.extents = scene.density->extents();
     scene.sun = lbl::scene::Sun{{st.sun[0], st.sun[1], st.sun[2]}, 10.0};
     scene.sky = sky_radiance;
-    scene.medium = lbl::scene::Medium{st.sigma_s, st.sigma_a, st.g, lbl::scene::Model::physical};
+    scene.medium = medium_of(st, lbl::scene::Model::physical);
     scene.validate();
     const lbl::render::Camera camera = lbl::render::framing_camera(*scene.density, 1.0, st.width, st.height);
     lbl::render::Sky sky;
     sky.zenith = sky.horizon = Eigen::Vector3d::Constant(sky_radiance);
-    std::printf("cloud %lld^3, sigma_s %g, sigma_a %g, g %g per voxel, sun (%g, %g, %g)\n", st.size, st.sigma_s,
-                st.sigma_a, st.g, st.sun[0], st.sun[1], st.sun[2]);
+    std::printf("cloud %lld^3, %s per voxel, sun (%g, %g, %g)\n", st.size, scene.medium.describe().c_str(), st.sun[0],
+                st.sun[1], st.sun[2]);
 
     std::FILE* csv = st.output.empty() ? stdout : std::fopen(st.output.c_str(), "w");
     if (!csv) throw std::runtime_error("cannot write " + st.output);
@@ -151,12 +165,9 @@ int run(const Study& st) {
     // error there (it is unbiased), with no reference needed.
     auto at_full_size = [&](const lbl::scene::Illumination& light, double, double light_seconds) {
         lbl::render::Camera big = lbl::render::framing_camera(*scene.density, 1.0, st.full_width, st.full_height);
-        const std::vector<float> scattered = light.scattered();
-        lbl::render::Volume v{scene.extents, 1.0, scene.density->data(), scattered.data(), nullptr};
-        lbl::render::RenderSettings rs;
-        rs.mode = lbl::render::InScattering::single_plus_multiple;
+        const lbl::render::LitScene lit(scene, light, lbl::render::InScattering::single_plus_multiple);
         const auto r0 = Clock::now();
-        (void)lbl::render::render(big, v, scene.medium, scene.sun, sky, rs);
+        (void)lit.render(big, sky);
         const double seconds = light_seconds + since(r0);
         lbl::reference::ImageSettings s;
         s.time_budget_seconds = seconds;
@@ -182,25 +193,42 @@ int run(const Study& st) {
 
     // The lattice, each model (the physical one on each lattice), at each tolerance; the image in
     // both lighting modes.
-    std::vector<std::pair<lbl::scene::Model, lbl::scene::LatticeKind>> runs;
+    struct Run {
+        lbl::scene::Model model;
+        lbl::scene::LatticeKind lattice;
+        lbl::scene::Truncation truncation;
+        bool directional;
+        std::string name;  // "seed", "physical-d3q19", with "-none" and "-isotropic" where they differ
+    };
+    std::vector<Run> runs;
     for (const std::string& m : st.models) {
-        if (m == "seed") runs.emplace_back(lbl::scene::Model::seed, lbl::scene::LatticeKind::d3q19);
-        else
-            for (const std::string& l : st.lattices)
-                runs.emplace_back(lbl::scene::Model::physical, lbl::scene::parse_lattice(l));
+        if (m == "seed") {
+            runs.push_back(
+                {lbl::scene::Model::seed, lbl::scene::LatticeKind::d3q19, lbl::scene::Truncation::none, false, "seed"});
+            continue;
+        }
+        for (const std::string& l : st.lattices)
+            for (const std::string& t : st.truncations)
+                for (const std::string& i : st.in_scattering)
+                    runs.push_back(
+                        {lbl::scene::Model::physical, lbl::scene::parse_lattice(l), lbl::scene::parse_truncation(t),
+                         i == "directional",
+                         "physical-" + l + (t == "delta-m" ? "" : "-" + t) + (i == "directional" ? "" : "-" + i)});
     }
-    for (const auto& [model, lattice] : runs) {
-        scene.medium = lbl::scene::Medium{st.sigma_s, st.sigma_a, st.g, model};
+    bool full_size_done = false;
+    for (const Run& run : runs) {
+        const lbl::scene::Model model = run.model;
+        const lbl::scene::LatticeKind lattice = run.lattice;
+        scene.medium = medium_of(st, model);
         scene.lattice = lattice;
-        // "seed", "physical-d3q19", "physical-d3q27": the seed's model has one lattice.
-        const std::string name = lbl::scene::to_string(model) + (model == lbl::scene::Model::physical
-                                                                     ? "-" + std::string(lbl::scene::token(lattice))
-                                                                     : std::string());
+        scene.truncation = run.truncation;
+        const std::string& name = run.name;
         for (double tol : st.tolerances) {
             lbl::scene::LightingSettings ls;
             ls.steady.tolerance = tol;
             ls.steady.max_steps = 100000;
             ls.steady.progress = 0;
+            ls.directional = run.directional;
             const auto t0 = Clock::now();
             const auto light = lbl::scene::light_scene(scene, ls, lbl::kernels::lbl_kernels());
             const double light_seconds = since(t0);
@@ -208,16 +236,12 @@ int run(const Study& st) {
             std::printf("lbl %-14s %s: %lld + %lld steps, %.2f s lighting, populations %.0f MiB\n", name.c_str(),
                         light.kernel.c_str(), light.report.steps, light.uncollided_steps, light_seconds,
                         double(scene.extents.sites()) * q * 4 / 1048576.0);
-            const std::vector<float> scattered = light.scattered();
             for (const auto mode :
                  {lbl::render::InScattering::lattice, lbl::render::InScattering::single_plus_multiple}) {
                 const bool lattice_only = mode == lbl::render::InScattering::lattice;
-                lbl::render::Volume v{scene.extents, 1.0, scene.density->data(),
-                                      lattice_only ? light.total.data() : scattered.data(), nullptr};
-                lbl::render::RenderSettings rs;
-                rs.mode = mode;
                 const auto r0 = Clock::now();
-                const auto image = lbl::render::render(camera, v, scene.medium, scene.sun, sky, rs);
+                const lbl::render::LitScene lit(scene, light, mode);
+                const auto image = lit.render(camera, sky);
                 const double seconds = light_seconds + since(r0);
                 const double e = relative_mse(image, reference.radiance, mask);
                 const char* light_name = lattice_only ? "lattice" : "single+multiple";
@@ -234,9 +258,10 @@ int run(const Study& st) {
                              mc.samples_per_pixel, mc.seconds, emc);
                 std::printf("  monte carlo in the same %.2f s (%lld spp): relative MSE %.3g\n", mc.seconds,
                             mc.samples_per_pixel, emc);
-                if (model == lbl::scene::Model::physical && !lattice_only) {
+                if (model == lbl::scene::Model::physical && !lattice_only && !full_size_done) {
                     save("monte-carlo-equal-time", mc.radiance);
                     at_full_size(light, seconds, light_seconds);
+                    full_size_done = true;  // the first physical run's, once
                 }
             }
         }
@@ -266,6 +291,18 @@ int main(int argc, char** argv) {
     app.add_option("--sigma-s", st.sigma_s, "scattering per voxel at density 1")->capture_default_str();
     app.add_option("--sigma-a", st.sigma_a, "absorption per voxel at density 1")->capture_default_str();
     app.add_option("--g", st.g, "Henyey-Greenstein asymmetry")->capture_default_str();
+    app.add_option("--phase", st.phase, "phase function: hg (of --g) or cloud (of --droplet-diameter)")
+        ->check(CLI::IsMember({"hg", "cloud"}))
+        ->capture_default_str();
+    app.add_option("--droplet-diameter", st.droplet_diameter, "cloud droplet diameter, micrometres")
+        ->capture_default_str();
+    app.add_option("--truncations", st.truncations, "the physical model's forward peak: delta-m, none")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"delta-m", "none"}));
+    app.add_option("--in-scattering", st.in_scattering,
+                   "the picture scatters the lattice's light: directional, isotropic")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"directional", "isotropic"}));
     app.add_option("--sun", st.sun, "direction the sunlight travels, x,y,z")
         ->expected(3)
         ->delimiter(',')

@@ -2,6 +2,7 @@
 // ray-marched image of the lit scene, PNG and PFM files.
 #include <Eigen/Core>
 
+#include <lbl/render/lit_scene.hpp>
 #include <lbl/render/renderer.hpp>
 
 #include "cloud_parts.hpp"
@@ -48,11 +49,8 @@ std::vector<std::string> write_images(const ImageOptions& o, const scene::Scene&
     std::vector<std::string> written;
     if (o.output.empty() && o.pfm.empty()) return written;
     const render::RenderSettings settings = render_settings(o);
-    const std::vector<float> scattered = light.scattered();
-    render::Volume volume{scene.extents, scene.voxel_size, scene.density->data(), nullptr, nullptr};
-    volume.lattice_light = settings.mode == render::InScattering::lattice ? light.total.data() : scattered.data();
-    const render::Image image = render::render(camera_for(o, scene), volume, scene.medium, scene.sun, render::Sky{},
-                                               settings);
+    const render::LitScene lit(scene, light, settings.mode);
+    const render::Image image = lit.render(camera_for(o, scene), render::Sky{}, settings.step);
     if (!o.output.empty()) {
         render::write_png(o.output, image, tone_map(o));
         written.push_back(o.output);

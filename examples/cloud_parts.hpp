@@ -59,7 +59,8 @@ struct Options {
     double voxel_size = 1.0;
     // Medium and light
     double sigma_s = 0.9, sigma_a = 0.1, g = 0.0;
-    std::string model = "seed", lattice = "d3q19";
+    std::string model = "seed", lattice = "d3q19", phase = "hg", truncation = "delta-m";
+    double droplet_diameter = 20.0;
     Vec sun{1.0, 0.0, -1.0};
     double sun_intensity = 10.0, sky = 0.15;
     // Solver

@@ -64,7 +64,10 @@ int run(Options o) {
                                       o.model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed};
     scene.sun = lbl::scene::Sun{{o.sun[0], o.sun[1], o.sun[2]}, o.sun_intensity};
     scene.sky = o.sky;
+    if (o.phase == "cloud") scene.medium.phase = lbl::phase::PhaseKind::cloud;
+    scene.medium.droplet_diameter = o.droplet_diameter;
     scene.lattice = lbl::scene::parse_lattice(o.lattice);
+    scene.truncation = lbl::scene::parse_truncation(o.truncation);
     scene.medium.validate();
     lbl::scene::require_model_lattice(scene);
     scene.sun.validate();
@@ -96,8 +99,7 @@ int run(Options o) {
 #if LBL_WITH_GL
         const auto context = lbl::gl::Context::create(o.gl_platform);
         backend_name = "gl, " + context.renderer();
-        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels(),
-                                        lbl::scene::Device::gl(context));
+        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels(), lbl::scene::Device::gl(context));
 #endif
     }
     if (!light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());
@@ -121,6 +123,10 @@ int run(Options o) {
     std::printf("  %-15s %s = %zu sites, %s\n", "lattice", dims(scene.extents).c_str(), scene.extents.sites(),
                 light.kernel.c_str());
     std::printf("  %-15s %s\n", "backend", backend_name.c_str());
+    std::printf("  %-15s %s\n", "medium", scene.medium.describe().c_str());
+    if (light.lattice_medium.fraction > 0)
+        std::printf("  %-15s delta-M: f = %.3g of the scattering in the beam; the lattice runs %s\n", "truncation",
+                    light.lattice_medium.fraction, light.lattice_medium.medium.describe().c_str());
     std::printf("  %-15s %s (spectral radius %.6g, oscillation %.3g per step)\n", "stability",
                 lbl::analysis::to_string(light.stability.verdict), light.stability.spectral_radius,
                 light.stability.oscillation);

@@ -44,6 +44,20 @@ int main(int argc, char** argv) {
     medium->add_option("--sigma-a", o.sigma_a, "Absorption at density 1: per step (seed), per unit length (physical)")
         ->capture_default_str();
     medium->add_option("--g", o.g, "Henyey-Greenstein asymmetry; 0 is isotropic")->capture_default_str();
+    medium
+        ->add_option("--phase", o.phase,
+                     "Phase function: hg (Henyey-Greenstein of --g) or cloud (water droplets of "
+                     "--droplet-diameter; physical model)")
+        ->check(CLI::IsMember({"hg", "cloud"}))
+        ->capture_default_str();
+    medium->add_option("--droplet-diameter", o.droplet_diameter, "Cloud droplet diameter in micrometres, 5 to 50")
+        ->capture_default_str();
+    medium
+        ->add_option("--truncation", o.truncation,
+                     "Forward peak on the physical model's lattice: delta-m (moved into the unscattered beam, "
+                     "single scattering exact) or none")
+        ->check(CLI::IsMember({"delta-m", "none"}))
+        ->capture_default_str();
     medium->add_option("--sun", o.sun, "Direction the sunlight travels, x,y,z (z up)")
         ->expected(3)
         ->delimiter(',')

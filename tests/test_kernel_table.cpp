@@ -126,6 +126,8 @@ TEST_CASE("kernel table: a D3Q27 scene lights as the D3Q19 one does, to the latt
     sc.medium = scene::Medium{2.0, 0.1, 0.6, scene::Model::physical};
     sc.sun = scene::Sun{{0, 0, -1}, 2.0};
     sc.sky = 0.1;
+    // The same medium on both lattices: delta-M moves a different share into the beam on each.
+    sc.truncation = scene::Truncation::none;
     scene::LightingSettings ls;
     ls.steady.progress = 0;
     ls.steady.tolerance = 1e-7;

@@ -101,6 +101,26 @@ public:
                     u[x] += w[i] * static_cast<float>(current_[mapping_.index(std::size_t(row), x, i)]);
         }
     }
+    /// weight_i f_i per site and direction, site-major (out[s q + i]), after any number of steps:
+    /// in place, after an odd count, what streamed into the site along i (as site_density).
+    void site_directions(std::vector<float>& out, const std::array<double, q>& weight) const {
+        std::array<float, q> w{};
+        std::array<int, q> slot{};
+        for (int i = 0; i < q; ++i) {
+            w[i] = static_cast<float>(weight[i]);
+            slot[i] = in_place && steps_ % 2 == 0 ? D::opposite[i] : i;
+        }
+        out.assign(sites() * std::size_t(q), 0.0f);
+        const long long nx = extents_.nx, rows = extents_.ny * extents_.nz;
+#pragma omp parallel for schedule(static) if (sites() >= 4096)
+        for (long long row = 0; row < rows; ++row) {
+            float* u = out.data() + std::size_t(row * nx) * std::size_t(q);
+            for (int i = 0; i < q; ++i)
+                for (long long x = 0; x < nx; ++x)
+                    u[std::size_t(x) * std::size_t(q) + std::size_t(i)] =
+                        w[i] * static_cast<float>(current_[mapping_.index(std::size_t(row), x, slot[i])]);
+        }
+    }
     /// Total photon count, summed in double.
     [[nodiscard]] double total() const {
         double sum = 0.0;

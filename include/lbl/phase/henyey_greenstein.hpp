@@ -2,11 +2,22 @@
 // Henyey-Greenstein phase function, as on the seed's slides (unnormalised;
 // the collision normalises it over the lattice directions):
 //   p(mu) = (1 - g^2) / (1 - 2 g mu + g^2)^(3/2)
+#include <algorithm>
 #include <cmath>
 
 #include "lbl/core/validate.hpp"
 
 namespace lbl::phase {
+
+/// Cosine of the scattering angle drawn from Henyey-Greenstein by inversion, u uniform in [0, 1).
+/// The textbook form (1 + g^2 - s^2) / (2 g) cancels badly for small g; this is
+/// the same expression with the division carried out, exact at g = 0 (2u - 1).
+inline double hg_sample_cosine(double g, double u) {
+    const double xi = 2 * u - 1;
+    const double t = 1 + g * xi;
+    const double c = (xi + 0.5 * g * (3 + xi * xi + 2 * g * xi + g * g * (xi * xi - 1))) / (t * t);
+    return std::clamp(c, -1.0, 1.0);
+}
 
 class HenyeyGreenstein {
 public:
@@ -21,6 +32,11 @@ public:
         return (1.0 - g_ * g_) / (denom * std::sqrt(denom));
     }
     [[nodiscard]] double g() const { return g_; }
+    [[nodiscard]] double mean_cosine() const { return g_; }
+    template <class Uniform>
+    [[nodiscard]] double sample_cosine(Uniform&& uniform) const {
+        return hg_sample_cosine(g_, uniform());
+    }
 
 private:
     double g_;

@@ -6,7 +6,8 @@
 //                   transmittance, each with its standard error.
 //   render_image(): the image of a density grid lit by a collimated sun and an
 //                   isotropic sky, seen through a render::Camera; delta
-//                   (Woodcock) tracking, HG sampling, next-event estimation
+//                   (Woodcock) tracking, the medium's phase function sampled
+//                   exactly (HG or the cloud's), next-event estimation
 //                   towards the sun with ratio-tracking transmittance.
 //
 // Determinism: every work item (a block of photons, or one pixel's samples in
@@ -31,6 +32,7 @@
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/core/validate.hpp"
+#include "lbl/phase/phase_function.hpp"
 #include "lbl/render/camera.hpp"
 #include "lbl/render/image.hpp"
 #include "lbl/scene/scene.hpp"
@@ -80,15 +82,8 @@ private:
 
 // ---------------------------------------------------------------- phase sampling
 
-/// Cosine of the scattering angle drawn from Henyey-Greenstein by inversion.
-/// The textbook form (1 + g^2 - s^2) / (2 g) cancels badly for small g; this is
-/// the same expression with the division carried out, exact at g = 0 (2u - 1).
-inline double sample_hg_cosine(double g, double u) {
-    const double xi = 2 * u - 1;
-    const double t = 1 + g * xi;
-    const double c = (xi + 0.5 * g * (3 + xi * xi + 2 * g * xi + g * g * (xi * xi - 1))) / (t * t);
-    return std::clamp(c, -1.0, 1.0);
-}
+/// Cosine of the scattering angle drawn from Henyey-Greenstein by inversion (phase/henyey_greenstein.hpp).
+inline double sample_hg_cosine(double g, double u) { return phase::hg_sample_cosine(g, u); }
 
 /// The unit direction at angle acos(cos_theta) from unit d, azimuth 2 pi u.
 inline Eigen::Vector3d scatter_direction(const Eigen::Vector3d& d, double cos_theta, double u) {
@@ -273,6 +268,7 @@ struct Tracer {
     double irradiance, sky;
     double sigma_t, majorant;  // per voxel length (the tracer works in voxels)
     double albedo;
+    phase::PhaseFunction phase;
 
     Tracer(const Volume& vol, const Lighting& l) : Tracer(vol, l, vol.medium.per_length(vol.voxel_size)) {}
     Tracer(const Volume& vol, const Lighting& l, const PhysicalCoefficients& c)
@@ -282,7 +278,8 @@ struct Tracer {
           sky(l.sky),
           sigma_t(c.cell_optical_thickness()),
           majorant(0),
-          albedo(c.sigma_t() > 0 ? c.sigma_s / c.sigma_t() : 0) {
+          albedo(c.sigma_t() > 0 ? c.sigma_s / c.sigma_t() : 0),
+          phase(vol.medium.phase_function()) {
         double max_density = 1;
         if (v.density) {
             const auto& d = v.density->values();
@@ -355,11 +352,11 @@ struct Tracer {
             // Next-event estimation towards the sun: light travelling along
             // `sun` scatters into -d, the way back to the camera.
             const double cos_sun = sun.dot(-d);
-            L += albedo * irradiance * hg_phase(v.medium.g, cos_sun) * transmittance(x, -sun, rng);
+            L += albedo * irradiance * phase.density(cos_sun) * transmittance(x, -sun, rng);
             // Analog absorption: the path goes on with probability albedo, which
             // the next events' factor albedo already accounts for on average.
             if (rng.uniform() >= albedo) return L;
-            const double c = sample_hg_cosine(v.medium.g, rng.uniform());
+            const double c = phase.sample_cosine([&] { return rng.uniform(); });
             d = scatter_direction(d, c, rng.uniform());
             o = x;
         }

@@ -10,27 +10,40 @@
 //
 // Along a view ray, radiance = integral T(s) J(s) ds * light_color + T(total) * sky,
 // with T the view transmittance and J the in-scattered radiance:
-//   lattice:               J = sigma_s rho E / (4 pi)
-//   single_plus_multiple:  J = sigma_s rho (I T_sun p_HG(cos theta) + E / (4 pi))
-// where E is the lattice light density at the point (in single_plus_multiple,
-// only its multiply-scattered part) and cos theta the cosine between the
-// sunlight's direction and the direction towards the camera.
+//   lattice:               J = sigma_s rho J_lattice
+//   single_plus_multiple:  J = rho (sigma_s I T_sun p(cos theta) / (4 pi) + sigma_s J_lattice)
+// where cos theta is the cosine between the sunlight's direction and the
+// direction towards the camera, w, and J_lattice the lattice's light scattered
+// towards the camera (in single_plus_multiple, only its multiply-scattered part):
+// E / (4 pi) for an isotropic phase, E the light density at the point; with the
+// light by direction (Volume::angular), for any phase,
+//   J_lattice = sum_i Q_i(w) a_i / (4 pi),   Q_i(w) = p'(n_i.w) / sum_k w_k p'(n_k.w),
+// a_i the share of E direction i carries, w_k the directions' weights and p'
+// HG with the parameter whose discrete mean cosine towards w is the lattice's g,
+// as the lattice builds its own phase matrix (phase/discrete_ordinates.hpp):
+// energy and mean cosine kept. Where the lattice ran a truncated medium
+// (RenderSettings::lattice_medium, scene/truncation.hpp) its extinction sigma_t*
+// attenuates the view and the sun and its sigma_s* and g* scatter J_lattice,
+// while the sun's single scattering keeps the scene's sigma_s and untruncated p.
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "lbl/core/extents.hpp"
 #include "lbl/core/validate.hpp"
-#include "lbl/phase/henyey_greenstein.hpp"
+#include "lbl/phase/discrete_ordinates.hpp"
+#include "lbl/phase/phase_function.hpp"
 #include "lbl/render/camera.hpp"
 #include "lbl/render/image.hpp"
 #include "lbl/scene/medium.hpp"
@@ -38,12 +51,20 @@
 
 namespace lbl::render {
 
+/// The lattice's light by direction: per site, the share of its light density each direction carries.
+struct AngularLight {
+    std::vector<std::array<int, 3>> velocities;  ///< the lattice's c_i (the rest direction: 0)
+    std::vector<double> weights;                 ///< the directions' quadrature weights on the sphere
+    const float* values = nullptr;               ///< site-major: q values per site, summing to its light density
+};
+
 struct Volume {
     Extents extents;
     double voxel_size = 1;                     ///< world length of one lattice unit
     const float* density = nullptr;            ///< per site in [0, 1]; nullptr: density 1 in the whole box
     const float* lattice_light = nullptr;      ///< per site light density from the lattice solver; nullptr: none
     const float* sun_transmittance = nullptr;  ///< optional precomputed sun_transmittance_grid
+    const AngularLight* angular = nullptr;     ///< the same light by direction, for an anisotropic lattice phase
 
     void validate() const {
         extents.validate();
@@ -82,10 +103,19 @@ struct Sky {
 enum class InScattering { lattice, single_plus_multiple };
 
 struct RenderSettings {
+    RenderSettings() = default;
+    RenderSettings(InScattering m, double march_step = 0.5, std::optional<scene::Medium> lattice = {})
+        : mode(m), step(march_step), lattice_medium(std::move(lattice)) {}
+
     InScattering mode = InScattering::lattice;
     double step = 0.5;  ///< march step in voxels; samples sit at the middle of each step, so images are deterministic
+    /// The medium the lattice ran where it is not the scene's (Illumination::lattice_medium: delta-M).
+    std::optional<scene::Medium> lattice_medium;
 
-    void validate() const { require_in_range("step", step, Range{0.0, infinity, Bound::open, Bound::open}); }
+    void validate() const {
+        require_in_range("step", step, Range{0.0, infinity, Bound::open, Bound::open});
+        if (lattice_medium) lattice_medium->validate();
+    }
 };
 
 namespace detail {
@@ -301,6 +331,45 @@ inline MarchInput checked_input(const Volume& volume, const scene::Medium& mediu
     return transmittance;
 }
 
+/// Q_i(w) / (4 pi) per direction of `light` (the renderer's header): the lattice's light
+/// scattered towards w by HG of discrete mean cosine g, energy kept (sum_i w_i Q_i = 1). A
+/// direction of weight 0 (the rest) scatters isotropically: 1 / (4 pi).
+inline std::vector<double> directional_weights(const AngularLight& light, const Eigen::Vector3d& w, double g) {
+    const std::size_t q = light.velocities.size();
+    std::vector<double> mu(q, 0.0), out(q, 1.0 / (4.0 * std::numbers::pi));
+    for (std::size_t i = 0; i < q; ++i) {
+        const auto& c = light.velocities[i];
+        const Eigen::Vector3d n(c[0], c[1], c[2]);
+        if (light.weights[i] > 0.0 && n.norm() > 0.0) mu[i] = n.normalized().dot(w);
+    }
+    auto mean_cosine = [&](double gp) {
+        double norm = 0.0, first = 0.0;
+        for (std::size_t i = 0; i < q; ++i) {
+            if (!(light.weights[i] > 0.0)) continue;
+            const double v = light.weights[i] * phase::hg_stable(gp, mu[i]);
+            norm += v;
+            first += v * mu[i];
+        }
+        return first / norm;
+    };
+    // The discrete mean cosine rises monotonically with g': bisection, clamped to what the
+    // directions reach.
+    double lo = -1.0 + 1e-9, hi = 1.0 - 1e-9;
+    if (g <= mean_cosine(lo)) hi = lo;
+    else if (g >= mean_cosine(hi)) lo = hi;
+    for (int k = 0; k < 60 && hi - lo > 1e-12; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (mean_cosine(mid) < g ? lo : hi) = mid;
+    }
+    const double gp = 0.5 * (lo + hi);
+    double norm = 0.0;
+    for (std::size_t i = 0; i < q; ++i)
+        if (light.weights[i] > 0.0) norm += light.weights[i] * phase::hg_stable(gp, mu[i]);
+    for (std::size_t i = 0; i < q; ++i)
+        if (light.weights[i] > 0.0) out[i] = phase::hg_stable(gp, mu[i]) / norm / (4.0 * std::numbers::pi);
+    return out;
+}
+
 }  // namespace detail
 
 /// exp(-optical depth) from each site centre to the box boundary towards the
@@ -337,11 +406,20 @@ inline MarchInput checked_input(const Volume& volume, const scene::Medium& mediu
 [[nodiscard]] inline Image render(const Camera& camera, const Volume& volume, const scene::Medium& medium,
                                   const scene::Sun& sun, const Sky& sky, const RenderSettings& settings) {
     camera.validate();
-    const detail::MarchInput input = detail::checked_input(volume, medium, sun);
-    sky.validate();
     settings.validate();
+    // The lattice's medium attenuates and scatters the lattice's light; the scene's scatters the sun once.
+    const scene::Medium& lattice_medium = settings.lattice_medium ? *settings.lattice_medium : medium;
+    medium.validate();
+    const detail::MarchInput input = detail::checked_input(volume, lattice_medium, sun);
+    sky.validate();
     const bool single = settings.mode == InScattering::single_plus_multiple;
-    if (!single && !volume.lattice_light)
+    const bool directional = volume.angular && volume.angular->values && !lattice_medium.isotropic();
+    if (volume.angular) {
+        const AngularLight& a = *volume.angular;
+        if (a.velocities.empty() || a.weights.size() != a.velocities.size())
+            throw std::invalid_argument("the volume's light by direction needs a weight per direction");
+    }
+    if (!directional && !volume.lattice_light && !single)
         throw std::invalid_argument("InScattering::lattice needs the volume's lattice_light field");
 
     const detail::EmptySpace empty(volume);
@@ -353,10 +431,14 @@ inline MarchInput checked_input(const Volume& volume, const scene::Medium& mediu
     }
     const Eigen::Vector3d& sun_direction = input.sun_direction;
     const scene::VoxelCoefficients& per_voxel = input.medium;
-    const phase::HenyeyGreenstein hg(medium.g);
+    // The sun's single scattering is sigma_s p; the source below factors out the lattice's sigma_s*.
+    const double scene_sigma_s = medium.per_voxel(volume.voxel_size).sigma_s;
+    const double single_scale = per_voxel.sigma_s == scene_sigma_s ? 1.0 : scene_sigma_s / per_voxel.sigma_s;
+    const phase::PhaseFunction phase = medium.phase_function();
     const double isotropic = 1.0 / (4.0 * std::numbers::pi);
     const Eigen::Vector3d size = detail::box_size(volume.extents);
     const double h = settings.step;
+    const std::size_t q = directional ? volume.angular->velocities.size() : 0;
 
     Image image = Image::blank(camera.width, camera.height);
 #pragma omp parallel for schedule(dynamic, 1)
@@ -365,8 +447,13 @@ inline MarchInput checked_input(const Volume& volume, const scene::Medium& mediu
             const Ray ray = camera.ray(column + 0.5, row + 0.5);
             const Eigen::Vector3d origin = ray.origin / volume.voxel_size;  // lattice units from here on
             const Eigen::Vector3d& d = ray.direction;
-            // The direction towards the camera is -d: the sun's phase value is one per ray.
-            const double sun_phase = single ? sun.intensity * hg(-sun_direction.dot(d)) * isotropic : 0.0;
+            // The direction towards the camera is -d: the sun's phase value is one per ray, and so
+            // are the weights of the lattice's directions.
+            const double sun_phase = single ? sun.intensity * phase(-sun_direction.dot(d)) * isotropic * single_scale
+                                            : 0.0;
+            const std::vector<double> towards_camera = directional ? detail::directional_weights(*volume.angular, -d,
+                                                                                                 lattice_medium.g)
+                                                                   : std::vector<double>{};
             double transmittance = 1.0, scattered = 0.0;
             auto [t0, t1] = detail::box_span(origin, d, Eigen::Vector3d::Zero(), size);
             t0 = std::max(t0, 0.0);
@@ -386,7 +473,18 @@ inline MarchInput checked_input(const Volume& volume, const scene::Medium& mediu
                     const detail::Stencil at(volume.extents, p);
                     const double rho = volume.density ? at(volume.density) : 1.0;
                     if (!(rho > 0)) continue;
-                    const double light = volume.lattice_light ? at(volume.lattice_light) * isotropic : 0.0;
+                    double light = 0.0;
+                    if (directional) {
+                        const float* a = volume.angular->values;
+                        for (int k = 0; k < 8; ++k) {
+                            const float* site = a + at.site[std::size_t(k)] * q;
+                            double j = 0.0;
+                            for (std::size_t i = 0; i < q; ++i) j += towards_camera[i] * double(site[i]);
+                            light += at.weight[std::size_t(k)] * j;
+                        }
+                    } else if (volume.lattice_light) {
+                        light = at(volume.lattice_light) * isotropic;
+                    }
                     const double source = per_voxel.sigma_s * rho *
                                           (single ? sun_phase * at(sun_transmittance) + light : light);
                     const double extinction = per_voxel.sigma_t * rho;

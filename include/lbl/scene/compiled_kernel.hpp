@@ -117,7 +117,8 @@ public:
 
     [[nodiscard]] LatticeInfo lattice() const override {
         const auto& v = velocities3<descriptor>;
-        return {descriptor::name, descriptor::d, descriptor::q, {v.begin(), v.end()}};
+        const auto& w = phase::ordinate_weights<descriptor>;
+        return {descriptor::name, descriptor::d, descriptor::q, {v.begin(), v.end()}, {w.begin(), w.end()}};
     }
 
     [[nodiscard]] std::vector<double> inflow(const Sun& sun, double sky) const override {

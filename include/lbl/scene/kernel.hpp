@@ -26,6 +26,7 @@
 #include "lbl/analysis/stability.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/scene/scene.hpp"
+#include "lbl/scene/truncation.hpp"
 
 namespace lbl::gl {
 class Context;
@@ -110,10 +111,11 @@ inline void require_model_lattice(const Scene& scene) {
 }
 
 /// The kernel that lights `scene` on `backend`: the model, the isotropic O(q) update unless the
-/// phase is anisotropic, the rest direction only where the seed's model absorbs.
+/// lattice's phase (after truncation, truncation.hpp) is anisotropic, the rest direction only
+/// where the seed's model absorbs.
 inline KernelKey choose_kernel(const Scene& scene, BackendKind backend) {
     require_model_lattice(scene);
-    const Medium& m = scene.medium;
+    const Medium m = lattice_medium(scene).medium;
     KernelKey k{backend, scene.lattice, CollisionKind::seed_isotropic, RestKind::norest, density_kind(backend)};
     if (m.model == Model::physical) {
         k.collision = m.isotropic() ? CollisionKind::physical_isotropic : CollisionKind::physical_henyey_greenstein;
@@ -162,6 +164,8 @@ public:
     virtual void density(std::vector<float>& rho) = 0;
     /// Light density per site as the renderer needs it.
     virtual void fluence(std::vector<float>& rho) = 0;
+    /// The fluence by direction, site-major (out[s q + i]): per site, q values summing to its fluence.
+    virtual void directional_fluence(std::vector<float>& out) = 0;
     [[nodiscard]] virtual std::size_t sites() const = 0;
     [[nodiscard]] virtual Extents extents() const = 0;
 };
@@ -171,6 +175,7 @@ struct LatticeInfo {
     std::string_view name;
     int d = 3, q = 19;
     std::vector<std::array<int, 3>> velocities;
+    std::vector<double> weights;  ///< quadrature weights of the directions on the sphere (0 at rest)
 };
 
 /// A kernel made for one scene and medium: its collision and density, ready to make steppers.

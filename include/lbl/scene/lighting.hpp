@@ -22,12 +22,14 @@
 #include "lbl/scene/kernel.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/steady_state.hpp"
+#include "lbl/scene/truncation.hpp"
 
 namespace lbl::scene {
 
 struct LightingSettings {
     SteadyStateSettings steady;
-    bool uncollided = true;  ///< also solve for the sun's uncollided light
+    bool uncollided = true;   ///< also solve for the sun's uncollided light
+    bool directional = true;  ///< keep the light by direction, for the renderer's directional in-scattering
 };
 
 struct Illumination {
@@ -40,12 +42,29 @@ struct Illumination {
     std::string kernel;                   ///< the kernel the scene chose
     analysis::StabilityReport stability;  ///< von Neumann analysis of the kernel at the scene's largest density
     std::string warning;                  ///< non-empty for stable but oscillating settings: the decay factor
+    LatticeMedium lattice_medium;         ///< what the lattice ran (truncation.hpp) and the share f moved into the beam
+    LatticeInfo directions;               ///< the lattice's directions and their weights
+    /// The fluence by direction, site-major (q per site, summing to total), with LightingSettings::directional.
+    std::vector<float> directional;
+    /// The uncollided light's, for the directions that carry any (the sun's: up to three), site-major.
+    std::vector<int> uncollided_directions;
+    std::vector<float> uncollided_directional;
 
     /// Light that has scattered at least once: total - uncollided (total if no uncollided field).
     [[nodiscard]] std::vector<float> scattered() const {
         std::vector<float> s = total;
         if (uncollided.size() == s.size())
             for (std::size_t i = 0; i < s.size(); ++i) s[i] -= uncollided[i];
+        return s;
+    }
+    /// The scattered light by direction: directional - uncollided_directional (directional if none).
+    [[nodiscard]] std::vector<float> scattered_directional() const {
+        std::vector<float> s = directional;
+        const std::size_t q = directions.velocities.size(), n = uncollided_directions.size();
+        if (n == 0 || s.size() != q * extents.sites() || uncollided_directional.size() != n * extents.sites()) return s;
+        for (std::size_t site = 0; site < extents.sites(); ++site)
+            for (std::size_t k = 0; k < n; ++k)
+                s[site * q + std::size_t(uncollided_directions[k])] -= uncollided_directional[site * n + k];
         return s;
     }
     [[nodiscard]] double mlups() const {
@@ -78,32 +97,55 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     // Light needs about one crossing to reach the far side; no residual before that means much.
     steady.min_steps = std::max(steady.min_steps, std::min(steady.max_steps, uncollided_steps(scene.extents)));
 
-    const auto kernel = kernels.make(choose_kernel(scene, device.backend), scene, scene.medium, device);
+    result.lattice_medium = lattice_medium(scene);
+    const Medium& medium = result.lattice_medium.medium;
+    const auto kernel = kernels.make(choose_kernel(scene, device.backend), scene, medium, device);
     result.kernel = kernel->name();
+    result.directions = kernel->lattice();
     const std::vector<double> inflow = kernel->inflow(scene.sun, scene.sky);
     // Light enters only through the faces: the run-time guard refuses any faster growth of the total.
     steady.guard.inflow_per_step = kernel_inflow_per_step(*kernel, scene.extents, inflow);
-    const std::string parameters = scene.medium.describe();
+    const std::string parameters = medium.describe();
     result.stability = analysis::require_stable(kernels.stability(*kernel, scene.max_density()), parameters);
     result.warning = analysis::stability_warning(result.stability, parameters);
     if (scene.medium.model == Model::physical) {
-        const std::string coarse = resolution_warning(scene.medium.per_length(scene.voxel_size));
+        const std::string coarse = resolution_warning(medium.per_length(scene.voxel_size));
         if (!coarse.empty()) result.warning += (result.warning.empty() ? "" : "; ") + coarse;
     }
     {
         const auto stepper = kernel->stepper(inflow);
         result.report = iterate_to_steady_state(*stepper, steady, "lighting");
         stepper->fluence(result.total);
+        // The renderer scatters the light by direction only for an anisotropic lattice phase.
+        if (settings.directional && !medium.isotropic()) stepper->directional_fluence(result.directional);
     }
     if (!settings.uncollided) return result;
 
     const auto start = std::chrono::steady_clock::now();
     const auto uncollided = kernels.make(choose_uncollided_kernel(scene, device.backend), scene,
-                                         uncollided_medium(scene.medium), device);
+                                         uncollided_medium(medium), device);
     result.uncollided_steps = uncollided_steps(scene.extents);
     const auto stepper = uncollided->stepper(uncollided->inflow(scene.sun, 0.0));
     stepper->advance(result.uncollided_steps);
     stepper->fluence(result.uncollided);
+    if (!result.directional.empty()) {
+        // Only the sun's directions carry uncollided light: keep those.
+        std::vector<float> all;
+        stepper->directional_fluence(all);
+        const std::size_t q = result.directions.velocities.size(), sites = scene.extents.sites();
+        for (std::size_t i = 0; i < q; ++i)
+            for (std::size_t site = 0; site < sites; ++site)
+                if (all[site * q + i] != 0.0f) {
+                    result.uncollided_directions.push_back(int(i));
+                    break;
+                }
+        const std::size_t n = result.uncollided_directions.size();
+        result.uncollided_directional.resize(n * sites);
+        for (std::size_t site = 0; site < sites; ++site)
+            for (std::size_t k = 0; k < n; ++k)
+                result.uncollided_directional[site * n + k] =
+                    all[site * q + std::size_t(result.uncollided_directions[k])];
+    }
     result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
 }

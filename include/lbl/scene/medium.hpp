@@ -2,11 +2,13 @@
 // The medium a scene is made of, and its coefficients in the units each
 // consumer integrates in: the lattice per step, the renderer per voxel length,
 // the Monte Carlo reference per unit world length.
+#include <stdexcept>
 #include <string>
 
 #include "lbl/collision/physical_coefficients.hpp"
 #include "lbl/collision/seed_coefficients.hpp"
 #include "lbl/core/validate.hpp"
+#include "lbl/phase/phase_function.hpp"
 
 namespace lbl::scene {
 
@@ -28,15 +30,23 @@ struct VoxelCoefficients {
     }
 };
 
-/// Scattering and absorption at density 1 and a Henyey-Greenstein asymmetry; g = 0 is isotropic.
+/// Scattering and absorption at density 1 and a phase function: Henyey-Greenstein of asymmetry g
+/// (g = 0 is isotropic), or the droplet cloud's (phase/cloud.hpp, physical model only), whose
+/// parameters follow from the droplet diameter (g stays 0 then).
 /// seed: per lattice step; physical: per unit world length (the scene's voxel size converts).
 struct Medium {
     double sigma_s = 0.9;
     double sigma_a = 0.1;
     double g = 0.0;
     Model model = Model::seed;
+    phase::PhaseKind phase = phase::PhaseKind::henyey_greenstein;
+    double droplet_diameter = 20.0;  ///< micrometres, for the cloud phase
 
-    [[nodiscard]] bool isotropic() const { return g == 0.0; }
+    [[nodiscard]] bool isotropic() const { return phase == phase::PhaseKind::henyey_greenstein && g == 0.0; }
+    [[nodiscard]] phase::PhaseFunction phase_function() const {
+        return phase == phase::PhaseKind::cloud ? phase::PhaseFunction::cloud(droplet_diameter)
+                                                : phase::PhaseFunction::henyey_greenstein(g);
+    }
     [[nodiscard]] ScatteringCoefficients coefficients() const { return {sigma_s, sigma_a}; }
 
     /// Per voxel length: the seed's per-step coefficients as they are (a step crosses one voxel),
@@ -52,15 +62,30 @@ struct Medium {
         return {sigma_s / voxel_size, sigma_a / voxel_size, voxel_size};
     }
 
-    /// "sigma_s = 0.9, sigma_a = 0.1, g = 0" (", physical model" for the physical one), for messages.
+    /// "sigma_s = 0.9, sigma_a = 0.1, g = 0" (the cloud phase and ", physical model" where they
+    /// apply), for messages.
     [[nodiscard]] std::string describe() const {
-        return "sigma_s = " + format_value(sigma_s) + ", sigma_a = " + format_value(sigma_a) +
-               ", g = " + format_value(g) + (model == Model::physical ? ", physical model" : "");
+        const std::string phase_text = phase == phase::PhaseKind::cloud
+                                           ? "cloud phase (droplets " + format_value(droplet_diameter) + " um)"
+                                           : "g = " + format_value(g);
+        return "sigma_s = " + format_value(sigma_s) + ", sigma_a = " + format_value(sigma_a) + ", " + phase_text +
+               (model == Model::physical ? ", physical model" : "");
     }
     void validate() const {
         if (model == Model::seed) coefficients().validate();
         else PhysicalCoefficients{sigma_s, sigma_a}.validate();  // the voxel size is the scene's
         require_in_range("g", g, Range{-1.0, 1.0, Bound::open, Bound::open});
+        if (phase == phase::PhaseKind::cloud) {
+            if (model == Model::seed)
+                throw std::invalid_argument(
+                    "the cloud phase function needs the physical model (the seed's "
+                    "collision takes Henyey-Greenstein only)");
+            if (g != 0.0)
+                throw std::invalid_argument("g = " + format_value(g) +
+                                            " with the cloud phase function: its asymmetry follows from the "
+                                            "droplet diameter; leave g at 0");
+            (void)phase_function();  // checks the diameter
+        }
     }
 };
 

@@ -27,14 +27,25 @@ inline LatticeKind parse_lattice(std::string_view name) {
     throw std::invalid_argument("lattice " + std::string(name) + ": expected d3q19 or d3q27");
 }
 
+/// How the physical model's lattice carries a forward-peaked phase function (scene/truncation.hpp):
+/// delta-M, the peak its directions cannot resolve moved into the unscattered beam, or none.
+enum class Truncation { delta_m, none };
+
+inline Truncation parse_truncation(std::string_view name) {
+    if (name == "delta-m") return Truncation::delta_m;
+    if (name == "none") return Truncation::none;
+    throw std::invalid_argument("truncation " + std::string(name) + ": expected delta-m or none");
+}
+
 struct Scene {
     Extents extents{128, 128, 128};
     double voxel_size = 1.0;  ///< world length of one site, for output files and the camera
     Medium medium;
     std::optional<DensityField<float>> density;  ///< none: density 1 everywhere
     Sun sun;
-    double sky = 0.0;                          ///< isotropic sky radiance entering every face
-    LatticeKind lattice = LatticeKind::d3q19;  ///< D3Q27 for the physical model only (scene/kernel.hpp)
+    double sky = 0.0;                             ///< isotropic sky radiance entering every face
+    LatticeKind lattice = LatticeKind::d3q19;     ///< D3Q27 for the physical model only (scene/kernel.hpp)
+    Truncation truncation = Truncation::delta_m;  ///< the physical model's; the seed's model has none
 
     /// The largest medium density a site sees: where the collision is stiffest.
     [[nodiscard]] double max_density() const {

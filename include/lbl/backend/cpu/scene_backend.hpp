@@ -31,6 +31,7 @@ public:
     void advance(long long steps) override { stepper_.advance(steps); }
     void density(std::vector<float>& rho) override { stepper_.density(rho); }
     void fluence(std::vector<float>& rho) override { stepper_.fluence(rho); }
+    void directional_fluence(std::vector<float>& out) override { stepper_.directional_fluence(out); }
     [[nodiscard]] std::size_t sites() const override { return stepper_.sites(); }
     [[nodiscard]] Extents extents() const override { return stepper_.extents(); }
     [[nodiscard]] lattice_type& lattice() { return lattice_; }

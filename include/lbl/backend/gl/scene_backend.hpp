@@ -62,6 +62,10 @@ public:
         solver_.download(host_);
         host_.site_densities(rho, fluence_weights_);
     }
+    void directional_fluence(std::vector<float>& out) override {
+        solver_.download(host_);
+        host_.site_directions(out, fluence_weights_);
+    }
     [[nodiscard]] std::size_t sites() const override { return host_.sites(); }
     [[nodiscard]] Extents extents() const override { return host_.extents(); }
 

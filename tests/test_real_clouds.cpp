@@ -1,0 +1,163 @@
+// Real clouds: the cloud phase function, its moments and its sampling; delta-M
+// truncation on each lattice; the renderer's directional in-scattering.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include <lbl/descriptor/d3q19.hpp>
+#include <lbl/descriptor/d3q27.hpp>
+#include <lbl/phase/discrete_ordinates.hpp>
+#include <lbl/phase/phase_function.hpp>
+#include <lbl/reference/monte_carlo.hpp>
+#include <lbl/render/renderer.hpp>
+#include <lbl/scene/truncation.hpp>
+
+using namespace lbl;
+
+namespace {
+
+/// (1/2) integral of p(mu) P_l(mu) dmu by the composite Simpson rule in the angle, fine enough
+/// for the 0.995 diffraction peak (its width is about 0.3 degrees).
+double numeric_moment(const phase::PhaseFunction& p, int l) {
+    const int n = 200000;
+    const double h = std::numbers::pi / n;
+    double sum = 0;
+    for (int k = 0; k <= n; ++k) {
+        const double theta = k * h, mu = std::cos(theta);
+        const double weight = k == 0 || k == n ? 1 : k % 2 ? 4 : 2;
+        sum += weight * p(mu) * std::legendre(unsigned(l), mu) * std::sin(theta);
+    }
+    return 0.5 * sum * h / 3;
+}
+
+}  // namespace
+
+TEST_CASE("cloud phase: the fit's parameters, normalisation and closed-form moments", "[phase][real_clouds]") {
+    const phase::CloudPhase c(20.0);
+    CHECK(c.peak().g() == Approx(0.99461).margin(5e-5));
+    CHECK(c.draine().g() == Approx(0.59379).margin(5e-5));
+    CHECK(c.draine().alpha() == Approx(27.114).margin(5e-3));
+    CHECK(c.draine_weight() == Approx(0.49816).margin(5e-5));
+    for (double d : {5.0, 20.0, 50.0}) {
+        const auto p = phase::PhaseFunction::cloud(d);
+        CHECK(numeric_moment(p, 0) == Approx(1.0).epsilon(1e-6));
+        CHECK(p.mean_cosine() == Approx(p.legendre_moment(1)).epsilon(1e-12));
+        for (int l = 1; l <= 5; ++l) CHECK(p.legendre_moment(l) == Approx(numeric_moment(p, l)).epsilon(1e-5));
+    }
+    const auto hg = phase::PhaseFunction::henyey_greenstein(0.85);
+    for (int l = 0; l <= 4; ++l) CHECK(hg.legendre_moment(l) == Approx(numeric_moment(hg, l)).epsilon(1e-6));
+    CHECK_THROWS_WITH(phase::CloudPhase(4.0), Catch::Matchers::Contains("droplet diameter"));
+    CHECK_THROWS_WITH(phase::CloudPhase(60.0), Catch::Matchers::Contains("droplet diameter"));
+}
+
+TEST_CASE("cloud phase: the Monte Carlo sampler draws the function itself", "[phase][real_clouds][monte_carlo]") {
+    // The sampled moments of P_1 .. P_3 match the closed forms within 4 standard errors, and a
+    // histogram in mu matches the density bin by bin.
+    const auto p = phase::PhaseFunction::cloud(20.0);
+    reference::Rng rng(7, 0);
+    const int n = 400000, bins = 40;
+    std::vector<double> moment(4, 0.0), moment2(4, 0.0);
+    std::vector<long long> histogram(bins, 0);
+    for (int k = 0; k < n; ++k) {
+        const double mu = p.sample_cosine([&] { return rng.uniform(); });
+        REQUIRE(std::abs(mu) <= 1.0);
+        for (int l = 1; l <= 3; ++l) {
+            const double v = std::legendre(unsigned(l), mu);
+            moment[l] += v;
+            moment2[l] += v * v;
+        }
+        ++histogram[std::min(bins - 1, int((mu + 1) / 2 * bins))];
+    }
+    for (int l = 1; l <= 3; ++l) {
+        const double mean = moment[l] / n, se = std::sqrt((moment2[l] / n - mean * mean) / n);
+        CHECK(std::abs(mean - p.legendre_moment(l)) < 4 * se);
+    }
+    for (int b = 0; b < bins - 1; ++b) {  // the last bin holds the peak: its share is the rest's complement
+        const double lo = -1.0 + 2.0 * b / bins, hi = lo + 2.0 / bins;
+        double expected = 0;
+        for (int k = 0; k < 200; ++k) expected += p(lo + (k + 0.5) * (hi - lo) / 200) * (hi - lo) / 200 / 2;
+        const double se = std::sqrt(expected * (1 - expected) / n);
+        CHECK(std::abs(double(histogram[b]) / n - expected) < 4.5 * se + 1e-6);
+    }
+}
+
+TEST_CASE("delta-M: the lattice's medium keeps the moments its directions carry", "[truncation][real_clouds]") {
+    using scene::LatticeKind;
+    const scene::Medium hg{0.999, 0.001, 0.85, scene::Model::physical};
+    const auto q19 = scene::lattice_medium(hg, LatticeKind::d3q19, scene::Truncation::delta_m);
+    const auto q27 = scene::lattice_medium(hg, LatticeKind::d3q27, scene::Truncation::delta_m);
+    CHECK(q19.fraction == Approx(std::pow(0.85, 3)));
+    CHECK(q27.fraction == Approx(std::pow(0.85, 4)));
+    for (const auto& t : {q19, q27}) {
+        // Energy and the mean cosine of f delta + (1 - f) HG(g*) are the phase function's.
+        CHECK(t.medium.sigma_s == Approx((1 - t.fraction) * 0.999));
+        CHECK(t.medium.sigma_a == 0.001);
+        CHECK(t.fraction + (1 - t.fraction) * t.medium.g == Approx(0.85));
+        CHECK(t.medium.phase == phase::PhaseKind::henyey_greenstein);
+    }
+    CHECK(q19.medium.g == Approx(0.61127).margin(1e-5));
+    // Nothing to truncate: isotropic, backward, the seed's model; none keeps the mean cosine.
+    const scene::Medium iso{0.9, 0.1, 0.0, scene::Model::physical};
+    CHECK(scene::lattice_medium(iso, LatticeKind::d3q19, scene::Truncation::delta_m).fraction == 0.0);
+    CHECK(scene::lattice_medium(iso, LatticeKind::d3q19, scene::Truncation::delta_m).medium.sigma_s == 0.9);
+    const scene::Medium back{0.9, 0.1, -0.5, scene::Model::physical};
+    CHECK(scene::lattice_medium(back, LatticeKind::d3q19, scene::Truncation::delta_m).fraction == 0.0);
+    const scene::Medium seed{0.9, 0.1, 0.85, scene::Model::seed};
+    CHECK(scene::lattice_medium(seed, LatticeKind::d3q19, scene::Truncation::delta_m).medium.g == 0.85);
+    scene::Medium cloud{0.999, 0.001, 0.0, scene::Model::physical};
+    cloud.phase = phase::PhaseKind::cloud;
+    const auto none = scene::lattice_medium(cloud, LatticeKind::d3q19, scene::Truncation::none);
+    CHECK(none.fraction == 0.0);
+    CHECK(none.medium.g == Approx(cloud.phase_function().mean_cosine()));
+    const auto truncated = scene::lattice_medium(cloud, LatticeKind::d3q19, scene::Truncation::delta_m);
+    CHECK(truncated.fraction == Approx(cloud.phase_function().legendre_moment(3)));
+    CHECK(truncated.medium.g > 0.0);
+    CHECK(truncated.medium.g < cloud.phase_function().mean_cosine());
+    // The cloud phase is the physical model's, with g left at 0.
+    cloud.g = 0.5;
+    CHECK_THROWS_WITH(cloud.validate(), Catch::Matchers::Contains("leave g at 0"));
+    cloud.g = 0.0;
+    cloud.model = scene::Model::seed;
+    CHECK_THROWS_WITH(cloud.validate(), Catch::Matchers::Contains("needs the physical model"));
+}
+
+TEST_CASE("directional in-scattering: energy and mean cosine of the weights towards the camera",
+          "[render][real_clouds]") {
+    auto check = [](const auto& velocities, const auto& weights) {
+        render::AngularLight light;
+        light.velocities.assign(velocities.begin(), velocities.end());
+        light.weights.assign(weights.begin(), weights.end());
+        for (const Eigen::Vector3d& w : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1, 2, -3).normalized(),
+                                         Eigen::Vector3d(0.3, -0.1, 0.2).normalized()})
+            for (double g : {0.0, 0.3, 0.61, 0.75}) {
+                const auto c = render::detail::directional_weights(light, w, g);
+                double energy = 0, first = 0;
+                for (std::size_t i = 0; i < c.size(); ++i) {
+                    if (!(light.weights[i] > 0)) continue;
+                    const auto& v = light.velocities[i];
+                    const Eigen::Vector3d n = Eigen::Vector3d(v[0], v[1], v[2]).normalized();
+                    energy += light.weights[i] * 4 * std::numbers::pi * c[i];
+                    first += light.weights[i] * 4 * std::numbers::pi * c[i] * n.dot(w);
+                }
+                CHECK(energy == Approx(1.0).epsilon(1e-12));
+                CHECK(first == Approx(g).margin(1e-9));
+            }
+        // Off the lattice's directions HG's weights tend to w_i (1 - mu_i)^(-3/2) as g' -> 1, not to
+        // the nearest direction: a larger mean cosine is out of reach, and the weights stop there.
+        const Eigen::Vector3d off = Eigen::Vector3d(1, 2, -3).normalized();
+        const auto c = render::detail::directional_weights(light, off, 0.99);
+        double first = 0;
+        for (std::size_t i = 0; i < c.size(); ++i) {
+            const auto& v = light.velocities[i];
+            if (light.weights[i] > 0)
+                first += light.weights[i] * 4 * std::numbers::pi * c[i] *
+                         Eigen::Vector3d(v[0], v[1], v[2]).normalized().dot(off);
+        }
+        CHECK(first > 0.75);
+        CHECK(first < 0.99);
+    };
+    check(velocities3<D3Q19>, phase::ordinate_weights<D3Q19>);
+    check(velocities3<D3Q27>, phase::ordinate_weights<D3Q27>);
+}
