@@ -60,6 +60,7 @@ struct Study {
     long long size = 128;
     int width = 160, height = 120;
     int full_width = 640, full_height = 480;  // lbl-cloud's image
+    bool full_size = true;                     // also measure at lbl-cloud's image size
     double reference_seconds = 240;
     std::vector<double> mc_seconds{0.5, 1, 2, 4, 8, 16, 32, 64};
     std::vector<double> tolerances{1e-2, 1e-3, 1e-4, 1e-5};
@@ -258,7 +259,7 @@ int run(const Study& st) {
                              mc.samples_per_pixel, mc.seconds, emc);
                 std::printf("  monte carlo in the same %.2f s (%lld spp): relative MSE %.3g\n", mc.seconds,
                             mc.samples_per_pixel, emc);
-                if (model == lbl::scene::Model::physical && !lattice_only && !full_size_done) {
+                if (model == lbl::scene::Model::physical && !lattice_only && st.full_size && !full_size_done) {
                     save("monte-carlo-equal-time", mc.radiance);
                     at_full_size(light, seconds, light_seconds);
                     full_size_done = true;  // the first physical run's, once
@@ -313,6 +314,7 @@ int main(int argc, char** argv) {
     app.add_option("--lattices", st.lattices, "lattices of the physical model: d3q19, d3q27")
         ->delimiter(',')
         ->check(CLI::IsMember({"d3q19", "d3q27"}));
+    app.add_flag("!--no-full-size", st.full_size, "skip the measurement at lbl-cloud's image size");
     app.add_flag("--quick", quick, "a 24^3 cloud, 32 x 24 pixels, seconds in all (smoke test)");
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     return lbl::tool::run("lbl-equal-time", [&] {

@@ -2,16 +2,21 @@
 // truncation on each lattice; the renderer's directional in-scattering.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <vector>
 
 #include <lbl/descriptor/d3q19.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/descriptor/d3q27.hpp>
 #include <lbl/phase/discrete_ordinates.hpp>
 #include <lbl/phase/phase_function.hpp>
 #include <lbl/reference/monte_carlo.hpp>
+#include <lbl/render/lit_scene.hpp>
 #include <lbl/render/renderer.hpp>
+#include <lbl/scene/cloud_generator.hpp>
+#include <lbl/scene/lighting.hpp>
 #include <lbl/scene/truncation.hpp>
 
 using namespace lbl;
@@ -160,4 +165,92 @@ TEST_CASE("directional in-scattering: energy and mean cosine of the weights towa
     };
     check(velocities3<D3Q19>, phase::ordinate_weights<D3Q19>);
     check(velocities3<D3Q27>, phase::ordinate_weights<D3Q27>);
+}
+
+namespace {
+
+struct MatrixCase {
+    const char* name;
+    scene::Medium medium;
+    Eigen::Vector3d sun;
+    double single_multiple, lattice_only;  // relative MSE measured against an 8 s reference (32 x 24, 24^3)
+};
+
+/// The relative MSE of docs/validation.md over the cloud's pixels, and the reference's own noise.
+std::array<double, 2> relative_mse(const render::Image& x, const reference::ImageResult& r, double sky) {
+    constexpr double eps = 1e-4;
+    double e = 0, noise = 0;
+    long long n = 0;
+    for (std::size_t i = 0; i < std::size_t(x.width) * std::size_t(x.height); ++i) {
+        const double ref = r.radiance.rgb[3 * i], se = r.standard_error.rgb[3 * i];
+        if (std::abs(ref - sky) <= 1e-3 * sky) continue;
+        const double d = double(x.rgb[3 * i]) - ref;
+        e += d * d / (ref * ref + eps);
+        noise += se * se / (ref * ref + eps);
+        ++n;
+    }
+    return {e / double(n), noise / double(n)};
+}
+
+}  // namespace
+
+TEST_CASE("real clouds against Monte Carlo: albedo 0.999, forward peaks, the sun on and off the lattice",
+          "[real_clouds][monte_carlo][scene]") {
+    // A small version of docs/validation.md's matrix: a 24^3 cumulus, D3Q19, delta-M and the
+    // directional in-scattering, against a Monte Carlo image of 4096 paths per pixel. The bound
+    // on each error is the one measured against a reference of 8 s (30,000 paths per pixel) with
+    // a margin of half of it, plus twice this reference's own noise (which the measured error
+    // includes). The old way (no truncation, isotropic in-scattering) is far off on HG 0.85.
+    scene::Medium cloud{0.999, 0.001, 0.0, scene::Model::physical};
+    cloud.phase = phase::PhaseKind::cloud;
+    const std::vector<MatrixCase> cases{
+        {"HG 0.85, sun on a lattice direction", {0.999, 0.001, 0.85, scene::Model::physical}, {1, 0, -1}, 0.0014,
+         0.0022},
+        {"HG 0.85, sun between directions", {0.999, 0.001, 0.85, scene::Model::physical}, {2, 1, -3}, 0.0105, 0.021},
+        // The diffraction peak makes the reference's noise heavy-tailed: its sample standard error
+        // hardly falls from 4,096 to 30,000 paths (0.021, 0.019), and the measured errors include it.
+        {"cloud phase, sun on a lattice direction", cloud, {1, 0, -1}, 0.037, 0.145},
+    };
+    constexpr double sky_radiance = 0.15;
+    scene::Scene sc;
+    sc.density = scene::generate_cloud(scene::cumulus(Extents{24, 24, 24}, 1));
+    sc.extents = sc.density->extents();
+    sc.sky = sky_radiance;
+    const render::Camera camera = render::framing_camera(*sc.density, 1.0, 32, 24);
+    render::Sky sky;
+    sky.zenith = sky.horizon = Eigen::Vector3d::Constant(sky_radiance);
+    scene::LightingSettings ls;
+    ls.steady.progress = 0;
+    ls.steady.tolerance = 1e-5;
+    const auto kernels = lbl::kernels::lbl_kernels();
+    for (const MatrixCase& c : cases) {
+        SECTION(c.name) {
+            sc.medium = c.medium;
+            sc.sun = scene::Sun{{c.sun.x(), c.sun.y(), c.sun.z()}, 10.0};
+            reference::ImageSettings rs;
+            rs.samples_per_pixel = 4096;
+            rs.seed = 3;
+            const auto ref = reference::render_image(reference::volume_of(sc), reference::lighting_of(sc), camera, rs);
+            const auto light = scene::light_scene(sc, ls, kernels);
+            REQUIRE(light.report.converged);
+            for (const auto mode : {render::InScattering::single_plus_multiple, render::InScattering::lattice}) {
+                const render::LitScene lit(sc, light, mode);
+                const auto [error, noise] = relative_mse(lit.render(camera, sky), ref, sky_radiance);
+                const double measured =
+                    mode == render::InScattering::lattice ? c.lattice_only : c.single_multiple;
+                INFO(c.name << (mode == render::InScattering::lattice ? ", lattice only" : ", single + multiple")
+                            << ": relative MSE " << error << ", the reference's noise " << noise);
+                CHECK(error < 1.5 * measured + 2 * noise);
+            }
+            if (c.medium.phase == phase::PhaseKind::henyey_greenstein && c.sun.y() == 0) {
+                sc.truncation = scene::Truncation::none;
+                ls.directional = false;
+                const auto old = scene::light_scene(sc, ls, kernels);
+                const render::LitScene lit(sc, old, render::InScattering::single_plus_multiple);
+                const auto [error, noise] = relative_mse(lit.render(camera, sky), ref, sky_radiance);
+                INFO("no truncation, isotropic in-scattering: relative MSE " << error);
+                CHECK(error > 20 * c.single_multiple);
+            }
+        }
+    }
 }
