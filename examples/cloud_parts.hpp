@@ -31,9 +31,9 @@ DensityField<float> load_density(const VolumeOptions& o, std::string& source);
 bool has_openvdb();
 /// One float or double grid of a .vdb file, dense (io::read_vdb).
 io::GridVolume read_vdb_volume(const std::string& path, const std::string& grid);
-/// The light field as OpenVDB float grids: density, light, light_scattered.
-void write_light_vdb(const std::string& path, const scene::Scene& scene, const std::vector<float>& light,
-                     const std::vector<float>& scattered);
+/// The light field as OpenVDB float grids: density, light, light_scattered and, where the
+/// lighting kept the light by direction, light_scattered_flux_x, _y, _z (Illumination::scattered_flux).
+void write_light_vdb(const std::string& path, const scene::Scene& scene, const scene::Illumination& light);
 
 struct ImageOptions {
     std::optional<std::array<double, 3>> camera, target;
@@ -58,8 +58,12 @@ struct Options {
     lbl::cloud::VolumeOptions volume;
     double voxel_size = 1.0;
     // Medium and light
-    double sigma_s = 0.9, sigma_a = 0.1, g = 0.0;
-    std::string model = "seed", lattice = "d3q19", phase = "hg", truncation = "delta-m";
+    // Unset: the model's defaults (model_defaults): a water cloud for the physical model, the
+    // paper's medium for the seed's.
+    std::optional<double> sigma_s, sigma_a;
+    double g = 0.0;
+    std::string model = "physical", lattice = "d3q19", truncation = "delta-m";
+    std::optional<std::string> phase;
     double droplet_diameter = 20.0;
     Vec sun{1.0, 0.0, -1.0};
     double sun_intensity = 10.0, sky = 0.15;

@@ -60,11 +60,15 @@ int run(Options o) {
     // Everything the flags can get wrong is checked before the long part.
     lbl::scene::Scene scene;
     scene.voxel_size = o.voxel_size;
-    scene.medium = lbl::scene::Medium{o.sigma_s, o.sigma_a, o.g,
-                                      o.model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed};
+    // The model's own defaults: a water cloud (albedo 0.999, the droplet phase) for the physical
+    // model, the paper's medium for the seed's; --g asks for Henyey-Greenstein.
+    const bool seed = o.model == "seed";
+    scene.medium = lbl::scene::Medium{o.sigma_s.value_or(seed ? 0.9 : 0.999), o.sigma_a.value_or(seed ? 0.1 : 0.001),
+                                      o.g, seed ? lbl::scene::Model::seed : lbl::scene::Model::physical};
     scene.sun = lbl::scene::Sun{{o.sun[0], o.sun[1], o.sun[2]}, o.sun_intensity};
     scene.sky = o.sky;
-    if (o.phase == "cloud") scene.medium.phase = lbl::phase::PhaseKind::cloud;
+    if (o.phase.value_or(seed || o.g != 0.0 ? "hg" : "cloud") == "cloud")
+        scene.medium.phase = lbl::phase::PhaseKind::cloud;
     scene.medium.droplet_diameter = o.droplet_diameter;
     scene.lattice = lbl::scene::parse_lattice(o.lattice);
     scene.truncation = lbl::scene::parse_truncation(o.truncation);
@@ -112,7 +116,7 @@ int run(Options o) {
     std::vector<std::string> written = write_images(o.image, scene, light);
     const double render_seconds = since(render_start);
     if (!o.vdb.empty()) {
-        write_light_vdb(o.vdb, scene, light.total, light.scattered());
+        write_light_vdb(o.vdb, scene, light);
         written.push_back(o.vdb);
     }
 
@@ -125,8 +129,11 @@ int run(Options o) {
     std::printf("  %-15s %s\n", "backend", backend_name.c_str());
     std::printf("  %-15s %s\n", "medium", scene.medium.describe().c_str());
     if (light.lattice_medium.fraction > 0)
-        std::printf("  %-15s delta-M: f = %.3g of the scattering in the beam; the lattice runs %s\n", "truncation",
-                    light.lattice_medium.fraction, light.lattice_medium.medium.describe().c_str());
+        std::printf(
+            "  %-15s delta-M: %.3g of the scattering stays in the beam; the lattice runs sigma_s %.4g, "
+            "HG g %.3g\n",
+            "truncation", light.lattice_medium.fraction, light.lattice_medium.medium.sigma_s,
+            light.lattice_medium.medium.g);
     std::printf("  %-15s %s (spectral radius %.6g, oscillation %.3g per step)\n", "stability",
                 lbl::analysis::to_string(light.stability.verdict), light.stability.spectral_radius,
                 light.stability.oscillation);

@@ -30,7 +30,9 @@ int main(int argc, char** argv) {
     volume->add_option("--voxel-size", o.voxel_size, "World length of one site")->capture_default_str();
     auto* medium = app.add_option_group("medium and light");
     medium
-        ->add_option("--model", o.model, "seed (per-step coefficients) or physical (per unit length, true absorption)")
+        ->add_option("--model", o.model,
+                     "physical (per unit length, true absorption: a cloud as it is in nature) or seed (the "
+                     "paper's model: per-step coefficients)")
         ->check(CLI::IsMember({"seed", "physical"}))
         ->capture_default_str();
     medium
@@ -39,17 +41,19 @@ int main(int argc, char** argv) {
                      "forward scattering, 1.4-1.8x the time and memory)")
         ->check(CLI::IsMember({"d3q19", "d3q27"}))
         ->capture_default_str();
-    medium->add_option("--sigma-s", o.sigma_s, "Scattering at density 1: per step (seed), per unit length (physical)")
+    medium->add_option("--sigma-s", o.sigma_s,
+                       "Scattering at density 1: per unit length (physical, default 0.999), per step (seed, "
+                       "default 0.9)");
+    medium->add_option("--sigma-a", o.sigma_a,
+                       "Absorption at density 1: per unit length (physical, default 0.001), per step (seed, "
+                       "default 0.1)");
+    medium->add_option("--g", o.g, "Henyey-Greenstein asymmetry (implies --phase hg); 0 is isotropic")
         ->capture_default_str();
-    medium->add_option("--sigma-a", o.sigma_a, "Absorption at density 1: per step (seed), per unit length (physical)")
-        ->capture_default_str();
-    medium->add_option("--g", o.g, "Henyey-Greenstein asymmetry; 0 is isotropic")->capture_default_str();
     medium
         ->add_option("--phase", o.phase,
-                     "Phase function: hg (Henyey-Greenstein of --g) or cloud (water droplets of "
-                     "--droplet-diameter; physical model)")
-        ->check(CLI::IsMember({"hg", "cloud"}))
-        ->capture_default_str();
+                     "Phase function: cloud (water droplets of --droplet-diameter; the physical model's "
+                     "default) or hg (Henyey-Greenstein of --g; the seed's)")
+        ->check(CLI::IsMember({"hg", "cloud"}));
     medium->add_option("--droplet-diameter", o.droplet_diameter, "Cloud droplet diameter in micrometres, 5 to 50")
         ->capture_default_str();
     medium
@@ -98,7 +102,10 @@ int main(int argc, char** argv) {
     output->add_option("--output", o.image.output, "Tone-mapped PNG (empty: none); folders are created")
         ->capture_default_str();
     output->add_option("--pfm", o.image.pfm, "Linear radiance image, PFM");
-    output->add_option("--vdb", o.vdb, "Light field as OpenVDB float grids: density, light, light_scattered");
+    output->add_option("--vdb", o.vdb,
+                       "Light field as OpenVDB float grids: density, light, light_scattered and, for an "
+                       "anisotropic lattice phase, light_scattered_flux_x/y/z (its net flux F: a renderer "
+                       "scatters it towards w as (light_scattered + 3 g F.w) / (4 pi), g the lattice's)");
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     return lbl::tool::run("lbl-cloud", [&] { return lbl::cloud::run(o); });
 }

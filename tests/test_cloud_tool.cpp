@@ -70,7 +70,11 @@ TEST_CASE("lbl-cloud lights a small generated cloud and writes PNG, PFM and VDB"
                               " --vdb " + vdb.string());
     INFO(r.out << r.err);
     REQUIRE(r.status == 0);
-    CHECK_THAT(r.out, Catch::Matchers::Contains("20 x 20 x 20 = 8000 sites, D3Q19 isotropic, density field"));
+    // The default: a water cloud on the physical model, its droplet phase truncated by delta-M.
+    CHECK_THAT(r.out,
+               Catch::Matchers::Contains("20 x 20 x 20 = 8000 sites, D3Q19 physical Henyey-Greenstein, density field"));
+    CHECK_THAT(r.out, Catch::Matchers::Contains("sigma_s = 0.999, sigma_a = 0.001, cloud phase (droplets 20 um)"));
+    CHECK_THAT(r.out, Catch::Matchers::Contains("delta-M: 0.691 of the scattering stays in the beam"));
     CHECK_THAT(r.out, Catch::Matchers::Contains("converged"));
     CHECK_THAT(r.out, Catch::Matchers::Contains("MLUPS"));
     CHECK(read_all(png).substr(1, 3) == "PNG");
@@ -83,6 +87,9 @@ TEST_CASE("lbl-cloud lights a small generated cloud and writes PNG, PFM and VDB"
     CHECK(density.extents.nz <= 20);
     CHECK(light.values.size() > 0);
     CHECK(scattered.values.size() > 0);
+    // The default's lattice phase is anisotropic: the scattered light's net flux comes with it.
+    for (const char* axis : {"x", "y", "z"})
+        CHECK(lbl::io::read_vdb(vdb.string(), std::string("light_scattered_flux_") + axis).values.size() > 0);
     for (const auto& f : fs::directory_iterator(d))
         CHECK(f.path().filename().string().find(".tmp") == std::string::npos);
 }
@@ -134,7 +141,10 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
     refuses("--sun 0,0,0", "sun direction is zero");
     refuses("--width 0", "--width = 0 must be positive");
     refuses("--height 0", "--height = 0 must be positive");
-    refuses("--sigma-s 2.5", "sigma_s = 2.5");
+    refuses("--model seed --sigma-s 2.5", "sigma_s = 2.5");
+    refuses("--model seed --phase cloud", "the cloud phase function needs the physical model");
+    refuses("--phase cloud --g 0.5", "leave g at 0");
+    refuses("--droplet-diameter 2", "droplet diameter");
     refuses("--g 1", "g = 1");
     refuses("--tolerance 0", "tolerance = 0");
 
@@ -156,11 +166,12 @@ TEST_CASE("lbl-cloud warns when the camera misses the volume", "[tool]") {
 }
 
 TEST_CASE("lbl-cloud warns of stable but oscillating settings, naming the decay factor", "[tool][stability]") {
-    const Result calm = run_tool("--size 12 --width 8 --height 8 --output " + (work_dir() / "calm.png").string());
+    const Result calm = run_tool("--size 12 --width 8 --height 8 --model seed --output " +
+                                 (work_dir() / "calm.png").string());
     INFO(calm.out << calm.err);
     CHECK_THAT(calm.out, Catch::Matchers::Contains("stability       stable (spectral radius 1"));
     CHECK_THAT(calm.err, !Catch::Matchers::Contains("oscillating"));
-    const Result stiff = run_tool("--size 12 --width 8 --height 8 --sigma-s 1.9 --sigma-a 0.05 --output " +
+    const Result stiff = run_tool("--size 12 --width 8 --height 8 --model seed --sigma-s 1.9 --sigma-a 0.05 --output " +
                                   (work_dir() / "stiff.png").string());
     INFO(stiff.out << stiff.err);
     CHECK(stiff.status == 0);
@@ -172,8 +183,10 @@ TEST_CASE("lbl-cloud warns of stable but oscillating settings, naming the decay 
 
 TEST_CASE("lbl-cloud --model physical: per-length coefficients, refused when negative, warned when coarse",
           "[tool][physical]") {
-    const Result ok = run_tool("--size 12 --width 8 --height 8 --model physical --output " +
-                               (work_dir() / "physical.png").string());
+    const Result ok = run_tool(
+        "--size 12 --width 8 --height 8 --model physical --sigma-s 0.9 --sigma-a 0.1 --g 0 "
+        "--phase hg --output " +
+        (work_dir() / "physical.png").string());
     INFO(ok.out << ok.err);
     CHECK(ok.status == 0);
     CHECK_THAT(ok.out, Catch::Matchers::Contains("D3Q19 physical isotropic"));  // the default lattice
@@ -182,9 +195,10 @@ TEST_CASE("lbl-cloud --model physical: per-length coefficients, refused when neg
     CHECK(bad.status == 2);
     CHECK_THAT(bad.err, Catch::Matchers::Contains("sigma_s = -1 is outside the valid range [0, inf)"));
     CHECK_FALSE(fs::exists(work_dir() / "never.png"));
-    // sigma_t 4 per unit length is valid for the physical model; one voxel of length 1 is 4 mean free paths.
+    // sigma_t 4 per unit length is valid for the physical model; one voxel of length 1 is 4 mean free paths
+    // (isotropic: delta-M would lengthen the lattice's free path).
     const Result coarse = run_tool(
-        "--size 12 --width 8 --height 8 --model physical --sigma-s 3.5 --sigma-a 0.5 --output " +
+        "--size 12 --width 8 --height 8 --model physical --phase hg --sigma-s 3.5 --sigma-a 0.5 --output " +
         (work_dir() / "coarse.png").string());
     INFO(coarse.err);
     CHECK(coarse.status == 0);
@@ -215,7 +229,7 @@ TEST_CASE("lbl-cloud --lattice: D3Q27 and D3Q19 light the physical cloud alike; 
     INFO("relative L1 difference of the images: " << diff / sum);
     CHECK(diff / sum > 0.0);   // two lattices
     CHECK(diff / sum < 0.05);  // the same cloud
-    const Result seed = run_tool("--size 12 --lattice d3q27 --output " + (d / "never27.png").string());
+    const Result seed = run_tool("--size 12 --model seed --lattice d3q27 --output " + (d / "never27.png").string());
     CHECK(seed.status == 2);
     CHECK_THAT(seed.err, Catch::Matchers::Contains("the seed's model is defined on D3Q19"));
     CHECK_FALSE(fs::exists(d / "never27.png"));
@@ -231,7 +245,8 @@ TEST_CASE("lbl-cloud reads its settings from a scene file; flags win", "[tool]")
     const Result r = run_tool("--scene " + scene.string() + " --height 12 --output " + png.string());
     INFO(r.err);
     REQUIRE(r.status == 0);
-    CHECK_THAT(r.out, Catch::Matchers::Contains("14 x 14 x 14 = 2744 sites, D3Q19 Henyey-Greenstein"));
+    CHECK_THAT(r.out, Catch::Matchers::Contains("14 x 14 x 14 = 2744 sites, D3Q19 physical Henyey-Greenstein"));
+    CHECK_THAT(r.out, Catch::Matchers::Contains("g = 0.5, physical model"));  // g asks for HG
     const std::string bytes = read_all(png);
     REQUIRE(bytes.size() > 24);
     auto be32 = [&](std::size_t at) {

@@ -291,5 +291,13 @@ TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
                                      << " (GL) steps");
         CHECK(worst <= 1e-6 * peak);
         CHECK(worst_uncollided <= 1e-5 * peak);
+        // The light by direction, kept for an anisotropic lattice phase, reads back alike from both.
+        REQUIRE(cpu.directional.size() == gpu.directional.size());
+        CHECK(cpu.directional.empty() == (g == 0.0));
+        CHECK(cpu.uncollided_directions == gpu.uncollided_directions);
+        double worst_direction = 0;
+        for (std::size_t k = 0; k < cpu.directional.size(); ++k)
+            worst_direction = std::max(worst_direction, std::abs(double(cpu.directional[k]) - gpu.directional[k]));
+        CHECK(worst_direction <= 1e-6 * peak);
     }
 }

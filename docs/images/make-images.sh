@@ -12,7 +12,10 @@ run() {
     "$tool" --progress off "$@" --output "$out/$name.png" | tee "$out/$name.txt"
 }
 run cloud-default
-run cloud-g085 --g 0.85
 run cloud-lattice-only --light lattice
-run cloud-g085-lattice-only --g 0.85 --light lattice
+run cloud-sun-between --sun 2,1,-3
+run cloud-sun-between-lattice-only --sun 2,1,-3 --light lattice
+run cloud-g085 --g 0.85
+run seed-default --model seed
+run seed-lattice-only --model seed --light lattice
 run smoke --input "$smoke" --size 128 --sun 1,0.3,-1

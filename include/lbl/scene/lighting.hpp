@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <span>
 #include <string>
 #include <vector>
@@ -66,6 +67,31 @@ struct Illumination {
             for (std::size_t k = 0; k < n; ++k)
                 s[site * q + std::size_t(uncollided_directions[k])] -= uncollided_directional[site * n + k];
         return s;
+    }
+    /// The scattered light's net flux per site, sum_i a_i n_i (a_i the scattered light by
+    /// direction, n_i = c_i / |c_i|): with the light density E it is the first-order angular field
+    /// a renderer elsewhere scatters towards w as (E + 3 g F.w) / (4 pi), g the lattice's phase
+    /// asymmetry. Empty without the light by direction.
+    [[nodiscard]] std::array<std::vector<float>, 3> scattered_flux() const {
+        std::array<std::vector<float>, 3> flux;
+        const std::size_t q = directions.velocities.size(), sites = extents.sites();
+        if (directional.size() != q * sites || q == 0) return flux;
+        const std::vector<float> a = scattered_directional();
+        std::vector<std::array<double, 3>> n(q, {0.0, 0.0, 0.0});
+        for (std::size_t i = 0; i < q; ++i) {
+            const auto& c = directions.velocities[i];
+            const double norm = std::sqrt(double(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]));
+            if (norm > 0)
+                for (int k = 0; k < 3; ++k) n[i][std::size_t(k)] = c[std::size_t(k)] / norm;
+        }
+        for (auto& f : flux) f.assign(sites, 0.0f);
+        for (std::size_t s = 0; s < sites; ++s)
+            for (std::size_t k = 0; k < 3; ++k) {
+                double v = 0;
+                for (std::size_t i = 0; i < q; ++i) v += n[i][k] * a[s * q + i];
+                flux[k][s] = static_cast<float>(v);
+            }
+        return flux;
     }
     [[nodiscard]] double mlups() const {
         const double seconds = report.seconds + uncollided_seconds;
