@@ -2,7 +2,7 @@
 // (each model, lattice-only and single + multiple) and by Monte Carlo, each
 // against a converged Monte Carlo image (docs/validation.md).
 //
-// The scene is lbl-cloud's default (generated cumulus seed 1, sun along
+// The scene is lbl-cloud's former default (generated cumulus seed 1, sun along
 // (1, 0, -1) of irradiance 10, sky radiance 0.15, sigma_s 0.9 and sigma_a 0.1
 // per voxel, isotropic), seen through lbl-cloud's framing camera at a small
 // image size. The sky is a constant background of the same radiance as the
