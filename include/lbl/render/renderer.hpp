@@ -21,7 +21,9 @@
 // a_i the share of E direction i carries, w_k the directions' weights and p'
 // HG with the parameter whose discrete mean cosine towards w is the lattice's g,
 // as the lattice builds its own phase matrix (phase/discrete_ordinates.hpp):
-// energy and mean cosine kept. Where the lattice ran a truncated medium
+// energy and mean cosine kept. Off the lattice's directions HG's weights tend to
+// w_i (1 - n_i.w)^(-3/2) as g' -> 1, so a mean cosine above about 0.8 is out of
+// reach there and the weights stop at the largest one (delta-M's g* is 0.6-0.7). Where the lattice ran a truncated medium
 // (RenderSettings::lattice_medium, scene/truncation.hpp) its extinction sigma_t*
 // attenuates the view and the sun and its sigma_s* and g* scatter J_lattice,
 // while the sun's single scattering keeps the scene's sigma_s and untruncated p.
