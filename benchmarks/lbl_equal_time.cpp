@@ -60,7 +60,7 @@ struct Study {
     long long size = 128;
     int width = 160, height = 120;
     int full_width = 640, full_height = 480;  // lbl-cloud's image
-    bool full_size = true;                     // also measure at lbl-cloud's image size
+    bool full_size = true;                    // also measure at lbl-cloud's image size
     double reference_seconds = 240;
     std::vector<double> mc_seconds{0.5, 1, 2, 4, 8, 16, 32, 64};
     std::vector<double> tolerances{1e-2, 1e-3, 1e-4, 1e-5};
@@ -95,7 +95,7 @@ double relative_mse(const lbl::render::Image& x, const lbl::render::Image& r, co
 
 lbl::scene::Medium medium_of(const Study& st, lbl::scene::Model model) {
     lbl::scene::Medium m{st.sigma_s, st.sigma_a, st.g, model};
-    if (st.phase == "cloud") m.phase = lbl::phase::PhaseKind::cloud;
+    m.phase = lbl::phase::parse_phase_kind(st.phase);
     m.droplet_diameter = st.droplet_diameter;
     return m;
 }

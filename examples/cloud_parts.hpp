@@ -58,7 +58,7 @@ struct Options {
     lbl::cloud::VolumeOptions volume;
     double voxel_size = 1.0;
     // Medium and light
-    // Unset: the model's defaults (model_defaults): a water cloud for the physical model, the
+    // Unset: the model's defaults (cloud_run.cpp): a water cloud for the physical model, the
     // paper's medium for the seed's.
     std::optional<double> sigma_s, sigma_a;
     double g = 0.0;

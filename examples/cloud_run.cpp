@@ -67,8 +67,7 @@ int run(Options o) {
                                       o.g, seed ? lbl::scene::Model::seed : lbl::scene::Model::physical};
     scene.sun = lbl::scene::Sun{{o.sun[0], o.sun[1], o.sun[2]}, o.sun_intensity};
     scene.sky = o.sky;
-    if (o.phase.value_or(seed || o.g != 0.0 ? "hg" : "cloud") == "cloud")
-        scene.medium.phase = lbl::phase::PhaseKind::cloud;
+    scene.medium.phase = lbl::phase::parse_phase_kind(o.phase.value_or(seed || o.g != 0.0 ? "hg" : "cloud"));
     scene.medium.droplet_diameter = o.droplet_diameter;
     scene.lattice = lbl::scene::parse_lattice(o.lattice);
     scene.truncation = lbl::scene::parse_truncation(o.truncation);

@@ -21,6 +21,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 
@@ -47,38 +49,62 @@ inline double hg_stable(double g, double mu) {
     return (1.0 - g * g) / (denom * std::sqrt(denom));
 }
 
+/// Discrete mean cosine towards one direction of HG of parameter gp over directions of quadrature
+/// weights w at cosines mu to it, sum_i w_i p(mu_i) mu_i / sum_i w_i p(mu_i) (weight 0: left out).
+inline double discrete_mean_cosine(std::span<const double> w, std::span<const double> mu, double gp) {
+    double norm = 0.0, first = 0.0;
+    for (std::size_t i = 0; i < w.size(); ++i) {
+        if (w[i] == 0.0) continue;
+        const double v = w[i] * hg_stable(gp, mu[i]);
+        norm += v;
+        first += v * mu[i];
+    }
+    return first / norm;
+}
+
+/// The HG parameter in [-1 + edge, 1 - edge] whose discrete mean cosine over (w, mu) is g,
+/// bisected to a bracket narrower than `width` (it rises monotonically with the parameter); a g
+/// beyond what an end reaches gives that end.
+inline double hg_parameter(std::span<const double> w, std::span<const double> mu, double g, double edge, double width) {
+    double lo = -1.0 + edge, hi = 1.0 - edge;
+    if (g < discrete_mean_cosine(w, mu, lo)) return lo;
+    if (g > discrete_mean_cosine(w, mu, hi)) return hi;
+    for (int k = 0; k < 200 && hi - lo > width; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (discrete_mean_cosine(w, mu, mid) < g ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+/// The cosines of D's directions to direction j, clamped to [-1, 1] (n_i.n_i rounds to 1 + 2^-52).
+template <Descriptor D>
+std::array<double, D::q> column_cosines(int j) {
+    std::array<double, D::q> mu{};
+    for (int i = 0; i < D::q; ++i) mu[i] = std::clamp(cosine<D>(i, j), -1.0, 1.0);
+    return mu;
+}
+
 /// Discrete mean cosine of column j of the phase matrix built with HG parameter gp.
 template <Descriptor D>
 double discrete_mean_cosine(int j, double gp) {
-    double norm = 0.0, first = 0.0;
-    for (int i = 0; i < D::q; ++i) {
-        if (ordinate_weights<D>[i] == 0.0) continue;
-        const double mu = std::clamp(cosine<D>(i, j), -1.0, 1.0);
-        const double v = ordinate_weights<D>[i] * hg_stable(gp, mu);
-        norm += v;
-        first += v * mu;
-    }
-    return first / norm;
+    return discrete_mean_cosine(ordinate_weights<D>, column_cosines<D>(j), gp);
 }
 
 /// The HG parameter g' whose column j has discrete mean cosine g.
 template <Descriptor D>
 double effective_g(int j, double g) {
     constexpr double edge = 1e-12;
-    double lo = -1.0 + edge, hi = 1.0 - edge;
-    const double m_lo = discrete_mean_cosine<D>(j, lo), m_hi = discrete_mean_cosine<D>(j, hi);
+    const auto mu = column_cosines<D>(j);
+    const double m_lo = discrete_mean_cosine(ordinate_weights<D>, mu, -1.0 + edge),
+                 m_hi = discrete_mean_cosine(ordinate_weights<D>, mu, 1.0 - edge);
     if (!(m_lo <= g && g <= m_hi)) {
         std::ostringstream s;
         s << "g = " << g << ": the " << D::name << " ordinates reach mean cosines in [" << m_lo << ", " << m_hi
           << "] only (column " << j << ")";
         throw std::invalid_argument(s.str());
     }
-    for (int k = 0; k < 200 && hi - lo > 1e-16; ++k) {
-        const double mid = 0.5 * (lo + hi);
-        (discrete_mean_cosine<D>(j, mid) < g ? lo : hi) = mid;
-    }
-    const double gp = 0.5 * (lo + hi);
-    if (std::abs(discrete_mean_cosine<D>(j, gp) - g) > 1e-12) {
+    const double gp = hg_parameter(ordinate_weights<D>, mu, g, edge, 1e-16);
+    if (std::abs(discrete_mean_cosine(ordinate_weights<D>, mu, gp) - g) > 1e-12) {
         std::ostringstream s;
         s << "g = " << g << ": no HG parameter gives that discrete mean cosine on the " << D::name
           << " ordinates to 1e-12 (column " << j << ", best g' = " << gp << ")";

@@ -6,7 +6,9 @@
 // The lattice's collisions take their phase as a type (HenyeyGreenstein, Isotropic).
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <variant>
 
 #include "lbl/core/validate.hpp"
@@ -16,6 +18,13 @@
 namespace lbl::phase {
 
 enum class PhaseKind { henyey_greenstein, cloud };
+
+/// "hg" or "cloud" (the tools' --phase) as a PhaseKind.
+inline PhaseKind parse_phase_kind(std::string_view name) {
+    if (name == "hg") return PhaseKind::henyey_greenstein;
+    if (name == "cloud") return PhaseKind::cloud;
+    throw std::invalid_argument("phase " + std::string(name) + ": expected hg or cloud");
+}
 
 /// <P_l> under HG(g) is g^l; <mu^2 P_l> follows from mu P_l = ((l + 1) P_(l+1) + l P_(l-1)) / (2 l + 1).
 inline double hg_moment_mu2(double g, int l) {
@@ -66,11 +75,6 @@ public:
     template <class Uniform>
     [[nodiscard]] double sample_cosine(Uniform&& uniform) const {
         return std::visit([&](const auto& p) { return p.sample_cosine(uniform); }, phase_);
-    }
-    /// "HG g = 0.85", "cloud (droplets 20 um)".
-    [[nodiscard]] std::string describe() const {
-        if (const auto* hg = std::get_if<HenyeyGreenstein>(&phase_)) return "HG g = " + format_value(hg->g());
-        return "cloud (droplets " + format_value(std::get<CloudPhase>(phase_).diameter()) + " um)";
     }
 
 private:

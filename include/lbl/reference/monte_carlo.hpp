@@ -98,11 +98,6 @@ inline Eigen::Vector3d scatter_direction(const Eigen::Vector3d& d, double cos_th
     return (cos_theta * d + sin_theta * (std::cos(phi) * t1 + std::sin(phi) * t2)).normalized();
 }
 
-inline double hg_phase(double g, double cos_theta) {
-    const double d = 1 + g * g - 2 * g * cos_theta;
-    return (1 - g * g) / (4 * std::numbers::pi * d * std::sqrt(d));
-}
-
 // ---------------------------------------------------------------- budgets
 
 /// A fixed number of samples, or, with time_budget_seconds > 0, batches of

@@ -46,11 +46,7 @@ public:
     [[nodiscard]] const Volume& volume() const { return volume_; }
     /// Render settings of this lighting: its mode, the lattice's medium, the march step.
     [[nodiscard]] RenderSettings settings(double step = RenderSettings{}.step) const {
-        RenderSettings s;
-        s.mode = mode_;
-        s.step = step;
-        s.lattice_medium = lattice_medium_;
-        return s;
+        return RenderSettings(mode_, step, lattice_medium_);
     }
     [[nodiscard]] Image render(const Camera& camera, const Sky& sky, double step = RenderSettings{}.step) const {
         return lbl::render::render(camera, volume_, scene_->medium, scene_->sun, sky, settings(step));

@@ -23,10 +23,10 @@
 // as the lattice builds its own phase matrix (phase/discrete_ordinates.hpp):
 // energy and mean cosine kept. Off the lattice's directions HG's weights tend to
 // w_i (1 - n_i.w)^(-3/2) as g' -> 1, so a mean cosine above about 0.8 is out of
-// reach there and the weights stop at the largest one (delta-M's g* is 0.6-0.7). Where the lattice ran a truncated medium
-// (RenderSettings::lattice_medium, scene/truncation.hpp) its extinction sigma_t*
-// attenuates the view and the sun and its sigma_s* and g* scatter J_lattice,
-// while the sun's single scattering keeps the scene's sigma_s and untruncated p.
+// reach there and the weights stop at the largest one (delta-M's g* is 0.6-0.7). Where the lattice ran a truncated
+// medium (RenderSettings::lattice_medium, scene/truncation.hpp) its extinction sigma_t* attenuates the view and the sun
+// and its sigma_s* and g* scatter J_lattice, while the sun's single scattering keeps the scene's sigma_s and
+// untruncated p.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -344,26 +344,8 @@ inline std::vector<double> directional_weights(const AngularLight& light, const 
         const Eigen::Vector3d n(c[0], c[1], c[2]);
         if (light.weights[i] > 0.0 && n.norm() > 0.0) mu[i] = n.normalized().dot(w);
     }
-    auto mean_cosine = [&](double gp) {
-        double norm = 0.0, first = 0.0;
-        for (std::size_t i = 0; i < q; ++i) {
-            if (!(light.weights[i] > 0.0)) continue;
-            const double v = light.weights[i] * phase::hg_stable(gp, mu[i]);
-            norm += v;
-            first += v * mu[i];
-        }
-        return first / norm;
-    };
-    // The discrete mean cosine rises monotonically with g': bisection, clamped to what the
-    // directions reach.
-    double lo = -1.0 + 1e-9, hi = 1.0 - 1e-9;
-    if (g <= mean_cosine(lo)) hi = lo;
-    else if (g >= mean_cosine(hi)) lo = hi;
-    for (int k = 0; k < 60 && hi - lo > 1e-12; ++k) {
-        const double mid = 0.5 * (lo + hi);
-        (mean_cosine(mid) < g ? lo : hi) = mid;
-    }
-    const double gp = 0.5 * (lo + hi);
+    // As the lattice solves its columns' parameter, clamped to what the directions reach towards w.
+    const double gp = phase::hg_parameter(light.weights, mu, g, 1e-9, 1e-12);
     double norm = 0.0;
     for (std::size_t i = 0; i < q; ++i)
         if (light.weights[i] > 0.0) norm += light.weights[i] * phase::hg_stable(gp, mu[i]);

@@ -151,20 +151,17 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     const auto uncollided = kernels.make(choose_uncollided_kernel(scene, device.backend), scene,
                                          uncollided_medium(medium), device);
     result.uncollided_steps = uncollided_steps(scene.extents);
-    const auto stepper = uncollided->stepper(uncollided->inflow(scene.sun, 0.0));
+    const std::vector<double> sun_inflow = uncollided->inflow(scene.sun, 0.0);
+    const auto stepper = uncollided->stepper(sun_inflow);
     stepper->advance(result.uncollided_steps);
     stepper->fluence(result.uncollided);
     if (!result.directional.empty()) {
-        // Only the sun's directions carry uncollided light: keep those.
+        // Nothing scatters the uncollided light: only the directions the sun enters on carry it.
         std::vector<float> all;
         stepper->directional_fluence(all);
         const std::size_t q = result.directions.velocities.size(), sites = scene.extents.sites();
         for (std::size_t i = 0; i < q; ++i)
-            for (std::size_t site = 0; site < sites; ++site)
-                if (all[site * q + i] != 0.0f) {
-                    result.uncollided_directions.push_back(int(i));
-                    break;
-                }
+            if (sun_inflow[i] != 0.0) result.uncollided_directions.push_back(int(i));
         const std::size_t n = result.uncollided_directions.size();
         result.uncollided_directional.resize(n * sites);
         for (std::size_t site = 0; site < sites; ++site)
