@@ -21,7 +21,8 @@
 // that time is measured by its own standard errors (it is unbiased).
 //
 // Output: CSV rows method,model,light,setting,seconds,rel_mse to --output, PNG
-// images to --images, a summary on stdout.
+// images to --images (and the reference and its standard errors as PFM), a
+// summary on stdout.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -70,6 +71,7 @@ struct Study {
     std::vector<std::string> truncations{"delta-m"};        // the physical model's
     std::vector<std::string> in_scattering{"directional"};  // of the lattice's light in the picture
     std::vector<double> sun{1.0, 0.0, -1.0};
+    double forward_cone = 0;  // Monte Carlo's, degrees (reference::ForwardCone)
     std::vector<std::string> models{"seed", "physical"};
     std::vector<std::string> lattices{"d3q19", "d3q27"};  // the physical model's
     std::string output, images;
@@ -129,6 +131,7 @@ int run(const Study& st) {
     lbl::reference::ImageSettings ref_settings;
     ref_settings.time_budget_seconds = st.reference_seconds;
     ref_settings.seed = 1;
+    ref_settings.forward_cone_degrees = st.forward_cone;
     const auto reference = lbl::reference::render_image(volume, lighting, camera, ref_settings);
     const auto mask = cloud_pixels(reference.radiance);
     double noise = 0;
@@ -138,6 +141,15 @@ int run(const Study& st) {
     }
     noise = mask.empty() ? 0.0 : noise / double(mask.size());
     save("reference", reference.radiance);
+    if (!st.images.empty()) {  // linear, to compare references (docs/validation/compare_references.py)
+        lbl::render::write_pfm(std::filesystem::path(st.images) / "reference.pfm", reference.radiance);
+        lbl::render::write_pfm(std::filesystem::path(st.images) / "reference-standard-error.pfm",
+                               reference.standard_error);
+    }
+    if (st.forward_cone > 0)
+        std::printf("Monte Carlo: deflections below %g degrees count as none, %.4g of the scattering kept\n",
+                    st.forward_cone,
+                    lbl::reference::ForwardCone(scene.medium.phase_function(), st.forward_cone).kept());
     std::printf(
         "reference: Monte Carlo, %lld samples per pixel in %.1f s; %zu cloud pixels of %d; its own noise "
         "(relative MSE) %.3g\n",
@@ -148,6 +160,7 @@ int run(const Study& st) {
     // Monte Carlo with less time: error against time.
     auto monte_carlo = [&](double seconds, std::uint64_t seed) {
         lbl::reference::ImageSettings s;
+        s.forward_cone_degrees = st.forward_cone;
         s.time_budget_seconds = seconds;
         s.samples_per_pixel = 1;
         s.seed = seed;
@@ -171,6 +184,7 @@ int run(const Study& st) {
         (void)lit.render(big, sky);
         const double seconds = light_seconds + since(r0);
         lbl::reference::ImageSettings s;
+        s.forward_cone_degrees = st.forward_cone;
         s.time_budget_seconds = seconds;
         s.samples_per_pixel = 1;
         s.seed = 7;
@@ -314,6 +328,12 @@ int main(int argc, char** argv) {
     app.add_option("--lattices", st.lattices, "lattices of the physical model: d3q19, d3q27")
         ->delimiter(',')
         ->check(CLI::IsMember({"d3q19", "d3q27"}));
+    app.add_option("--mc-forward-cone", st.forward_cone,
+                   "Monte Carlo (the reference too) counts deflections below this half-angle, degrees, as none")
+        ->capture_default_str();
+    app.add_option("--full-width", st.full_width, "width of the second measurement (Monte Carlo's own noise)")
+        ->capture_default_str();
+    app.add_option("--full-height", st.full_height, "its height")->capture_default_str();
     app.add_flag("!--no-full-size", st.full_size, "skip the measurement at lbl-cloud's image size");
     app.add_flag("--quick", quick, "a 24^3 cloud, 32 x 24 pixels, seconds in all (smoke test)");
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
@@ -321,7 +341,10 @@ int main(int argc, char** argv) {
         lbl::require_positive("--size", st.size);
         lbl::require_positive("--width", st.width);
         lbl::require_positive("--height", st.height);
+        lbl::require_positive("--full-width", st.full_width);
+        lbl::require_positive("--full-height", st.full_height);
         lbl::require_in_range("--reference-seconds", st.reference_seconds, lbl::Range{0.0, 1e6, lbl::Bound::open});
+        lbl::require_in_range("--mc-forward-cone", st.forward_cone, lbl::Range{0.0, 90.0});
         lbl::require_in_range("--threads", threads, lbl::Range{0.0, 4096.0});
         for (double t : st.mc_seconds) lbl::require_in_range("--mc-seconds", t, lbl::Range{0.0, 1e6, lbl::Bound::open});
         for (double t : st.tolerances) lbl::require_in_range("--tolerances", t, lbl::Range{0.0, 1.0, lbl::Bound::open});

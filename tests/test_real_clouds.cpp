@@ -88,6 +88,40 @@ TEST_CASE("cloud phase: the Monte Carlo sampler draws the function itself", "[ph
     }
 }
 
+TEST_CASE("forward cone: what stays is normalised, sampled exactly, and HG's share is the closed form",
+          "[phase][real_clouds][monte_carlo]") {
+    // HG's share inside mu_c: (1/2) integral_{mu_c}^1 p = (1 - g^2) / (2 g) ((1 - g)^-1 - D(mu_c)^-1/2),
+    // D = 1 + g^2 - 2 g mu; the cone removes that less the cap's rectangle p(mu_c) (1 - mu_c) / 2.
+    const double g = 0.99, degrees = 3, mu_c = std::cos(degrees * std::numbers::pi / 180);
+    const phase::PhaseFunction hg = phase::PhaseFunction::henyey_greenstein(g);
+    const double inside = (1 - g * g) / (2 * g) * (1 / (1 - g) - 1 / std::sqrt(1 + g * g - 2 * g * mu_c));
+    CHECK(reference::ForwardCone(hg, degrees).kept() == Approx(1 - inside + hg(mu_c) * (1 - mu_c) / 2).epsilon(1e-9));
+    CHECK(reference::ForwardCone(hg, 0).kept() == 1.0);
+    CHECK_THROWS_WITH(reference::ForwardCone(hg, -1), Catch::Matchers::Contains("forward cone"));
+
+    const reference::ForwardCone cone(phase::PhaseFunction::cloud(20.0), 2.0);
+    CHECK(cone.kept() == Approx(0.6114).margin(1e-4));  // the diffraction peak is most of what goes
+    // The density of what stays integrates to 1; its mean cosine, by quadrature and by sampling.
+    const int n = 400000;
+    double norm = 0, first = 0;
+    for (int k = 0; k < n; ++k) {  // midpoint rule in mu, fine: what stays is bounded by p(mu_c)
+        const double mu = -1 + (k + 0.5) * 2.0 / n, w = cone.density(mu) * 2 * std::numbers::pi * 2.0 / n;
+        norm += w;
+        first += w * mu;
+    }
+    CHECK(norm == Approx(1.0).epsilon(1e-6));
+    reference::Rng rng(11, 0);
+    double s = 0, s2 = 0;
+    const int draws = 200000;
+    for (int k = 0; k < draws; ++k) {
+        const double mu = cone.sample_cosine([&] { return rng.uniform(); });
+        s += mu;
+        s2 += mu * mu;
+    }
+    const double mean = s / draws, se = std::sqrt((s2 / draws - mean * mean) / draws);
+    CHECK(std::abs(mean - first) < 4 * se);
+}
+
 TEST_CASE("delta-M: the lattice's medium keeps the moments its directions carry", "[truncation][real_clouds]") {
     using scene::LatticeKind;
     const scene::Medium hg{0.999, 0.001, 0.85, scene::Model::physical};
@@ -173,7 +207,7 @@ struct MatrixCase {
     const char* name;
     scene::Medium medium;
     Eigen::Vector3d sun;
-    double single_multiple, lattice_only;  // relative MSE measured against an 8 s reference (32 x 24, 24^3)
+    double single_multiple, lattice_only;  // relative MSE against a reference of 30,000+ paths per pixel
 };
 
 /// The relative MSE of docs/validation.md over the cloud's pixels, and the reference's own noise.
@@ -207,9 +241,12 @@ TEST_CASE("real clouds against Monte Carlo: albedo 0.999, forward peaks, the sun
         {"HG 0.85, sun on a lattice direction", {0.999, 0.001, 0.85, scene::Model::physical}, {1, 0, -1}, 0.0014,
          0.0022},
         {"HG 0.85, sun between directions", {0.999, 0.001, 0.85, scene::Model::physical}, {2, 1, -3}, 0.0105, 0.021},
-        // The diffraction peak makes the reference's noise heavy-tailed: its sample standard error
-        // hardly falls from 4,096 to 30,000 paths (0.021, 0.019), and the measured errors include it.
-        {"cloud phase, sun on a lattice direction", cloud, {1, 0, -1}, 0.037, 0.145},
+        // The reference counts deflections below 2 degrees as none (reference::ForwardCone): through
+        // the diffraction peak its next-event estimate is otherwise heavy-tailed (standard error
+        // 0.021 at 4,096 paths per pixel, 0.019 at 30,000).
+        // Lattice-only scatters the sun's light towards the camera with the lattice's HG(g*), which
+        // at right angles is 8 times the droplets' phase (Draine's lobes leave little light there).
+        {"cloud phase, sun on a lattice direction", cloud, {1, 0, -1}, 0.0049, 0.088},
     };
     constexpr double sky_radiance = 0.15;
     scene::Scene sc;
@@ -230,6 +267,7 @@ TEST_CASE("real clouds against Monte Carlo: albedo 0.999, forward peaks, the sun
             reference::ImageSettings rs;
             rs.samples_per_pixel = 4096;
             rs.seed = 3;
+            if (c.medium.phase == phase::PhaseKind::cloud) rs.forward_cone_degrees = 2;
             const auto ref = reference::render_image(reference::volume_of(sc), reference::lighting_of(sc), camera, rs);
             const auto light = scene::light_scene(sc, ls, kernels);
             REQUIRE(light.report.converged);

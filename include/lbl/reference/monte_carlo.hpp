@@ -25,6 +25,7 @@
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -255,6 +256,57 @@ struct ImageResult {
     double seconds = 0;
 };
 
+// ---------------------------------------------------------------- forward cone
+
+/// A phase function with its scattering by less than a cone's half-angle
+/// theta_c split off: p = W + N, W(mu) = p(mu) outside the cone and
+/// min(p(mu), p(mu_c)) inside it, N = p - W >= 0 (only inside). N's share
+/// 1 - k (k = <W>) is treated as no scattering at all, as delta-M treats a
+/// forward peak: sigma_s -> k sigma_s, phase W / k. Exact but for deflections
+/// below theta_c; the point is the next-event estimate, whose weight through a
+/// diffraction peak (the cloud phase's HG 0.9946 reaches 68,000 times the mean)
+/// is bounded by p(mu_c) instead. theta_c = 0 is the untouched phase (k = 1).
+class ForwardCone {
+public:
+    ForwardCone(phase::PhaseFunction p, double half_angle_degrees)
+        : p_(std::move(p)), mu_c_(std::cos(half_angle_degrees * std::numbers::pi / 180.0)), cap_(p_(mu_c_)) {
+        require_in_range("forward cone half-angle (degrees)", half_angle_degrees, Range{0.0, 90.0});
+        if (half_angle_degrees == 0) return;
+        // <N> = (1/2) integral_{mu_c}^1 max(0, p - cap) dmu, in t = ln(1 - mu), where the peak's
+        // width (1 - g)^2 is resolved: Simpson on [ln 1e-16, ln(1 - mu_c)].
+        const double a = std::log(1e-16), b = std::log(1 - mu_c_);
+        constexpr int n = 20000;  // even
+        const double h = (b - a) / n;
+        double s = 0;
+        for (int i = 0; i <= n; ++i) {
+            const double t = a + i * h, one_minus_mu = std::exp(t);
+            const double f = std::max(0.0, p_(1 - one_minus_mu) - cap_) * one_minus_mu;
+            s += f * (i == 0 || i == n ? 1 : (i % 2 ? 4 : 2));
+        }
+        kept_ = 1 - 0.5 * s * h / 3;
+    }
+    /// k: the share of the scattering that stays scattering.
+    [[nodiscard]] double kept() const { return kept_; }
+    /// W(mu) / (4 pi k): the probability density over solid angle of what stays.
+    [[nodiscard]] double density(double mu) const {
+        if (kept_ == 1) return p_.density(mu);
+        return (mu > mu_c_ ? std::min(p_(mu), cap_) : p_(mu)) / (4 * std::numbers::pi * kept_);
+    }
+    /// A cosine drawn from W / k: from p, kept with probability W / p.
+    template <class Uniform>
+    [[nodiscard]] double sample_cosine(Uniform&& uniform) const {
+        for (;;) {
+            const double mu = p_.sample_cosine(uniform);
+            if (kept_ == 1 || mu <= mu_c_) return mu;
+            if (uniform() * p_(mu) <= cap_) return mu;
+        }
+    }
+
+private:
+    phase::PhaseFunction p_;
+    double mu_c_, cap_, kept_ = 1;
+};
+
 namespace detail {
 
 struct Tracer {
@@ -263,10 +315,11 @@ struct Tracer {
     double irradiance, sky;
     double sigma_t, majorant;  // per voxel length (the tracer works in voxels)
     double albedo;
-    phase::PhaseFunction phase;
+    ForwardCone phase;
 
-    Tracer(const Volume& vol, const Lighting& l) : Tracer(vol, l, vol.medium.per_length(vol.voxel_size)) {}
-    Tracer(const Volume& vol, const Lighting& l, const PhysicalCoefficients& c)
+    Tracer(const Volume& vol, const Lighting& l, double cone_degrees = 0)
+        : Tracer(vol, l, vol.medium.per_length(vol.voxel_size), cone_degrees) {}
+    Tracer(const Volume& vol, const Lighting& l, const PhysicalCoefficients& c, double cone_degrees)
         : v(vol),
           sun(l.sun.unit_vector()),
           irradiance(l.sun.intensity),
@@ -274,7 +327,11 @@ struct Tracer {
           sigma_t(c.cell_optical_thickness()),
           majorant(0),
           albedo(c.sigma_t() > 0 ? c.sigma_s / c.sigma_t() : 0),
-          phase(vol.medium.phase_function()) {
+          phase(vol.medium.phase_function(), cone_degrees) {
+        // The cone's share 1 - k of the scattering leaves the extinction.
+        const double removed = albedo * (1 - phase.kept());
+        sigma_t *= 1 - removed;
+        albedo = removed < 1 ? albedo * phase.kept() / (1 - removed) : 0;
         double max_density = 1;
         if (v.density) {
             const auto& d = v.density->values();
@@ -364,10 +421,13 @@ struct ImageSettings {
     long long samples_per_pixel = 16;  ///< per pass; with a time budget, passes run until it is spent
     double time_budget_seconds = 0;
     std::uint64_t seed = 1;
+    /// Deflections below this half-angle count as none (ForwardCone); 0: the phase as it is.
+    double forward_cone_degrees = 0;
 
     void validate() const {
         require_positive("samples_per_pixel", samples_per_pixel);
         require_in_range("time_budget_seconds", time_budget_seconds, Range{0.0, 1e9});
+        require_in_range("forward cone half-angle (degrees)", forward_cone_degrees, Range{0.0, 90.0});
     }
 };
 
@@ -380,7 +440,7 @@ inline ImageResult render_image(const Volume& volume, const Lighting& lighting, 
     camera.validate();
     settings.validate();
     const auto t0 = std::chrono::steady_clock::now();
-    const detail::Tracer tracer(volume, lighting);
+    const detail::Tracer tracer(volume, lighting, settings.forward_cone_degrees);
     const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
     std::vector<double> sum(pixels, 0.0), sum2(pixels, 0.0);
     long long n = 0;
