@@ -56,7 +56,7 @@ endfunction()
 
 # The GL scene runtime of a lattice (backend/gl/scene_backend.hpp), compiled once for all its GL kernels.
 function(_lbl_gl_runtime out lattice)
-    set(${out} "std::unique_ptr<lbl::scene::SceneStepper> lbl::gl::make_shader_stepper<lbl::scene::descriptor_of<lbl::scene::LatticeKind::${lattice}>::type>(const lbl::gl::Context&, const lbl::gl::ShaderCollision&, const lbl::Extents&, std::span<const double>, const lbl::DensityField<float>&)" PARENT_SCOPE)
+    set(${out} "std::unique_ptr<lbl::scene::SceneStepper> lbl::gl::make_shader_stepper<lbl::scene::descriptor_of<lbl::scene::LatticeKind::${lattice}>::type>(const lbl::gl::Context&, const lbl::gl::ShaderCollision&, const lbl::Extents&, std::span<const double>, const lbl::DensityField<float>&, const lbl::Source*)" PARENT_SCOPE)
 endfunction()
 
 function(lbl_add_kernels name)

@@ -5,13 +5,14 @@
 // the site numbering and the pull, generated from the C++ templates the CPU
 // side runs) and the collision's site update. Only the buffers the scene needs
 // are declared: the inflow where a face is open, the density for a density
-// field.
+// field, a source's strength where the lighting adds one.
 layout(local_size_x = {{GROUP_SIZE}}) in;
 
 layout(std430, binding = 0) readonly buffer Current { float current[]; };
 layout(std430, binding = 1) writeonly buffer Next { float next[]; };
 {{INFLOW_BUFFER}}
 {{DENSITY_BUFFER}}
+{{SOURCE_BUFFER}}
 const int Q = {{Q}};
 const int FIRST = {{FIRST_DIRECTION}};  // 1: the rest direction is left out (it stays 0)
 const uint SITES = {{SITES}}u;
@@ -32,5 +33,6 @@ void main() {
         f[i] = {{PULL}};
     }
 {{COLLIDE_CALL}}
+{{SOURCE_CALL}}
     for (int i = FIRST; i < Q; ++i) next[population(site, i)] = f[i];
 }

@@ -232,7 +232,7 @@ TEST_CASE("real clouds against Monte Carlo: albedo 0.999, forward peaks, the sun
           "[real_clouds][monte_carlo][scene]") {
     // A small version of docs/validation.md's matrix: a 24^3 cumulus, D3Q19, delta-M and the
     // directional in-scattering, against a Monte Carlo image of 4096 paths per pixel. The bound
-    // on each error is the one measured against a reference of 8 s (30,000 paths per pixel) with
+    // on each error is the one measured against a reference of 30,000 paths per pixel or more with
     // a margin of half of it, plus twice this reference's own noise (which the measured error
     // includes). The old way (no truncation, isotropic in-scattering) is far off on HG 0.85.
     scene::Medium cloud{0.999, 0.001, 0.0, scene::Model::physical};
@@ -240,7 +240,12 @@ TEST_CASE("real clouds against Monte Carlo: albedo 0.999, forward peaks, the sun
     const std::vector<MatrixCase> cases{
         {"HG 0.85, sun on a lattice direction", {0.999, 0.001, 0.85, scene::Model::physical}, {1, 0, -1}, 0.0014,
          0.0022},
-        {"HG 0.85, sun between directions", {0.999, 0.001, 0.85, scene::Model::physical}, {2, 1, -3}, 0.0105, 0.021},
+        // Between directions the sun's beam is marched and its first collisions are the lattice's
+        // source (scene/lighting.hpp); as an inflow fanned over three directions it gave 0.0105 and 0.021.
+        {"HG 0.85, sun between directions", {0.999, 0.001, 0.85, scene::Model::physical}, {2, 1, -3}, 0.00145,
+         0.0066},
+        {"isotropic, sun between directions", {0.999, 0.001, 0.0, scene::Model::physical}, {2, 1, -3}, 0.00139,
+         0.00139},
         // The reference counts deflections below 2 degrees as none (reference::ForwardCone): through
         // the diffraction peak its next-event estimate is otherwise heavy-tailed (standard error
         // 0.021 at 4,096 paths per pixel, 0.019 at 30,000).

@@ -77,6 +77,83 @@ TEST_CASE("physical scene: the sun's uncollided fluence is exp(-tau) of its irra
     }
 }
 
+TEST_CASE("physical scene: a sun between the lattice's directions enters as its beam's first collisions",
+          "[scene][physical]") {
+    scene::Scene sc;
+    sc.extents = {4, 5, 8};
+    sc.voxel_size = 0.5;
+    sc.medium = scene::Medium{0.6, 0.2, 0.6, scene::Model::physical};
+    const double tau = 0.8 * 0.5, albedo = 0.75;
+    const auto kernels = kernels::lbl_kernels();
+    const auto kernel = kernels.make(scene::choose_kernel(sc, scene::BackendKind::cpu), sc, sc.medium,
+                                     scene::Device::cpu());
+    const scene::LatticeInfo info = kernel->lattice();
+    SECTION("the source is what the beam loses, shared out with the lattice's phase") {
+        // Straight down, each column's first collisions sum to E (1 - exp(-tau n)): the beam's
+        // loss across a layer of tau is E T 2 sinh(tau / 2), T at its centre, telescoping.
+        sc.sun = scene::Sun{{0, 0, -1}, 2.0};
+        const auto m = scene::detail::march_sun(sc, sc.medium, info);
+        for (long long y = 0; y < sc.extents.ny; ++y)
+            for (long long x = 0; x < sc.extents.nx; ++x) {
+                double column = 0;
+                for (long long z = 0; z < sc.extents.nz; ++z) column += m.source.strength[sc.extents.site(x, y, z)];
+                CHECK(column == Approx(albedo * 2.0 * (1 - std::exp(-tau * 8))).epsilon(1e-6));
+            }
+        CHECK(m.fluence[sc.extents.site(1, 1, 7)] == Approx(2.0 * std::exp(-tau / 2)).epsilon(1e-6));
+        // Off the lattice's directions the shares keep energy and the lattice's mean cosine.
+        sc.sun = scene::Sun{{0.4, 0.3, -1}, 2.0};
+        const auto between = scene::detail::march_sun(sc, sc.medium, info);
+        const auto s = sc.sun.unit_direction();
+        double sum = 0, first = 0;
+        for (std::size_t i = 0; i < info.velocities.size(); ++i) {
+            const auto& c = info.velocities[i];
+            const double n = std::sqrt(double(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]));
+            CHECK(between.source.share[i] >= 0.0);
+            sum += between.source.share[i];
+            if (n > 0) first += between.source.share[i] * (c[0] * s[0] + c[1] * s[1] + c[2] * s[2]) / n;
+        }
+        CHECK(sum == Approx(1.0).epsilon(1e-12));
+        CHECK(first == Approx(0.6).margin(1e-9));
+    }
+    SECTION("lighting takes the source only for a sun between directions") {
+        const std::vector<double> down = kernel->inflow(scene::Sun{{0, 0, -1}, 1.0}, 0.0);
+        const std::vector<double> oblique = kernel->inflow(scene::Sun{{0.4, 0.3, -1}, 1.0}, 0.0);
+        sc.sun = scene::Sun{{0, 0, -1}, 1.0};
+        CHECK_FALSE(scene::sun_as_source(sc, down));
+        sc.sun = scene::Sun{{0.4, 0.3, -1}, 1.0};
+        CHECK(scene::sun_as_source(sc, oblique));
+        scene::Scene seed = sc;
+        seed.medium.model = scene::Model::seed;
+        CHECK_FALSE(scene::sun_as_source(seed, oblique));  // the paper's model keeps its inflow
+        sc.sun.intensity = 2.0;
+        const auto light = scene::light_scene(sc, tight(), kernels);
+        REQUIRE(light.report.converged);
+        CHECK(light.uncollided_steps == 0);
+        const auto m = scene::detail::march_sun(sc, light.lattice_medium.medium, info);
+        for (std::size_t i = 0; i < sc.extents.sites(); ++i) {
+            CHECK(light.uncollided[i] == m.fluence[i]);
+            CHECK(light.total[i] > light.uncollided[i]);
+        }
+        // By direction, the beam is on the directions its inflow would have used, all of it.
+        REQUIRE(light.uncollided_directions.size() == 3);
+        const std::size_t q = info.velocities.size(), site = sc.extents.site(2, 2, 4);
+        double beam = 0, all = 0;
+        for (std::size_t k = 0; k < 3; ++k) beam += light.uncollided_directional[site * 3 + k];
+        for (std::size_t i = 0; i < q; ++i) all += light.directional[site * q + i];
+        CHECK(beam == Approx(light.uncollided[site]).epsilon(1e-5));
+        CHECK(all == Approx(light.total[site]).epsilon(1e-5));
+    }
+    SECTION("a source that does not fit the lattice is refused") {
+        Source wrong{std::vector<float>(5, 0.0f), std::vector<double>(19, 1.0 / 19)};
+        CHECK_THROWS_WITH(kernel->stepper(std::vector<double>(19, 0.0), &wrong),
+                          Catch::Matchers::Contains("a source of 5 sites"));
+        wrong.strength.assign(sc.extents.sites(), 1.0f);
+        wrong.share.assign(19, 0.1);
+        CHECK_THROWS_WITH(kernel->stepper(std::vector<double>(19, 0.0), &wrong),
+                          Catch::Matchers::Contains("sum to 1"));
+    }
+}
+
 TEST_CASE("physical scene: the rendered image agrees with the Monte Carlo reference",
           "[scene][physical][monte_carlo]") {
     // A homogeneous optically thin box (tau 2.4 across) lit by the sun along a lattice diagonal

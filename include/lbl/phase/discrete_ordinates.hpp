@@ -25,6 +25,7 @@
 #include <span>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "lbl/collision/collision.hpp"
 #include "lbl/phase/henyey_greenstein.hpp"
@@ -74,6 +75,20 @@ inline double hg_parameter(std::span<const double> w, std::span<const double> mu
         (discrete_mean_cosine(w, mu, mid) < g ? lo : hi) = mid;
     }
     return 0.5 * (lo + hi);
+}
+
+/// How light scattered from one direction shares out over directions of quadrature weights w at
+/// cosines mu to it: w_i p'(mu_i) / sum_k w_k p'(mu_k), p' HG of the parameter whose discrete mean
+/// cosine is g (hg_parameter, clamped to what the directions reach), as the lattice's phase
+/// matrix builds its columns. The shares sum to 1; a direction of weight 0 (the rest) gets none.
+inline std::vector<double> discrete_shares(std::span<const double> w, std::span<const double> mu, double g) {
+    const double gp = hg_parameter(w, mu, g, 1e-9, 1e-12);
+    std::vector<double> share(w.size(), 0.0);
+    double norm = 0.0;
+    for (std::size_t i = 0; i < w.size(); ++i)
+        if (w[i] > 0.0) norm += share[i] = w[i] * hg_stable(gp, mu[i]);
+    for (double& s : share) s /= norm;
+    return share;
 }
 
 /// The cosines of D's directions to direction j, clamped to [-1, 1] (n_i.n_i rounds to 1 + 2^-52).

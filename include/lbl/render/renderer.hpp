@@ -344,13 +344,10 @@ inline std::vector<double> directional_weights(const AngularLight& light, const 
         const Eigen::Vector3d n(c[0], c[1], c[2]);
         if (light.weights[i] > 0.0 && n.norm() > 0.0) mu[i] = n.normalized().dot(w);
     }
-    // As the lattice solves its columns' parameter, clamped to what the directions reach towards w.
-    const double gp = phase::hg_parameter(light.weights, mu, g, 1e-9, 1e-12);
-    double norm = 0.0;
+    // As the lattice builds its columns, towards w: Q_i = share_i / w_i.
+    const std::vector<double> share = phase::discrete_shares(light.weights, mu, g);
     for (std::size_t i = 0; i < q; ++i)
-        if (light.weights[i] > 0.0) norm += light.weights[i] * phase::hg_stable(gp, mu[i]);
-    for (std::size_t i = 0; i < q; ++i)
-        if (light.weights[i] > 0.0) out[i] = phase::hg_stable(gp, mu[i]) / norm / (4.0 * std::numbers::pi);
+        if (light.weights[i] > 0.0) out[i] = share[i] / light.weights[i] / (4.0 * std::numbers::pi);
     return out;
 }
 

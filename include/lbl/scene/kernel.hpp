@@ -25,6 +25,7 @@
 
 #include "lbl/analysis/stability.hpp"
 #include "lbl/core/extents.hpp"
+#include "lbl/core/source.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/truncation.hpp"
 
@@ -191,8 +192,10 @@ public:
     [[nodiscard]] virtual std::vector<double> inflow(const Sun& sun, double sky) const = 0;
     /// Lambda at a site of medium density `density` (for the stability analysis).
     [[nodiscard]] virtual Eigen::MatrixXd update_matrix(double density) const = 0;
-    /// A new lattice of the scene's extents, open faces with `inflow`, all populations 0.
-    [[nodiscard]] virtual std::unique_ptr<SceneStepper> stepper(std::span<const double> inflow) const = 0;
+    /// A new lattice of the scene's extents, open faces with `inflow`, all populations 0, and
+    /// `source` (copied; nullptr: none) added at every site each step (core/source.hpp).
+    [[nodiscard]] virtual std::unique_ptr<SceneStepper> stepper(std::span<const double> inflow,
+                                                                const Source* source = nullptr) const = 0;
 };
 
 /// Where a kernel runs: the CPU, or a GL context (OSMesa or EGL).

@@ -3,6 +3,18 @@
 // sky inflow, and the sun's uncollided light, from which the renderer takes
 // the exactly computed single scattering's place (render/renderer.hpp).
 //
+// A sun along one of the lattice's directions enters as inflow and the lattice
+// carries its beam exactly. A sun between directions would enter fanned out over
+// up to three of them, and its first collisions would start from that fanned
+// beam; so for the physical model the beam is marched to every site instead
+// (render::sun_transmittance_grid, as the renderer's single scattering) and its
+// first collisions are a source in the lattice (core/source.hpp): at a site of
+// optical thickness tau = rho sigma_t h the beam of fluence E T (T at the site's
+// centre) loses E T 2 sinh(tau / 2) across it (exact for a layer of that
+// thickness), of which the share sigma_s / sigma_t scatters, over the lattice's
+// directions as its phase matrix would scatter a population moving along the
+// sun (phase::discrete_shares). The lattice then carries only scattered light.
+//
 // The scene's kernel comes from a KernelTable by the key choose_kernel() gives
 // (scene/kernel.hpp): its model, lattice, the isotropic O(q) update or the
 // anisotropic product by its phase, the rest direction only where the seed's
@@ -11,6 +23,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <span>
 #include <string>
@@ -20,6 +33,9 @@
 #include "lbl/analysis/stability.hpp"
 #include "lbl/collision/physical_coefficients.hpp"
 #include "lbl/core/extents.hpp"
+#include "lbl/core/source.hpp"
+#include "lbl/phase/discrete_ordinates.hpp"
+#include "lbl/render/renderer.hpp"
 #include "lbl/scene/kernel.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/steady_state.hpp"
@@ -112,6 +128,54 @@ inline double kernel_inflow_per_step(const SceneKernel& kernel, const Extents& e
                                      inflow);
 }
 
+/// Whether the physical model's lattice takes the sun as a first-collision source (the file's
+/// header): the sun shines and enters on more than one of the lattice's directions.
+inline bool sun_as_source(const Scene& scene, const std::vector<double>& sun_inflow) {
+    if (scene.medium.model != Model::physical || !(scene.sun.intensity > 0.0)) return false;
+    return std::count_if(sun_inflow.begin(), sun_inflow.end(), [](double f) { return f != 0.0; }) > 1;
+}
+
+namespace detail {
+
+/// The sun's beam marched to every site of the lattice's medium: its fluence (E T) there, and its
+/// first collisions as a Source over the lattice's directions.
+struct MarchedSun {
+    std::vector<float> fluence;
+    Source source;
+};
+
+inline MarchedSun march_sun(const Scene& scene, const Medium& medium, const LatticeInfo& lattice) {
+    render::Volume volume;
+    volume.extents = scene.extents;
+    volume.voxel_size = scene.voxel_size;
+    volume.density = scene.density ? scene.density->data() : nullptr;
+    const std::vector<float> transmittance = render::sun_transmittance_grid(volume, medium, scene.sun);
+    const VoxelCoefficients c = medium.per_voxel(scene.voxel_size);
+    const double albedo = c.sigma_t > 0.0 ? c.sigma_s / c.sigma_t : 0.0;
+    MarchedSun m;
+    const std::size_t sites = scene.extents.sites();
+    m.fluence.resize(sites);
+    m.source.strength.resize(sites);
+    for (std::size_t s = 0; s < sites; ++s) {
+        const double fluence = scene.sun.intensity * double(transmittance[s]);
+        const double tau = (scene.density ? double((*scene.density)[s]) : 1.0) * c.sigma_t;
+        m.fluence[s] = static_cast<float>(fluence);
+        m.source.strength[s] = static_cast<float>(albedo * fluence * 2.0 * std::sinh(0.5 * tau));
+    }
+    const auto u = scene.sun.unit_direction();
+    std::vector<double> mu(lattice.velocities.size(), 0.0);
+    for (std::size_t i = 0; i < mu.size(); ++i) {
+        const auto& v = lattice.velocities[i];
+        const double n = std::sqrt(double(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+        if (n > 0) mu[i] = std::clamp((v[0] * u[0] + v[1] * u[1] + v[2] * u[2]) / n, -1.0, 1.0);
+    }
+    m.source.share = medium.isotropic() ? phase::discrete_shares(lattice.weights, mu, 0.0)
+                                        : phase::discrete_shares(lattice.weights, mu, medium.g);
+    return m;
+}
+
+}  // namespace detail
+
 /// Lights the scene with a kernel of `kernels` on `device`.
 inline Illumination light_scene(const Scene& scene, const LightingSettings& settings, const KernelTable& kernels,
                                 const Device& device = Device::cpu()) {
@@ -128,9 +192,20 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     const auto kernel = kernels.make(choose_kernel(scene, device.backend), scene, medium, device);
     result.kernel = kernel->name();
     result.directions = kernel->lattice();
-    const std::vector<double> inflow = kernel->inflow(scene.sun, scene.sky);
-    // Light enters only through the faces: the run-time guard refuses any faster growth of the total.
+    const std::vector<double> sun_inflow = kernel->inflow(scene.sun, 0.0);
+    const bool source = sun_as_source(scene, sun_inflow);
+    const std::vector<double> inflow = kernel->inflow(Sun{scene.sun.direction, source ? 0.0 : scene.sun.intensity},
+                                                      scene.sky);
+    // Light enters only through the faces and the source: the run-time guard refuses any faster
+    // growth of the total.
     steady.guard.inflow_per_step = kernel_inflow_per_step(*kernel, scene.extents, inflow);
+    std::optional<detail::MarchedSun> marched;
+    if (source) {
+        const auto start = std::chrono::steady_clock::now();
+        marched = detail::march_sun(scene, medium, result.directions);
+        for (float s : marched->source.strength) steady.guard.inflow_per_step += double(s);
+        result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
     const std::string parameters = medium.describe();
     result.stability = analysis::require_stable(kernels.stability(*kernel, scene.max_density()), parameters);
     result.warning = analysis::stability_warning(result.stability, parameters);
@@ -139,11 +214,39 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
         if (!coarse.empty()) result.warning += (result.warning.empty() ? "" : "; ") + coarse;
     }
     {
-        const auto stepper = kernel->stepper(inflow);
+        const auto stepper = kernel->stepper(inflow, marched ? &marched->source : nullptr);
         result.report = iterate_to_steady_state(*stepper, steady, "lighting");
         stepper->fluence(result.total);
         // The renderer scatters the light by direction only for an anisotropic lattice phase.
         if (settings.directional && !medium.isotropic()) stepper->directional_fluence(result.directional);
+    }
+    if (marched) {
+        // The marched beam is the uncollided light; by direction it is given the directions the
+        // sun's inflow would have used, by their share of its fluence (what lattice-only
+        // rendering scatters, as it would scatter the inflow's beam).
+        result.uncollided = std::move(marched->fluence);
+        for (std::size_t s = 0; s < result.total.size(); ++s) result.total[s] += result.uncollided[s];
+        if (!result.directional.empty()) {
+            const std::size_t q = result.directions.velocities.size(), sites = scene.extents.sites();
+            std::vector<double> share;
+            double sum = 0.0;
+            for (std::size_t i = 0; i < q; ++i)
+                if (sun_inflow[i] != 0.0) {
+                    const auto& v = result.directions.velocities[i];
+                    result.uncollided_directions.push_back(int(i));
+                    share.push_back(sun_inflow[i] * std::sqrt(double(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])));
+                    sum += share.back();
+                }
+            const std::size_t n = share.size();
+            result.uncollided_directional.resize(n * sites);
+            for (std::size_t s = 0; s < sites; ++s)
+                for (std::size_t k = 0; k < n; ++k) {
+                    const float a = static_cast<float>(double(result.uncollided[s]) * share[k] / sum);
+                    result.uncollided_directional[s * n + k] = a;
+                    result.directional[s * q + std::size_t(result.uncollided_directions[k])] += a;
+                }
+        }
+        return result;
     }
     if (!settings.uncollided) return result;
 
@@ -151,8 +254,7 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     const auto uncollided = kernels.make(choose_uncollided_kernel(scene, device.backend), scene,
                                          uncollided_medium(medium), device);
     result.uncollided_steps = uncollided_steps(scene.extents);
-    const std::vector<double> sun_inflow = uncollided->inflow(scene.sun, 0.0);
-    const auto stepper = uncollided->stepper(sun_inflow);
+    const auto stepper = uncollided->stepper(uncollided->inflow(scene.sun, 0.0));
     stepper->advance(result.uncollided_steps);
     stepper->fluence(result.uncollided);
     if (!result.directional.empty()) {

@@ -1,8 +1,9 @@
 #pragma once
 // The CPU backend of scene kernels: SoA, in-place streaming, float, SIMD
 // batches over a row and OpenMP over rows (stream_collide.hpp), empty blocks
-// of the density only streamed.
+// of the density only streamed, a Source added where the lighting gives one.
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "lbl/backend/cpu/stepper.hpp"
 #include "lbl/core/block_mask.hpp"
 #include "lbl/core/lattice.hpp"
+#include "lbl/core/source.hpp"
 #include "lbl/layout/soa.hpp"
 #include "lbl/scene/kernel.hpp"
 
@@ -21,8 +23,13 @@ class SceneStepper final : public scene::SceneStepper {
 public:
     using lattice_type = Lattice<D, layout::SoA, float, streaming::in_place>;
 
-    SceneStepper(const Extents& extents, const C& collision, const Density& density, std::span<const double> inflow)
-        : lattice_(extents, Boundaries::open()), stepper_(lattice_, collision, density) {
+    SceneStepper(const Extents& extents, const C& collision, const Density& density, std::span<const double> inflow,
+                 const Source* source)
+        : lattice_(extents, Boundaries::open()),
+          source_(source ? std::optional<Source>(*source) : std::nullopt),
+          density_(density, source_ ? &*source_ : nullptr, D::q),
+          stepper_(lattice_, collision, density_) {
+        if (source_) source_->validate(extents.sites(), D::q);
         for (int i = 0; i < D::q; ++i) lattice_.set_inflow(i, inflow[std::size_t(i)]);
     }
     SceneStepper(const SceneStepper&) = delete;
@@ -38,7 +45,9 @@ public:
 
 private:
     lattice_type lattice_;
-    Stepper<simd, lattice_type, C, Density> stepper_;
+    std::optional<Source> source_;
+    SourcedDensity<Density> density_;
+    Stepper<simd, lattice_type, C, SourcedDensity<Density>> stepper_;
 };
 
 struct SceneBackend {
@@ -49,9 +58,10 @@ struct SceneBackend {
 
     template <Collision C, class Density>
     std::unique_ptr<scene::SceneStepper> make_stepper(const scene::Scene& scene, const C& collision,
-                                                      const Density& density, std::span<const double> inflow) const {
+                                                      const Density& density, std::span<const double> inflow,
+                                                      const Source* source) const {
         return std::make_unique<SceneStepper<typename C::descriptor, C, Density>>(scene.extents, collision, density,
-                                                                                  inflow);
+                                                                                  inflow, source);
     }
     [[nodiscard]] static std::string name() { return "cpu"; }
 };

@@ -122,14 +122,33 @@ void check_density_extents(const Density& density, const Extents& e) {
 template <class C>
 inline constexpr int first_direction = leaves_rest_out<C> ? 1 : 0;
 
+/// `valid` consecutive floats from p as a V (lanes past `valid` are 0).
+template <class V>
+V lanes_from(const float* p, int valid) {
+    using T = typename value_traits<V>::scalar_type;
+    if constexpr (std::is_same_v<T, float>)
+        if (valid == lanes<V>) return value_traits<V>::load(p);
+    alignas(64) std::array<T, lanes<V>> lane{};
+    for (int l = 0; l < valid; ++l) lane[l] = static_cast<T>(p[l]);
+    return value_traits<V>::load_aligned(lane.data());
+}
+
 /// Collides the group of `valid` sites from x0 of a row, unless its block is empty: there the
-/// collision is the identity and the group only streams.
+/// collision is the identity and the group only streams (a source is 0 where the density is).
+/// Then a SourcedDensity's source, if it has one (core/source.hpp).
 template <class V, class C, class Density>
 void collide_group(const C& collision, std::array<V, C::q>& f, const Density& density, std::size_t row,
                    std::size_t row_site, long long x0, int valid) {
+    using T = typename value_traits<V>::scalar_type;
     if constexpr (requires { density.mask(); })
         if (density.mask().empty(row, x0)) return;
-    collision.collide(f, density_of<V>(density, row_site + static_cast<std::size_t>(x0), valid));
+    const std::size_t site0 = row_site + static_cast<std::size_t>(x0);
+    collision.collide(f, density_of<V>(density, site0, valid));
+    if constexpr (requires { density.source(); })
+        if (const float* source = density.source()) {
+            const V strength = lanes_from<V>(source + site0, valid);
+            for (int i = first_direction<C>; i < C::q; ++i) f[i] = lbl::fma(V(T(density.share(i))), strength, f[i]);
+        }
 }
 
 template <class V, class Lat>

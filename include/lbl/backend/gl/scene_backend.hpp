@@ -1,7 +1,8 @@
 #pragma once
 // The GL backend of scene kernels: the generated compute step on storage
 // buffers (stream_collide.hpp), its densities read back for the residual. The
-// shader reads the density field and skips the collision at sites of density 0.
+// shader reads the density field and skips the collision at sites of density 0;
+// with a Source it also reads the source's strength and adds its shares.
 //
 // A kernel's own part is its collision's generated site update (a string); the
 // rest, program, buffers and read-back, depends on the descriptor only and is
@@ -15,6 +16,7 @@
 
 #include "lbl/backend/gl/stream_collide.hpp"
 #include "lbl/core/lattice.hpp"
+#include "lbl/core/source.hpp"
 #include "lbl/layout/soa.hpp"
 #include "lbl/scene/kernel.hpp"
 
@@ -38,12 +40,15 @@ template <Layout L, Descriptor D>
 class Stepper final : public scene::SceneStepper {
 public:
     template <class Lat>
-    Stepper(const Context& context, const ShaderCollision& c, const Lat& lattice, const DensityField<float>* density)
+    Stepper(const Context& context, const ShaderCollision& c, const Lat& lattice, const DensityField<float>* density,
+            const Source* source)
         : host_(lattice.extents(), lattice.boundaries()),
           solver_(context,
                   glsl::stream_collide_shader<L, D>(c.collide, c.first_direction, lattice.extents(),
-                                                    lattice.boundaries(), density != nullptr),
-                  lattice, density) {
+                                                    lattice.boundaries(), density != nullptr,
+                                                    source ? std::span<const double>(source->share)
+                                                           : std::span<const double>()),
+                  lattice, density, source ? &source->strength : nullptr) {
         std::copy_n(c.fluence_weights.begin(), D::q, fluence_weights_.begin());
     }
 
@@ -79,13 +84,15 @@ private:
 template <Descriptor D>
 std::unique_ptr<scene::SceneStepper> make_shader_stepper(const Context& context, const ShaderCollision& collision,
                                                          const Extents& extents, std::span<const double> inflow,
-                                                         const DensityField<float>& density) {
+                                                         const DensityField<float>& density,
+                                                         const Source* source) {
     if (collision.fluence_weights.size() != std::size_t(D::q) || inflow.size() != std::size_t(D::q))
         throw std::invalid_argument(std::string("a GL stepper on ") + std::string(D::name) + " needs " +
                                     std::to_string(D::q) + " weights and inflows");
     Lattice<D, layout::SoA, float> lattice(extents, Boundaries::open());
     for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[std::size_t(i)]);
-    return std::make_unique<Stepper<layout::SoA, D>>(context, collision, lattice, &density);
+    if (source) source->validate(extents.sites(), D::q);
+    return std::make_unique<Stepper<layout::SoA, D>>(context, collision, lattice, &density, source);
 }
 
 struct SceneBackend {
@@ -99,9 +106,9 @@ struct SceneBackend {
     template <Collision C>
     std::unique_ptr<scene::SceneStepper> make_stepper(const scene::Scene& scene, const C& collision,
                                                       const DensityField<float>& density,
-                                                      std::span<const double> inflow) const {
+                                                      std::span<const double> inflow, const Source* source) const {
         return make_shader_stepper<typename C::descriptor>(*context, shader_collision(collision), scene.extents, inflow,
-                                                           density);
+                                                           density, source);
     }
     [[nodiscard]] static std::string name() { return "gl"; }
 

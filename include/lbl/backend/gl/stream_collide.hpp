@@ -24,10 +24,11 @@ class ShaderSolver {
 public:
     static constexpr int q = D::q;
 
-    /// `density`, if given, is copied to the GPU; the lattice supplies extents, boundaries and inflow.
+    /// `density` and a source's per-site `source_strength`, if given, are copied to the GPU; the
+    /// lattice supplies extents, boundaries and inflow.
     template <class Lat>
     ShaderSolver(const Context& context, const std::string& shader, const Lat& lattice,
-                 const DensityField<float>* density = nullptr)
+                 const DensityField<float>* density = nullptr, const std::vector<float>* source_strength = nullptr)
         : context_(&context),
           extents_(lattice.extents()),
           program_(context, shader),
@@ -36,6 +37,7 @@ public:
         if (glsl::has_open_face(lattice.boundaries()))
             inflow_.emplace(context, std::vector<float>(lattice.inflow().begin(), lattice.inflow().end()));
         if (density) density_.emplace(context, density->values());
+        if (source_strength) source_.emplace(context, *source_strength);
         upload(lattice);
     }
 
@@ -60,6 +62,7 @@ public:
         const unsigned groups = static_cast<unsigned>((extents_.sites() + glsl::group_size - 1) / glsl::group_size);
         if (inflow_) inflow_->bind(2);
         if (density_) density_->bind(3);
+        if (source_) source_->bind(4);
         for (int t = 0; t < steps; ++t) {
             current().bind(0);
             next().bind(1);
@@ -82,7 +85,7 @@ private:
     Extents extents_;
     ComputeProgram program_;
     StorageBuffer current_, next_;
-    std::optional<StorageBuffer> inflow_, density_;
+    std::optional<StorageBuffer> inflow_, density_, source_;
     bool flip_ = false;
 };
 

@@ -5,9 +5,11 @@
 // the site numbering and the pull, their extents and boundary kinds as
 // literals) and the collision's generated site update. Density and inflow stay
 // buffers, declared only where the scene has them: the inflow if a face is
-// open, the density for a density field. A collision that leaves the rest
+// open, the density for a density field, a source's strength (its shares as
+// literals) where the lighting adds one (core/source.hpp). A collision that leaves the rest
 // direction out has its rest slot neither read nor written; a site of density 0
 // is not collided (the identity).
+#include <span>
 #include <sstream>
 #include <string>
 
@@ -46,10 +48,11 @@ inline bool has_open_face(const Boundaries& b) { return !b.is_periodic(0) || !b.
 
 /// The step's shader for a collision given by its generated site update `collide` (a GLSL
 /// `void collide(inout float f[q], float density)`) and its first direction (1: the rest
-/// direction is left out).
+/// direction is left out); `source_share`, if not empty, adds a source of those shares per direction.
 template <Layout L, Descriptor D>
 std::string stream_collide_shader(const std::string& collide, int first_direction, const Extents& e,
-                                  const Boundaries& b, bool with_density) {
+                                  const Boundaries& b, bool with_density,
+                                  std::span<const double> source_share = {}) {
     std::string s(templates::stream_collide);
     substitute(s, "GROUP_SIZE", std::to_string(group_size));
     substitute(s, "Q", std::to_string(D::q));
@@ -70,6 +73,21 @@ std::string stream_collide_shader(const std::string& collide, int first_directio
     substitute(
         s, "COLLIDE_CALL",
         with_density ? "    float d = density[site];\n    if (d != 0.0) collide(f, d);" : "    collide(f, 1.0);");
+    if (!source_share.empty()) {
+        std::ostringstream share;
+        share.precision(9);
+        for (int i = 0; i < D::q; ++i) share << (i ? ", " : "") << std::showpoint << source_share[std::size_t(i)];
+        substitute(s, "SOURCE_BUFFER",
+                   "layout(std430, binding = 4) readonly buffer Source { float source[]; };\nconst float SOURCE_SHARE[" +
+                       std::to_string(D::q) + "] = float[](" + share.str() + ");");
+        substitute(s, "SOURCE_CALL",
+                   "    float strength = source[site];\n"
+                   "    if (strength != 0.0)\n"
+                   "        for (int i = FIRST; i < Q; ++i) f[i] += strength * SOURCE_SHARE[i];");
+    } else {
+        substitute(s, "SOURCE_BUFFER", "");
+        substitute(s, "SOURCE_CALL", "");
+    }
     substitute(s, "COLLIDE", collide);
     return s;
 }
