@@ -8,7 +8,10 @@
 // image size. The sky is a constant background of the same radiance as the
 // sky light, as the Monte Carlo tracer sees it. Error: relative MSE,
 // mean((x - r)^2 / (r^2 + eps)) over the pixels whose reference differs from
-// the sky (the cloud), eps = 1e-4; the reference's own noise,
+// the sky (the cloud), eps = 1e-4, every image the radiance through the pixels'
+// centres (the renderer's one ray per pixel; Monte Carlo's paths there too,
+// ImageSettings::pixel_centres, so a small image judges the lighting, not how
+// a pixel's area averages the cloud's detail); the reference's own noise,
 // mean(se^2 / (r^2 + eps)), is printed beside it.
 //
 // --sigma-s, --sigma-a, --g or --phase cloud, --sun, --size and the image size
@@ -72,6 +75,7 @@ struct Study {
     std::vector<std::string> in_scattering{"directional"};  // of the lattice's light in the picture
     std::vector<double> sun{1.0, 0.0, -1.0};
     double forward_cone = 0;  // Monte Carlo's, degrees (reference::ForwardCone)
+    double step = lbl::render::RenderSettings{}.step;  // the view march's
     std::vector<std::string> models{"seed", "physical"};
     std::vector<std::string> lattices{"d3q19", "d3q27"};  // the physical model's
     std::string output, images;
@@ -126,12 +130,14 @@ int run(const Study& st) {
     };
 
     // The reference: Monte Carlo with the physical coefficients, long.
-    const auto volume = lbl::reference::volume_of(scene);
+    auto volume = lbl::reference::volume_of(scene);
+    volume.interpolation = lbl::reference::DensityInterpolation::trilinear;  // the renderer's medium
     const auto lighting = lbl::reference::lighting_of(scene);
     lbl::reference::ImageSettings ref_settings;
     ref_settings.time_budget_seconds = st.reference_seconds;
     ref_settings.seed = 1;
     ref_settings.forward_cone_degrees = st.forward_cone;
+    ref_settings.pixel_centres = true;
     const auto reference = lbl::reference::render_image(volume, lighting, camera, ref_settings);
     const auto mask = cloud_pixels(reference.radiance);
     double noise = 0;
@@ -161,6 +167,7 @@ int run(const Study& st) {
     auto monte_carlo = [&](double seconds, std::uint64_t seed) {
         lbl::reference::ImageSettings s;
         s.forward_cone_degrees = st.forward_cone;
+        s.pixel_centres = true;
         s.time_budget_seconds = seconds;
         s.samples_per_pixel = 1;
         s.seed = seed;
@@ -185,6 +192,7 @@ int run(const Study& st) {
         const double seconds = light_seconds + since(r0);
         lbl::reference::ImageSettings s;
         s.forward_cone_degrees = st.forward_cone;
+        s.pixel_centres = true;
         s.time_budget_seconds = seconds;
         s.samples_per_pixel = 1;
         s.seed = 7;
@@ -256,7 +264,7 @@ int run(const Study& st) {
                 const bool lattice_only = mode == lbl::render::InScattering::lattice;
                 const auto r0 = Clock::now();
                 const lbl::render::LitScene lit(scene, light, mode);
-                const auto image = lit.render(camera, sky);
+                const auto image = lit.render(camera, sky, st.step);
                 const double seconds = light_seconds + since(r0);
                 const double e = relative_mse(image, reference.radiance, mask);
                 const char* light_name = lattice_only ? "lattice" : "single+multiple";
@@ -331,6 +339,7 @@ int main(int argc, char** argv) {
     app.add_option("--mc-forward-cone", st.forward_cone,
                    "Monte Carlo (the reference too) counts deflections below this half-angle, degrees, as none")
         ->capture_default_str();
+    app.add_option("--step", st.step, "the renderer's view-march step, voxels")->capture_default_str();
     app.add_option("--full-width", st.full_width, "width of the second measurement (Monte Carlo's own noise)")
         ->capture_default_str();
     app.add_option("--full-height", st.full_height, "its height")->capture_default_str();
@@ -342,6 +351,7 @@ int main(int argc, char** argv) {
         lbl::require_positive("--width", st.width);
         lbl::require_positive("--height", st.height);
         lbl::require_positive("--full-width", st.full_width);
+        lbl::require_in_range("--step", st.step, lbl::Range{0.0, 16.0, lbl::Bound::open});
         lbl::require_positive("--full-height", st.full_height);
         lbl::require_in_range("--reference-seconds", st.reference_seconds, lbl::Range{0.0, 1e6, lbl::Bound::open});
         lbl::require_in_range("--mc-forward-cone", st.forward_cone, lbl::Range{0.0, 90.0});

@@ -297,3 +297,41 @@ TEST_CASE("real clouds against Monte Carlo: albedo 0.999, forward peaks, the sun
         }
     }
 }
+
+TEST_CASE("Monte Carlo through the renderer's medium: trilinear density, paths through the pixels' centres",
+          "[monte_carlo][render][real_clouds]") {
+    // A pure absorber seen against a sky of radiance 1: each pixel is the view ray's
+    // transmittance. The renderer marches the trilinear density; the tracer, told to read the
+    // density so and to send every path through the pixel's centre, estimates the same number.
+    const Extents e{10, 9, 8};
+    std::vector<float> v(e.sites());
+    for (std::size_t s = 0; s < e.sites(); ++s) v[s] = float((s * 37 % 11) / 10.0);
+    const DensityField<float> field(e, v);
+    scene::Medium absorber{0.0, 0.6, 0.0, scene::Model::physical};
+    const render::Camera camera = render::framing_camera(field, 1.0, 12, 9);
+    render::Volume rv;
+    rv.extents = e;
+    rv.density = field.data();
+    render::Sky sky;
+    sky.zenith = sky.horizon = Eigen::Vector3d::Constant(1.0);
+    const scene::Sun sun{{0, 0, -1}, 0.0};
+    const render::Image picture =
+        render::render(camera, rv, absorber, sun, sky, render::RenderSettings(render::InScattering::single_plus_multiple,
+                                                                              0.05));
+    reference::Volume mv{e, 1.0, &field, absorber};
+    reference::ImageSettings rs;
+    rs.samples_per_pixel = 4000;
+    rs.pixel_centres = true;
+    for (const auto interpolation : {reference::DensityInterpolation::trilinear, reference::DensityInterpolation::cells}) {
+        mv.interpolation = interpolation;
+        const auto mc = reference::render_image(mv, {sun, 1.0}, camera, rs);
+        double worst = 0;  // in standard errors
+        for (std::size_t i = 0; i < std::size_t(camera.width * camera.height); ++i) {
+            const double se = std::max(double(mc.standard_error.rgb[3 * i]), 1e-4);
+            worst = std::max(worst, std::abs(double(picture.rgb[3 * i]) - mc.radiance.rgb[3 * i]) / se);
+        }
+        INFO("largest difference " << worst << " standard errors");
+        if (interpolation == reference::DensityInterpolation::trilinear) CHECK(worst < 5);
+        else CHECK(worst > 8);  // the cells' medium is another one (measured: 14)
+    }
+}

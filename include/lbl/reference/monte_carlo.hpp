@@ -36,6 +36,7 @@
 #include "lbl/phase/phase_function.hpp"
 #include "lbl/render/camera.hpp"
 #include "lbl/render/image.hpp"
+#include "lbl/render/renderer.hpp"
 #include "lbl/scene/scene.hpp"
 
 namespace lbl::reference {
@@ -207,17 +208,23 @@ inline SlabResult slab(double tau, double albedo, double g, const Budget& budget
 
 // ---------------------------------------------------------------- images
 
+/// How the tracer reads the density between sites: constant over each cell (the lattice's meaning
+/// of a site's density, one value for the whole site), or the renderer's trilinear field between
+/// the sites' centres (clamped to the outermost centres inside the box), so that a picture of
+/// lbl's is judged against the same medium it marches through.
+enum class DensityInterpolation { cells, trilinear };
+
 /// A density grid and its medium. Geometry as the renderer's: site (x, y, z)
 /// is the cell [x, x + 1] x [y, y + 1] x [z, z + 1] in voxels, scaled by
 /// voxel_size into world units; z is up. The density is piecewise constant per
-/// cell, the lattice's meaning of a site's density (one value for the whole
-/// site), not trilinear. The tracer takes the medium per unit world length
-/// (Medium::per_length).
+/// cell unless `interpolation` says trilinear. The tracer takes the medium per
+/// unit world length (Medium::per_length).
 struct Volume {
     Extents extents{32, 32, 32};
     double voxel_size = 1;
     const DensityField<float>* density = nullptr;  ///< nullptr: density 1 in the whole box
     scene::Medium medium{0.9, 0.1, 0.0, scene::Model::physical};
+    DensityInterpolation interpolation = DensityInterpolation::cells;
 
     void validate() const {
         extents.validate();
@@ -360,6 +367,8 @@ struct Tracer {
     /// Extinction per voxel length at p (in voxels), piecewise constant per cell.
     [[nodiscard]] double extinction(const Eigen::Vector3d& p) const {
         if (!v.density) return sigma_t;
+        if (v.interpolation == DensityInterpolation::trilinear)
+            return sigma_t * render::detail::Stencil(v.extents, p)(v.density->data());
         const auto clamp_axis = [](double u, long long n) {
             return std::clamp(static_cast<long long>(std::floor(u)), 0LL, n - 1);
         };
@@ -423,6 +432,9 @@ struct ImageSettings {
     std::uint64_t seed = 1;
     /// Deflections below this half-angle count as none (ForwardCone); 0: the phase as it is.
     double forward_cone_degrees = 0;
+    /// Every path through its pixel's centre, as the renderer's one ray per pixel, instead of
+    /// spread over the pixel (which averages detail the pixel's centre does not see).
+    bool pixel_centres = false;
 
     void validate() const {
         require_positive("samples_per_pixel", samples_per_pixel);
@@ -452,7 +464,8 @@ inline ImageResult render_image(const Volume& volume, const Lighting& lighting, 
             const long long row = i / camera.width, column = i % camera.width;
             double s = 0, s2 = 0;
             for (long long k = 0; k < settings.samples_per_pixel; ++k) {
-                const double px = double(column) + rng.uniform(), py = double(row) + rng.uniform();
+                const double px = double(column) + (settings.pixel_centres ? 0.5 : rng.uniform());
+                const double py = double(row) + (settings.pixel_centres ? 0.5 : rng.uniform());
                 const render::Ray ray = camera.ray(px, py);
                 const double L = tracer.radiance(ray.origin / volume.voxel_size, ray.direction, rng);
                 s += L;

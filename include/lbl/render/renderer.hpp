@@ -404,11 +404,15 @@ inline std::vector<double> directional_weights(const AngularLight& light, const 
         throw std::invalid_argument("InScattering::lattice needs the volume's lattice_light field");
 
     const detail::EmptySpace empty(volume);
-    std::vector<float> own_sun_transmittance;
-    const float* sun_transmittance = volume.sun_transmittance;
-    if (single && !sun_transmittance) {
-        own_sun_transmittance = detail::sun_transmittance(volume, input, empty, true);
-        sun_transmittance = own_sun_transmittance.data();
+    // The sun's optical depth, not its transmittance, is interpolated between the sites: across
+    // a sunlit edge one site can take most of the beam (optical thickness ~1 per voxel), and T
+    // interpolated linearly there is ~10% too bright, exp(-depth) second order.
+    std::vector<float> sun_depth;
+    if (single) {
+        sun_depth = volume.sun_transmittance
+                        ? std::vector<float>(volume.sun_transmittance, volume.sun_transmittance + volume.extents.sites())
+                        : detail::sun_transmittance(volume, input, empty, true);
+        for (float& t : sun_depth) t = t > 0.0f ? -std::log(t) : std::numeric_limits<float>::max();
     }
     const Eigen::Vector3d& sun_direction = input.sun_direction;
     const scene::VoxelCoefficients& per_voxel = input.medium;
@@ -467,7 +471,7 @@ inline std::vector<double> directional_weights(const AngularLight& light, const 
                         light = at(volume.lattice_light) * isotropic;
                     }
                     const double source = per_voxel.sigma_s * rho *
-                                          (single ? sun_phase * at(sun_transmittance) + light : light);
+                                          (single ? sun_phase * std::exp(-at(sun_depth.data())) + light : light);
                     const double extinction = per_voxel.sigma_t * rho;
                     // The source is taken as constant over the step; the step's own attenuation is exact.
                     const double segment_loss = -std::expm1(-extinction * dt);
