@@ -30,7 +30,7 @@ if earlier:
     head.append("lbl s. + m., earlier renderer")
 head += ["lbl time (s)", "Monte Carlo at equal time"]
 if full:
-    head += ["full-size image", "lbl time there (s)", "Monte Carlo there at equal time"]
+    head += ["full size", "lbl time there (s)", "Monte Carlo there at equal time (its own noise)"]
 head.append("reference noise")
 print("| " + " | ".join(head) + " |")
 print("|---|---|---|" + "---:|" * (len(head) - 3))

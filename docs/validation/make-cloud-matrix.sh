@@ -11,7 +11,7 @@
 #   and the directional in-scattering) or main (with both). With a full size, Monte Carlo is also
 #   given lbl's time at that image size and judged by its own standard errors (it is unbiased), so
 #   the judged image can be small enough for references whose noise is below a fifth of lbl's
-#   errors: the 128^3 matrix is `128 40 30 90 main 160 120`, about 55 minutes.
+#   errors: the 128^3 matrix is `128 40 30 90 main 160 120`, about an hour.
 # The droplet phase's Monte Carlo counts deflections below 2 degrees as none
 # (lbl-equal-time --mc-forward-cone; docs/validation.md measures what that changes).
 # (from the repository root). LBL_BUILD_DIR picks another build folder than build/release.
