@@ -377,8 +377,7 @@ void write_lighting(const std::string& path, const std::vector<LightingRow>& row
 
 int run(const Options& o) {
     namespace fs = std::filesystem;
-    lbl::require_in_range("--threads", o.threads, lbl::Range{0.0, 4096.0});
-    if (o.threads > 0) omp_set_num_threads(o.threads);
+    lbl::tool::set_threads(o.threads);
     std::printf("lbl-accuracy: threads %d%s\n", omp_get_max_threads(), o.quick ? ", quick sizes" : "");
     std::error_code ec;
     fs::create_directories(o.output, ec);

@@ -355,7 +355,6 @@ int main(int argc, char** argv) {
         lbl::require_positive("--full-height", st.full_height);
         lbl::require_in_range("--reference-seconds", st.reference_seconds, lbl::Range{0.0, 1e6, lbl::Bound::open});
         lbl::require_in_range("--mc-forward-cone", st.forward_cone, lbl::Range{0.0, 90.0});
-        lbl::require_in_range("--threads", threads, lbl::Range{0.0, 4096.0});
         for (double t : st.mc_seconds) lbl::require_in_range("--mc-seconds", t, lbl::Range{0.0, 1e6, lbl::Bound::open});
         for (double t : st.tolerances) lbl::require_in_range("--tolerances", t, lbl::Range{0.0, 1.0, lbl::Bound::open});
         if (st.tolerances.empty()) throw std::invalid_argument("--tolerances: give at least one");
@@ -369,9 +368,7 @@ int main(int argc, char** argv) {
             st.mc_seconds = {0.1};
             st.tolerances = {1e-3};
         }
-#ifdef _OPENMP
-        if (threads > 0) omp_set_num_threads(threads);
-#endif
+        lbl::tool::set_threads(threads);
         return run(st);
     });
 }

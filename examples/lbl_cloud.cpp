@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
     CLI::App app{"lbl-cloud: lights a cloud with the lattice and renders it"};
     app.set_config("--scene", "", "Scene file (TOML): the same settings as the flags, e.g. sigma-s = 0.9");
     app.allow_config_extras(false);
+    app.config_formatter(std::make_shared<lbl::tool::SceneFileFormat>());
     lbl::cloud::Options o;
     auto* volume = app.add_option_group("volume");
     volume

@@ -139,6 +139,8 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"osmesa", "egl"}))
         ->capture_default_str();
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
-    if (o.threads > 0) omp_set_num_threads(o.threads);
-    return lbl::tool::run("lbl-diffusion", [&] { return dispatch(o); });
+    return lbl::tool::run("lbl-diffusion", [&] {
+        lbl::tool::set_threads(o.threads);
+        return dispatch(o);
+    });
 }

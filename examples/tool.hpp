@@ -1,14 +1,50 @@
 #pragma once
 // What every lbl command-line tool does alike: flags that do not parse and
 // parameters the library refuses both end with a message and exit status 2.
+#include <algorithm>
 #include <cstdio>
+#include <istream>
+#include <memory>
+#include <string>
+#include <vector>
 #include <optional>
 #include <stdexcept>
 #include <string_view>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include <CLI/CLI.hpp>
 
+#include <lbl/core/validate.hpp>
+
 namespace lbl::tool {
+
+/// --threads: 0 keeps OpenMP's default; more than 4096 is refused (an absurd count makes the
+/// OpenMP runtime fail inside its own thread creation, not with a message).
+inline void set_threads(int threads) {
+    require_in_range("--threads", threads, Range{0.0, 4096.0});
+#ifdef _OPENMP
+    if (threads > 0) omp_set_num_threads(threads);
+#endif
+}
+
+/// A scene file (TOML) whose every setting has a value: `sigma-s =` is refused by name, not read
+/// as an empty string that a number's conversion turns into 0.
+class SceneFileFormat : public CLI::ConfigTOML {
+public:
+    std::vector<CLI::ConfigItem> from_config(std::istream& input) const override {
+        std::vector<CLI::ConfigItem> items = CLI::ConfigTOML::from_config(input);
+        for (const CLI::ConfigItem& item : items) {
+            if (item.name == "++" || item.name == "--") continue;  // a section's start and end
+            const bool empty = std::all_of(item.inputs.begin(), item.inputs.end(),
+                                           [](const std::string& v) { return v.empty(); });
+            if (empty) throw CLI::ConversionError("the scene file sets " + item.fullname() + " to nothing");
+        }
+        return items;
+    }
+};
 
 /// Parses the flags. Returns the exit status when the tool should stop now (help: 0, bad flags: 2).
 inline std::optional<int> parse(CLI::App& app, int argc, char** argv) {

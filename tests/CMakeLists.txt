@@ -61,6 +61,7 @@ lbl_cli_test(cli.nan_g 2 "g = nan is not a number" --model d3q19 --g nan)
 lbl_cli_test(cli.bad_size 2 "--size = 0 must be positive" --model d3q19 --size 0)
 lbl_cli_test(cli.wrong_flag 2 "--rho applies to --model d1q2 only" --model d3q19 --rho 0.5)
 lbl_cli_test(cli.unknown_model 2 "--model: d3q27 not in" --model d3q27)
+lbl_cli_test(cli.too_many_threads 2 "--threads = 1e\\+05 is outside the valid range \\[0, 4096\\]" --model d3q19 --threads 100000)
 # lbl-stability: the verdict line, the warning for oscillating settings, refused input.
 function(lbl_stability_test name status regex)
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"

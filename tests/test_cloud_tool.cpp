@@ -259,6 +259,23 @@ TEST_CASE("lbl-cloud reads its settings from a scene file; flags win", "[tool]")
     const Result bad = run_tool("--scene " + scene.string() + " --output " + png.string());
     CHECK(bad.status == 2);
     CHECK_THAT(bad.err, Catch::Matchers::Contains("sizee"));
+    // A setting with no value is refused by name, not read as 0.
+    std::ofstream(scene) << "size = 12\nsigma-s =\n";
+    const fs::path never = d / "never-empty.png";
+    const Result empty = run_tool("--scene " + scene.string() + " --output " + never.string());
+    CHECK(empty.status == 2);
+    CHECK_THAT(empty.err, Catch::Matchers::Contains("the scene file sets sigma-s to nothing"));
+    CHECK_FALSE(fs::exists(never));
+}
+
+TEST_CASE("lbl-cloud makes a sun direction of huge components unit without overflow", "[tool][validation]") {
+    const fs::path d = work_dir();
+    const fs::path pfm = d / "huge-sun.pfm";
+    const Result r = run_tool("--size 12 --width 16 --height 12 --sun 1e308,0,-1e308 --pfm " + pfm.string());
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    const lbl::render::Image image = lbl::render::read_pfm(pfm);
+    for (float v : image.rgb) REQUIRE(std::isfinite(v));
 }
 
 TEST_CASE("lbl-cloud turns a y-up volume to z-up on request", "[tool]") {

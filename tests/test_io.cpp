@@ -4,6 +4,11 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <string>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <lbl/io/mitsuba_vol.hpp>
 
@@ -45,14 +50,49 @@ TEST_CASE("broken volume files are refused with the file and the problem", "[io]
                       Contains("version 2"));
     std::string header("VOL\x03", 4);
     auto i32 = [](int v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
-    const std::string good = header + i32(1) + i32(2) + i32(2) + i32(2) + i32(1) + std::string(24, '\0');
+    auto f32 = [](float v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+    auto box = [&](float x0, float y0, float z0, float x1, float y1, float z1) {
+        return f32(x0) + f32(y0) + f32(z0) + f32(x1) + f32(y1) + f32(z1);
+    };
+    auto grid = [&](int nx, int ny, int nz, int channels) {
+        return header + i32(1) + i32(nx) + i32(ny) + i32(nz) + i32(channels);
+    };
+    const std::string good = grid(2, 2, 2, 1) + box(0, 0, 0, 1, 1, 1);
     CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(write_file("lbl-short.vol", good + std::string(8, '\0')).string()),
-                      Contains("data is truncated"));
+                      Contains("needs 32 bytes of data; the file has 8 (truncated)"));
     CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(write_file("lbl-enc.vol", header + i32(2)).string()),
                       Contains("encoding 2"));
-    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(
-                          write_file("lbl-neg.vol", header + i32(1) + i32(0) + i32(2) + i32(2) + i32(1)).string()),
+    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(write_file("lbl-neg.vol", grid(0, 2, 2, 1)).string()),
                       Contains("not positive"));
     CHECK(lbl::io::read_mitsuba_vol(write_file("lbl-ok.vol", good + std::string(32, '\0')).string()).values.size() ==
           8);
+    // Data past what the header says would be read sheared; a resolution whose size passes 2^64
+    // would wrap: both are compared with the file before anything is allocated.
+    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(write_file("lbl-trailing.vol", good + std::string(36, '\0')).string()),
+                      Contains("the file has 36 (trailing bytes)"));
+    CHECK_THROWS_WITH(
+        lbl::io::read_mitsuba_vol(
+            write_file("lbl-huge.vol", grid(2147483647, 2147483647, 2147483647, 4) + box(0, 0, 0, 1, 1, 1)).string()),
+        Contains("needs more than 2^64 bytes"));
+    CHECK_THROWS_WITH(
+        lbl::io::read_mitsuba_vol(write_file("lbl-big.vol", grid(65536, 65536, 1024, 1) + box(0, 0, 0, 1, 1, 1)).string()),
+        Contains("needs 17592186044416 bytes"));
+    // A bounding box must be finite and increasing on every axis.
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(
+                          write_file("lbl-nanbox.vol", grid(2, 2, 2, 1) + box(0, nan, 0, 1, 1, 1) + std::string(32, '\0'))
+                              .string()),
+                      Contains("bounding box y from nan"));
+    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(
+                          write_file("lbl-reversed.vol", grid(2, 2, 2, 1) + box(0, 0, 2, 1, 1, 1) + std::string(32, '\0'))
+                              .string()),
+                      Contains("bounding box z from 2.000000 to 1.000000"));
+    // A pipe passes an open and then blocks: it is refused by its type first.
+    const auto fifo = std::filesystem::temp_directory_path() / ("lbl-fifo-" + std::to_string(::getpid()) + ".vol");
+    std::filesystem::remove(fifo);
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(fifo.string()), Contains("not a regular file"));
+    std::filesystem::remove(fifo);
+    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(std::filesystem::temp_directory_path().string()),
+                      Contains("is a directory"));
 }

@@ -83,6 +83,17 @@ TEST_CASE("the sun is split over the tightest cone of lattice velocities, flux e
     CHECK_THROWS_WITH(scene::split_sun<D>(scene::Sun{{NAN, 0, 1}, 1}), Catch::Matchers::Contains("non-finite"));
 }
 
+TEST_CASE("a sun direction of huge or tiny components is made unit without overflow", "[scene]") {
+    for (const double scale : {1e308, 1e-300, 1.0}) {
+        const scene::Sun sun{{scale, 0.5 * scale, -scale}, 1.0};
+        const Eigen::Vector3d u = sun.unit_vector();
+        const auto a = sun.unit_direction();
+        CHECK(u.norm() == Approx(1.0).epsilon(1e-15));
+        for (int k = 0; k < 3; ++k) CHECK(u[k] == Approx(a[std::size_t(k)]).epsilon(1e-15));
+        CHECK(u.x() == Approx(1.0 / 1.5));
+    }
+}
+
 TEST_CASE("the sun along an axis crosses an empty lattice unchanged", "[scene]") {
     const Extents e{6, 5, 9};
     scene::Scene sc;

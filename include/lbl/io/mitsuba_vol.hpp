@@ -4,6 +4,7 @@
 // channels, 6 float32 bounding box (xmin ymin zmin xmax ymax zmax), then the
 // data, data[((z * yres + y) * xres + x) * channels + c].
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "lbl/core/extents.hpp"
+#include "lbl/io/input_file.hpp"
 
 namespace lbl::io {
 
@@ -23,7 +25,11 @@ struct GridVolume {
 };
 
 /// Reads a Mitsuba .vol grid; throws std::runtime_error naming the file and what is wrong with it.
+/// Nothing is allocated before the header's sizes are checked against the file's: its data must
+/// be exactly resolution x channels float32 values, and its bounding box finite with min < max.
 inline GridVolume read_mitsuba_vol(const std::string& path) {
+    constexpr std::uintmax_t header_bytes = 48;
+    const std::uintmax_t file_bytes = regular_file_size(path);
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error(path + ": cannot open the file");
     auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
@@ -47,14 +53,40 @@ inline GridVolume read_mitsuba_vol(const std::string& path) {
     GridVolume volume;
     const std::int32_t nx = read_i32(), ny = read_i32(), nz = read_i32();
     volume.channels = read_i32();
-    if (nx <= 0 || ny <= 0 || nz <= 0 || volume.channels <= 0)
-        throw fail("resolution " + std::to_string(nx) + " x " + std::to_string(ny) + " x " + std::to_string(nz) +
-                   " with " + std::to_string(volume.channels) + " channel(s) is not positive");
-    volume.extents = Extents{nx, ny, nz};
+    const std::string resolution = std::to_string(nx) + " x " + std::to_string(ny) + " x " + std::to_string(nz) +
+                                   " with " + std::to_string(volume.channels) + " channel(s)";
+    if (nx <= 0 || ny <= 0 || nz <= 0 || volume.channels <= 0) throw fail("resolution " + resolution + " is not positive");
     for (float& b : volume.bounds) b = as_float(read_u32("header"));
-    const std::size_t count = volume.extents.sites() * static_cast<std::size_t>(volume.channels);
-    volume.values.resize(count);
-    for (float& v : volume.values) v = as_float(read_u32("data"));
+    for (int a = 0; a < 3; ++a) {
+        const float lo = volume.bounds[std::size_t(a)], hi = volume.bounds[std::size_t(a + 3)];
+        if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi))
+            throw fail("bounding box " + std::string("xyz").substr(std::size_t(a), 1) + " from " + std::to_string(lo) +
+                       " to " + std::to_string(hi) + " is not a finite, increasing range");
+    }
+    // Each factor is below 2^31: the product is checked for overflow before it is compared.
+    bool too_large = false;
+    const auto times = [&](std::uint64_t a, std::uint64_t b) {
+        if (b != 0 && a > UINT64_MAX / b) too_large = true;
+        return a * b;
+    };
+    const std::uint64_t values = times(times(times(std::uint64_t(nx), std::uint64_t(ny)), std::uint64_t(nz)),
+                                       std::uint64_t(volume.channels));
+    const std::uint64_t needed = times(values, 4);
+    const std::uintmax_t data_bytes = file_bytes >= header_bytes ? file_bytes - header_bytes : 0;
+    if (too_large || needed != data_bytes)
+        throw fail("resolution " + resolution + " needs " + (too_large ? std::string("more than 2^64") : std::to_string(needed)) +
+                   " bytes of data; the file has " + std::to_string(data_bytes) +
+                   (too_large || needed > data_bytes ? " (truncated)" : " (trailing bytes)"));
+    volume.extents = Extents{nx, ny, nz};
+    volume.values.resize(static_cast<std::size_t>(values));
+    std::vector<unsigned char> bytes(static_cast<std::size_t>(data_bytes));
+    if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size())))
+        throw fail("the data is truncated");
+    for (std::size_t i = 0; i < volume.values.size(); ++i) {
+        const unsigned char* b = bytes.data() + 4 * i;
+        volume.values[i] =
+            as_float(std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 | std::uint32_t(b[3]) << 24);
+    }
     return volume;
 }
 

@@ -24,6 +24,7 @@
 #include "lbl/core/extents.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/io/atomic_file.hpp"
+#include "lbl/io/input_file.hpp"
 #include "lbl/io/mitsuba_vol.hpp"
 
 namespace lbl::io {
@@ -206,9 +207,7 @@ GridVolume dense_active_box(const GridT& grid, const std::string& path) {
 /// or a grid with no active voxels.
 inline GridVolume read_vdb(const std::string& path, const std::string& grid_name = "") {
     auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw fail("cannot open the file: it does not exist");
-    if (std::filesystem::is_directory(path, ec)) throw fail("cannot open the file: it is a directory");
+    (void)regular_file_size(path);  // exists, and not a pipe or device OpenVDB would block on
     {
         // OpenVDB's own check throws a bare "not a VDB file"; this one says why.
         std::ifstream in(path, std::ios::binary);

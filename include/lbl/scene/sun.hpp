@@ -47,7 +47,10 @@ struct Sun {
     /// may differ from unit_direction()'s hypot in the last bit.
     [[nodiscard]] Eigen::Vector3d unit_vector() const {
         (void)unit_direction();  // its checks
-        const Eigen::Vector3d d(direction[0], direction[1], direction[2]);
+        Eigen::Vector3d d(direction[0], direction[1], direction[2]);
+        // Eigen's norm squares the components: rescale those whose squares overflow or underflow.
+        const double largest = d.cwiseAbs().maxCoeff();
+        if (largest > 1e150 || largest < 1e-150) d /= largest;
         return d / d.norm();
     }
     void validate() const {
