@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <utility>
 #include <vector>
@@ -48,13 +49,20 @@ std::vector<typename Lat::value_type> canonical(const Lat& lattice) {
     return out;
 }
 
+/// The larger of a running worst and x, keeping a NaN: std::max(worst, NaN) is worst, so a
+/// comparison that NaN everywhere should fail would pass.
+inline double worst_of(double worst, double x) {
+    if (std::isnan(worst) || std::isnan(x)) return std::numeric_limits<double>::quiet_NaN();
+    return std::max(worst, x);
+}
+
 /// Largest |a - b| over every population, relative to the site density of `a` (same extents).
 template <class LatA, class LatB>
 double largest_population_difference(const LatA& a, const LatB& b) {
     double worst = 0.0;
     for (std::size_t s = 0; s < a.sites(); ++s) {
         const double scale = a.site_density(s);
-        for (int i = 0; i < LatA::q; ++i) worst = std::max(worst, std::abs(double(b(s, i)) - double(a(s, i))) / scale);
+        for (int i = 0; i < LatA::q; ++i) worst = worst_of(worst, std::abs(double(b(s, i)) - double(a(s, i))) / scale);
     }
     return worst;
 }

@@ -87,7 +87,7 @@ TEST_CASE("HG with g = 0 is the isotropic model", "[collision]") {
     }
     double worst = 0.0;
     const auto ca = test::canonical(a), cb = test::canonical(b);
-    for (std::size_t k = 0; k < ca.size(); ++k) worst = std::max(worst, std::abs(ca[k] - cb[k]) / std::abs(ca[k]));
+    for (std::size_t k = 0; k < ca.size(); ++k) worst = lbl::test::worst_of(worst, std::abs(ca[k] - cb[k]) / std::abs(ca[k]));
     CHECK(worst < 1e-13);
 }
 

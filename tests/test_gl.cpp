@@ -61,7 +61,7 @@ void check_site_update_on_gl(const gl::Context& context, const C& collision) {
         double scale = 0.0;
         for (float v : f) scale += v;
         for (int i = 0; i < q; ++i)
-            worst = std::max(worst, std::abs(double(result[static_cast<std::size_t>(s) * q + i]) - f[i]) / scale);
+            worst = lbl::test::worst_of(worst, std::abs(double(result[static_cast<std::size_t>(s) * q + i]) - f[i]) / scale);
     }
     INFO("largest difference relative to the site density: " << worst);
     CHECK(worst < 1e-6);
@@ -230,7 +230,7 @@ TEST_CASE("the seed's fragment-shader texture path matches the CPU", "[gl][textu
         double worst = 0.0;
         for (std::size_t s = 0; s < e.sites(); ++s)
             for (int i = 0; i < 19; ++i)
-                worst = std::max(worst, std::abs(double(back(s, i)) - cpu(s, i)) / std::max(cpu.site_density(s), 1e-3));
+                worst = lbl::test::worst_of(worst, std::abs(double(back(s, i)) - cpu(s, i)) / std::max(cpu.site_density(s), 1e-3));
         INFO("largest difference " << worst);
         CHECK(worst < 1e-5);
     };
@@ -274,8 +274,8 @@ TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
         double peak = 0, worst = 0, worst_uncollided = 0;
         for (std::size_t s = 0; s < e.sites(); ++s) {
             peak = std::max(peak, double(cpu.total[s]));
-            worst = std::max(worst, std::abs(double(cpu.total[s]) - gpu.total[s]));
-            worst_uncollided = std::max(worst_uncollided, std::abs(double(cpu.uncollided[s]) - gpu.uncollided[s]));
+            worst = lbl::test::worst_of(worst, std::abs(double(cpu.total[s]) - gpu.total[s]));
+            worst_uncollided = lbl::test::worst_of(worst_uncollided, std::abs(double(cpu.uncollided[s]) - gpu.uncollided[s]));
         }
         double l1 = 0, sum = 0;
         for (std::size_t s = 0; s < e.sites(); ++s) {
@@ -297,7 +297,7 @@ TEST_CASE("CPU and GL light a scene to the same steady state", "[gl][scene]") {
         CHECK(cpu.uncollided_directions == gpu.uncollided_directions);
         double worst_direction = 0;
         for (std::size_t k = 0; k < cpu.directional.size(); ++k)
-            worst_direction = std::max(worst_direction, std::abs(double(cpu.directional[k]) - gpu.directional[k]));
+            worst_direction = lbl::test::worst_of(worst_direction, std::abs(double(cpu.directional[k]) - gpu.directional[k]));
         CHECK(worst_direction <= 1e-6 * peak);
     }
 }

@@ -34,7 +34,7 @@ void check_matches_two_buffer(const C& collision, Extents e, Boundaries b) {
         } else {
             double worst = 0.0;
             for (std::size_t s = 0; s < e.sites(); ++s)
-                worst = std::max(worst, std::abs(pull.site_density(s) - aa.site_density(s)) / pull.site_density(s));
+                worst = lbl::test::worst_of(worst, std::abs(pull.site_density(s) - aa.site_density(s)) / pull.site_density(s));
             CHECK(worst < 20 * std::numeric_limits<T>::epsilon());
             CHECK_THROWS_AS(aa(0, 1), std::logic_error);
         }

@@ -72,7 +72,10 @@ TEST_CASE("AoS and SoA give bitwise identical results", "[lattice][layout]") {
 }
 
 TEST_CASE("results do not depend on the thread count", "[lattice][threads]") {
-    const Extents e{16, 9, 7};
+    // Above cpu::parallel_threshold, so that more than one thread runs (odd sizes: partial groups).
+    const Extents e{19, 17, 15};
+    REQUIRE(e.sites() >= cpu::parallel_threshold);
+    REQUIRE(cpu::parallel_rows(e));
     const auto density = test::random_density<float>(e, 2);
     const collision::SeedAnisotropic<D3Q19> hg({0.9, 0.1}, phase::HenyeyGreenstein(0.5));
     std::vector<std::vector<float>> results;
@@ -123,7 +126,7 @@ TEST_CASE("mirror symmetry of the lattice is preserved", "[lattice][symmetry]") 
                     peak = std::max(peak, v);
                     for (const std::size_t m :
                          {e.site(e.nx - 1 - x, y, z), e.site(x, e.ny - 1 - y, z), e.site(x, y, e.nz - 1 - z)})
-                        worst = std::max(worst, std::abs(v - lattice.site_density(m)));
+                        worst = lbl::test::worst_of(worst, std::abs(v - lattice.site_density(m)));
                 }
         INFO("model " << model);
         CHECK(peak > 0.0);
@@ -191,4 +194,18 @@ TEST_CASE("lattices of one site and 1 x 1 x N stay conservative and periodic", "
     // On one site every population returns to it: the direction chain reaches its equilibrium.
     const auto pi = analysis::equilibrium<19>(c.lambda());
     for (int i = 0; i < 19; ++i) CHECK(one(0, i) == Approx(m * pi(i)).epsilon(1e-12));
+}
+
+TEST_CASE("the tests' largest difference keeps a NaN, so a kernel writing NaN fails them", "[lattice]") {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    CHECK(std::isnan(lbl::test::worst_of(0.0, nan)));
+    CHECK(std::isnan(lbl::test::worst_of(nan, 1.0)));
+    CHECK(lbl::test::worst_of(0.5, 1.0) == 1.0);
+    lbl::Lattice<lbl::D3Q19, lbl::layout::SoA, float> a({4, 4, 4}, lbl::Boundaries::periodic()),
+        b({4, 4, 4}, lbl::Boundaries::periodic());
+    for (std::size_t s = 0; s < a.sites(); ++s)
+        for (int i = 0; i < 19; ++i) a(s, i) = b(s, i) = 1.0f;
+    CHECK(lbl::test::largest_population_difference(a, b) == 0.0);
+    b(5, 3) = std::numeric_limits<float>::quiet_NaN();
+    CHECK_FALSE(lbl::test::largest_population_difference(a, b) <= 1e-6);
 }

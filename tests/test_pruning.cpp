@@ -149,7 +149,7 @@ void check_no_absorption_matches(const Full& full_collision, const Pruned& prune
         total_full += a;
         total_pruned += b;
         l1 += std::abs(a - b);
-        worst = std::max(worst, std::abs(a - b) / a);
+        worst = lbl::test::worst_of(worst, std::abs(a - b) / a);
         rest_empty = rest_empty && pruned(s, 0) == 0.0f;  // the rest slot is never written
     }
     const double total = std::abs(total_full - total_pruned) / total_full;

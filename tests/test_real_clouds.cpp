@@ -2,6 +2,8 @@
 // truncation on each lattice; the renderer's directional in-scattering.
 #include <catch2/catch.hpp>
 
+#include "helpers.hpp"
+
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -328,7 +330,7 @@ TEST_CASE("Monte Carlo through the renderer's medium: trilinear density, paths t
         double worst = 0;  // in standard errors
         for (std::size_t i = 0; i < std::size_t(camera.width * camera.height); ++i) {
             const double se = std::max(double(mc.standard_error.rgb[3 * i]), 1e-4);
-            worst = std::max(worst, std::abs(double(picture.rgb[3 * i]) - mc.radiance.rgb[3 * i]) / se);
+            worst = lbl::test::worst_of(worst, std::abs(double(picture.rgb[3 * i]) - mc.radiance.rgb[3 * i]) / se);
         }
         INFO("largest difference " << worst << " standard errors");
         if (interpolation == reference::DensityInterpolation::trilinear) CHECK(worst < 5);

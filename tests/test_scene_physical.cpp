@@ -2,6 +2,8 @@
 // radiative-transfer units the renderer and the Monte Carlo reference use.
 #include <catch2/catch.hpp>
 
+#include "helpers.hpp"
+
 #include <cmath>
 #include <numbers>
 
@@ -45,7 +47,7 @@ TEST_CASE("physical scene: a non-absorbing medium under the sky alone has fluenc
         CHECK_THAT(light.kernel, Catch::Matchers::Contains("D3Q19 physical"));
         const double expected = 4 * std::numbers::pi * 0.2;
         double worst = 0;
-        for (float v : light.total) worst = std::max(worst, std::abs(v / expected - 1));
+        for (float v : light.total) worst = lbl::test::worst_of(worst, std::abs(v / expected - 1));
         return worst;
     };
     for (double g : {0.0, 0.6}) {

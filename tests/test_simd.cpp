@@ -30,7 +30,7 @@ double max_relative_difference(const std::vector<T>& a, const std::vector<T>& b)
     double worst = 0.0;
     for (std::size_t k = 0; k < a.size(); ++k) {
         const double scale = std::max(std::abs(double(a[k])), 1e-30);
-        worst = std::max(worst, std::abs(double(a[k]) - double(b[k])) / scale);
+        worst = lbl::test::worst_of(worst, std::abs(double(a[k]) - double(b[k])) / scale);
     }
     return worst;
 }
