@@ -36,6 +36,15 @@ set_source_files_properties(main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_precompile_headers(lbl-tests PRIVATE <catch2/catch.hpp> <lbl/lattice.hpp>)
 catch_discover_tests(lbl-tests)
 
+# A part the build did not find leaves its tests out; where the test preset requires every part
+# (LBL_TESTS_REQUIRE=all, CMakePresets.json) that is a failing test, not fewer tests.
+foreach(part IN ITEMS openvdb gl)
+    if(NOT TARGET lbl::${part})
+        add_test(NAME required.${part} COMMAND ${CMAKE_COMMAND} -DPART=lbl::${part}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/require_part.cmake)
+    endif()
+endforeach()
+
 # The OpenVDB reader and writer, where OpenVDB is installed.
 if(TARGET lbl::openvdb)
     add_executable(lbl-vdb-tests main.cpp test_openvdb.cpp)

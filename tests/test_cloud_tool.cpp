@@ -16,6 +16,7 @@
 #include <lbl/io/openvdb.hpp>
 #include <lbl/render/image.hpp>
 
+#include "require.hpp"
 #include "temp_files.hpp"
 
 namespace fs = std::filesystem;
@@ -118,6 +119,8 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
         const fs::path truncated = d / "truncated.vdb";
         std::ofstream(truncated, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
         refuses("--input " + truncated.string(), "truncated.vdb");
+    } else if (lbl::test::every_part_required()) {
+        FAIL("sample volume not found at " << smoke << " (LBL_TESTS_REQUIRE=all)");
     }
 
     lbl::io::detail::initialize_openvdb();

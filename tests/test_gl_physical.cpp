@@ -6,6 +6,7 @@
 #include <lbl/backend/gl/stream_collide.hpp>
 #include <lbl/collision/physical.hpp>
 
+#include "gl_helpers.hpp"
 #include "helpers.hpp"
 
 using namespace lbl;
@@ -33,13 +34,8 @@ double gl_against_cpu(gl::Context& context, const C& col) {
 }  // namespace
 
 TEST_CASE("100 GL steps of the physical collision match the CPU", "[gl][physical]") {
-    std::optional<gl::Context> context;
-    try {
-        context = gl::Context::osmesa();
-    } catch (const gl::Unavailable& e) {
-        WARN("GL tests skipped: " << e.what());
-        return;
-    }
+    std::optional<gl::Context> context = test::osmesa_or_skip();
+    if (!context) return;
     const PhysicalCoefficients c{3.0, 1.0, 0.2};
     const double d3q19_hg = gl_against_cpu<D3Q19>(
         *context, collision::Physical<phase::HenyeyGreenstein>(c, phase::HenyeyGreenstein(0.7)));

@@ -1,6 +1,8 @@
 // Volume input: the Mitsuba .vol reader on the shared sample and on broken files.
 #include <catch2/catch.hpp>
 
+#include "require.hpp"
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -27,8 +29,7 @@ std::filesystem::path write_file(const std::string& name, const std::string& byt
 TEST_CASE("the shared Mitsuba volume reads with its documented header", "[io]") {
     const auto path = data_dir / "volume.vol";
     if (!std::filesystem::exists(path)) {
-        WARN("sample volume not found at " << path << "; test skipped");
-        return;
+        LBL_SKIP("sample volume not found at " << path);
     }
     const auto v = lbl::io::read_mitsuba_vol(path.string());
     CHECK(v.extents.nx == 44);

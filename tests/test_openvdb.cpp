@@ -2,6 +2,8 @@
 // files that are missing, broken or hold no usable grid.
 #include <catch2/catch.hpp>
 
+#include "require.hpp"
+
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -56,8 +58,7 @@ bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
 TEST_CASE("the shared smoke.vdb reads as its 128 x 64 x 64 double density grid", "[io][vdb]") {
     const auto path = data_dir / "smoke.vdb";
     if (!fs::exists(path)) {
-        WARN("sample volume not found at " << path << "; test skipped");
-        return;
+        LBL_SKIP("sample volume not found at " << path);
     }
     const auto v = lbl::io::read_vdb(path.string());
     CHECK(v.extents.nx == 128);
@@ -180,6 +181,7 @@ TEST_CASE("files that are missing, broken or without a usable grid are refused",
             CHECK_THROWS_WITH(read_vdb(cut.string()), Contains("is truncated"));
         }
     } else {
+        if (lbl::test::every_part_required()) FAIL("sample volume not found at " << smoke << " (LBL_TESTS_REQUIRE=all)");
         WARN("sample volume not found at " << smoke << "; its truncated copy is not tried");
     }
 

@@ -2,6 +2,8 @@
 // the density checks, and whole-or-nothing output files.
 #include <catch2/catch.hpp>
 
+#include "require.hpp"
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -151,8 +153,7 @@ TEST_CASE("resampled density: bad values are named by voxel, above 1 needs --nor
 TEST_CASE("resample the shared Mitsuba volume to a 64-site longest edge", "[resample]") {
     const auto path = data_dir / "volume.vol";
     if (!fs::exists(path)) {
-        WARN("sample volume not found at " << path << "; test skipped");
-        return;
+        LBL_SKIP("sample volume not found at " << path);
     }
     const auto source = lbl::io::read_mitsuba_vol(path.string());
     const lbl::Extents e = lbl::io::lattice_extents_for(source.extents, 64);
