@@ -9,6 +9,7 @@
 
 #include <omp.h>
 
+#include <lbl/io/atomic_file.hpp>
 #include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/scene/lighting.hpp>
 #if LBL_WITH_GL
@@ -38,6 +39,8 @@ void check_options(const Options& o) {
     lbl::require_positive("--width", o.image.width);
     lbl::require_positive("--height", o.image.height);
     lbl::require_in_range("--threads", o.threads, lbl::Range{0.0, 4096.0});
+    // Before the lighting: a step the renderer refuses would otherwise be found only after it.
+    lbl::render::RenderSettings(lbl::render::InScattering::lattice, o.image.march_step).validate();
     if (o.image.output.empty() && o.image.pfm.empty() && o.vdb.empty())
         throw std::invalid_argument("nothing to write: give --output, --pfm or --vdb");
     if (!o.vdb.empty() && !has_openvdb())
@@ -92,6 +95,21 @@ int run(Options o) {
                          "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
     for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb})
         if (!path->empty()) make_parent_directory(*path);
+    // Every output checked before the lighting, so that a run does not end after it with one
+    // file written and the next refused.
+    std::vector<std::string> outputs;
+    for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb}) {
+        if (path->empty()) continue;
+        try {
+            lbl::io::check_output_path(*path);
+        } catch (const std::runtime_error& e) {
+            throw std::invalid_argument(e.what());  // bad input: status 2
+        }
+        for (const std::string& other : outputs)
+            if (std::filesystem::weakly_canonical(other) == std::filesystem::weakly_canonical(*path))
+                throw std::invalid_argument(*path + ": given for two outputs");
+        outputs.push_back(*path);
+    }
 
     // Lighting.
     std::string backend_name = "cpu, " + std::to_string(omp_get_max_threads()) + " threads";

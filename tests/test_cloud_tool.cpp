@@ -108,6 +108,11 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
         CHECK_FALSE(fs::exists(png));
     };
     refuses("--input " + (d / "missing.vdb").string(), "missing.vdb");
+    refuses("--march-step 1e-9", "march step (voxels) = 1e-09 is outside the valid range [0.001");
+    // Outputs are checked before the lighting: a directory, or one path given twice, leaves nothing.
+    fs::create_directories(d / "a-dir.vdb");
+    refuses("--vdb " + (d / "a-dir.vdb").string(), "a-dir.vdb: cannot write: it is a directory");
+    refuses("--pfm " + png.string(), "given for two outputs");
 
     const fs::path garbage = d / "garbage.vdb";
     std::ofstream(garbage) << "this is not a VDB file at all, just text";

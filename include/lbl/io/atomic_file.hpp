@@ -34,6 +34,24 @@ inline std::string temporary_name_for(const std::string& path) {
 
 }  // namespace detail
 
+/// Whether write_atomically(path, ...) can succeed, asked before the work that produces the file:
+/// throws std::runtime_error naming the path when its directory is missing or not writable, or
+/// the path is a directory.
+inline void check_output_path(const std::string& path) {
+    namespace fs = std::filesystem;
+    if (path.empty()) throw std::runtime_error("an output path is empty");
+    const fs::path target(path);
+    const fs::path directory = target.has_parent_path() ? target.parent_path() : fs::path(".");
+    std::error_code ec;
+    if (!fs::is_directory(directory, ec))
+        throw std::runtime_error(path + ": cannot write: the directory " + directory.string() + " does not exist");
+    if (fs::is_directory(target, ec)) throw std::runtime_error(path + ": cannot write: it is a directory");
+#if !defined(_WIN32)
+    if (::access(directory.c_str(), W_OK) != 0)
+        throw std::runtime_error(path + ": cannot write: the directory " + directory.string() + " is not writable");
+#endif
+}
+
 /// Calls write_to_temp_path(temp_path) and, once it has returned, renames
 /// temp_path over path. When the writer throws, or the rename fails, the
 /// temporary is removed and the exception goes on to the caller; path is

@@ -114,8 +114,11 @@ struct RenderSettings {
     /// The medium the lattice ran where it is not the scene's (Illumination::lattice_medium: delta-M).
     std::optional<scene::Medium> lattice_medium;
 
+    /// The smallest step: the march costs 1 / step samples per voxel (1e-9 ran for hours).
+    static constexpr double min_step = 1e-3;
+
     void validate() const {
-        require_in_range("step", step, Range{0.0, infinity, Bound::open, Bound::open});
+        require_in_range("march step (voxels)", step, Range{min_step, infinity, Bound::closed, Bound::open});
         if (lattice_medium) lattice_medium->validate();
     }
 };
