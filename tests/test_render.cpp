@@ -354,7 +354,9 @@ TEST_CASE("render parameters are checked, naming what is wrong", "[render]") {
     CHECK_THROWS_WITH(render(camera, huge, Medium{1e300, 0, 0, lbl::scene::Model::physical}, {}, {}, single),
                       Contains("sigma_t per voxel = inf"));
     CHECK_THROWS_WITH(render(camera, volume, medium, {}, {}, {InScattering::single_plus_multiple, 0}),
-                      Contains("step = 0"));
+                      Contains("march step (voxels) = 0"));
+    CHECK_THROWS_WITH(render(camera, volume, medium, {}, {}, {InScattering::single_plus_multiple, 1e-9}),
+                      Contains("march step (voxels) = 1e-09 is outside the valid range [0.001"));
     CHECK_THROWS_WITH(render(camera, volume, medium, {}, {}, {InScattering::lattice, 0.5}), Contains("lattice_light"));
     Volume bad = volume;
     bad.voxel_size = 0;
