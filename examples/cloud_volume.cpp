@@ -1,4 +1,6 @@
 // lbl-cloud's volume: a .vdb or .vol file read and resampled, or a generated cumulus.
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <stdexcept>
 
@@ -38,7 +40,8 @@ DensityField<float> load_density(const VolumeOptions& o, std::string& source) {
         return scene::generate_cloud(scene::cumulus(Extents{o.size, o.size, o.size}, o.seed));
     }
     const std::filesystem::path path(o.input);
-    const std::string ext = path.extension().string();
+    std::string ext = path.extension().string();  // .VOL as .vol
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     io::GridVolume volume;
     // A file that cannot be read is bad input, as a bad flag is: exit status 2.
     try {

@@ -27,7 +27,14 @@ int main(int argc, char** argv) {
     volume->add_flag("--normalize", o.volume.normalize,
                      "Divide densities by their maximum (else values above 1 are refused)");
     volume->add_option("--size", o.volume.size, "Lattice sites along the longest edge")->capture_default_str();
-    volume->add_option("--seed", o.volume.seed, "Seed of the generated cloud")->capture_default_str();
+    // A negative seed would wrap to 2^64 - 1 without a word.
+    volume->add_option("--seed", o.volume.seed, "Seed of the generated cloud")
+        ->check(CLI::Validator(
+            [](std::string& v) {
+                return v.find('-') == std::string::npos ? std::string() : "a seed is a whole number >= 0, not " + v;
+            },
+            "SEED >= 0"))
+        ->capture_default_str();
     volume->add_option("--voxel-size", o.voxel_size, "World length of one site")->capture_default_str();
     auto* medium = app.add_option_group("medium and light");
     medium

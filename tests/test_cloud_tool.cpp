@@ -113,6 +113,7 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
     fs::create_directories(d / "a-dir.vdb");
     refuses("--vdb " + (d / "a-dir.vdb").string(), "a-dir.vdb: cannot write: it is a directory");
     refuses("--pfm " + png.string(), "given for two outputs");
+    refuses("--seed -1", "a seed is a whole number >= 0, not -1");
 
     const fs::path garbage = d / "garbage.vdb";
     std::ofstream(garbage) << "this is not a VDB file at all, just text";
@@ -284,6 +285,16 @@ TEST_CASE("lbl-cloud makes a sun direction of huge components unit without overf
     REQUIRE(r.status == 0);
     const lbl::render::Image image = lbl::render::read_pfm(pfm);
     for (float v : image.rgb) REQUIRE(std::isfinite(v));
+}
+
+TEST_CASE("lbl-cloud reads a volume whose extension is in capitals", "[tool]") {
+    const fs::path d = work_dir();
+    const fs::path vol = d / "CAPITALS.VOL", png = d / "capitals.png";
+    write_vol(vol, 6, 1.0f);
+    const Result r = run_tool("--input " + vol.string() + " --size 8 --width 8 --height 8 --output " + png.string());
+    INFO(r.err);
+    CHECK(r.status == 0);
+    CHECK(fs::exists(png));
 }
 
 TEST_CASE("lbl-cloud turns a y-up volume to z-up on request", "[tool]") {
