@@ -287,6 +287,19 @@ TEST_CASE("lbl-cloud makes a sun direction of huge components unit without overf
     for (float v : image.rgb) REQUIRE(std::isfinite(v));
 }
 
+TEST_CASE("lbl-cloud stopped by --max-steps is not converged (status 3), at odd step counts too", "[tool]") {
+    const fs::path d = work_dir();
+    for (int steps : {1, 2, 3, 5}) {
+        const fs::path png = d / ("max-steps-" + std::to_string(steps) + ".png");
+        const Result r = run_tool("--size 12 --width 8 --height 8 --max-steps " + std::to_string(steps) +
+                                  " --output " + png.string());
+        INFO("--max-steps " << steps << ": " << r.err);
+        CHECK(r.status == 3);
+        CHECK_THAT(r.err, Catch::Matchers::Contains("not converged"));
+        CHECK(fs::exists(png));
+    }
+}
+
 TEST_CASE("lbl-cloud reads a volume whose extension is in capitals", "[tool]") {
     const fs::path d = work_dir();
     const fs::path vol = d / "CAPITALS.VOL", png = d / "capitals.png";

@@ -104,7 +104,9 @@ public:
         }
         if (checked_ && step > last_step_) {
             const double steps = double(step - last_step_);
-            const double inflow = settings_.inflow_per_step * steps;
+            // One step more than ran: in place (the AA pattern) a lattice after an odd step count
+            // already holds the next step's inflow at its open faces.
+            const double inflow = settings_.inflow_per_step * (steps + 1);
             const double scale = std::max(std::abs(last_total_) + inflow, 1e-300);
             const double allowed = inflow +
                                    scale * (settings_.round_off_per_check + settings_.round_off_per_step * steps);
