@@ -32,20 +32,27 @@ inline std::string temporary_name_for(const std::string& path) {
     return path + ".tmp-" + std::to_string(pid) + "-" + std::to_string(calls++);
 }
 
-}  // namespace detail
-
-/// Whether write_atomically(path, ...) can succeed, asked before the work that produces the file:
-/// throws std::runtime_error naming the path when its directory is missing or not writable, or
-/// the path is a directory.
-inline void check_output_path(const std::string& path) {
+/// The directory the non-empty `path` is written in, once it exists and `path` is not a
+/// directory itself; otherwise throws std::runtime_error naming the path.
+inline std::filesystem::path output_directory(const std::string& path) {
     namespace fs = std::filesystem;
-    if (path.empty()) throw std::runtime_error("an output path is empty");
     const fs::path target(path);
     const fs::path directory = target.has_parent_path() ? target.parent_path() : fs::path(".");
     std::error_code ec;
     if (!fs::is_directory(directory, ec))
         throw std::runtime_error(path + ": cannot write: the directory " + directory.string() + " does not exist");
     if (fs::is_directory(target, ec)) throw std::runtime_error(path + ": cannot write: it is a directory");
+    return directory;
+}
+
+}  // namespace detail
+
+/// Whether write_atomically(path, ...) can succeed, asked before the work that produces the file:
+/// throws std::runtime_error naming the path when its directory is missing or not writable, or
+/// the path is a directory.
+inline void check_output_path(const std::string& path) {
+    if (path.empty()) throw std::runtime_error("an output path is empty");
+    const std::filesystem::path directory = detail::output_directory(path);
 #if !defined(_WIN32)
     if (::access(directory.c_str(), W_OK) != 0)
         throw std::runtime_error(path + ": cannot write: the directory " + directory.string() + " is not writable");
@@ -63,11 +70,8 @@ void write_atomically(const std::string& path, Fn&& write_to_temp_path) {
     namespace fs = std::filesystem;
     if (path.empty()) throw std::runtime_error("write_atomically: the output path is empty");
     const fs::path target(path);
-    const fs::path directory = target.has_parent_path() ? target.parent_path() : fs::path(".");
+    (void)detail::output_directory(path);
     std::error_code ec;
-    if (!fs::is_directory(directory, ec))
-        throw std::runtime_error(path + ": cannot write: the directory " + directory.string() + " does not exist");
-    if (fs::is_directory(target, ec)) throw std::runtime_error(path + ": cannot write: it is a directory");
 
     const std::string temp = detail::temporary_name_for(path);
     auto remove_temp = [&] {

@@ -13,6 +13,7 @@
 // update matrix and steppers) and SceneStepper (a running lattice).
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <initializer_list>
 #include <memory>
 #include <span>
@@ -177,6 +178,12 @@ struct LatticeInfo {
     int d = 3, q = 19;
     std::vector<std::array<int, 3>> velocities;
     std::vector<double> weights;  ///< quadrature weights of the directions on the sphere (0 at rest)
+
+    /// |c_i|, the length of velocity i (0 at rest).
+    [[nodiscard]] double speed(std::size_t i) const {
+        const auto& c = velocities[i];
+        return std::sqrt(double(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]));
+    }
 };
 
 /// A kernel made for one scene and medium: its collision and density, ready to make steppers.

@@ -96,7 +96,7 @@ struct Illumination {
         std::vector<std::array<double, 3>> n(q, {0.0, 0.0, 0.0});
         for (std::size_t i = 0; i < q; ++i) {
             const auto& c = directions.velocities[i];
-            const double norm = std::sqrt(double(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]));
+            const double norm = directions.speed(i);
             if (norm > 0)
                 for (int k = 0; k < 3; ++k) n[i][std::size_t(k)] = c[std::size_t(k)] / norm;
         }
@@ -166,11 +166,10 @@ inline MarchedSun march_sun(const Scene& scene, const Medium& medium, const Latt
     std::vector<double> mu(lattice.velocities.size(), 0.0);
     for (std::size_t i = 0; i < mu.size(); ++i) {
         const auto& v = lattice.velocities[i];
-        const double n = std::sqrt(double(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+        const double n = lattice.speed(i);
         if (n > 0) mu[i] = std::clamp((v[0] * u[0] + v[1] * u[1] + v[2] * u[2]) / n, -1.0, 1.0);
     }
-    m.source.share = medium.isotropic() ? phase::discrete_shares(lattice.weights, mu, 0.0)
-                                        : phase::discrete_shares(lattice.weights, mu, medium.g);
+    m.source.share = phase::discrete_shares(lattice.weights, mu, medium.g);  // the lattice's medium: HG (g 0 isotropic)
     return m;
 }
 
@@ -232,9 +231,8 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
             double sum = 0.0;
             for (std::size_t i = 0; i < q; ++i)
                 if (sun_inflow[i] != 0.0) {
-                    const auto& v = result.directions.velocities[i];
                     result.uncollided_directions.push_back(int(i));
-                    share.push_back(sun_inflow[i] * std::sqrt(double(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])));
+                    share.push_back(sun_inflow[i] * result.directions.speed(i));
                     sum += share.back();
                 }
             const std::size_t n = share.size();
