@@ -125,7 +125,7 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
         const fs::path truncated = d / "truncated.vdb";
         std::ofstream(truncated, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
         refuses("--input " + truncated.string(), "truncated.vdb");
-    } else if (lbl::test::every_part_required()) {
+    } else if (lbl::test::sample_required(smoke)) {
         FAIL("sample volume not found at " << smoke << " (LBL_TESTS_REQUIRE=all)");
     }
 

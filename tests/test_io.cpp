@@ -29,7 +29,7 @@ std::filesystem::path write_file(const std::string& name, const std::string& byt
 TEST_CASE("the shared Mitsuba volume reads with its documented header", "[io]") {
     const auto path = data_dir / "volume.vol";
     if (!std::filesystem::exists(path)) {
-        LBL_SKIP("sample volume not found at " << path);
+        LBL_SKIP_SAMPLE(path.string(), "sample volume not found at " << path);
     }
     const auto v = lbl::io::read_mitsuba_vol(path.string());
     CHECK(v.extents.nx == 44);

@@ -58,7 +58,7 @@ bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
 TEST_CASE("the shared smoke.vdb reads as its 128 x 64 x 64 double density grid", "[io][vdb]") {
     const auto path = data_dir / "smoke.vdb";
     if (!fs::exists(path)) {
-        LBL_SKIP("sample volume not found at " << path);
+        LBL_SKIP_SAMPLE(path.string(), "sample volume not found at " << path);
     }
     const auto v = lbl::io::read_vdb(path.string());
     CHECK(v.extents.nx == 128);
@@ -181,7 +181,7 @@ TEST_CASE("files that are missing, broken or without a usable grid are refused",
             CHECK_THROWS_WITH(read_vdb(cut.string()), Contains("is truncated"));
         }
     } else {
-        if (lbl::test::every_part_required()) FAIL("sample volume not found at " << smoke << " (LBL_TESTS_REQUIRE=all)");
+        if (lbl::test::sample_required(smoke.string())) FAIL("sample volume not found at " << smoke << " (LBL_TESTS_REQUIRE=all)");
         WARN("sample volume not found at " << smoke << "; its truncated copy is not tried");
     }
 

@@ -153,7 +153,7 @@ TEST_CASE("resampled density: bad values are named by voxel, above 1 needs --nor
 TEST_CASE("resample the shared Mitsuba volume to a 64-site longest edge", "[resample]") {
     const auto path = data_dir / "volume.vol";
     if (!fs::exists(path)) {
-        LBL_SKIP("sample volume not found at " << path);
+        LBL_SKIP_SAMPLE(path.string(), "sample volume not found at " << path);
     }
     const auto source = lbl::io::read_mitsuba_vol(path.string());
     const lbl::Extents e = lbl::io::lattice_extents_for(source.extents, 64);
