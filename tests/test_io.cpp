@@ -7,7 +7,9 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -96,4 +98,28 @@ TEST_CASE("broken volume files are refused with the file and the problem", "[io]
     std::filesystem::remove(fifo);
     CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(std::filesystem::temp_directory_path().string()),
                       Contains("is a directory"));
+}
+
+TEST_CASE("a Mitsuba volume reads from a stream as from its file, the stream's size checked alike", "[io]") {
+    std::string bytes("VOL\x03", 4);
+    auto i32 = [](int v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+    auto f32 = [](float v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+    bytes += i32(1) + i32(3) + i32(1) + i32(1) + i32(1);
+    for (float b : {0.0f, 0.0f, 0.0f, 3.0f, 1.0f, 1.0f}) bytes += f32(b);
+    for (float v : {0.25f, 0.5f, 1.0f}) bytes += f32(v);
+    std::istringstream in(bytes);
+    const auto v = lbl::io::read_mitsuba_vol(in, bytes.size(), "memory.vol");
+    CHECK(v.extents.nx == 3);
+    CHECK(v.values == std::vector<float>{0.25f, 0.5f, 1.0f});
+    CHECK(v.bounds[3] == 3.0f);
+    CHECK(lbl::io::read_mitsuba_vol(write_file("lbl-stream.vol", bytes).string()).values == v.values);
+    // The header is checked against the size given, before anything is read: a size 4 bytes over
+    // is data the header does not describe; a stream that ends before that size, a truncated one.
+    std::istringstream long_in(bytes);
+    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(long_in, bytes.size() + 4, "memory.vol"),
+                      Contains("memory.vol: resolution 3 x 1 x 1 with 1 channel(s) needs 12 bytes of data; "
+                               "the file has 16 (trailing bytes)"));
+    std::istringstream cut(bytes.substr(0, bytes.size() - 4));
+    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol(cut, bytes.size(), "memory.vol"),
+                      Contains("memory.vol: the data is truncated"));
 }

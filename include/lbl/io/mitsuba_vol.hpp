@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <istream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -24,14 +25,12 @@ struct GridVolume {
     std::vector<float> values;      ///< x fastest, then y, z; channels innermost
 };
 
-/// Reads a Mitsuba .vol grid; throws std::runtime_error naming the file and what is wrong with it.
-/// Nothing is allocated before the header's sizes are checked against the file's: its data must
-/// be exactly resolution x channels float32 values, and its bounding box finite with min < max.
-inline GridVolume read_mitsuba_vol(const std::string& path) {
+/// Reads a Mitsuba .vol grid of `file_bytes` bytes from `in`; throws std::runtime_error starting
+/// with `path` (the name the messages give it) and saying what is wrong. Nothing is allocated before
+/// the header's sizes are checked against `file_bytes`: the data must be exactly resolution x
+/// channels float32 values, and the bounding box finite with min < max.
+inline GridVolume read_mitsuba_vol(std::istream& in, std::uintmax_t file_bytes, const std::string& path) {
     constexpr std::uintmax_t header_bytes = 48;
-    const std::uintmax_t file_bytes = regular_file_size(path);
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::runtime_error(path + ": cannot open the file");
     auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
     char magic[4] = {};
     if (!in.read(magic, 4) || std::memcmp(magic, "VOL", 3) != 0) throw fail("not a Mitsuba volume (no 'VOL' header)");
@@ -88,6 +87,14 @@ inline GridVolume read_mitsuba_vol(const std::string& path) {
             as_float(std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 | std::uint32_t(b[3]) << 24);
     }
     return volume;
+}
+
+/// Reads the Mitsuba .vol file at `path`, which must be a regular file (see the stream overload).
+inline GridVolume read_mitsuba_vol(const std::string& path) {
+    const std::uintmax_t file_bytes = regular_file_size(path);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error(path + ": cannot open the file");
+    return read_mitsuba_vol(in, file_bytes, path);
 }
 
 }  // namespace lbl::io
