@@ -166,3 +166,6 @@ if(TARGET lbl::openvdb AND TARGET lbl-cloud)
     add_dependencies(lbl-cloud-tool-tests lbl-cloud)
     catch_discover_tests(lbl-cloud-tool-tests)
 endif()
+
+# Fuzz harnesses of the file readers: their seed and regression inputs replayed in every build.
+add_subdirectory(fuzz)
