@@ -339,6 +339,39 @@ TEST_CASE("camera settings are checked, naming what is wrong", "[render]") {
     CHECK(std::atan2(top.z(), top.x()) * 360 / pi == Approx(good.fov_y_degrees));
 }
 
+TEST_CASE("the camera's field of view and the framing camera's inputs are checked before use", "[render]") {
+    Camera c = camera_at({-5, 0, 0}, {0, 0, 0}, 4, 3);
+    for (double fov : {1e-320, 0.001, 179.5, std::nan("")}) {
+        c.fov_y_degrees = fov;
+        CHECK_THROWS_WITH(c.validate(), Contains("fov_y_degrees = ") && Contains("[0.01, 179]"));
+    }
+    c.fov_y_degrees = 0.01;
+    CHECK_NOTHROW(c.validate());
+    const lbl::DensityField<float> density({4, 4, 4}, std::vector<float>(64, 1.0f));
+    // A fov of 1e-320 would put the camera at -inf, a voxel size of 0 on the target.
+    CHECK_THROWS_WITH(framing_camera(density, 1.0, 4, 3, 1e-320), Contains("fov_y_degrees = 1e-320"));
+    for (double voxel : {0.0, 1e-320, std::nan(""), -1.0})
+        CHECK_THROWS_WITH(framing_camera(density, voxel, 4, 3), Contains("voxel size = "));
+    CHECK_THROWS_WITH(framing_camera(density, 1.0, 0, 3), Contains("camera width = 0"));
+    const Camera framed = framing_camera(density, 1e-30, 4, 3, 0.01);
+    CHECK(framed.position.allFinite());
+}
+
+TEST_CASE("the default up is z, and y for a camera looking straight down or up", "[render]") {
+    CHECK(default_up({1, 2, -3}) == Eigen::Vector3d(0, 0, 1));
+    CHECK(default_up({0, 0, -7}) == Eigen::Vector3d(0, 1, 0));
+    CHECK(default_up({0, 0, 2}) == Eigen::Vector3d(0, 1, 0));
+    CHECK_THROWS_WITH(default_up({0, 0, 0}), Contains("view direction is zero"));
+    // Straight down with that default: the image's top is +y, its right +x.
+    Camera top = camera_at({2, 2, 10}, {2, 2, 0}, 4, 4);
+    top.up = default_up(top.target - top.position);
+    CHECK_NOTHROW(top.validate());
+    CHECK(top.ray(2, 0).direction.y() > 0);
+    CHECK(top.ray(4, 2).direction.x() > 0);
+    top.up = {0, 0, 1};
+    CHECK_THROWS_WITH(top.validate(), Contains("camera up (0, 0, 1) is zero or parallel to the view direction"));
+}
+
 TEST_CASE("render parameters are checked, naming what is wrong", "[render]") {
     const Volume volume{{4, 4, 4}, 1.0, nullptr, nullptr, nullptr};
     const Camera camera = camera_at({-5, 2, 2}, {2, 2, 2}, 4, 3);

@@ -5,6 +5,7 @@
 #include "require.hpp"
 
 #include <algorithm>
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -217,4 +218,175 @@ TEST_CASE("atomic write into a missing directory names it", "[atomic]") {
                       Contains("the directory " + (dir.path / "missing").string() + " does not exist"));
     CHECK_FALSE(called);
     CHECK_FALSE(fs::exists(dir.path / "missing"));
+}
+
+TEST_CASE("a y-up volume turns a quarter about x: each voxel lands where the rotation puts it", "[resample]") {
+    // 2 x 3 x 4, one marked voxel at (1, 2, 0): the top of y, the bottom of z.
+    lbl::io::GridVolume in = volume({2, 3, 4}, std::vector<float>(24, 0.0f));
+    in.values[in.extents.site(1, 2, 0)] = 1.0f;
+    in.values[in.extents.site(0, 0, 3)] = 2.0f;
+    in.bounds = {0, 1, 2, 10, 20, 30};
+    const lbl::io::GridVolume out = lbl::io::y_up_to_z_up(in);
+    CHECK(out.extents.nx == 2);
+    CHECK(out.extents.ny == 4);
+    CHECK(out.extents.nz == 3);
+    REQUIRE(out.values.size() == 24);
+    // y was up, so it is now z: the marked voxel is at the top; z pointed towards the viewer
+    // and now points along -y (a rotation, so x keeps its sense).
+    CHECK(out.values[out.extents.site(1, 3, 2)] == 1.0f);
+    CHECK(out.values[out.extents.site(0, 0, 0)] == 2.0f);
+    CHECK(std::count(out.values.begin(), out.values.end(), 0.0f) == 22);
+    CHECK(out.bounds == std::array<float, 6>{0, -30, 1, 10, -2, 20});
+    // Two channels move together: 1 x 1 x 2, (0, 0, z) -> (0, 1 - z, 0).
+    lbl::io::GridVolume two = volume({1, 1, 2}, {1, 2, 3, 4});
+    two.channels = 2;
+    const lbl::io::GridVolume turned = lbl::io::y_up_to_z_up(two);
+    CHECK(turned.extents.ny == 2);
+    CHECK(turned.values == std::vector<float>{3, 4, 1, 2});
+    // A volume whose values do not fill its extents is refused, not read past its end.
+    CHECK_THROWS_WITH(lbl::io::y_up_to_z_up(volume({4, 4, 4}, {})), Contains("0 values for 64 voxels"));
+}
+
+TEST_CASE("an output set moves all its files into place together, or none", "[atomic]") {
+    const TempDir dir("output-set");
+    const auto a = dir.path / "a.txt", b = dir.path / "b.txt";
+    std::ofstream(a) << "old a";
+    {
+        lbl::io::OutputSet set;
+        set.add(a.string());
+        set.add(b.string());
+        set.write(a.string(), [](const std::string& temp) { std::ofstream(temp) << "new a"; });
+        set.write(b.string(), [](const std::string& temp) { std::ofstream(temp) << "new b"; });
+        CHECK(read_all(a) == "old a");  // nothing in place before the commit
+        CHECK_FALSE(fs::exists(b));
+        set.commit();
+    }
+    CHECK(read_all(a) == "new a");
+    CHECK(read_all(b) == "new b");
+    CHECK(dir.entries() == 2);  // no temporary, no kept copy
+
+    // A writer that fails: the file written before it is not moved, and no temporary stays.
+    {
+        lbl::io::OutputSet set;
+        set.add(a.string());
+        set.add(b.string());
+        set.write(a.string(), [](const std::string& temp) { std::ofstream(temp) << "newer a"; });
+        CHECK_THROWS_WITH(set.write(b.string(),
+                                    [](const std::string& temp) {
+                                        std::ofstream(temp) << "half";
+                                        throw std::runtime_error("disk full");
+                                    }),
+                          "disk full");
+    }
+    CHECK(read_all(a) == "new a");
+    CHECK(read_all(b) == "new b");
+    CHECK(dir.entries() == 2);
+
+    // A set never committed leaves nothing either.
+    {
+        lbl::io::OutputSet set;
+        set.add(a.string());
+        set.write(a.string(), [](const std::string& temp) { std::ofstream(temp) << "abandoned"; });
+    }
+    CHECK(read_all(a) == "new a");
+    CHECK(dir.entries() == 2);
+}
+
+TEST_CASE("an output set whose last move fails puts back the files moved before it", "[atomic]") {
+    const TempDir dir("output-set-undo");
+    const auto a = dir.path / "a.txt", fresh = dir.path / "fresh.txt", last = dir.path / "last.txt";
+    std::ofstream(a) << "old a";
+    std::ofstream(last) << "old last";
+    {
+        lbl::io::OutputSet set;
+        std::string last_temporary;
+        for (const auto& p : {a, fresh, last}) {
+            set.add(p.string());
+            set.write(p.string(), [&](const std::string& temp) {
+                std::ofstream(temp) << "new";
+                last_temporary = temp;
+            });
+        }
+        // The last file's temporary vanishes after it was written: its move fails.
+        fs::remove(last_temporary);
+        CHECK_THROWS_WITH(set.commit(), Contains(last.string() + ": cannot replace the file"));
+    }
+    CHECK(read_all(a) == "old a");   // replaced, then put back
+    CHECK_FALSE(fs::exists(fresh));  // new, then removed
+    CHECK(read_all(last) == "old last");
+    CHECK(dir.entries() == 2);  // no temporary, no kept copy
+
+    // A target that has become a folder cannot be kept: nothing is moved.
+    {
+        lbl::io::OutputSet set;
+        for (const auto& p : {a, fresh}) {
+            set.add(p.string());
+            set.write(p.string(), [](const std::string& temp) { std::ofstream(temp) << "new"; });
+        }
+        fs::create_directory(fresh);
+        std::ofstream(fresh / "inside") << "x";
+        CHECK_THROWS_WITH(set.commit(), Contains(fresh.string() + ": cannot keep the file being replaced"));
+    }
+    CHECK(read_all(a) == "old a");
+    CHECK(dir.entries() == 3);
+}
+
+TEST_CASE("an output set refuses what it must not replace before anything is written", "[atomic]") {
+    const TempDir dir("output-set-checks");
+    const auto a = dir.path / "a.txt";
+    std::ofstream(a) << "old a";
+    {
+        lbl::io::OutputSet set;
+        set.add(a.string());
+        CHECK_THROWS_WITH(set.add((dir.path / "." / "a.txt").string()), Contains("given for two outputs"));
+        fs::create_symlink("a.txt", dir.path / "link.txt");
+        CHECK_THROWS_WITH(set.add((dir.path / "link.txt").string()), Contains("given for two outputs"));
+        CHECK_THROWS_WITH(set.add(dir.path.string()), Contains("it is a directory"));
+        CHECK_THROWS_AS(set.add(""), std::invalid_argument);
+        CHECK_THROWS_WITH(set.add((dir.path / "missing" / "b.txt").string()), Contains("does not exist"));
+    }
+    // Write-protected by its mode bits: refused even where this process could write it (root).
+    const auto locked = dir.path / "locked.txt";
+    std::ofstream(locked) << "keep";
+    fs::permissions(locked, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+    {
+        lbl::io::OutputSet set;
+        CHECK_THROWS_WITH(set.add(locked.string()), Contains("locked.txt: cannot write: the file is write-protected"));
+        CHECK_THROWS_WITH(lbl::io::write_atomically(locked.string(), [](const std::string&) {}),
+                          Contains("write-protected"));
+    }
+    CHECK(read_all(locked) == "keep");
+    fs::permissions(locked, fs::perms::owner_write, fs::perm_options::add);
+    // Not a regular file: never renamed over.
+    if (fs::exists("/dev/null")) {
+        lbl::io::OutputSet set;
+        CHECK_THROWS_WITH(set.add("/dev/null"), Contains("not a regular file"));
+    }
+}
+
+TEST_CASE("an output set writes through a symbolic link and keeps it; it removes the folders it made", "[atomic]") {
+    const TempDir dir("output-set-links");
+    fs::create_directory(dir.path / "real");
+    const auto real = dir.path / "real" / "a.txt", link = dir.path / "link.txt";
+    std::ofstream(real) << "old";
+    fs::create_symlink(fs::path("real") / "a.txt", link);
+    lbl::io::write_atomically(link.string(), [](const std::string& temp) { std::ofstream(temp) << "new"; });
+    CHECK(fs::is_symlink(link));
+    CHECK(read_all(real) == "new");
+    CHECK(std::distance(fs::directory_iterator(dir.path / "real"), fs::directory_iterator()) == 1);
+
+    const auto deep = dir.path / "made" / "deeper" / "b.txt";
+    {
+        lbl::io::OutputSet set(lbl::io::OutputSet::Folders::create);
+        set.add(deep.string());
+        CHECK(fs::is_directory(deep.parent_path()));
+    }  // not committed
+    CHECK_FALSE(fs::exists(dir.path / "made"));
+    {
+        lbl::io::OutputSet set(lbl::io::OutputSet::Folders::create);
+        set.add(deep.string());
+        set.write(deep.string(), [](const std::string& temp) { std::ofstream(temp) << "b"; });
+        set.commit();
+    }
+    CHECK(read_all(deep) == "b");
 }

@@ -130,6 +130,32 @@ inline std::vector<float> resample(const GridVolume& src, Extents target) {
     return values;
 }
 
+/// A volume whose up axis is y (Houdini's and Blender's exporters) turned a quarter about x so
+/// that its y points up along z: a rotation, not a mirror, so that nothing is seen the wrong way
+/// round. Old (x, y, z) lands at new (x, nz - 1 - z, y) of new extents nx x nz x ny; the
+/// bounding box turns with it. Throws std::invalid_argument for a malformed volume.
+inline GridVolume y_up_to_z_up(const GridVolume& in) {
+    const Extents& e = in.extents;
+    e.validate();
+    if (in.channels < 1 || in.values.size() != e.sites() * std::size_t(in.channels))
+        throw std::invalid_argument("volume has " + std::to_string(in.values.size()) + " values for " +
+                                    std::to_string(e.sites()) + " voxels of " + std::to_string(in.channels) +
+                                    " channels");
+    GridVolume out = in;
+    out.extents = Extents{e.nx, e.nz, e.ny};
+    const auto channels = std::size_t(in.channels);
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x) {
+                const std::size_t from = e.site(x, y, z) * channels;
+                const std::size_t to = out.extents.site(x, e.nz - 1 - z, y) * channels;
+                for (std::size_t c = 0; c < channels; ++c) out.values[to + c] = in.values[from + c];
+            }
+    const auto& b = in.bounds;  // xmin ymin zmin xmax ymax zmax
+    out.bounds = {b[0], -b[5], b[1], b[3], -b[2], b[4]};
+    return out;
+}
+
 /// Makes values (x fastest over extents) a density in [0, 1]. NaN, infinite
 /// and negative values are always refused, as are values above 1 unless
 /// normalize is set, in which case every value is divided by the maximum (the

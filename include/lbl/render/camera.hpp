@@ -34,9 +34,23 @@ inline void require_finite(std::string_view name, const Eigen::Vector3d& v) {
     throw std::invalid_argument(std::string(name) + " = " + format_vector(v) + " is not finite");
 }
 
+/// Whether `v` is zero or parallel to the unit vector `direction`: the sine of the angle
+/// between them below 1e-9 (relative, so that a long up vector is judged as a short one).
+inline bool parallel_or_zero(const Eigen::Vector3d& v, const Eigen::Vector3d& direction) {
+    const double norm = v.norm();
+    return !(norm > 0) || direction.cross(v).norm() < 1e-9 * norm;
+}
+
 }  // namespace detail
 
+/// The voxel sizes a camera frames: positive and normal, so that a box of sites has a size.
+inline constexpr Range voxel_size_range{1e-30, 1e30};
+
 struct Camera {
+    /// The field of view a camera may have, degrees: at 0 it sees nothing and the framing camera
+    /// stands infinitely far; near 180 a pinhole image is all edge.
+    static constexpr Range fov_range{0.01, 179.0};
+
     Eigen::Vector3d position{0, 0, 0}, target{1, 0, 0}, up{0, 0, 1};
     double fov_y_degrees = 35;  ///< full vertical opening angle
     int width = 640, height = 480;
@@ -44,17 +58,15 @@ struct Camera {
     void validate() const {
         require_positive("camera width", width);
         require_positive("camera height", height);
-        require_in_range("fov_y_degrees", fov_y_degrees, Range{0.0, 180.0, Bound::open, Bound::open});
+        require_in_range("fov_y_degrees", fov_y_degrees, fov_range);
         detail::require_finite("camera position", position);
         detail::require_finite("camera target", target);
         detail::require_finite("camera up", up);
         if (position == target)
             throw std::invalid_argument("camera position and target are the same point " +
                                         detail::format_vector(position) + "; the view direction is undefined");
-        // Relative test: the sine of the angle between up and the view direction.
         const Eigen::Vector3d forward = (target - position).normalized();
-        const double up_norm = up.norm();
-        if (!(up_norm > 0) || forward.cross(up).norm() < 1e-9 * up_norm)
+        if (detail::parallel_or_zero(up, forward))
             throw std::invalid_argument("camera up " + detail::format_vector(up) +
                                         " is zero or parallel to the view direction " + detail::format_vector(forward));
     }
@@ -73,11 +85,26 @@ struct Camera {
     }
 };
 
+/// The up vector for a camera looking along `view` when none is asked for: z, or +y for a view
+/// along z (straight down or up), so that a top-down camera needs no up of its own. Throws
+/// std::invalid_argument for a zero or non-finite view.
+inline Eigen::Vector3d default_up(const Eigen::Vector3d& view) {
+    detail::require_finite("camera view direction", view);
+    if (!(view.norm() > 0)) throw std::invalid_argument("camera view direction is zero");
+    const Eigen::Vector3d z_up(0, 0, 1);
+    return detail::parallel_or_zero(z_up, view.normalized()) ? Eigen::Vector3d(0, 1, 0) : z_up;
+}
+
 /// A camera framing the dense part (density > 0.05) of a field in world units (one site =
 /// voxel_size), from the front left and a little below, looking at its centre; the whole box
 /// when nothing is dense.
 inline Camera framing_camera(const DensityField<float>& density, double voxel_size, int width, int height,
                              double fov_y_degrees = 35.0) {
+    // Checked before they are used: a fov of 1e-320 would put the camera at infinity.
+    require_positive("camera width", width);
+    require_positive("camera height", height);
+    require_in_range("fov_y_degrees", fov_y_degrees, Camera::fov_range);
+    require_in_range("voxel size", voxel_size, voxel_size_range);
     const Extents& e = density.extents();
     Eigen::Vector3d lo(double(e.nx), double(e.ny), double(e.nz)), hi = Eigen::Vector3d::Zero();
     for (long long z = 0; z < e.nz; ++z)
