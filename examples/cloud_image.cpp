@@ -1,5 +1,10 @@
 // lbl-cloud's picture: a camera framing the volume (or the one asked for), the
 // ray-marched image of the lit scene, PNG and PFM files.
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <stdexcept>
+
 #include <Eigen/Core>
 
 #include <lbl/render/lit_scene.hpp>
@@ -19,6 +24,7 @@ render::Camera camera_for(const ImageOptions& o, const scene::Scene& scene) {
     render::Camera c = render::framing_camera(*scene.density, scene.voxel_size, o.width, o.height, o.fov);
     if (o.target) c.target = vec3(*o.target);
     if (o.camera) c.position = vec3(*o.camera);
+    c.up = o.camera_up ? vec3(*o.camera_up) : render::default_up(c.target - c.position);
     c.validate();
     return c;
 }
@@ -35,8 +41,20 @@ render::RenderSettings render_settings(const ImageOptions& o) {
 }  // namespace
 
 void check_image_options(const ImageOptions& o) {
+    require_in_range("--fov", o.fov, render::Camera::fov_range);
     tone_map(o).validate();
     render_settings(o).validate();
+    require_extension("--output", o.output, ".png");
+    require_extension("--pfm", o.pfm, ".pfm");
+}
+
+void require_extension(const std::string& flag, const std::string& path, const std::string& extension) {
+    if (path.empty()) return;
+    std::string ext = std::filesystem::path(path).extension().string();  // .PNG as .png
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext != extension)
+        throw std::invalid_argument(flag + " " + path + ": the file is written as " + extension.substr(1) +
+                                    "; give a name ending in " + extension);
 }
 
 bool camera_sees_volume(const ImageOptions& o, const scene::Scene& scene) {
@@ -44,22 +62,15 @@ bool camera_sees_volume(const ImageOptions& o, const scene::Scene& scene) {
     return render::view_sees_volume(camera_for(o, scene), volume);
 }
 
-std::vector<std::string> write_images(const ImageOptions& o, const scene::Scene& scene,
-                                      const scene::Illumination& light) {
-    std::vector<std::string> written;
-    if (o.output.empty() && o.pfm.empty()) return written;
+void write_images(const ImageOptions& o, const scene::Scene& scene, const scene::Illumination& light,
+                  io::OutputSet& outputs) {
+    if (o.output.empty() && o.pfm.empty()) return;
     const render::RenderSettings settings = render_settings(o);
     const render::LitScene lit(scene, light, settings.mode);
     const render::Image image = lit.render(camera_for(o, scene), render::Sky{}, settings.step);
-    if (!o.output.empty()) {
-        render::write_png(o.output, image, tone_map(o));
-        written.push_back(o.output);
-    }
-    if (!o.pfm.empty()) {
-        render::write_pfm(o.pfm, image);
-        written.push_back(o.pfm);
-    }
-    return written;
+    if (!o.output.empty())
+        outputs.write(o.output, [&](const std::string& file) { render::write_png(file, image, tone_map(o)); });
+    if (!o.pfm.empty()) outputs.write(o.pfm, [&](const std::string& file) { render::write_pfm(file, image); });
 }
 
 }  // namespace lbl::cloud

@@ -11,16 +11,21 @@ void add_options(CLI::App& app, Options& o) {
     app.allow_config_extras(false);
     app.config_formatter(std::make_shared<lbl::tool::SceneFileFormat>());
     auto* volume = app.add_option_group("volume");
-    volume
-        ->add_option("--input", o.volume.input,
-                     "Density volume, .vdb (float or double grid) or .vol; none: generate one")
-        ->check(CLI::ExistingFile);
-    volume->add_option("--grid", o.volume.grid, "VDB grid to read (default: 'density', else the first scalar grid)");
+    auto* input = volume
+                      ->add_option("--input", o.volume.input,
+                                   "Density volume, .vdb (float or double grid) or .vol; none: generate one")
+                      ->check(CLI::ExistingFile);
+    // Settings of the input file: without one they would be ignored without a word.
+    volume->add_option("--grid", o.volume.grid, "VDB grid to read (default: 'density', else the first scalar grid)")
+        ->needs(input);
     volume->add_option("--up", o.volume.up, "The input volume's up axis: z, or y (turned to z)")
         ->check(CLI::IsMember({"y", "z"}))
+        ->needs(input)
         ->capture_default_str();
-    volume->add_flag("--normalize", o.volume.normalize,
-                     "Divide densities by their maximum (else values above 1 are refused)");
+    volume
+        ->add_flag("--normalize", o.volume.normalize,
+                   "Divide densities by their maximum (else values above 1 are refused)")
+        ->needs(input);
     volume->add_option("--size", o.volume.size, "Lattice sites along the longest edge")->capture_default_str();
     // A negative seed would wrap to 2^64 - 1 without a word.
     volume->add_option("--seed", o.volume.seed, "Seed of the generated cloud")
@@ -90,6 +95,11 @@ void add_options(CLI::App& app, Options& o) {
     image->add_option("--target", o.target, "Point the camera looks at (default: the volume's centre)")
         ->expected(3)
         ->delimiter(',');
+    image
+        ->add_option("--camera-up", o.camera_up,
+                     "Camera up vector x,y,z (default: z, or y when the camera looks straight down or up)")
+        ->expected(3)
+        ->delimiter(',');
     image->add_option("--fov", o.image.fov, "Vertical field of view, degrees")->capture_default_str();
     image->add_option("--width", o.image.width, "Image width")->capture_default_str();
     image->add_option("--height", o.image.height, "Image height")->capture_default_str();
@@ -102,13 +112,17 @@ void add_options(CLI::App& app, Options& o) {
     image->add_option("--exposure", o.image.exposure, "Exposure before tone mapping")->capture_default_str();
     image->add_option("--march-step", o.image.march_step, "Ray-march step, in sites")->capture_default_str();
     auto* output = app.add_option_group("output");
-    output->add_option("--output", o.image.output, "Tone-mapped PNG (empty: none); folders are created")
+    output
+        ->add_option("--output", o.image.output,
+                     "Tone-mapped PNG, a name ending in .png (empty: none); folders are created. A failed run "
+                     "writes none of its files and leaves earlier ones as they were")
         ->capture_default_str();
-    output->add_option("--pfm", o.image.pfm, "Linear radiance image, PFM");
-    output->add_option("--vdb", o.vdb,
-                       "Light field as OpenVDB float grids: density, light, light_scattered and, for an "
-                       "anisotropic lattice phase, light_scattered_flux_x/y/z (its net flux F: a renderer "
-                       "scatters it towards w as (light_scattered + 3 g F.w) / (4 pi), g the lattice's)");
+    output->add_option("--pfm", o.image.pfm, "Linear radiance image, PFM (a name ending in .pfm)");
+    output->add_option(
+        "--vdb", o.vdb,
+        "Light field as OpenVDB float grids (a name ending in .vdb): density, light, light_scattered and, for an "
+        "anisotropic lattice phase, light_scattered_flux_x/y/z (its net flux F: a renderer "
+        "scatters it towards w as (light_scattered + 3 g F.w) / (4 pi), g the lattice's)");
 }
 
 }  // namespace lbl::cloud

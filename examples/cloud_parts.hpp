@@ -12,6 +12,7 @@
 #include <lbl/core/extents.hpp>
 
 #include <lbl/core/density_field.hpp>
+#include <lbl/io/atomic_file.hpp>
 #include <lbl/io/mitsuba_vol.hpp>
 #include <lbl/scene/lighting.hpp>
 #include <lbl/scene/scene.hpp>
@@ -36,20 +37,23 @@ io::GridVolume read_vdb_volume(const std::string& path, const std::string& grid)
 void write_light_vdb(const std::string& path, const scene::Scene& scene, const scene::Illumination& light);
 
 struct ImageOptions {
-    std::optional<std::array<double, 3>> camera, target;
+    std::optional<std::array<double, 3>> camera, target, camera_up;  ///< camera_up unset: default_up
     double fov = 35.0, exposure = 0.5, march_step = 0.5;
     int width = 640, height = 480;
     std::string light = "single+multiple";
     std::string output = "out/cloud.png", pfm;
 };
 
-/// Refuses image settings the renderer cannot use (before the long part).
+/// Refuses image settings the renderer cannot use, and image names of another format (before the
+/// long part).
 void check_image_options(const ImageOptions& o);
+/// Refuses a non-empty output path not ending in `extension` (any case), naming the flag.
+void require_extension(const std::string& flag, const std::string& path, const std::string& extension);
 /// Whether the camera (default: framing the volume) sees the scene's volume.
 bool camera_sees_volume(const ImageOptions& o, const scene::Scene& scene);
-/// Renders the lit scene and writes the PNG and PFM asked for; returns the files written.
-std::vector<std::string> write_images(const ImageOptions& o, const scene::Scene& scene,
-                                      const scene::Illumination& light);
+/// Renders the lit scene and writes the PNG and PFM asked for into `outputs` (added before).
+void write_images(const ImageOptions& o, const scene::Scene& scene, const scene::Illumination& light,
+                  io::OutputSet& outputs);
 
 /// Every flag of lbl-cloud (lbl_cloud.cpp parses them; a scene file holds the same).
 struct Options {
@@ -73,7 +77,7 @@ struct Options {
     std::string backend = "cpu", gl_platform = "osmesa", progress = "auto";
     int threads = 0;
     // Camera and image
-    std::optional<Vec> camera, target;
+    std::optional<Vec> camera, target, camera_up;
     lbl::cloud::ImageOptions image;
     // Output
     std::string vdb;

@@ -2,7 +2,6 @@
 // for, the picture and the light field, the summary.
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -11,6 +10,7 @@
 
 #include <lbl/io/atomic_file.hpp>
 #include <lbl/kernels/lbl_kernels.hpp>
+#include <lbl/render/camera.hpp>
 #include <lbl/scene/lighting.hpp>
 #if LBL_WITH_GL
 #include <lbl/backend/gl/context.hpp>
@@ -26,16 +26,10 @@ std::string dims(const lbl::Extents& e) {
     return std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz);
 }
 
-void make_parent_directory(const std::string& path) {
-    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-    if (parent.empty()) return;
-    std::error_code ec;
-    std::filesystem::create_directories(parent, ec);
-    if (ec) throw std::runtime_error(path + ": cannot create the directory " + parent.string() + ": " + ec.message());
-}
-
 void check_options(const Options& o) {
     lbl::require_positive("--size", o.volume.size);
+    // Where the voxel size is taken: a zero, NaN or subnormal one would surface later as a camera error.
+    lbl::require_in_range("--voxel-size", o.voxel_size, lbl::render::voxel_size_range);
     lbl::require_positive("--width", o.image.width);
     lbl::require_positive("--height", o.image.height);
     lbl::require_in_range("--threads", o.threads, lbl::Range{0.0, 4096.0});
@@ -43,6 +37,7 @@ void check_options(const Options& o) {
     lbl::render::RenderSettings(lbl::render::InScattering::lattice, o.image.march_step).validate();
     if (o.image.output.empty() && o.image.pfm.empty() && o.vdb.empty())
         throw std::invalid_argument("nothing to write: give --output, --pfm or --vdb");
+    require_extension("--vdb", o.vdb, ".vdb");
     if (!o.vdb.empty() && !has_openvdb())
         throw std::invalid_argument("--vdb: this build writes no .vdb files (OpenVDB was not found)");
 #if !LBL_WITH_GL
@@ -55,6 +50,7 @@ void check_options(const Options& o) {
 int run(Options o) {
     if (o.camera) o.image.camera = std::array<double, 3>{(*o.camera)[0], (*o.camera)[1], (*o.camera)[2]};
     if (o.target) o.image.target = std::array<double, 3>{(*o.target)[0], (*o.target)[1], (*o.target)[2]};
+    if (o.camera_up) o.image.camera_up = std::array<double, 3>{(*o.camera_up)[0], (*o.camera_up)[1], (*o.camera_up)[2]};
     check_options(o);
     const auto start = std::chrono::steady_clock::now();
     auto since = [](auto t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); };
@@ -93,23 +89,11 @@ int run(Options o) {
         if (!camera_sees_volume(o.image, scene))
             std::fprintf(stderr,
                          "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
+    // Every output checked before the lighting, and written as one set: a run that fails leaves
+    // every earlier file as it was and none of its own.
+    lbl::io::OutputSet outputs(lbl::io::OutputSet::Folders::create);
     for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb})
-        if (!path->empty()) make_parent_directory(*path);
-    // Every output checked before the lighting, so that a run does not end after it with one
-    // file written and the next refused.
-    std::vector<std::string> outputs;
-    for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb}) {
-        if (path->empty()) continue;
-        try {
-            lbl::io::check_output_path(*path);
-        } catch (const std::runtime_error& e) {
-            throw std::invalid_argument(e.what());  // bad input: status 2
-        }
-        for (const std::string& other : outputs)
-            if (std::filesystem::weakly_canonical(other) == std::filesystem::weakly_canonical(*path))
-                throw std::invalid_argument(*path + ": given for two outputs");
-        outputs.push_back(*path);
-    }
+        if (!path->empty()) outputs.add(*path);
 
     // Lighting.
     std::string backend_name = "cpu, " + std::to_string(omp_get_max_threads()) + " threads";
@@ -130,12 +114,11 @@ int run(Options o) {
 
     // Image and light field.
     const auto render_start = std::chrono::steady_clock::now();
-    std::vector<std::string> written = write_images(o.image, scene, light);
+    write_images(o.image, scene, light, outputs);
     const double render_seconds = since(render_start);
-    if (!o.vdb.empty()) {
-        write_light_vdb(o.vdb, scene, light);
-        written.push_back(o.vdb);
-    }
+    if (!o.vdb.empty()) outputs.write(o.vdb, [&](const std::string& file) { write_light_vdb(file, scene, light); });
+    const std::vector<std::string> written = outputs.paths();
+    outputs.commit();
 
     // Summary.
     const auto& r = light.report;

@@ -4,6 +4,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -12,9 +13,23 @@
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <lbl/io/openvdb.hpp>
 #include <lbl/render/image.hpp>
+
+// stb_image decodes the PNG files, to check their pixels.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-function"
+#pragma GCC diagnostic ignored "-Wsign-compare"
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+#pragma GCC diagnostic ignored "-Wimplicit-fallthrough"
+#pragma GCC diagnostic ignored "-Wpedantic"
+#define STB_IMAGE_STATIC
+#define STB_IMAGE_IMPLEMENTATION
+#define STBI_ONLY_PNG
+#include <stb/stb_image.h>
+#pragma GCC diagnostic pop
 
 #include "require.hpp"
 #include "temp_files.hpp"
@@ -36,12 +51,33 @@ fs::path work_dir() {
     return d;
 }
 
-Result run_tool(const std::string& args) {
+/// Runs lbl-cloud with args; shell_prefix runs first in the same shell (e.g. a ulimit).
+Result run_tool(const std::string& args, const std::string& shell_prefix = "") {
     const fs::path d = work_dir();
-    const std::string command = std::string(LBL_CLOUD_TOOL) + " --progress off " + args + " > " +
+    const std::string command = shell_prefix + std::string(LBL_CLOUD_TOOL) + " --progress off " + args + " > " +
                                 (d / "stdout").string() + " 2> " + (d / "stderr").string();
     const int raw = std::system(command.c_str());
     return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, read_all(d / "stdout"), read_all(d / "stderr")};
+}
+
+/// The 8-bit RGB pixels of a PNG file, row 0 at the top; empty when it does not decode.
+std::vector<std::uint8_t> png_pixels(const fs::path& p, int& width, int& height) {
+    const std::string bytes = read_all(p);
+    int channels = 0;
+    stbi_uc* pixels = stbi_load_from_memory(reinterpret_cast<const stbi_uc*>(bytes.data()), int(bytes.size()), &width,
+                                            &height, &channels, 3);
+    if (!pixels) return {};
+    std::vector<std::uint8_t> out(pixels, pixels + std::size_t(width) * std::size_t(height) * 3);
+    stbi_image_free(pixels);
+    return out;
+}
+
+/// The names in folder d that hold ".tmp": temporaries or kept copies left behind.
+std::vector<std::string> temporaries_in(const fs::path& d) {
+    std::vector<std::string> found;
+    for (const auto& f : fs::recursive_directory_iterator(d))
+        if (f.path().filename().string().find(".tmp") != std::string::npos) found.push_back(f.path().string());
+    return found;
 }
 
 void write_vol(const fs::path& p, int n, float value, int ny = 0, int nz = 0) {
@@ -76,12 +112,24 @@ TEST_CASE("lbl-cloud lights a small generated cloud and writes PNG, PFM and VDB"
                Catch::Matchers::Contains("20 x 20 x 20 = 8000 sites, D3Q19 physical Henyey-Greenstein, density field"));
     CHECK_THAT(r.out, Catch::Matchers::Contains("sigma_s = 0.999, sigma_a = 0.001, cloud phase (droplets 20 um)"));
     CHECK_THAT(r.out, Catch::Matchers::Contains("delta-M: 0.691 of the scattering stays in the beam"));
-    CHECK_THAT(r.out, Catch::Matchers::Contains("converged"));
+    CHECK_THAT(r.out, Catch::Matchers::Contains("(tolerance 1e-05, converged)"));  // not "NOT converged"
     CHECK_THAT(r.out, Catch::Matchers::Contains("MLUPS"));
-    CHECK(read_all(png).substr(1, 3) == "PNG");
     const auto image = lbl::render::read_pfm(pfm);
     CHECK(image.width == 32);
     CHECK(image.height == 24);
+    // The PNG is the PFM's radiance through the tone map (exposure 0.5, filmic, sRGB), pixel for
+    // pixel, rows in the same order.
+    int width = 0, height = 0;
+    const std::vector<std::uint8_t> pixels = png_pixels(png, width, height);
+    REQUIRE(width == 32);
+    REQUIRE(height == 24);
+    CHECK(pixels == lbl::render::tone_map(image, {0.5, lbl::render::ToneCurve::filmic}));
+    // Not a picture that reads the same upside down, so that the rows' order is checked too.
+    lbl::render::Image flipped = image;
+    for (int row = 0; row < image.height; ++row)
+        for (int column = 0; column < image.width; ++column)
+            for (int c = 0; c < 3; ++c) flipped.at(row, column, c) = image.at(image.height - 1 - row, column, c);
+    CHECK(pixels != lbl::render::tone_map(flipped, {0.5, lbl::render::ToneCurve::filmic}));
     const auto light = lbl::io::read_vdb(vdb.string(), "light");
     const auto scattered = lbl::io::read_vdb(vdb.string(), "light_scattered");
     const auto density = lbl::io::read_vdb(vdb.string(), "density");
@@ -112,7 +160,9 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
     // Outputs are checked before the lighting: a directory, or one path given twice, leaves nothing.
     fs::create_directories(d / "a-dir.vdb");
     refuses("--vdb " + (d / "a-dir.vdb").string(), "a-dir.vdb: cannot write: it is a directory");
-    refuses("--pfm " + png.string(), "given for two outputs");
+    // The same file under two names, each of its own format: a link.
+    fs::create_symlink(png.filename(), d / "same.pfm");
+    refuses("--pfm " + (d / "same.pfm").string(), "given for two outputs");
     refuses("--seed -1", "a seed is a whole number >= 0, not -1");
 
     const fs::path garbage = d / "garbage.vdb";
@@ -156,6 +206,22 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
     refuses("--droplet-diameter 2", "droplet diameter");
     refuses("--g 1", "g = 1");
     refuses("--tolerance 0", "tolerance = 0");
+    // The voxel size is refused as itself, not later as a camera that cannot be placed.
+    refuses("--voxel-size 0", "--voxel-size = 0 is outside the valid range");
+    refuses("--voxel-size nan", "--voxel-size = nan is not a number");
+    refuses("--voxel-size 1e-320", "--voxel-size = 1e-320 is outside the valid range");
+    refuses("--fov 1e-320", "--fov = 1e-320 is outside the valid range [0.01, 179]");
+    refuses("--fov 179.5", "--fov = 179.5 is outside the valid range [0.01, 179]");
+    // Settings of an input file, given with none, are refused rather than ignored.
+    refuses("--grid density", "--grid requires --input");
+    refuses("--up y", "--up requires --input");
+    refuses("--normalize", "--normalize requires --input");
+    refuses("--input " + nan_vol.string() + " --grid density", "is a .vol file, which has no named grids");
+    const fs::path scene = d / "needs-input.toml";
+    for (const std::string setting : {"grid = \"density\"", "up = \"y\"", "normalize = true"}) {
+        std::ofstream(scene) << setting << "\n";
+        refuses("--scene " + scene.string(), "requires --input");
+    }
 
     // The same bright volume is accepted when normalised.
     const Result ok = run_tool("--input " + bright_vol.string() +
@@ -321,4 +387,140 @@ TEST_CASE("lbl-cloud turns a y-up volume to z-up on request", "[tool]") {
                               png.string());
     INFO(y.err);
     CHECK_THAT(y.out, Catch::Matchers::Contains("8 x 4 x 12 = 384 sites"));
+}
+
+TEST_CASE("lbl-cloud places a y-up volume's voxels where the quarter turn puts them", "[tool]") {
+    const fs::path d = work_dir();
+    const fs::path vol = d / "marked.vol", vdb = d / "marked.vdb";
+    // 8 x 12 x 4, 0.5 everywhere but 1 at the middle site, (0, 0, 2); --size 12 keeps the extents,
+    // so the lattice holds the turned volume as it is: (x, y, z) -> (x, nz - 1 - z, y) = (0, 1, 0).
+    write_vol(vol, 8, 1.0f, 12, 4);
+    const Result r = run_tool("--input " + vol.string() + " --up y --size 12 --output \"\" --vdb " + vdb.string());
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    const auto density = lbl::io::read_vdb(vdb.string(), "density");
+    REQUIRE(density.extents.nx == 8);
+    REQUIRE(density.extents.ny == 4);
+    REQUIRE(density.extents.nz == 12);
+    CHECK(density.values[density.extents.site(0, 1, 0)] == 1.0f);
+    CHECK(std::count(density.values.begin(), density.values.end(), 1.0f) == 1);
+}
+
+TEST_CASE("a failed lbl-cloud run leaves every earlier output as it was, and none of its own", "[tool][outputs]") {
+    const fs::path d = work_dir() / "set";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    const fs::path png = d / "a.png", pfm = d / "a.pfm", vdb = d / "a.vdb";
+    const std::string outputs = " --output " + png.string() + " --pfm " + pfm.string() + " --vdb " + vdb.string();
+    const std::string small = "--size 12 --width 16 --height 12";
+    const Result first = run_tool(small + outputs);
+    INFO(first.err);
+    REQUIRE(first.status == 0);
+    const std::string png_bytes = read_all(png), pfm_bytes = read_all(pfm), vdb_bytes = read_all(vdb);
+    auto unchanged = [&] {
+        CHECK(read_all(png) == png_bytes);
+        CHECK(read_all(pfm) == pfm_bytes);
+        CHECK(read_all(vdb) == vdb_bytes);
+        CHECK(temporaries_in(d).empty());
+    };
+
+    // Found late: the file size limit stops the VDB file, the last written, after the PNG and PFM
+    // (a few kB) are written. Another seed: had they been moved, they would differ.
+    const Result late = run_tool("--seed 7 " + small + outputs, "trap '' XFSZ; ulimit -f 20; ");
+    INFO(late.err);
+    CHECK(late.status == 1);
+    CHECK_THAT(late.err, Catch::Matchers::Contains("a.vdb"));
+    unchanged();
+    const Result also_late = run_tool("--seed 7 " + small + " --output " + png.string() + " --pfm " + pfm.string(),
+                                      "trap '' XFSZ; ulimit -f 2; ");
+    INFO(also_late.err);
+    CHECK(also_late.status == 1);
+    unchanged();
+
+    // Found early, before the lighting: a folder where the VDB file would go, or a write-protected
+    // file (by its mode bits, so also where the tests run as root). Exit 2; the folder made for
+    // the new PNG is gone again.
+    fs::create_directories(d / "dir.vdb");
+    const fs::path fresh = d / "new" / "deeper" / "b.png";
+    const Result folder = run_tool("--seed 7 " + small + " --output " + fresh.string() + " --pfm " + pfm.string() +
+                                   " --vdb " + (d / "dir.vdb").string());
+    CHECK(folder.status == 2);
+    CHECK_THAT(folder.err, Catch::Matchers::Contains("dir.vdb: cannot write: it is a directory"));
+    CHECK_FALSE(fs::exists(d / "new"));
+    unchanged();
+    fs::permissions(vdb, fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write,
+                    fs::perm_options::remove);
+    const Result locked = run_tool("--seed 7 " + small + outputs);
+    CHECK(locked.status == 2);
+    CHECK_THAT(locked.err, Catch::Matchers::Contains("a.vdb: cannot write: the file is write-protected"));
+    fs::permissions(vdb, fs::perms::owner_write, fs::perm_options::add);
+    unchanged();
+
+    // And a run that succeeds replaces all three.
+    const Result again = run_tool("--seed 7 " + small + outputs);
+    CHECK(again.status == 0);
+    CHECK(read_all(png) != png_bytes);
+    CHECK(read_all(pfm) != pfm_bytes);
+    CHECK(temporaries_in(d).empty());
+}
+
+TEST_CASE("lbl-cloud writes through a symbolic link, and refuses image names of another format", "[tool][outputs]") {
+    const fs::path d = work_dir() / "links";
+    fs::remove_all(d);
+    fs::create_directories(d / "real");
+    const fs::path real = d / "real" / "cloud.png", link = d / "cloud.png";
+    std::ofstream(real) << "an earlier file";
+    fs::create_symlink(fs::path("real") / "cloud.png", link);
+    const Result r = run_tool("--size 12 --width 16 --height 12 --output " + link.string());
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(fs::is_symlink(link));
+    CHECK(read_all(real).substr(1, 3) == "PNG");
+    CHECK(temporaries_in(d).empty());
+
+    struct Wrong {
+        std::string flag, name, message;
+    };
+    for (const Wrong& w :
+         {Wrong{"--output", "x.jpg", "--output " + (d / "x.jpg").string() + ": the file is written as png"},
+          Wrong{"--pfm", "x.png", "give a name ending in .pfm"},
+          Wrong{"--vdb", "x.vol", "give a name ending in .vdb"}}) {
+        const std::string no_png = w.flag == "--output" ? "" : "--output \"\" ";
+        const Result bad = run_tool("--size 12 " + no_png + w.flag + " " + (d / w.name).string());
+        INFO(bad.err);
+        CHECK(bad.status == 2);
+        CHECK_THAT(bad.err, Catch::Matchers::Contains(w.message));
+        CHECK_FALSE(fs::exists(d / w.name));
+    }
+    const Result capitals = run_tool("--size 12 --width 8 --height 8 --output " + (d / "X.PNG").string());
+    CHECK(capitals.status == 0);
+}
+
+TEST_CASE("lbl-cloud looks straight down without an up of its own, and turns with --camera-up", "[tool]") {
+    const fs::path d = work_dir();
+    const std::string small = "--size 12 --width 16 --height 12 --output \"\" --pfm ";
+    const Result top = run_tool(small + (d / "top.pfm").string() + " --camera 6,6,40 --target 6,6,6");
+    INFO(top.err);
+    CHECK(top.status == 0);
+    const Result parallel = run_tool(small + (d / "never-up.pfm").string() +
+                                     " --camera 6,6,40 --target 6,6,6 --camera-up 0,0,1");
+    CHECK(parallel.status == 2);
+    CHECK_THAT(parallel.err, Catch::Matchers::Contains("camera up (0, 0, 1) is zero or parallel to the view"));
+    CHECK_FALSE(fs::exists(d / "never-up.pfm"));
+    // Up turned over: the same picture, turned half a turn.
+    const Result upright = run_tool(small + (d / "upright.pfm").string());
+    const Result over = run_tool(small + (d / "over.pfm").string() + " --camera-up 0,0,-1");
+    REQUIRE(upright.status == 0);
+    REQUIRE(over.status == 0);
+    const auto a = lbl::render::read_pfm(d / "upright.pfm"), b = lbl::render::read_pfm(d / "over.pfm");
+    double worst = 0, largest = 0;
+    for (int row = 0; row < a.height; ++row)
+        for (int column = 0; column < a.width; ++column)
+            for (int c = 0; c < 3; ++c) {
+                const double v = a.at(row, column, c);
+                worst = std::max(worst, std::abs(v - b.at(a.height - 1 - row, a.width - 1 - column, c)));
+                largest = std::max(largest, std::abs(v - b.at(row, column, c)));
+            }
+    CHECK(worst < 1e-4);
+    CHECK(largest > 1e-2);  // not a picture that looks the same either way
 }
