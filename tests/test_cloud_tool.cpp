@@ -424,15 +424,19 @@ TEST_CASE("a failed lbl-cloud run leaves every earlier output as it was, and non
         CHECK(temporaries_in(d).empty());
     };
 
-    // Found late: the file size limit stops the VDB file, the last written, after the PNG and PFM
-    // (a few kB) are written. Another seed: had they been moved, they would differ.
-    const Result late = run_tool("--seed 7 " + small + outputs, "trap '' XFSZ; ulimit -f 20; ");
+    // Found late, after the lighting: a file size limit (1 or 2 kB, as the shell counts blocks)
+    // that the PNG (under 1 kB) passes and the PFM (2.3 kB) does not; the VDB file, after it, is
+    // never reached. (OpenVDB itself takes most of a minute to fail against such a limit.) Another
+    // seed: had the files been moved, they would differ.
+    const std::string size_limit = "trap '' XFSZ; ulimit -f 2; ";
+    const Result late = run_tool("--seed 7 " + small + outputs, size_limit);
     INFO(late.err);
     CHECK(late.status == 1);
-    CHECK_THAT(late.err, Catch::Matchers::Contains("a.vdb"));
+    CHECK_THAT(late.err, Catch::Matchers::Contains("a.pfm"));
     unchanged();
+    // The same with the PFM the last of the run's files.
     const Result also_late = run_tool("--seed 7 " + small + " --output " + png.string() + " --pfm " + pfm.string(),
-                                      "trap '' XFSZ; ulimit -f 2; ");
+                                      size_limit);
     INFO(also_late.err);
     CHECK(also_late.status == 1);
     unchanged();
