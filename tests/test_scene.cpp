@@ -188,6 +188,245 @@ TEST_CASE("the steady-state report: converged, its error estimate close to the t
     CHECK(loose.estimated_error < error * 3);
 }
 
+namespace {
+
+// Site densities rho_t(x) = 1 + b_x a^t after t steps: the residual over the last k steps has the
+// closed form r_t = B a^(t-k) (1 - a^k) / (k (N + B a^t)), B = sum_x b_x, N the number of sites.
+struct GeometricDecay {
+    static constexpr double rate = 0.9;
+    static constexpr std::array<double, 6> offsets{0.5, 1.0, 2.0, 0.25, 3.0, 1.5};
+    long long steps = 0;
+    void advance(long long n) { steps += n; }
+    void density(std::vector<float>& rho) const {
+        rho.resize(offsets.size());
+        for (std::size_t s = 0; s < offsets.size(); ++s)
+            rho[s] = static_cast<float>(1.0 + offsets[s] * std::pow(rate, double(steps)));
+    }
+    [[nodiscard]] std::size_t sites() const { return offsets.size(); }
+
+    static double residual(long long t, long long k) {
+        double b = 0;
+        for (double o : offsets) b += o;
+        const double n = double(offsets.size());
+        return b * std::pow(rate, double(t - k)) * (1 - std::pow(rate, double(k))) /
+               (double(k) * (n + b * std::pow(rate, double(t))));
+    }
+    /// The first check, every k steps and from min_steps on, whose closed-form residual is at most tolerance.
+    static long long converged_at(long long k, double tolerance, long long min_steps = 0) {
+        for (long long t = k;; t += k)
+            if (t >= min_steps && residual(t, k) <= tolerance) return t;
+    }
+};
+
+}  // namespace
+
+TEST_CASE("steady state: checked every check_interval steps, converged at the first check below the tolerance",
+          "[scene][steady]") {
+    constexpr double tolerance = 1e-4;
+    const long long at_every_step = GeometricDecay::converged_at(1, tolerance);
+    for (const int k : {1, 2, 3, 7, 10, 16}) {
+        INFO("check_interval " << k);
+        GeometricDecay stepper;
+        scene::SteadyStateSettings s;
+        s.tolerance = tolerance;
+        s.check_interval = k;
+        s.progress = 0;
+        const auto r = scene::iterate_to_steady_state(stepper, s);
+        REQUIRE(r.converged);
+        CHECK(r.steps == GeometricDecay::converged_at(k, tolerance));
+        CHECK(r.steps % k == 0);
+        CHECK(stepper.steps == r.steps);
+        // The residual over k steps is at least the one-step residual: no check converges earlier.
+        CHECK(r.steps >= at_every_step);
+        CHECK(r.steps < at_every_step + 2 * k);
+        REQUIRE(r.history.size() == std::size_t(r.steps / k));
+        for (std::size_t i = 0; i < r.history.size(); ++i) {
+            const long long t = (static_cast<long long>(i) + 1) * k;
+            CHECK(r.history[i].step == t);
+            CHECK(r.history[i].residual == Approx(GeometricDecay::residual(t, k)).epsilon(2e-3));  // float densities
+        }
+        CHECK(r.residual <= tolerance);
+        CHECK(r.rate == Approx(GeometricDecay::rate).epsilon(1e-3));
+    }
+}
+
+TEST_CASE("steady state: min_steps holds off convergence to the first check at or after it", "[scene][steady]") {
+    constexpr double tolerance = 1e-4;
+    const long long unforced = GeometricDecay::converged_at(10, tolerance);
+    for (const long long min_steps : {unforced + 1, unforced + 10, unforced + 37}) {
+        INFO("min_steps " << min_steps);
+        GeometricDecay stepper;
+        scene::SteadyStateSettings s;
+        s.tolerance = tolerance;
+        s.min_steps = min_steps;
+        s.progress = 0;
+        const auto r = scene::iterate_to_steady_state(stepper, s);
+        CHECK(r.converged);
+        CHECK(r.steps == (min_steps + 9) / 10 * 10);
+        CHECK(r.steps == GeometricDecay::converged_at(10, tolerance, min_steps));
+    }
+    // A field that never changes has converged at the first check, unless held off.
+    struct Constant {
+        void advance(long long n) { steps += n; }
+        void density(std::vector<float>& rho) const { rho.assign(4, 2.0f); }
+        [[nodiscard]] std::size_t sites() const { return 4; }
+        long long steps = 0;
+    };
+    for (const long long min_steps : {0LL, 10LL, 11LL, 95LL, 100LL}) {
+        Constant stepper;
+        scene::SteadyStateSettings s;
+        s.min_steps = min_steps;
+        s.progress = 0;
+        const auto r = scene::iterate_to_steady_state(stepper, s);
+        CHECK(r.converged);
+        CHECK(r.residual == 0.0);
+        CHECK(r.steps == std::max(10LL, (min_steps + 9) / 10 * 10));
+    }
+}
+
+TEST_CASE("steady state: a run that reaches max_steps stops there, not converged", "[scene][steady]") {
+    constexpr double tolerance = 1e-4;
+    REQUIRE(GeometricDecay::converged_at(10, tolerance) > 40);
+    for (const long long max_steps : {40LL, 25LL, 3LL, 1LL}) {
+        INFO("max_steps " << max_steps);
+        GeometricDecay stepper;
+        scene::SteadyStateSettings s;
+        s.tolerance = tolerance;
+        s.max_steps = max_steps;
+        s.progress = 0;
+        const auto r = scene::iterate_to_steady_state(stepper, s);
+        CHECK_FALSE(r.converged);
+        CHECK(r.steps == max_steps);
+        CHECK(stepper.steps == max_steps);
+        REQUIRE(r.history.size() == std::size_t((max_steps + 9) / 10));
+        // The last check covers what was left, max_steps mod 10 steps where that is not 0.
+        const long long last = max_steps % 10 == 0 ? 10 : max_steps % 10;
+        CHECK(r.history.back().step == max_steps);
+        CHECK(r.residual == Approx(GeometricDecay::residual(max_steps, last)).epsilon(2e-3));
+        CHECK(r.residual > tolerance);
+    }
+    // Converged exactly at the step limit is converged; min_steps = max_steps is allowed.
+    GeometricDecay stepper;
+    scene::SteadyStateSettings s;
+    s.tolerance = tolerance;
+    s.max_steps = GeometricDecay::converged_at(10, tolerance);
+    s.min_steps = s.max_steps;
+    s.progress = 0;
+    const auto r = scene::iterate_to_steady_state(stepper, s);
+    CHECK(r.converged);
+    CHECK(r.steps == s.max_steps);
+    s.min_steps = s.max_steps + 1;
+    CHECK_THROWS_WITH(scene::iterate_to_steady_state(stepper, s), Catch::Matchers::Contains("min_steps"));
+}
+
+TEST_CASE("steady state of a lattice: every check interval gives the same answer within its error",
+          "[scene][steady]") {
+    const Extents e{12, 12, 12};
+    const auto density = test::density_field(e, [](auto, auto, auto) { return 0.6; });
+    const collision::SeedIsotropic<D> c(ScatteringCoefficients{0.9, 0.1});
+    const auto inflow = scene::sun_and_sky_inflow<D>(scene::Sun{{0, 0, -1}, 1}, 0.0);
+    auto solve = [&](double tolerance, int interval, scene::SteadyStateReport& r) {
+        Lattice<D, layout::SoA, double> lattice(e, Boundaries::open());
+        for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[i]);
+        cpu::Stepper<cpu::simd, decltype(lattice), decltype(c), DensityField<float>> st(lattice, c, density);
+        scene::SteadyStateSettings s;
+        s.tolerance = tolerance;
+        s.check_interval = interval;
+        s.progress = 0;
+        r = scene::iterate_to_steady_state(st, s);
+        std::vector<float> rho;
+        st.density(rho);
+        return rho;
+    };
+    auto relative_l1 = [](const std::vector<float>& a, const std::vector<float>& b) {
+        double diff = 0, total = 0;
+        for (std::size_t s = 0; s < a.size(); ++s) {
+            diff += std::abs(double(a[s]) - double(b[s]));
+            total += b[s];
+        }
+        return diff / total;
+    };
+    scene::SteadyStateReport exact_report;
+    const auto exact = solve(1e-10, 10, exact_report);
+    REQUIRE(exact_report.converged);
+    constexpr double tolerance = 1e-5;
+    scene::SteadyStateReport every_step;
+    const auto a = solve(tolerance, 1, every_step);
+    REQUIRE(every_step.converged);
+    for (const int k : {2, 4, 10, 16}) {
+        INFO("check_interval " << k);
+        scene::SteadyStateReport r;
+        const auto b = solve(tolerance, k, r);
+        REQUIRE(r.converged);
+        CHECK(r.steps % k == 0);
+        CHECK(r.steps >= every_step.steps);
+        CHECK(r.steps < every_step.steps + 2 * k);
+        const double error = relative_l1(b, exact);
+        INFO("error " << error << ", estimated " << r.estimated_error << ", every step's " << relative_l1(a, exact));
+        CHECK(error <= 3 * r.estimated_error);
+        CHECK(relative_l1(b, a) <= 3 * every_step.estimated_error);
+    }
+}
+
+TEST_CASE("lighting a scene: at least one crossing of steps, the step limit, the check interval", "[scene][steady]") {
+    SECTION("no light at all: converged at the first check after the longest crossing") {
+        scene::Scene sc;
+        sc.extents = {5, 5, 23};  // a crossing takes 24 steps (uncollided_steps: even)
+        sc.sun.intensity = 0.0;
+        REQUIRE(scene::uncollided_steps(sc.extents) == 24);
+        struct Case {
+            int interval;
+            long long min_steps, max_steps, expected;
+        };
+        for (const Case c : {Case{10, 0, 20000, 30}, Case{4, 0, 20000, 24}, Case{1, 0, 20000, 24},
+                             Case{10, 0, 12, 12}, Case{10, 50, 20000, 50}, Case{7, 0, 20000, 28}}) {
+            INFO("interval " << c.interval << ", min_steps " << c.min_steps << ", max_steps " << c.max_steps);
+            scene::LightingSettings ls;
+            ls.steady.progress = 0;
+            ls.steady.check_interval = c.interval;
+            ls.steady.min_steps = c.min_steps;
+            ls.steady.max_steps = c.max_steps;
+            const auto light = scene::light_scene(sc, ls, kernels::lbl_kernels());
+            CHECK(light.report.converged);
+            CHECK(light.report.residual == 0.0);
+            CHECK(light.report.steps == c.expected);
+        }
+    }
+    SECTION("a scattering box: stopped at the step limit, or converged at a multiple of the interval") {
+        scene::Scene sc;
+        sc.extents = {8, 8, 12};
+        sc.sun = scene::Sun{{0.2, 0.1, -1}, 1.0};
+        scene::LightingSettings ls;
+        ls.steady.progress = 0;
+        ls.steady.max_steps = 25;
+        const auto stopped = scene::light_scene(sc, ls, kernels::lbl_kernels());
+        CHECK_FALSE(stopped.report.converged);
+        CHECK(stopped.report.steps == 25);
+        CHECK(stopped.report.residual > ls.steady.tolerance);
+        REQUIRE(stopped.report.history.size() == 3);
+        CHECK(stopped.report.history.back().step == 25);
+
+        ls.steady.max_steps = 20000;
+        ls.steady.tolerance = 1e-6;
+        const auto by_ten = scene::light_scene(sc, ls, kernels::lbl_kernels());
+        ls.steady.check_interval = 6;
+        const auto by_six = scene::light_scene(sc, ls, kernels::lbl_kernels());
+        REQUIRE(by_ten.report.converged);
+        REQUIRE(by_six.report.converged);
+        CHECK(by_ten.report.steps % 10 == 0);
+        CHECK(by_six.report.steps % 6 == 0);
+        double diff = 0, total = 0;
+        for (std::size_t s = 0; s < by_ten.total.size(); ++s) {
+            diff += std::abs(double(by_ten.total[s]) - double(by_six.total[s]));
+            total += by_ten.total[s];
+        }
+        INFO("estimated errors " << by_ten.report.estimated_error << ", " << by_six.report.estimated_error);
+        CHECK(diff / total <= 3 * std::max(by_ten.report.estimated_error, by_six.report.estimated_error));
+        // Both stop near the same step.
+        CHECK(std::abs(by_ten.report.steps - by_six.report.steps) < 2 * 10);
+    }
+}
+
 TEST_CASE("a thick slab casts a shadow; forward scattering lets more light through", "[scene]") {
     const Extents e{16, 8, 20};
     scene::Scene sc;
