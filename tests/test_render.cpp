@@ -2,11 +2,14 @@
 // forms, phase anisotropy, image files, camera and parameter checks.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -50,6 +53,58 @@ std::filesystem::path scratch_dir(const std::string& name) {
 
 double normalised_hg(double g, double cos_theta) {
     return (1 - g * g) / (4 * pi * std::pow(1 + g * g - 2 * g * cos_theta, 1.5));
+}
+
+/// Density as the renderer's header defines it, written out here: trilinear between site centres
+/// (x + 0.5, ...), clamped to the outermost centres inside the box [0, n]^3, zero outside it.
+double trilinear_density(const lbl::Extents& e, const std::vector<float>& density, const Eigen::Vector3d& p) {
+    const std::array<long long, 3> n{e.nx, e.ny, e.nz};
+    std::array<long long, 3> lo{}, hi{};
+    std::array<double, 3> f{};
+    for (int k = 0; k < 3; ++k) {
+        if (p[k] < 0 || p[k] > double(n[k])) return 0.0;
+        const double c = std::clamp(p[k] - 0.5, 0.0, double(n[k] - 1));
+        lo[k] = std::min(static_cast<long long>(c), n[k] - 1);
+        hi[k] = std::min(lo[k] + 1, n[k] - 1);
+        f[k] = c - double(lo[k]);
+    }
+    double v = 0;
+    for (int corner = 0; corner < 8; ++corner) {
+        double w = 1;
+        std::array<long long, 3> at{};
+        for (int k = 0; k < 3; ++k) {
+            const bool upper = (corner >> k) & 1;
+            at[k] = upper ? hi[k] : lo[k];
+            w *= upper ? f[k] : 1 - f[k];
+        }
+        v += w * double(density[e.site(at[0], at[1], at[2])]);
+    }
+    return v;
+}
+
+/// exp(-optical depth) from each site centre towards the sun, by the midpoint rule in steps of
+/// 1/50 voxel: another way to the sun_transmittance_grid of a medium of sigma_t per voxel.
+std::vector<float> fine_sun_transmittance(const lbl::Extents& e, const std::vector<float>& density, double sigma_t,
+                                          const Sun& sun) {
+    const Eigen::Vector3d to_sun = -sun.unit_vector();
+    std::vector<float> out(e.sites());
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x) {
+                const Eigen::Vector3d centre(x + 0.5, y + 0.5, z + 0.5);
+                const Eigen::Vector3d size(double(e.nx), double(e.ny), double(e.nz));
+                double way_out = std::numeric_limits<double>::infinity();
+                for (int k = 0; k < 3; ++k)
+                    if (to_sun[k] != 0)
+                        way_out = std::min(way_out, ((to_sun[k] > 0 ? size[k] : 0.0) - centre[k]) / to_sun[k]);
+                const auto steps = static_cast<long long>(std::ceil(way_out * 50));
+                const double dt = way_out / double(steps);
+                double depth = 0;
+                for (long long i = 0; i < steps; ++i)
+                    depth += trilinear_density(e, density, centre + (double(i) + 0.5) * dt * to_sun) * dt;
+                out[e.site(x, y, z)] = static_cast<float>(std::exp(-sigma_t * depth));
+            }
+    return out;
 }
 
 }  // namespace
@@ -184,6 +239,179 @@ TEST_CASE("single scattering of a thin uniform medium matches the closed form", 
         CHECK(uniform.at(1, 1, ch) == Approx(source + std::exp(-st * depth) * sky.horizon[ch]).epsilon(1e-6));
 }
 
+TEST_CASE("voxel size: an absorbing box seen along an axis transmits exp(-sigma_t L), L in world units",
+          "[render][voxel_size]") {
+    // The physical model's coefficients are per unit world length: a box of n voxels of size h is
+    // L = n h deep, whatever n and h are. Nothing scatters; the sky's horizon shows through.
+    const Sky sky{{0.3, 0.3, 0.3}, {0.2, 0.5, 0.8}, {1, 1, 1}};
+    const Sun dark{{0, 0, -1}, 0.0};
+    for (const double h : {0.25, 1.0, 2.5}) {
+        for (const long long n : {8LL, 15LL}) {
+            const double depth = double(n) * h;
+            const double sigma_a = 1.7 / depth;  // optical depth 1.7 across
+            const Medium medium{0.0, sigma_a, 0.0, lbl::scene::Model::physical};
+            const std::vector<float> ones(std::size_t(n * n * n), 1.0f), halves(ones.size(), 0.5f);
+            for (const float* density : {static_cast<const float*>(nullptr), ones.data(), halves.data()}) {
+                const double rho = density == halves.data() ? 0.5 : 1.0;
+                INFO("voxel size " << h << ", " << n << " voxels, density " << rho);
+                const Volume volume{{n, n, n}, h, density, nullptr, nullptr};
+                const double expected = std::exp(-rho * sigma_a * depth);
+                // Straight down, and along -x (both see the horizon colour).
+                Camera down = camera_at({depth / 2, depth / 2, 3 * depth}, {depth / 2, depth / 2, 0}, 3, 3);
+                down.up = {0, 1, 0};
+                down.fov_y_degrees = 5;
+                Camera side = camera_at({4 * depth, depth / 2, depth / 2}, {0, depth / 2, depth / 2}, 3, 3);
+                side.fov_y_degrees = 5;
+                for (const Camera& camera : {down, side}) {
+                    const Image image = render(camera, volume, medium, dark, sky, {InScattering::single_plus_multiple});
+                    for (int ch = 0; ch < 3; ++ch)
+                        CHECK(image.at(1, 1, ch) == Approx(expected * sky.horizon[ch]).epsilon(1e-5));
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("voxel size: the sun's transmittance to each site is exp(-sigma_t * world distance)",
+          "[render][voxel_size]") {
+    // A homogeneous box of n voxels of size h, density 1 given as a field: from a site's centre the
+    // way out towards the sun is min over the axes of (distance to that face / |cosine|), in world units.
+    const long long n = 12;
+    const lbl::Extents e{n, n, n};
+    const std::vector<float> ones(e.sites(), 1.0f);
+    const Sun sun{{0.3, -0.2, -1}, 1.0};
+    const Eigen::Vector3d to_sun = -sun.unit_vector();
+    for (const double h : {0.2, 1.0, 3.0}) {
+        const Medium medium{0.3 / h, 0.2 / h, 0.0, lbl::scene::Model::physical};  // 0.5 per voxel
+        const std::vector<float> t = sun_transmittance_grid({e, h, ones.data(), nullptr, nullptr}, medium, sun);
+        double worst = 0;
+        for (long long z = 0; z < n; ++z)
+            for (long long y = 0; y < n; ++y)
+                for (long long x = 0; x < n; ++x) {
+                    const Eigen::Vector3d centre = h * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
+                    double way_out = std::numeric_limits<double>::infinity();
+                    for (int k = 0; k < 3; ++k)
+                        way_out = std::min(way_out, ((to_sun[k] > 0 ? double(n) * h : 0.0) - centre[k]) / to_sun[k]);
+                    const double expected = std::exp(-(medium.sigma_s + medium.sigma_a) * way_out);
+                    worst = std::max(worst, std::abs(double(t[e.site(x, y, z)]) - expected) / expected);
+                }
+        INFO("voxel size " << h);
+        CHECK(worst < 1e-5);
+    }
+}
+
+TEST_CASE("voxel size: a finer grid over the same world box gives the same image, as the closed form says",
+          "[render][voxel_size]") {
+    // A homogeneous box 8 world units on a side at 8, 16 and 32 voxels, lit from straight above and
+    // seen from straight above (the closed form of the single-scattering test, in world units), and
+    // from an oblique camera, whose images must agree.
+    const double size = 8.0;
+    const Medium medium{0.03, 0.01, 0.3, lbl::scene::Model::physical};  // per world unit
+    const double st = medium.sigma_s + medium.sigma_a;
+    const Sun sun{{0, 0, -1}, 2.0};
+    const Sky black{{0, 0, 0}, {0, 0, 0}, {1, 1, 1}};
+    const double single =
+        medium.sigma_s * sun.intensity * normalised_hg(medium.g, -1.0) * (1 - std::exp(-2 * st * size)) / (2 * st);
+    Camera down = camera_at({4, 4, 20}, {4, 4, 0}, 3, 3);
+    down.up = {0, 1, 0};
+    down.fov_y_degrees = 10;
+    const Camera oblique = camera_at({-9, -6, 14}, {4, 4, 3}, 16, 12);
+    const Sun slanted{{0.4, 0.3, -1}, 2.0};
+    std::vector<Image> views;
+    for (const long long n : {8LL, 16LL, 32LL}) {
+        INFO(n << " voxels");
+        const Volume volume{{n, n, n}, size / double(n), nullptr, nullptr, nullptr};
+        const Image image = render(down, volume, medium, sun, black, {InScattering::single_plus_multiple, 0.5});
+        for (int ch = 0; ch < 3; ++ch) CHECK(image.at(1, 1, ch) == Approx(single).epsilon(2e-3));
+        views.push_back(render(oblique, volume, medium, slanted, black, {InScattering::single_plus_multiple, 0.5}));
+    }
+    // The oblique views differ where the sun's depth is clamped within half a voxel of the box's
+    // faces: by less than 1% of the brightest pixel, and second order in the voxel size.
+    const float brightest = *std::max_element(views[2].rgb.begin(), views[2].rgb.end());
+    std::array<double, 2> difference{0, 0};
+    int lit = 0;
+    for (std::size_t i = 0; i < views[2].rgb.size(); ++i) {
+        lit += views[2].rgb[i] > 0.0f;
+        for (std::size_t k = 0; k < 2; ++k)
+            difference[k] = std::max(difference[k], double(std::abs(views[k].rgb[i] - views[2].rgb[i])));
+    }
+    INFO("largest differences from 32 voxels: " << difference[0] << " at 8, " << difference[1] << " at 16; brightest "
+                                                << brightest);
+    CHECK(lit > 100);
+    CHECK(difference[0] < 1e-2 * brightest);
+    CHECK(difference[1] < difference[0] / 3);
+}
+
+TEST_CASE("voxel size: scaling the voxels and the camera together changes nothing", "[render][voxel_size]") {
+    // A ball of cloud seen from the side, with a lattice light field. Scaled by s: the seed's
+    // coefficients are per step (one voxel) and stay; the physical ones per unit length go as 1 / s.
+    const lbl::Extents e{20, 18, 16};
+    std::vector<float> density(e.sites()), light(e.sites());
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x) {
+                const double r = std::hypot(x - 9.5, y - 8.0, z - 7.5) / 7.0;
+                density[e.site(x, y, z)] = r < 1 ? float(1 - r * r) : 0.0f;
+                light[e.site(x, y, z)] = 1.0f + float(z) / 8.0f;
+            }
+    const Sun sun{{0.4, -0.3, -0.8}, 2.0};
+    const Sky sky{};
+    const Camera base = camera_at({-14, -10, 12}, {10, 9, 8}, 14, 10);
+    auto scaled = [&](double s) {
+        Camera c = base;
+        c.position *= s;
+        c.target *= s;
+        return c;
+    };
+    for (const InScattering mode : {InScattering::single_plus_multiple, InScattering::lattice}) {
+        const Volume unit{e, 1.0, density.data(), light.data(), nullptr};
+        const Medium seed{0.3, 0.05, 0.4};
+        const Medium physical{0.3, 0.05, 0.4, lbl::scene::Model::physical};
+        const Image seed_image = render(base, unit, seed, sun, sky, {mode, 0.5});
+        const Image physical_image = render(base, unit, physical, sun, sky, {mode, 0.5});
+        // At voxel size 1 the two models' coefficients mean the same.
+        CHECK(lbl::test::bitwise_equal(seed_image.rgb, physical_image.rgb));
+        for (const double s : {0.125, 3.0}) {
+            INFO("scale " << s);
+            Volume volume = unit;
+            volume.voxel_size = s;
+            const Image a = render(scaled(s), volume, seed, sun, sky, {mode, 0.5});
+            const Image b = render(scaled(s), volume, Medium{0.3 / s, 0.05 / s, 0.4, lbl::scene::Model::physical}, sun,
+                                   sky, {mode, 0.5});
+            for (std::size_t i = 0; i < a.rgb.size(); ++i) {
+                CHECK(a.rgb[i] == Approx(seed_image.rgb[i]).epsilon(1e-5));
+                CHECK(b.rgb[i] == Approx(seed_image.rgb[i]).epsilon(1e-5));
+            }
+            // The physical medium kept per unit length is s times as thick per voxel: another image.
+            const Image thicker = render(scaled(s), volume, physical, sun, sky, {mode, 0.5});
+            double change = 0;
+            for (std::size_t i = 0; i < a.rgb.size(); ++i)
+                change = std::max(change, double(std::abs(thicker.rgb[i] - a.rgb[i])));
+            CHECK(change > 0.05);
+        }
+    }
+}
+
+TEST_CASE("voxel size: a uniform lattice light field seen through the box, in world units", "[render][voxel_size]") {
+    // Lattice mode, a constant source: L = (sigma_s / sigma_t) E / (4 pi) (1 - exp(-sigma_t L)).
+    const Sky black{{0, 0, 0}, {0, 0, 0}, {1, 1, 1}};
+    const Medium medium{0.15, 0.05, 0.0, lbl::scene::Model::physical};
+    const double st = medium.sigma_s + medium.sigma_a;
+    for (const double h : {0.3, 2.0}) {
+        const long long n = 10;
+        const std::vector<float> light(std::size_t(n * n * n), 3.0f);
+        const Volume volume{{n, n, n}, h, nullptr, light.data(), nullptr};
+        const double depth = double(n) * h;
+        Camera down = camera_at({depth / 2, depth / 2, 3 * depth}, {depth / 2, depth / 2, 0}, 3, 3);
+        down.up = {0, 1, 0};
+        down.fov_y_degrees = 5;
+        const Image image = render(down, volume, medium, Sun{}, black, {InScattering::lattice, 0.5});
+        const double expected = medium.sigma_s / st * 3.0 / (4 * pi) * (1 - std::exp(-st * depth));
+        INFO("voxel size " << h);
+        for (int ch = 0; ch < 3; ++ch) CHECK(image.at(1, 1, ch) == Approx(expected).epsilon(1e-6));
+    }
+}
+
 TEST_CASE("forward scattering brightens the view towards the sun", "[render]") {
     // The sun shines along +x; the camera on the far side looks back at it through the cloud.
     const Volume volume{{8, 8, 8}, 1.0, nullptr, nullptr, nullptr};
@@ -201,10 +429,11 @@ TEST_CASE("forward scattering brightens the view towards the sun", "[render]") {
     CHECK(backward > 0);
 }
 
-TEST_CASE("the image is the same with the sun transmittance given or computed", "[render]") {
-    // A ball of cloud in a larger empty box: render computes the sun's
-    // transmittance only where density lookups can read it, and jumps over empty
-    // blocks; neither may change a pixel.
+TEST_CASE("the sun's transmittance: against a fine march of its own, given or computed, empty blocks skipped",
+          "[render]") {
+    // A ball of cloud in a larger empty box. The grid is checked against an independent fine march;
+    // render reads a grid it is given (one of zeros: no sunlight); computing the transmittance only
+    // where density lookups can read it, and jumping over empty blocks, changes no pixel.
     const lbl::Extents e{30, 26, 20};
     std::vector<float> density(e.sites(), 0.0f), light(e.sites(), 0.0f);
     for (long long z = 0; z < e.nz; ++z)
@@ -221,11 +450,34 @@ TEST_CASE("the image is the same with the sun transmittance given or computed", 
     for (const Eigen::Vector3d& travel : {Eigen::Vector3d(0.4, -0.3, -0.8), Eigen::Vector3d(-0.5, 0.6, 0.4)}) {
         const Sun sun{{travel.x(), travel.y(), travel.z()}, 2.0};
         Volume volume{e, 0.5, density.data(), light.data(), nullptr};
-        const Image computed = render(camera, volume, medium, sun, Sky{}, settings);
         const std::vector<float> grid = sun_transmittance_grid(volume, medium, sun);
+        const std::vector<float> reference = fine_sun_transmittance(e, density, medium.sigma_s + medium.sigma_a, sun);
+        // The grid's trapezoids span one plane spacing along the ray (1.2 and 1.5 voxels here),
+        // second order: its optical depths are within 2% of the deepest's.
+        double worst = 0, deepest = 0;
+        for (std::size_t s = 0; s < e.sites(); ++s) {
+            const double depth = -std::log(double(reference[s]));
+            worst = std::max(worst, std::abs(-std::log(double(grid[s])) - depth));
+            deepest = std::max(deepest, depth);
+        }
+        INFO("largest optical depth difference from the fine march " << worst << ", deepest " << deepest);
+        CHECK(worst < 0.02 * deepest);
+        CHECK(deepest > 3);  // the ball casts a deep shadow
+
+        const Image computed = render(camera, volume, medium, sun, Sky{}, settings);
         volume.sun_transmittance = grid.data();
-        const Image given = render(camera, volume, medium, sun, Sky{}, settings);
-        CHECK(lbl::test::bitwise_equal(computed.rgb, given.rgb));
+        CHECK(lbl::test::bitwise_equal(computed.rgb, render(camera, volume, medium, sun, Sky{}, settings).rgb));
+        volume.sun_transmittance = reference.data();
+        const Image fine = render(camera, volume, medium, sun, Sky{}, settings);
+        for (std::size_t i = 0; i < fine.rgb.size(); ++i) CHECK(computed.rgb[i] == Approx(fine.rgb[i]).epsilon(1e-2));
+        // A grid of zeros: the sun reaches no site, as if it did not shine.
+        const std::vector<float> zeros(e.sites(), 0.0f);
+        volume.sun_transmittance = zeros.data();
+        const Image shadowed = render(camera, volume, medium, sun, Sky{}, settings);
+        volume.sun_transmittance = nullptr;
+        const Image sunless = render(camera, volume, medium, Sun{sun.direction, 0.0}, Sky{}, settings);
+        CHECK(lbl::test::bitwise_equal(shadowed.rgb, sunless.rgb));
+        CHECK_FALSE(lbl::test::bitwise_equal(shadowed.rgb, computed.rgb));
     }
     // The ball shows: some pixels differ from the sky behind them.
     const Image image = render(camera, {e, 0.5, density.data(), light.data(), nullptr}, medium, Sun{}, Sky{}, settings);
