@@ -54,6 +54,18 @@ TEST_CASE("seed isotropic Lambda is equations (6)-(7)", "[collision]") {
     }
     for (int j = 0; j < 19; ++j) CHECK(m.col(j).sum() == Approx(1.0).epsilon(1e-15));
     check_collide_matches_lambda(c, 2);
+    // At density d the seed's Lambda is I + d (Lambda - I): written out from equations (6)-(7).
+    for (const double d : {0.0, 0.37, 1.0}) {
+        const Matrix<D3Q19> at = lambda_at_density(c, d);
+        for (int i = 0; i < 19; ++i)
+            for (int j = 0; j < 19; ++j) {
+                const double w = i == 0 ? 0.0 : i <= 6 ? 1.0 / 12.0 : 1.0 / 24.0;
+                const double full = i == 0 ? (j == 0 ? 0.0 : sa) : j == 0 ? w : (i == j ? 1.0 - st : 0.0) + ss * w;
+                const double identity = i == j ? 1.0 : 0.0;
+                INFO("density " << d << ", Lambda(" << i << ", " << j << ")");
+                CHECK(at(i, j) == Approx(identity + d * (full - identity)).epsilon(1e-14).margin(1e-16));
+            }
+    }
 }
 
 TEST_CASE("seed anisotropic columns conserve energy and match the per-site update", "[collision]") {

@@ -104,7 +104,27 @@ TEMPLATE_TEST_CASE("physical update: the kernel equals Lambda at the site's dens
     }
     // Not the seed's linearisation: at density 0.37 an axial link keeps exp(-0.37 sigma_t h).
     CHECK(iso.lambda_at(0.37)(1, 1) - iso.lambda_at(0.37)(2, 1) == Approx(std::exp(-0.37 * 0.4)).epsilon(1e-14));
-    CHECK(lambda_at_density(iso, 0.37) == iso.lambda_at(0.37));
+    // lambda_at_density, which the stability and diffusion analyses use, against Lambda written out:
+    // Lambda_ij = delta_ij e_j + (1 - e_j) albedo w_i, e_j = exp(-rho sigma_t h |c_j|), the rest
+    // direction untouched; w_i the ordinate weights, typed in here.
+    auto ordinate_weight = [](int length2) {
+        if constexpr (D::q == 19) return length2 == 1 ? 1.0 / 30.0 : 1.0 / 15.0;
+        else return length2 == 1 ? 1.0 / 21.0 : length2 == 2 ? 4.0 / 105.0 : 9.0 / 280.0;
+    };
+    auto length2 = [](int i) { return D::c[i][0] * D::c[i][0] + D::c[i][1] * D::c[i][1] + D::c[i][2] * D::c[i][2]; };
+    for (double density : {1.0, 0.37, 0.0}) {
+        const auto m = lambda_at_density(iso, density);
+        for (int i = 0; i < D::q; ++i)
+            for (int j = 0; j < D::q; ++j) {
+                double expected = i == j ? 1.0 : 0.0;
+                if (i > 0 && j > 0) {
+                    const double kept = std::exp(-density * 1.0 * 0.4 * std::sqrt(double(length2(j))));
+                    expected = (i == j ? kept : 0.0) + (1.0 - kept) * 0.7 * ordinate_weight(length2(i));
+                }
+                INFO("density " << density << ", Lambda(" << i << ", " << j << ")");
+                CHECK(m(i, j) == Approx(expected).epsilon(1e-14).margin(1e-16));
+            }
+    }
 }
 
 TEST_CASE("physical Lambda: kept share exp(-sigma_t l), absorption leaves", "[physical]") {
