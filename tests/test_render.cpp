@@ -325,8 +325,9 @@ TEST_CASE("voxel size: a finer grid over the same world box gives the same image
         for (int ch = 0; ch < 3; ++ch) CHECK(image.at(1, 1, ch) == Approx(single).epsilon(2e-3));
         views.push_back(render(oblique, volume, medium, slanted, black, {InScattering::single_plus_multiple, 0.5}));
     }
-    // The oblique views differ where the sun's depth is clamped within half a voxel of the box's
-    // faces: by less than 1% of the brightest pixel, and second order in the voxel size.
+    // The oblique views differ where the sun's optical depth, interpolated between site centres, is
+    // not linear (clamped within half a voxel of the faces; bent where its way out turns from one
+    // face to another): by less than 1% of the brightest pixel, and second order in the voxel size.
     const float brightest = *std::max_element(views[2].rgb.begin(), views[2].rgb.end());
     std::array<double, 2> difference{0, 0};
     int lit = 0;
