@@ -1,7 +1,7 @@
 #pragma once
 // OpenVDB volumes (.vdb): a float or double grid read into a dense
 // GridVolume over its active voxels, and dense float grids written as sparse
-// fog volumes. Needs the OpenVDB library: link lbl::openvdb.
+// fog volumes. Needs the OpenVDB library (link lbl::openvdb) and POSIX.
 #include <algorithm>
 #include <array>
 #include <climits>
@@ -24,8 +24,10 @@
 #include "lbl/core/extents.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/io/atomic_file.hpp"
+#include "lbl/io/child_process.hpp"
 #include "lbl/io/input_file.hpp"
 #include "lbl/io/mitsuba_vol.hpp"
+#include "lbl/io/vdb_layout.hpp"
 
 namespace lbl::io {
 
@@ -49,186 +51,165 @@ inline void initialize_openvdb() {
     (void)initialized;
 }
 
-inline bool is_scalar_grid(const openvdb::GridBase& grid) {
-    return grid.isType<openvdb::FloatGrid>() || grid.isType<openvdb::DoubleGrid>();
+/// The value type a grid type holds ("float", "vec3s"), or the type's own name where OpenVDB does not know it.
+inline std::string vdb_value_type(const VdbGridLayout& grid) {
+    if (!openvdb::GridBase::isRegistered(grid.type)) return grid.type;
+    return openvdb::GridBase::createGrid(grid.type)->valueType();
 }
 
-/// One grid as a .vdb file lists it, in file order.
-struct VdbEntry {
-    std::string name;              ///< as the file names it
-    std::string unique_name;       ///< what io::File::readGrid takes, "name[N]" for the N-th repeat
-    openvdb::GridBase::Ptr empty;  ///< an empty grid of the entry's type
-};
-
-/// The file's list of grids, read the way io::File reads it, with the
-/// checks it leaves out: io::File reads past the end of a truncated file
-/// as zeros, so a short file can read without an error. Here the stream
-/// must not run out, and every grid must end within the file.
-class VdbTableOfContents : public openvdb::io::Archive {
-public:
-    std::vector<VdbEntry> read(const std::string& path) {
-        auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
-        std::error_code ec;
-        const auto size = static_cast<std::int64_t>(std::filesystem::file_size(path, ec));
-        std::ifstream in(path, std::ios::binary);
-        if (ec || !in) throw fail("cannot open the file");
-        auto truncated = [&](const std::string& where) {
-            return fail("the VDB file is truncated: its " + std::to_string(size) + " bytes end inside " + where);
-        };
-        // Each step reads with OpenVDB, then checks that the file did not run out.
-        auto step = [&](const std::string& where, auto&& read) {
-            try {
-                read();
-            } catch (const std::exception& e) {
-                if (!in) throw truncated(where);
-                throw fail("the VDB file is corrupt in " + where + " (" + e.what() + ")");
-            }
-            if (!in) throw truncated(where);
-        };
-        std::vector<VdbEntry> entries;
-        step("its header", [&] { (void)readHeader(in); });
-        if (!inputHasGridOffsets()) return entries;  // a stream-format file: io::File reads it all anyway
-        std::int32_t count = 0;
-        step("its metadata", [&] {
-            // The stream carries the format version that the reads below depend on.
-            stream_metadata_ = std::make_shared<openvdb::io::StreamMetadata>();
-            stream_metadata_->setSeekable(true);
-            openvdb::io::setStreamMetadataPtr(in, stream_metadata_, /*transfer=*/false);
-            setFormatVersion(in);
-            setLibraryVersion(in);
-            setDataCompression(in);
-            openvdb::MetaMap().readMeta(in);
-            count = readGridCount(in);
-        });
-        for (std::int32_t i = 0; i < count; ++i) {
-            openvdb::io::GridDescriptor descriptor;
-            VdbEntry entry;
-            step("the description of grid " + std::to_string(i + 1) + " of " + std::to_string(count),
-                 [&] { entry.empty = descriptor.read(in); });
-            entry.name = descriptor.gridName();
-            entry.unique_name = openvdb::io::GridDescriptor::nameAsString(descriptor.uniqueName());
-            if (descriptor.getEndPos() > size)
-                throw fail("the VDB file is truncated: grid '" + entry.name + "' ends at byte " +
-                           std::to_string(descriptor.getEndPos()) + ", but the file has " + std::to_string(size) +
-                           " bytes");
-            entries.push_back(std::move(entry));
-            descriptor.seekToEnd(in);
-        }
-        return entries;
-    }
-
-private:
-    openvdb::io::StreamMetadata::Ptr stream_metadata_;
-};
-
-inline bool is_scalar_entry(const VdbEntry& entry) { return entry.empty && is_scalar_grid(*entry.empty); }
+inline bool is_scalar_entry(const VdbGridLayout& grid) {
+    return grid.type == "Tree_float_5_4_3" || grid.type == "Tree_double_5_4_3";
+}
 
 /// "'density' (double), 'vel' (vec3s)", for errors that tell what a file holds.
-inline std::string describe_grids(const std::vector<VdbEntry>& entries) {
-    if (entries.empty()) return "no grids";
+inline std::string describe_grids(const std::vector<VdbGridLayout>& grids) {
+    if (grids.empty()) return "no grids";
     std::string text;
-    for (const auto& entry : entries) {
+    for (const auto& grid : grids) {
         if (!text.empty()) text += ", ";
-        text += "'" + entry.name + "' (" + (entry.empty ? entry.empty->valueType() : "unknown type") + ")";
+        text += "'" + grid.name + "' (" + vdb_value_type(grid) + ")";
     }
     return text;
 }
 
-/// The grid's values over its active voxel box, x fastest; inactive voxels,
-/// whatever value they store, read as the background, as OpenVDB's own tools take them.
-template <class GridT>
-GridVolume dense_active_box(const GridT& grid, const std::string& path) {
+/// The grid's index axes as lbl takes them: each index axis along one world
+/// axis (no rotation or shear), all voxels cubes; flipped[a] where index a
+/// runs against its world axis. Anything else is refused naming the transform.
+struct VdbAxes {
+    std::array<bool, 3> flipped{};
+};
+
+inline VdbAxes check_vdb_axes(const VdbTransform& t, const std::string& path, const std::string& which) {
     auto fail = [&](const std::string& what) {
-        return std::runtime_error(path + ": grid '" + grid.getName() + "' " + what);
+        return std::runtime_error(path + ": " + which + " has a transform (" + t.map_type + ") " + what);
     };
-    const openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
-    if (grid.activeVoxelCount() == 0 || box.empty()) throw fail("has no active voxels");
-    const openvdb::Coord lo = box.min(), size = box.dim();
-    GridVolume volume;
-    volume.extents = Extents{size.x(), size.y(), size.z()};
+    auto m = [&](int row, int column) { return t.matrix[static_cast<std::size_t>(row * 4 + column)]; };
+    if (m(0, 3) != 0.0 || m(1, 3) != 0.0 || m(2, 3) != 0.0 || m(3, 3) != 1.0) throw fail("that is not affine");
+    const std::array<double, 3> diagonal{m(0, 0), m(1, 1), m(2, 2)};
+    for (int a = 0; a < 3; ++a)
+        if (diagonal[static_cast<std::size_t>(a)] == 0.0)
+            throw fail("with a zero scale along index axis " + std::string(1, "xyz"[a]));
+    const double largest = std::max({std::abs(diagonal[0]), std::abs(diagonal[1]), std::abs(diagonal[2])});
+    for (int row = 0; row < 3; ++row)
+        for (int column = 0; column < 3; ++column)
+            if (row != column && std::abs(m(row, column)) > 1e-9 * largest)
+                throw fail("that rotates or shears the grid; only grids along the world axes are read");
+    const double smallest = std::min({std::abs(diagonal[0]), std::abs(diagonal[1]), std::abs(diagonal[2])});
+    if (largest - smallest > 1e-6 * largest)
+        throw fail("whose voxels are " + format_value(std::abs(diagonal[0])) + " x " +
+                   format_value(std::abs(diagonal[1])) + " x " + format_value(std::abs(diagonal[2])) +
+                   ", not cubes; lbl's lattice sites are cubes, so resample the grid to cubic voxels first");
+    VdbAxes axes;
+    for (std::size_t a = 0; a < 3; ++a) axes.flipped[a] = diagonal[a] < 0.0;
+    return axes;
+}
+
+/// What the reading process sends: a tag, then a message or the active box and its values.
+enum class VdbAnswer : char { corrupt = 'C', grid_problem = 'G', volume = 'V' };
+
+inline void send_message(ChildWriter& out, VdbAnswer tag, const std::string& text) {
+    const auto length = static_cast<std::uint32_t>(std::min<std::size_t>(text.size(), 4096));
+    (void)(out.write_value(tag) && out.write_value(length) && out.write(text.data(), length));
+}
+
+/// In the reading process: the grid's values over its active voxel box,
+/// index order x fastest, inactive voxels as the background, as OpenVDB's own
+/// tools take them. Serial throughout: no TBB work in a forked process.
+template <class GridT>
+void send_active_box(const GridT& grid, ChildWriter& out) {
+    openvdb::CoordBBox box;
+    bool any = false;
+    for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
+        openvdb::CoordBBox item;
+        it.getBoundingBox(item);  // a voxel, or an active tile's block
+        box.expand(item);
+        any = true;
+    }
+    if (!any) return send_message(out, VdbAnswer::grid_problem, "has no active voxels");
+    const std::array<std::int32_t, 6> header{box.min().x(), box.min().y(), box.min().z(),
+                                             box.max().x(), box.max().y(), box.max().z()};
+    if (!out.write_value(VdbAnswer::volume) || !out.write_value(header)) return;
+    const float background = static_cast<float>(grid.background());
+    const auto voxels = grid.getConstAccessor();
+    std::array<float, 4096> chunk;
+    std::size_t filled = 0;
+    for (int z = box.min().z(); z <= box.max().z(); ++z)
+        for (int y = box.min().y(); y <= box.max().y(); ++y)
+            for (int x = box.min().x(); x <= box.max().x(); ++x) {
+                typename GridT::ValueType v;
+                chunk[filled++] = voxels.probeValue(openvdb::Coord(x, y, z), v) ? static_cast<float>(v) : background;
+                if (filled == chunk.size()) {
+                    if (!out.write(chunk.data(), sizeof(float) * filled)) return;
+                    filled = 0;
+                }
+            }
+    (void)out.write(chunk.data(), sizeof(float) * filled);
+}
+
+/// In the reading process: OpenVDB reads the grid, and its values or its failure go to the parent.
+inline void read_grid_in_child(const std::string& path, const VdbGridLayout& entry, ChildWriter& out) {
+    openvdb::GridBase::Ptr grid;
     try {
-        volume.extents.validate();
-        volume.values.assign(volume.extents.sites(), static_cast<float>(grid.background()));
-    } catch (const std::invalid_argument& e) {
-        throw fail("spans too many voxels to hold densely: " + std::string(e.what()));
+        openvdb::io::File file(path);
+        // Read whole rather than mapped, so that a damaged file is an
+        // exception here and not a fault when a voxel is touched.
+        file.open(false);
+        grid = file.readGrid(openvdb::io::GridDescriptor::nameAsString(entry.unique_name));
+        file.close();
     } catch (const std::bad_alloc&) {
-        throw fail("spans " + std::to_string(size.x()) + " x " + std::to_string(size.y()) + " x " +
-                   std::to_string(size.z()) + " voxels, too many to hold densely");
+        return send_message(out, VdbAnswer::corrupt, "it asks for more memory than the file's size allows");
+    } catch (const std::exception& e) {
+        return send_message(out, VdbAnswer::corrupt, e.what());
     }
-    auto set = [&](const openvdb::Coord& c, float v) {
-        volume.values[volume.extents.site(c.x() - lo.x(), c.y() - lo.y(), c.z() - lo.z())] = v;
-    };
-    for (auto it = grid.cbeginValueOn(); it; ++it) {
-        const float v = static_cast<float>(*it);
-        if (it.isVoxelValue()) {
-            set(it.getCoord(), v);
-            continue;
-        }
-        // An active tile: a constant block, inside the active box by definition.
-        openvdb::CoordBBox tile;
-        it.getBoundingBox(tile);
-        tile.intersect(box);
-        for (int z = tile.min().z(); z <= tile.max().z(); ++z)
-            for (int y = tile.min().y(); y <= tile.max().y(); ++y)
-                for (int x = tile.min().x(); x <= tile.max().x(); ++x) set(openvdb::Coord(x, y, z), v);
-    }
-    // OpenVDB puts voxel centres on integer index coordinates, so the box's
-    // faces lie half a voxel out; the world box bounds its eight transformed corners.
-    std::array<double, 3> world_lo, world_hi;
-    world_lo.fill(std::numeric_limits<double>::infinity());
-    world_hi.fill(-std::numeric_limits<double>::infinity());
-    for (int corner = 0; corner < 8; ++corner) {
-        const openvdb::Vec3d index((corner & 1 ? box.max().x() + 0.5 : lo.x() - 0.5),
-                                   (corner & 2 ? box.max().y() + 0.5 : lo.y() - 0.5),
-                                   (corner & 4 ? box.max().z() + 0.5 : lo.z() - 0.5));
-        const openvdb::Vec3d world = grid.transform().indexToWorld(index);
-        for (int a = 0; a < 3; ++a) {
-            world_lo[static_cast<std::size_t>(a)] = std::min(world_lo[static_cast<std::size_t>(a)], world[a]);
-            world_hi[static_cast<std::size_t>(a)] = std::max(world_hi[static_cast<std::size_t>(a)], world[a]);
-        }
-    }
-    for (std::size_t a = 0; a < 3; ++a) {
-        volume.bounds[a] = static_cast<float>(world_lo[a]);
-        volume.bounds[a + 3] = static_cast<float>(world_hi[a]);
-    }
-    return volume;
+    if (const auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) return send_active_box(*g, out);
+    if (const auto g = openvdb::gridPtrCast<openvdb::DoubleGrid>(grid)) return send_active_box(*g, out);
+    send_message(out, VdbAnswer::grid_problem, "changed type between its metadata and its data");
+}
+
+/// Limits on the reading process: OpenVDB's tree of a sound file needs a
+/// small multiple of the file's size (a leaf holds at most 4 kB for its 64
+/// bytes of mask in the file); more is a file that lies about its sizes.
+inline ChildLimits vdb_read_limits(std::int64_t file_bytes) {
+    ChildLimits limits;
+    const double bytes = static_cast<double>(file_bytes);
+    limits.seconds = 60.0 + bytes / 4e6;
+    limits.memory_bytes = (std::uint64_t{2} << 30) + 128 * static_cast<std::uint64_t>(std::max<std::int64_t>(0, file_bytes));
+    return limits;
 }
 
 }  // namespace detail
 
 /// Reads one float or double grid of a .vdb file: the one named grid_name,
 /// or, when grid_name is empty, the one named "density", else the first
-/// float or double grid in the file (the first of repeated names). The result covers the grid's active voxel bounding
-/// box (extents = its size, values as float, x fastest from its minimum
-/// corner, inactive voxels = the grid's background) and bounds is that box
-/// in world space. Throws std::runtime_error starting with path and saying
-/// what is wrong: a missing or unreadable file, one that is not VDB,
-/// truncated or corrupt, that has no such grid (listing the grids it has),
-/// or a grid with no active voxels.
+/// float or double grid in the file (the first of repeated names). The result
+/// covers the grid's active voxel bounding box (extents = its size, values as
+/// float, x fastest from its lowest world corner, inactive voxels = the grid's
+/// background) and bounds is that box in world space. The grid's transform
+/// must keep its index axes along the world axes with cubic voxels; an axis of
+/// negative scale is read in increasing world order, so the volume keeps its
+/// orientation. Throws std::runtime_error starting with path and saying what is
+/// wrong: a missing or unreadable file, one that is not VDB, truncated or
+/// corrupt, that has no such grid (listing the grids it has), a grid with no
+/// active voxels, or a transform that is not one of those.
+///
+/// Every count and length that lbl can parse (header, metadata, grid list,
+/// the grid's metadata, transform and root) is checked against the file
+/// first; OpenVDB then reads the grid in a child process under a memory and a
+/// time limit, so that a file which still crashes or exhausts it is reported
+/// as corrupt instead of ending the caller (POSIX only).
 inline GridVolume read_vdb(const std::string& path, const std::string& grid_name = "") {
     auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
-    (void)regular_file_size(path);  // exists, and not a pipe or device OpenVDB would block on
-    {
-        // OpenVDB's own check throws a bare "not a VDB file"; this one says why.
-        std::ifstream in(path, std::ios::binary);
-        if (!in) throw fail("cannot open the file");
-        unsigned char head[8] = {};
-        in.read(reinterpret_cast<char*>(head), sizeof head);
-        std::int64_t magic = 0;
-        for (int i = 7; i >= 0; --i) magic = magic << 8 | head[i];
-        if (in.gcount() != 8 || magic != openvdb::OPENVDB_MAGIC)
-            throw fail("not a VDB file (it does not start with the VDB magic number)");
-    }
+    const detail::VdbLayout layout = detail::read_vdb_layout(path);
+    const std::vector<detail::VdbGridLayout>& listed = layout.grids;
     detail::initialize_openvdb();
-    const std::vector<detail::VdbEntry> listed = detail::VdbTableOfContents().read(path);
 
-    const detail::VdbEntry* chosen = nullptr;
+    const detail::VdbGridLayout* chosen = nullptr;
     if (!grid_name.empty()) {
         for (const auto& entry : listed)
             if (!chosen && entry.name == grid_name) chosen = &entry;
         if (!chosen) throw fail("no grid named '" + grid_name + "'; the file has " + detail::describe_grids(listed));
         if (!detail::is_scalar_entry(*chosen))
-            throw fail("grid '" + grid_name + "' holds " + chosen->empty->valueType() +
+            throw fail("grid '" + grid_name + "' holds " + detail::vdb_value_type(*chosen) +
                        " values; only float and double grids are read");
     } else {
         for (const auto& entry : listed) {
@@ -241,22 +222,84 @@ inline GridVolume read_vdb(const std::string& path, const std::string& grid_name
         }
         if (!chosen) throw fail("no scalar (float or double) grid; the file has " + detail::describe_grids(listed));
     }
+    const std::string which = "grid '" + chosen->name + "'";
+    const detail::VdbTransform transform = detail::check_vdb_grid(path, layout, *chosen);
+    const detail::VdbAxes axes = detail::check_vdb_axes(transform, path, which);
+    const std::string corrupt = "the VDB file is corrupt: " + which + " does not read (";
 
-    openvdb::GridBase::Ptr grid;
+    const std::int64_t file_bytes = static_cast<std::int64_t>(regular_file_size(path));
+    GridVolume volume;
+    std::array<std::int32_t, 6> box{};
     try {
-        openvdb::io::File file(path);
-        // Read whole rather than mapped, so that a damaged file is an
-        // exception here and not a fault when a voxel is touched.
-        file.open(false);
-        grid = file.readGrid(chosen->unique_name);
-        file.close();
-    } catch (const std::exception& e) {
-        throw fail(std::string("the VDB file is corrupt: grid '") + chosen->name + "' does not read (" + e.what() +
-                   ")");
+        detail::run_in_child(
+            detail::vdb_read_limits(file_bytes),
+            [&](detail::ChildWriter& out) { detail::read_grid_in_child(path, *chosen, out); },
+            [&](detail::ChildReader& in) {
+                const auto tag = in.read_value<detail::VdbAnswer>();
+                if (tag != detail::VdbAnswer::volume) {
+                    const auto length = in.read_value<std::uint32_t>();
+                    std::string text(std::min<std::uint32_t>(length, 4096), '\0');
+                    in.read(text.data(), text.size());
+                    if (tag == detail::VdbAnswer::grid_problem) throw fail(which + " " + text);
+                    throw fail(corrupt + text + ")");
+                }
+                box = in.read_value<std::array<std::int32_t, 6>>();
+                const long long nx = 1LL + box[3] - box[0], ny = 1LL + box[4] - box[1], nz = 1LL + box[5] - box[2];
+                volume.extents = Extents{nx, ny, nz};
+                try {
+                    volume.extents.validate();
+                    volume.values.assign(volume.extents.sites(), 0.0f);
+                } catch (const std::invalid_argument& e) {
+                    throw fail(which + " spans too many voxels to hold densely: " + std::string(e.what()));
+                } catch (const std::bad_alloc&) {
+                    throw fail(which + " spans " + std::to_string(nx) + " x " + std::to_string(ny) + " x " +
+                               std::to_string(nz) + " voxels, too many to hold densely");
+                }
+                // Index order x fastest; an axis of negative scale lands reversed.
+                std::vector<float> row(static_cast<std::size_t>(nx));
+                for (long long z = 0; z < nz; ++z)
+                    for (long long y = 0; y < ny; ++y) {
+                        in.read(row.data(), row.size() * sizeof(float));
+                        const long long wy = axes.flipped[1] ? ny - 1 - y : y, wz = axes.flipped[2] ? nz - 1 - z : z;
+                        float* out = volume.values.data() + volume.extents.site(0, wy, wz);
+                        if (axes.flipped[0])
+                            std::reverse_copy(row.begin(), row.end(), out);
+                        else
+                            std::copy(row.begin(), row.end(), out);
+                    }
+                in.finish();
+                return 0;
+            });
+    } catch (const detail::ChildFailure& e) {
+        throw fail(corrupt + "OpenVDB's reading process failed: " + e.what() + ")");
     }
-    if (const auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) return detail::dense_active_box(*g, path);
-    if (const auto g = openvdb::gridPtrCast<openvdb::DoubleGrid>(grid)) return detail::dense_active_box(*g, path);
-    throw fail("grid '" + grid->getName() + "' changed type between its metadata and its data");
+
+    // OpenVDB puts voxel centres on integer index coordinates, so the box's
+    // faces lie half a voxel out; the world box bounds its eight transformed corners.
+    std::array<double, 3> world_lo, world_hi;
+    world_lo.fill(std::numeric_limits<double>::infinity());
+    world_hi.fill(-std::numeric_limits<double>::infinity());
+    for (int corner = 0; corner < 8; ++corner) {
+        const std::array<double, 3> index{(corner & 1 ? box[3] + 0.5 : box[0] - 0.5),
+                                          (corner & 2 ? box[4] + 0.5 : box[1] - 0.5),
+                                          (corner & 4 ? box[5] + 0.5 : box[2] - 0.5)};
+        for (std::size_t a = 0; a < 3; ++a) {
+            double world = transform.matrix[12 + a];
+            for (std::size_t i = 0; i < 3; ++i) world += index[i] * transform.matrix[i * 4 + a];
+            world_lo[a] = std::min(world_lo[a], world);
+            world_hi[a] = std::max(world_hi[a], world);
+        }
+    }
+    for (std::size_t a = 0; a < 3; ++a) {
+        volume.bounds[a] = static_cast<float>(world_lo[a]);
+        volume.bounds[a + 3] = static_cast<float>(world_hi[a]);
+        if (!std::isfinite(volume.bounds[a]) || !std::isfinite(volume.bounds[a + 3]) ||
+            !(volume.bounds[a] < volume.bounds[a + 3]))
+            throw fail(which + " has a transform (" + transform.map_type + ") that puts its box at world " +
+                       format_value(world_lo[a]) + " to " + format_value(world_hi[a]) + " along " +
+                       std::string(1, "xyz"[a]) + ", beyond what a float holds apart");
+    }
+    return volume;
 }
 
 /// Writes grids to one .vdb file as float fog volumes, background 0, the
@@ -322,7 +365,7 @@ inline void write_vdb(const std::string& path, const std::vector<VdbGrid>& grids
         // OpenVDB does not check its writes: a full disk leaves a short file,
         // caught here before it replaces anything.
         try {
-            (void)detail::VdbTableOfContents().read(temp);
+            (void)detail::read_vdb_layout(temp);
         } catch (const std::exception& e) {
             throw std::runtime_error(path + ": the VDB file did not write whole (" + std::string(e.what()) + ")");
         }
