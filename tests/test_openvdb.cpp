@@ -430,6 +430,21 @@ TEST_CASE("active tiles and a non-zero background read voxel by voxel as OpenVDB
     CHECK(v.values[v.extents.site(5, 5, 5)] == 0.25f);
 }
 
+TEST_CASE("a few voxels whose box is larger than the machine's memory are refused before the dense volume is allocated",
+          "[io][vdb]") {
+    const TempDir dir("vast");
+    const auto path = dir.path / "vast.vdb";
+    // Two voxels 8192 apart on each axis: a box of 2^39 voxels, 2 TiB as floats, under the 2^40-site limit.
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    grid->setName("density");
+    grid->tree().setValueOn(openvdb::Coord(0, 0, 0), 1.0f);
+    grid->tree().setValueOn(openvdb::Coord(8191, 8191, 8191), 1.0f);
+    write_with_openvdb(path, {grid});
+    CHECK_THROWS_WITH(lbl::io::read_vdb(path.string()),
+                      Catch::Contains("spans 8192 x 8192 x 8192 voxels, 2048.0 GiB densely, more than the") &&
+                          Catch::Contains("GiB of memory this machine has"));
+}
+
 namespace {
 /// A float grid with three voxels, (0, 0, 0) = 1, (1, 0, 0) = 2 and (2, 0, 1) = 3, under `transform`.
 openvdb::FloatGrid::Ptr three_voxels(const openvdb::math::Transform::Ptr& transform) {

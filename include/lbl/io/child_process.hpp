@@ -25,6 +25,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+// Set by the sanitizers' runtime, absent (null) elsewhere: a fuzzer's death callback, which the child
+// inherits, would save the input as the caller's crash when only the child failed.
+extern "C" void __sanitizer_set_death_callback(void (*)(void)) __attribute__((weak));
+
 namespace lbl::io::detail {
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || defined(__SANITIZE_MEMORY__)
@@ -194,6 +198,7 @@ auto run_in_child(const ChildLimits& limits, Child&& child, Parent&& parent) {
         // the alarm below, whatever handlers the parent installed (a crash
         // reporter would report the parent's crash).
         for (const int sig : {SIGPIPE, SIGALRM, SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) ::signal(sig, SIG_DFL);
+        if (&__sanitizer_set_death_callback != nullptr) __sanitizer_set_death_callback(nullptr);
         rlimit no_core{0, 0};
         ::setrlimit(RLIMIT_CORE, &no_core);
         // The sanitizers reserve terabytes of address space up front.
