@@ -40,16 +40,6 @@ inline constexpr std::array<double, D::q> ordinate_weights = [] {
     else return D::weight;
 }();
 
-/// HG at parameter g near +-1: the denominator 1 - 2 g mu + g^2 written as a sum of two
-/// non-negative terms, (1 - g)^2 + 2 g (1 - mu) for g >= 0 and (1 + g)^2 - 2 g (1 + mu) for g < 0,
-/// which does not cancel; mu clamped to [-1, 1] (n_i.n_i rounds to 1 + 2^-52).
-inline double hg_stable(double g, double mu) {
-    const double m = std::clamp(mu, -1.0, 1.0);
-    const double denom = g >= 0.0 ? (1.0 - g) * (1.0 - g) + 2.0 * g * (1.0 - m)
-                                  : (1.0 + g) * (1.0 + g) - 2.0 * g * (1.0 + m);
-    return (1.0 - g * g) / (denom * std::sqrt(denom));
-}
-
 /// Discrete mean cosine towards one direction of HG of parameter gp over directions of quadrature
 /// weights w at cosines mu to it, sum_i w_i p(mu_i) mu_i / sum_i w_i p(mu_i) (weight 0: left out).
 inline double discrete_mean_cosine(std::span<const double> w, std::span<const double> mu, double gp) {

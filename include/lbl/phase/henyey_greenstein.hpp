@@ -2,6 +2,7 @@
 // Henyey-Greenstein phase function, as on the seed's slides (unnormalised;
 // the collision normalises it over the lattice directions):
 //   p(mu) = (1 - g^2) / (1 - 2 g mu + g^2)^(3/2)
+// evaluated without cancellation near g = +-1 (hg_stable).
 #include <algorithm>
 #include <cmath>
 
@@ -19,6 +20,16 @@ inline double hg_sample_cosine(double g, double u) {
     return std::clamp(c, -1.0, 1.0);
 }
 
+/// HG at parameter g near +-1: the denominator 1 - 2 g mu + g^2 written as a sum of two
+/// non-negative terms, (1 - g)^2 + 2 g (1 - mu) for g >= 0 and (1 + g)^2 - 2 g (1 + mu) for g < 0,
+/// which does not cancel; mu clamped to [-1, 1] (n_i.n_i rounds to 1 + 2^-52).
+inline double hg_stable(double g, double mu) {
+    const double m = std::clamp(mu, -1.0, 1.0);
+    const double denom = g >= 0.0 ? (1.0 - g) * (1.0 - g) + 2.0 * g * (1.0 - m)
+                                  : (1.0 + g) * (1.0 + g) - 2.0 * g * (1.0 + m);
+    return (1.0 - g) * (1.0 + g) / (denom * std::sqrt(denom));
+}
+
 class HenyeyGreenstein {
 public:
     static constexpr bool isotropic = false;
@@ -28,8 +39,7 @@ public:
     }
 
     [[nodiscard]] double operator()(double cos_theta) const {
-        const double denom = 1.0 - 2.0 * g_ * cos_theta + g_ * g_;
-        return (1.0 - g_ * g_) / (denom * std::sqrt(denom));
+        return hg_stable(g_, cos_theta);
     }
     [[nodiscard]] double g() const { return g_; }
     [[nodiscard]] double mean_cosine() const { return g_; }

@@ -53,8 +53,7 @@ public:
     /// p(mu) / (4 pi): the probability density over solid angle.
     [[nodiscard]] double density(double mu) const {
         if (const auto* hg = std::get_if<HenyeyGreenstein>(&phase_)) {
-            const double g = hg->g(), d = 1 + g * g - 2 * g * mu;
-            return (1 - g * g) / (4 * std::numbers::pi * d * std::sqrt(d));
+            return hg_stable(hg->g(), mu) / (4 * std::numbers::pi);
         }
         return (*this)(mu) / (4.0 * std::numbers::pi);
     }
