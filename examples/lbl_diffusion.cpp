@@ -32,8 +32,26 @@ struct Options {
     int threads = 0;
 };
 
+/// D is measured from the variance growth between steps/2 and steps; until the slowest transient
+/// mode has died out the variance carries it, and D_measured with it (docs/theory.md, section 9).
+void warn_if_unsettled(const Options& o, const lbl::analysis::StabilityReport& stability) {
+    const long long settle = lbl::analysis::steps_to_decay(stability.transient);
+    if (settle < 0) {
+        std::fprintf(stderr,
+                     "lbl-diffusion: warning: the slowest transient mode (factor %.9g per step) does not decay; "
+                     "D_measured carries it at any --steps\n",
+                     stability.transient);
+    } else if (o.steps / 2 < settle) {
+        std::fprintf(stderr,
+                     "lbl-diffusion: warning: D is measured from step %lld (steps / 2), but the slowest transient "
+                     "mode decays only by a factor %.9g per step and needs %lld steps to fall to 1e-3, so "
+                     "D_measured is biased by it: use --steps %lld or more\n",
+                     o.steps / 2, stability.transient, settle, 2 * settle);
+    }
+}
+
 template <class Collision>
-int run(const Options& o, const Collision& collision, double formula) {
+int run(const Options& o, const Collision& collision, std::optional<double> formula) {
     using D = typename Collision::descriptor;
     const long long n = o.size;
     const lbl::Extents extents = D::d == 1 ? lbl::Extents{n, 1, 1} : lbl::Extents{n, n, n};
@@ -75,15 +93,29 @@ int run(const Options& o, const Collision& collision, double formula) {
     else m = measure.template operator()<lbl::layout::SoA, double>();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-    std::printf("D_measured=%.9g D_formula=%.9g D_numeric=%.9g\n", m.mean_diffusion, formula, numeric);
+    // The anisotropic model has no closed form: its line leaves D_formula out.
+    std::printf("D_measured=%.9g", m.mean_diffusion);
+    if (formula) std::printf(" D_formula=%.9g", *formula);
+    std::printf(" D_numeric=%.9g\n", numeric);
+    std::string versus_formula;
+    if (formula) {
+        char text[64];
+        std::snprintf(text, sizeof text, ", vs formula %.2e", std::abs(m.mean_diffusion - *formula) / *formula);
+        versus_formula = text;
+    }
     std::fprintf(stderr,
-                 "lbl-diffusion: %s %lld^%d sites, %lld steps, %s %s %s: %.3f s, relative error vs Green-Kubo %.2e, "
-                 "vs formula %.2e, mass drift %.2e\n",
+                 "lbl-diffusion: %s %lld^%d sites, %lld steps, %s %s %s: %.3f s, relative error vs Green-Kubo %.2e%s, "
+                 "mass drift %.2e\n",
                  std::string(D::name).c_str(), n, D::d, o.steps, o.backend.c_str(), o.layout.c_str(),
-                 o.precision.c_str(), seconds, std::abs(m.mean_diffusion - numeric) / numeric,
-                 std::abs(m.mean_diffusion - formula) / formula,  // nan where there is no formula
+                 o.precision.c_str(), seconds, std::abs(m.mean_diffusion - numeric) / numeric, versus_formula.c_str(),
                  std::abs(m.mass_end - m.mass_start) / m.mass_start);
     return 0;
+}
+
+/// Where the Green-Kubo sum keeps its digits: the parameters' distance from pure reversal.
+std::string measurable_range(const lbl::tool::ModelOptions& model) {
+    return model.model == "d1q2" ? "D can be computed for rho above about 3e-8"
+                                 : "D can be computed for sigma_t = sigma_s + sigma_a below about 2 - 6e-8";
 }
 
 int dispatch(Options o) {
@@ -109,10 +141,16 @@ int dispatch(Options o) {
         const auto stability = lbl::analysis::require_stable(c, parameters);
         if (const auto warning = lbl::analysis::stability_warning(stability, parameters); !warning.empty())
             std::fprintf(stderr, "lbl-diffusion: warning: %s\n", warning.c_str());
+        try {
+            (void)lbl::analysis::diffusion_numeric(c);
+        } catch (const std::invalid_argument& e) {
+            throw std::invalid_argument(parameters + ": " + e.what() + " (" + measurable_range(o.model) + ")");
+        }
+        warn_if_unsettled(o, stability);
         // Formula (8) is for the isotropic model; the anisotropic one is checked against Green-Kubo alone.
         if constexpr (requires { lbl::analysis::diffusion_formula(c); })
-            return run(o, c, lbl::analysis::diffusion_formula(c));
-        else return run(o, c, std::nan(""));
+            return run(o, c, std::optional<double>(lbl::analysis::diffusion_formula(c)));
+        else return run(o, c, std::optional<double>());
     });
 }
 

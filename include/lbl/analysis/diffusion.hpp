@@ -7,6 +7,8 @@
 //                 D_aa = (Var_a(t2) - Var_a(t1)) / (2 (t2 - t1)).
 // All in lattice units (lambda = tau = 1); multiply by lambda^2 / tau.
 #include <cmath>
+#include <limits>
+#include <sstream>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -58,7 +60,17 @@ double diffusion_green_kubo(const Matrix<D>& lambda, int axis) {
     Eigen::MatrixXd fundamental = Eigen::MatrixXd::Identity(q, q) - lambda;
     fundamental += pi * Eigen::RowVectorXd::Ones(q);
     const Eigen::VectorXd z = fundamental.fullPivLu().solve(Eigen::VectorXd(lambda * y0));
-    return 0.5 * (v.dot(y) - mean * mean) + v.dot(z);
+    // A chain close to pure reversal (D1Q2 at rho -> 0, sigma_t -> 2) has D = C(0)/2 + sum, two
+    // nearly opposite terms: below a relative accuracy of 1e-6 the result is rounding, not D.
+    const double local = 0.5 * (v.dot(y) - mean * mean), correlated = v.dot(z), d = local + correlated;
+    const double rounding = 64 * std::numeric_limits<double>::epsilon() * (std::abs(local) + std::abs(correlated));
+    if (!(rounding <= 1e-6 * std::abs(d))) {
+        std::ostringstream s;
+        s << "the Green-Kubo sum for D cancels to rounding (" << local << " + " << correlated << " = " << d
+          << " +- " << rounding << "): Lambda is too close to a chain that only reverses directions";
+        throw std::invalid_argument(s.str());
+    }
+    return d;
 }
 
 /// Green-Kubo D of a collision at a given medium density.

@@ -45,6 +45,9 @@ struct StabilityReport {
     std::array<double, 3> worst_k{};  ///< the wave vector where it is reached
     double oscillation = 0.0;         ///< largest |lambda| of Lambda_rho's negative real eigenvalues
     double min_entry = 0.0;           ///< smallest entry of Lambda_rho
+    /// Largest |eigenvalue| of Lambda_rho besides its slowest mode (the conserved 1 of a photon-
+    /// conserving Lambda): the rate at which the direction distribution settles, sign flips or not.
+    double transient = 0.0;
     Verdict verdict = Verdict::stable;
     std::string reason;
 };
@@ -100,6 +103,11 @@ von_neumann_matrix(const Matrix& lambda, std::span<const std::array<int, 3>> vel
     const Eigen::VectorXcd local = eigenvalues(lambda);
     for (const auto& ev : local)
         if (ev.real() < 0 && std::abs(ev.imag()) < 1e-9) r.oscillation = std::max(r.oscillation, std::abs(ev));
+    Eigen::Index slowest = 0;
+    for (Eigen::Index i = 1; i < local.size(); ++i)
+        if (local(i).real() > local(slowest).real()) slowest = i;
+    for (Eigen::Index i = 0; i < local.size(); ++i)
+        if (i != slowest) r.transient = std::max(r.transient, std::abs(local(i)));
     std::ostringstream why;
     if (r.spectral_radius > 1.0 + 1e-9) {
         r.verdict = Verdict::unstable;
@@ -124,7 +132,8 @@ StabilityReport von_neumann(const C& collision, double density = 1.0, int sample
     return von_neumann_matrix(Eigen::MatrixXd(lambda_at_density(collision, density)), velocities3<D>, D::d, samples);
 }
 
-/// Steps an oscillating mode needs to fall to 1e-3 of its amplitude (-1 when it does not decay).
+/// Steps a mode decaying by `factor` per step needs to fall to 1e-3 of its amplitude (-1 when it
+/// does not decay, as a factor that rounds to 1).
 inline long long steps_to_decay(double factor) {
     if (!(factor < 1.0)) return -1;
     if (factor <= 0.0) return 1;
@@ -137,7 +146,9 @@ inline std::string stability_warning(const StabilityReport& r, const std::string
     if (r.verdict != Verdict::oscillating) return {};
     std::ostringstream s;
     s << parameters << ": stable but oscillating: a mode alternates in sign each step and decays only by a factor "
-      << r.oscillation << " per step (" << steps_to_decay(r.oscillation) << " steps to fall to 1e-3)";
+      << r.oscillation << " per step (";
+    if (const long long steps = steps_to_decay(r.oscillation); steps > 0) s << steps << " steps to fall to 1e-3)";
+    else s << "it does not decay in double precision)";
     if (r.min_entry < 0) s << "; populations can turn negative";
     return s.str();
 }
