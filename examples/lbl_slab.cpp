@@ -9,6 +9,8 @@
 // By default the result is the Richardson extrapolation of lattices of n and 2 n cells
 // (n = max(32, 16 tau)), converged to about 1e-4; "error" estimates it. --res N runs
 // that one lattice, whose error is first order in the cell optical thickness tau / N.
+// The time grows about as the square of the cells across: --progress shows it, and a
+// slab whose lattice would not fit in memory is refused before anything is allocated.
 //
 // --model physical (default): sigma_t = tau per unit thickness, true absorption, on
 // D3Q27 (--lattice d3q19 for the smaller set). --model seed: the seed's per-step
@@ -16,13 +18,50 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 
 #include <lbl/scene/slab.hpp>
 
 #include "tool.hpp"
+
+namespace {
+
+std::string gibibytes(double bytes) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g GiB", bytes / double(1 << 30));
+    return text;
+}
+
+/// Refuses a slab whose largest lattice would not fit in this machine's memory, before allocating it.
+void require_memory(const lbl::scene::SlabProblem& p, std::optional<long long> res) {
+    const double needed = lbl::scene::slab_memory_bytes(p, res);
+    const double memory = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
+    if (memory > 0 && needed > memory) {
+        const long long cells = res ? *res : 2 * lbl::scene::default_slab_cells(p.tau);
+        throw std::invalid_argument(
+            (res ? "--res " + std::to_string(*res) : "--tau " + lbl::format_value(p.tau)) + " needs a lattice of " +
+            std::to_string(cells) + " cells, " + gibibytes(needed) + " of memory, more than this machine's " +
+            gibibytes(memory) + "; use a smaller " + (res ? "--res" : "--tau, or --res for one coarser lattice"));
+    }
+}
+
+/// The resolution warning in this tool's terms: the --res that resolves the mean free path.
+void warn_if_coarse(const lbl::scene::SlabProblem& p, long long res) {
+    const lbl::PhysicalCoefficients c = lbl::scene::slab_coefficients(p, res);
+    const double per_cell = c.cell_optical_thickness();
+    if (!(per_cell > lbl::max_cell_optical_thickness)) return;
+    const auto needed = static_cast<long long>(std::ceil(double(res) * per_cell / lbl::max_cell_optical_thickness));
+    std::fprintf(stderr,
+                 "lbl-slab: warning: optical thickness per cell sigma_t h = %g > %g: the lattice does not resolve the "
+                 "mean free path; use --res %lld or more\n",
+                 per_cell, lbl::max_cell_optical_thickness, needed);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
     CLI::App app{"Reflectance and transmittance of a plane-parallel slab under collimated normal incidence."};
@@ -30,6 +69,7 @@ int main(int argc, char** argv) {
     std::optional<long long> res;
     std::string model = "physical", lattice = "d3q27";
     bool json = false;
+    std::string progress = "auto";
     app.add_option("--tau", tau, "optical thickness, > 0")->capture_default_str();
     app.add_option("--albedo", albedo, "single-scattering albedo, in [0, 1]")->capture_default_str();
     app.add_option("--g", g, "Henyey-Greenstein asymmetry, in (-1, 1)")->capture_default_str();
@@ -43,6 +83,9 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"d3q27", "d3q19"}))
         ->capture_default_str();
     app.add_flag("--json", json, "print a JSON object with steps, seconds and the error estimate");
+    app.add_option("--progress", progress, "progress bar on stderr: auto (when a terminal), on, off")
+        ->check(CLI::IsMember({"auto", "on", "off"}))
+        ->capture_default_str();
     if (const auto status = lbl::tool::parse(app, argc, argv)) return *status;
     return lbl::tool::run("lbl-slab", [&] {
         lbl::require_in_range("--tau", tau, lbl::Range{0.0, lbl::infinity, lbl::Bound::open, lbl::Bound::open});
@@ -52,10 +95,18 @@ int main(int argc, char** argv) {
         lbl::scene::SlabProblem p{tau, albedo, g};
         p.model = model == "physical" ? lbl::scene::Model::physical : lbl::scene::Model::seed;
         p.lattice = lbl::scene::parse_lattice(lattice);
-        if (res && p.model == lbl::scene::Model::physical)
-            if (const auto w = lbl::resolution_warning(lbl::scene::slab_coefficients(p, *res)); !w.empty())
-                std::fprintf(stderr, "lbl-slab: warning: %s\n", w.c_str());
-        const lbl::scene::SlabSolution s = lbl::scene::solve_slab(p, res);
+        if (res && p.model == lbl::scene::Model::physical) warn_if_coarse(p, *res);
+        require_memory(p, res);
+        auto settings = lbl::scene::slab_settings();
+        settings.progress = progress == "auto" ? -1 : progress == "on" ? 1 : 0;
+        // Time grows with the square of the cells across; say so before a run that takes long.
+        if (const double work = lbl::scene::slab_min_site_updates(p, res); work > 1e7 && settings.progress != 1)
+            std::fprintf(stderr,
+                         "lbl-slab: note: this slab takes at least %.2g site updates, more where it scatters much "
+                         "(the time grows with the square of the cells across); --progress on shows each "
+                         "lattice's progress and remaining time\n",
+                         work);
+        const lbl::scene::SlabSolution s = lbl::scene::solve_slab(p, res, settings);
         if (!s.converged) std::fprintf(stderr, "lbl-slab: warning: a lattice did not reach its steady state\n");
         if (json) {
             std::printf(

@@ -9,8 +9,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <iomanip>
 #include <limits>
+#include <new>
 #include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include "lbl/analysis/flux.hpp"
 #include "lbl/analysis/guard.hpp"
@@ -33,6 +38,14 @@ struct SlabResult {
     SteadyStateReport report;
 };
 
+/// Bytes a slab lattice of `cells` sites on D holds while it runs: the populations in two buffers
+/// of doubles (as the layout pads its rows) and the two density fields the steady state compares.
+template <Descriptor D>
+double slab_lattice_bytes(long long cells) {
+    const auto populations = layout::SoA::mapping<D::q>(Extents{1, 1, cells}).size();
+    return 2.0 * double(populations) * sizeof(double) + 2.0 * double(cells) * sizeof(float);
+}
+
 /// The slab's steady state for a 3-D collision over `cells` sites in z, in double.
 template <Collision C>
 SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSettings settings = {}) {
@@ -41,7 +54,17 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
     Boundaries b;
     b.axis[2] = BoundaryKind::open;
     const Extents e{1, 1, cells};
-    Lattice<D, layout::SoA, double> lattice(e, b);
+    using SlabLattice = Lattice<D, layout::SoA, double>;
+    std::optional<SlabLattice> allocated;
+    try {
+        allocated.emplace(e, b);
+    } catch (const std::bad_alloc&) {
+        std::ostringstream s;
+        s << std::setprecision(3) << "out of memory: a slab lattice of " << cells << " cells needs "
+          << slab_lattice_bytes<D>(cells) / double(1 << 30) << " GiB";
+        throw std::runtime_error(s.str());
+    }
+    SlabLattice& lattice = *allocated;
     int normal = -1;  // the +z direction
     for (int i = 0; i < D::q; ++i)
         if (D::c[i][0] == 0 && D::c[i][1] == 0 && D::c[i][2] == 1) normal = i;
@@ -51,9 +74,9 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
     settings.guard.inflow_per_step = analysis::inflow_per_step<D>(e, b, inflow);
     // Nothing reaches the far face before one crossing.
     settings.min_steps = std::max(settings.min_steps, std::min(settings.max_steps, 2 * cells + 2));
-    cpu::Stepper<cpu::scalar, decltype(lattice), C> stepper(lattice, collision);
+    cpu::Stepper<cpu::scalar, SlabLattice, C> stepper(lattice, collision);
     SlabResult r;
-    r.report = iterate_to_steady_state(stepper, settings, "slab");
+    r.report = iterate_to_steady_state(stepper, settings, "slab of " + std::to_string(cells) + " cells");
     const auto flux = analysis::flux_balance(lattice, collision);
     r.reflectance = flux.outflow_face[analysis::face_index(2, false)] / flux.inflow;
     r.transmittance = flux.outflow_face[analysis::face_index(2, true)] / flux.inflow;
@@ -141,8 +164,28 @@ inline SlabRun slab_run(const SlabProblem& p, long long cells, const SteadyState
 /// Cells across the slab by default: 16 per unit optical thickness, at least 32 (even, so that
 /// the half-resolution run of solve_slab's error estimate exists).
 inline long long default_slab_cells(double tau) {
+    require_in_range("tau", tau, Range{0.0, infinity, Bound::open, Bound::open});
+    // 2^50 cells would need petabytes; beyond it the count would not even fit the integer.
+    if (!(16.0 * tau <= 0x1p50)) throw std::invalid_argument("tau = " + format_value(tau) + " needs more than 2^50 cells");
     const auto n = std::max(32LL, static_cast<long long>(std::ceil(16.0 * tau)));
     return n + n % 2;
+}
+
+/// Bytes the largest lattice solve_slab(p, cells) runs holds at once (one lattice runs at a time).
+inline double slab_memory_bytes(const SlabProblem& p, std::optional<long long> cells = {}) {
+    const long long n = cells ? *cells : 2 * default_slab_cells(p.tau);
+    if (p.model == Model::physical && p.lattice == LatticeKind::d3q27) return slab_lattice_bytes<D3Q27>(n);
+    return slab_lattice_bytes<D3Q19>(n);
+}
+
+/// The least work solve_slab(p, cells) does, in site updates: each lattice runs at least two
+/// crossings (2 cells + 2 steps), twice (with and without scattering). A lower bound: slabs that
+/// scatter much take many crossings more.
+inline double slab_min_site_updates(const SlabProblem& p, std::optional<long long> cells = {}) {
+    auto lattice = [](double n) { return 2.0 * n * (2.0 * n + 2.0); };
+    if (cells) return lattice(double(*cells));
+    const double n = double(default_slab_cells(p.tau));
+    return lattice(n / 2) + lattice(n) + lattice(2 * n);
 }
 
 struct SlabSolution {
