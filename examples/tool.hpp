@@ -4,12 +4,15 @@
 #include <algorithm>
 #include <cstdio>
 #include <istream>
+#include <iterator>
+#include <map>
 #include <memory>
-#include <string>
-#include <vector>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -30,20 +33,91 @@ inline void set_threads(int threads) {
 #endif
 }
 
-/// A scene file (TOML) whose every setting has a value: `sigma-s =` is refused by name, not read
-/// as an empty string that a number's conversion turns into 0.
+/// A scene file (TOML) read with its line numbers, so that what is wrong is named with its line:
+/// a line that is not `name = value`, a setting given twice, a setting with no value (`sigma-s =`
+/// would otherwise be read as an empty string that a number's conversion turns into 0), and (in
+/// parse()) a name that is no setting.
 class SceneFileFormat : public CLI::ConfigTOML {
 public:
     std::vector<CLI::ConfigItem> from_config(std::istream& input) const override {
-        std::vector<CLI::ConfigItem> items = CLI::ConfigTOML::from_config(input);
+        const std::string text{std::istreambuf_iterator<char>(input), std::istreambuf_iterator<char>()};
+        read_lines(text);
+        std::istringstream copy(text);
+        std::vector<CLI::ConfigItem> items = CLI::ConfigTOML::from_config(copy);
+        std::map<std::string, int> seen;
         for (const CLI::ConfigItem& item : items) {
             if (item.name == "++" || item.name == "--") continue;  // a section's start and end
+            const std::string name = item.fullname();
+            if (++seen[name] == 2) throw CLI::ConversionError("the scene file sets " + name + " twice" + lines(name));
             const bool empty = std::all_of(item.inputs.begin(), item.inputs.end(),
                                            [](const std::string& v) { return v.empty(); });
-            if (empty) throw CLI::ConversionError("the scene file sets " + item.fullname() + " to nothing");
+            if (empty) throw CLI::ConversionError("the scene file sets " + name + " to nothing" + lines(name));
         }
         return items;
     }
+
+    /// " (line 3)" or " (lines 1 and 4)" for a name the last file read sets; empty when it does not.
+    [[nodiscard]] std::string lines(const std::string& name) const {
+        const auto found = lines_.find(name);
+        if (found == lines_.end() || found->second.empty()) return {};
+        const std::vector<int>& at = found->second;
+        std::string s = at.size() == 1 ? " (line " : " (lines ";
+        for (std::size_t i = 0; i < at.size(); ++i) {
+            if (i > 0) s += i + 1 == at.size() ? " and " : ", ";
+            s += std::to_string(at[i]);
+        }
+        return s + ")";
+    }
+
+private:
+    static std::string trim(std::string_view v) {
+        const auto first = v.find_first_not_of(" \t\r");
+        if (first == std::string_view::npos) return {};
+        return std::string(v.substr(first, v.find_last_not_of(" \t\r") - first + 1));
+    }
+
+    /// Each line is blank, a comment, a [section] or `name = value` (an array's value may go on
+    /// over the lines up to its closing bracket); records the lines each name is set on.
+    void read_lines(const std::string& text) const {
+        lines_.clear();
+        std::istringstream in(text);
+        std::string line, section;
+        int number = 0, open_brackets = 0, array_start = 0;
+        while (std::getline(in, line)) {
+            ++number;
+            const std::string t = trim(line);
+            if (open_brackets > 0) {
+                open_brackets += int(std::count(t.begin(), t.end(), '[')) - int(std::count(t.begin(), t.end(), ']'));
+                continue;
+            }
+            if (t.empty() || t[0] == '#' || t[0] == ';') continue;
+            auto at = [&](const std::string& why) {
+                return CLI::ConversionError("scene file line " + std::to_string(number) + ": " + why);
+            };
+            if (t[0] == '[') {
+                if (t.back() != ']') throw at("a section header '" + t + "' without its closing ]");
+                section = trim(std::string_view(t).substr(1, t.size() - 2));
+                if (section == "default") section.clear();
+                continue;
+            }
+            const auto equals = t.find('=');
+            if (equals == std::string::npos) throw at("expected name = value, not '" + t + "'");
+            std::string name = trim(std::string_view(t).substr(0, equals));
+            if (name.empty()) throw at("expected name = value: the name before = is missing");
+            if (name.size() >= 2 && (name.front() == '"' || name.front() == '\'') && name.back() == name.front())
+                name = name.substr(1, name.size() - 2);
+            const std::string value = t.substr(equals + 1);
+            open_brackets = std::max(0, int(std::count(value.begin(), value.end(), '[')) -
+                                            int(std::count(value.begin(), value.end(), ']')));
+            array_start = number;
+            lines_[section.empty() ? name : section + "." + name].push_back(number);
+        }
+        if (open_brackets > 0)
+            throw CLI::ConversionError("scene file line " + std::to_string(array_start) +
+                                       ": the value's [ is never closed by ]");
+    }
+
+    mutable std::map<std::string, std::vector<int>> lines_;
 };
 
 /// Parses the flags. Returns the exit status when the tool should stop now (help: 0, bad flags: 2).
@@ -52,6 +126,25 @@ inline std::optional<int> parse(CLI::App& app, int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
         return app.exit(e);
+    } catch (const CLI::ConfigError& e) {
+        // CLI11 reports a scene-file name that is no setting as "INI was not able to parse <name>".
+        constexpr std::string_view extras = "INI was not able to parse ";
+        const std::string what = e.what();
+        const auto scene = std::dynamic_pointer_cast<SceneFileFormat>(app.get_config_formatter());
+        if (scene && what.starts_with(extras)) {
+            std::string name = what.substr(extras.size());
+            if (name.ends_with(".++")) {
+                name.resize(name.size() - 3);
+                app.exit(CLI::ConversionError("the scene file has a section [" + name +
+                                              "]; its settings are not grouped in sections"));
+            } else {
+                app.exit(CLI::ConversionError("the scene file sets " + name + scene->lines(name) +
+                                              ", which is no setting of this tool (--help lists them)"));
+            }
+        } else {
+            app.exit(e);
+        }
+        return 2;
     } catch (const CLI::ParseError& e) {
         app.exit(e);
         return 2;
