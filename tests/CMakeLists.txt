@@ -53,15 +53,65 @@ if(TARGET lbl::openvdb)
     catch_discover_tests(lbl-vdb-tests TEST_PREFIX "vdb: ")
 endif()
 
-# The command-line tool: its one-line output, and exit status 2 on bad input.
+# The command-line tools: their output, exit status 2 on bad input. expect.cmake checks the exit
+# status and a regex; expect_values.cmake also checks numbers against known answers, each CHECKS
+# item "<regex whose group is the number>|<low>|<high>" (NaN or a missing number fails).
 set(LBL_EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect.cmake)
+set(LBL_EXPECT_VALUES ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_values.cmake)
+function(lbl_value_test name program status)
+    cmake_parse_arguments(PARSE_ARGV 3 T "" "REGEX;REJECT" "CHECKS;ARGS")
+    list(LENGTH T_CHECKS count)
+    set(defines -DSTATUS=${status} -DCHECKS=${count})
+    set(i 0)
+    foreach(check IN LISTS T_CHECKS)
+        math(EXPR i "${i} + 1")
+        list(APPEND defines "-DCHECK_${i}=${check}")
+    endforeach()
+    if(DEFINED T_REGEX)
+        list(APPEND defines "-DREGEX=${T_REGEX}")
+    endif()
+    if(DEFINED T_REJECT)
+        list(APPEND defines "-DREJECT=${T_REJECT}")
+    endif()
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} ${defines} "-DCOMMAND=${program};${T_ARGS}" -P ${LBL_EXPECT_VALUES})
+endfunction()
 function(lbl_cli_test name status regex)
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"
         "-DCOMMAND=$<TARGET_FILE:lbl-diffusion>;${ARGN}" -P ${LBL_EXPECT})
 endfunction()
-lbl_cli_test(cli.d1q2 0 "^D_measured=[0-9.e+-]+ D_formula=1\\.5 D_numeric=1\\.5\n" --model d1q2 --rho 0.75 --size 1024 --steps 400)
-lbl_cli_test(cli.d3q19 0 "^D_measured=0\\.22[0-9]+ D_formula=0\\.22727272[0-9]* D_numeric=0\\.22727272[0-9]*\n"
-    --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)
+# lbl-diffusion: D within the 0.5% the unit tests ask of the pulse (test_diffusion.cpp), formula and
+# Green-Kubo to the 9 digits printed.
+set(LBL_D_NUMBER "([0-9.e+-]+)")
+lbl_value_test(cli.d1q2 $<TARGET_FILE:lbl-diffusion> 0 REJECT "nan|warning"
+    CHECKS "D_measured=${LBL_D_NUMBER}|1.4925|1.5075" "D_formula=${LBL_D_NUMBER}|1.49999999|1.50000001"
+           "D_numeric=${LBL_D_NUMBER}|1.49999999|1.50000001"
+    ARGS --model d1q2 --rho 0.75 --size 1024 --steps 400)
+# rho 0.95: the flux correlations decay as 0.9^t, 66 steps to 1e-3; from step 200 they are gone.
+lbl_value_test(cli.d1q2_settled $<TARGET_FILE:lbl-diffusion> 0 REJECT "nan|warning: D is measured"
+    CHECKS "D_measured=${LBL_D_NUMBER}|9.4525|9.5475" "D_numeric=${LBL_D_NUMBER}|9.49999999|9.50000001"
+    ARGS --model d1q2 --rho 0.95 --size 4096 --steps 400)
+set(LBL_D3Q19_CHECKS "D_measured=${LBL_D_NUMBER}|0.2261363636|0.2284090909"
+    "D_formula=${LBL_D_NUMBER}|0.22727271|0.22727274" "D_numeric=${LBL_D_NUMBER}|0.22727271|0.22727274")
+lbl_value_test(cli.d3q19 $<TARGET_FILE:lbl-diffusion> 0 REJECT "nan" CHECKS ${LBL_D3Q19_CHECKS}
+    ARGS --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)
+# Measured before the oscillating mode (factor 0.99) has decayed: a warning naming the steps needed.
+lbl_cli_test(cli.d3q19_unsettled 0 "factor 0\\.99 per step and needs 688 steps to fall to 1e-3.*use --steps 1376 or more"
+    --model d3q19 --sigma-s 1.9 --sigma-a 0.09 --size 8 --steps 4)
+lbl_cli_test(cli.d1q2_unsettled 0 "D is measured from step 50 .* needs 66 steps .*use --steps 132 or more"
+    --model d1q2 --rho 0.95 --size 4096 --steps 100)
+# The anisotropic model has no formula: no D_formula, no nan; HG near g = +-1 stays finite (the
+# limits: forward scattering changes no direction, backward reverses it).
+lbl_value_test(cli.anisotropic $<TARGET_FILE:lbl-diffusion> 0 REJECT "nan|formula"
+    REGEX "^D_measured=[0-9.e+-]+ D_numeric=[0-9.e+-]+\n" CHECKS "D_numeric=${LBL_D_NUMBER}|0.63082743|0.63082744"
+    ARGS --model d3q19 --g 0.5 --size 8 --steps 20)
+lbl_value_test(cli.g_forward $<TARGET_FILE:lbl-diffusion> 0 REJECT "nan|diverged"
+    CHECKS "D_numeric=${LBL_D_NUMBER}|4.3181818|4.3181819" ARGS --model d3q19 --g 0.999999999 --size 8 --steps 4)
+lbl_value_test(cli.g_backward $<TARGET_FILE:lbl-diffusion> 0 REJECT "nan|diverged"
+    CHECKS "D_numeric=${LBL_D_NUMBER}|0.011961722|0.011961723" ARGS --model d3q19 --g -0.99999999999 --size 8 --steps 4)
+lbl_cli_test(cli.rho_cancels 2 "rho = 1e-320: the Green-Kubo sum for D cancels to rounding.*rho above about 3e-8"
+    --model d1q2 --rho 1e-320)
+lbl_cli_test(cli.sigma_t_cancels 2 "sigma_s = 1\\.99999999, sigma_a = 0: the Green-Kubo sum for D cancels"
+    --model d3q19 --sigma-s 1.99999999 --sigma-a 0)
 lbl_cli_test(cli.bad_rho 2 "rho = 1\\.5 is outside the valid range \\(0, 1\\)" --model d1q2 --rho 1.5)
 lbl_cli_test(cli.bad_sigma_t 2 "sigma_t = sigma_s \\+ sigma_a = 2\\.2 is outside the valid range \\(0, 2\\)"
     --model d3q19 --sigma-s 1.7 --sigma-a 0.5)
@@ -84,28 +134,74 @@ lbl_stability_test(cli.stability_d1q2 0 "^verdict=oscillating .*oscillation=0\\.
 lbl_stability_test(cli.stability_bad_density 2 "--density = 1\\.5 is outside the valid range \\[0, 1\\]"
     --model d1q2 --density 1.5)
 lbl_stability_test(cli.stability_bad_g 2 "g = 1 is outside the valid range" --model d3q19 --g 1)
-# lbl-slab: the one-line result, JSON, and refused input.
+# lbl-slab: R and T against docs/validation.md's table (the extrapolated lattice, printed to 4
+# digits, within 5e-4: its error estimate is ~1e-4) and exact values where the model has them.
 function(lbl_slab_test name status regex)
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"
         "-DCOMMAND=$<TARGET_FILE:lbl-slab>;${ARGN}" -P ${LBL_EXPECT})
 endfunction()
+set(LBL_NUMBER "([0-9.e+-]+)")
 lbl_slab_test(cli.slab_direct 0 "^R=0 T=0\\.36787944[0-9]* T_direct=0\\.36787944[0-9]*\n" --tau 1 --albedo 0)
-lbl_slab_test(cli.slab_json 0 "^{\"R\": [0-9.e-]+, \"T\": [0-9.e-]+, \"T_direct\": 0\\.367879[0-9]*, \"steps\": [0-9]+, \"seconds\": [0-9.e-]+, \"cells\": 32, \"extrapolated\": true, \"error\": [0-9.e-]+}"
-    --tau 1 --albedo 0.9 --g 0.5 --json)
-lbl_slab_test(cli.slab_res_json 0 "\"cells\": 24, \"extrapolated\": false, \"error\": null}" --tau 1 --albedo 0.9 --res 24 --json)
-lbl_slab_test(cli.slab_d3q19 0 "^R=[0-9.e-]+ T=[0-9.e-]+ T_direct=0\\.367879[0-9]*\n" --tau 1 --lattice d3q19)
+# tau 1, albedo 0.9, g 0.5 on D3Q27: 0.1257 / 0.7321 (exact 0.1298 / 0.7391); T_direct = exp(-1).
+lbl_value_test(cli.slab_json $<TARGET_FILE:lbl-slab> 0 REJECT "nan|warning"
+    REGEX "\"cells\": 32, \"extrapolated\": true, \"error\": [0-9.e-]+}"
+    CHECKS "\"R\": ${LBL_NUMBER}|0.1252|0.1262" "\"T\": ${LBL_NUMBER}|0.7316|0.7326"
+           "\"T_direct\": ${LBL_NUMBER}|0.36787943|0.36787945" "\"error\": ${LBL_NUMBER}|0|0.001"
+    ARGS --tau 1 --albedo 0.9 --g 0.5 --json)
+# One lattice of 24 cells: first order in tau / cells, from above, within 0.003 of the extrapolated
+# 0.2574 / 0.5887 (64, 128, 256 cells: 0.2580, 0.2577, 0.2575).
+lbl_value_test(cli.slab_res_json $<TARGET_FILE:lbl-slab> 0 REJECT "nan|warning"
+    REGEX "\"cells\": 24, \"extrapolated\": false, \"error\": null}"
+    CHECKS "\"R\": ${LBL_NUMBER}|0.2574|0.2604" "\"T\": ${LBL_NUMBER}|0.5887|0.5917"
+    ARGS --tau 1 --albedo 0.9 --res 24 --json)
+# D3Q19 at tau 1, albedo 0.9, g 0: 0.2534 / 0.5865.
+lbl_value_test(cli.slab_d3q19 $<TARGET_FILE:lbl-slab> 0 REJECT "nan|warning"
+    CHECKS "R=${LBL_NUMBER}|0.2529|0.2539" "T=${LBL_NUMBER}|0.5860|0.5870" "T_direct=${LBL_NUMBER}|0.36787943|0.36787945"
+    ARGS --tau 1 --lattice d3q19)
+# The seed model conserves photons (R + T = 1 at any albedo; scene::SlabProblem): at 16 cells
+# R = 16/31, T = 15/31, and its unscattered part is (1 - tau / cells)^cells = 0.875^16.
+lbl_value_test(cli.slab_seed $<TARGET_FILE:lbl-slab> 0 REJECT "nan|warning"
+    CHECKS "R=${LBL_NUMBER}|0.516129|0.5161291" "T=${LBL_NUMBER}|0.483870|0.4838710"
+           "T_direct=${LBL_NUMBER}|0.11806708|0.11806710"
+    ARGS --tau 2 --albedo 0.5 --model seed --res 16)
+lbl_value_test(cli.slab_coarse $<TARGET_FILE:lbl-slab> 0 REJECT "nan|voxel size"
+    REGEX "warning: optical thickness per cell sigma_t h = 2 > 1: .*use --res 4 or more"
+    CHECKS "R=${LBL_NUMBER}|0|1" "T=${LBL_NUMBER}|0|1" ARGS --tau 4 --albedo 0.8 --res 2)
 lbl_slab_test(cli.slab_bad_lattice 2 "--lattice: d3q15 not in" --lattice d3q15)
-lbl_slab_test(cli.slab_seed 0 "^R=[0-9.e-]+ T=[0-9.e-]+ T_direct=[0-9.e-]+\n" --tau 2 --albedo 0.5 --model seed --res 16)
-lbl_slab_test(cli.slab_coarse 0 "warning: optical thickness per cell sigma_t h = 2 > 1" --tau 4 --albedo 0.8 --res 2)
 lbl_slab_test(cli.slab_bad_tau 2 "--tau = -1 is outside the valid range \\(0, inf\\)" --tau=-1)
 lbl_slab_test(cli.slab_bad_g 2 "--g = 1 is outside the valid range \\(-1, 1\\)" --g 1)
 lbl_slab_test(cli.slab_nan_albedo 2 "--albedo = nan is not a number" --albedo nan)
+# Too large for memory: refused before anything is allocated, naming the memory and the flag.
+lbl_slab_test(cli.slab_tau_memory 2 "--tau 1e\\+09 needs a lattice of 32000000000 cells, [0-9.e+]+ GiB of memory, more than this machine's"
+    --tau 1e9)
+lbl_slab_test(cli.slab_res_memory 2 "--res 100000000000 needs a lattice of 100000000000 cells, .*use a smaller --res"
+    --res 100000000000)
+lbl_slab_test(cli.slab_tau_cells 2 "tau = 1e\\+300 needs more than 2\\^50 cells" --tau 1e300)
+lbl_slab_test(cli.slab_bad_progress 2 "--progress: sometimes not in" --progress sometimes)
 if(TARGET lbl::gl)
-    lbl_cli_test(cli.gl_d3q19 0 "^D_measured=0\\.22[0-9]+ D_formula=0\\.22727272[0-9]* D_numeric=0\\.22727272[0-9]*\n"
-        --backend gl --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)
+    lbl_value_test(cli.gl_d3q19 $<TARGET_FILE:lbl-diffusion> 0 REJECT "nan" CHECKS ${LBL_D3Q19_CHECKS}
+        ARGS --backend gl --model d3q19 --sigma-s 0.9 --sigma-a 0.1 --size 24 --steps 20)
     lbl_cli_test(cli.gl_double 2 "--backend gl computes in float" --backend gl --precision double)
     lbl_cli_test(cli.gl_dump_shaders 0 "wrote .*stream_collide\\.comp"
         --backend gl --size 8 --steps 4 --dump-shaders ${CMAKE_CURRENT_BINARY_DIR})
+endif()
+# lbl-cloud's scene files (tests/cli/scenes): what is wrong, with its line; all before any run.
+if(TARGET lbl-cloud)
+    function(lbl_scene_test name regex scene)
+        add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=2 "-DREGEX=${regex}"
+            "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--scene;${CMAKE_CURRENT_SOURCE_DIR}/cli/scenes/${scene};--output;${CMAKE_CURRENT_BINARY_DIR}/scene-test.png"
+            -P ${LBL_EXPECT})
+    endfunction()
+    lbl_scene_test(cli.scene_duplicate "the scene file sets sigma-s twice \\(lines 2 and 5\\)" duplicate.toml)
+    lbl_scene_test(cli.scene_no_equals "scene file line 3: expected name = value, not 'this line has no equals sign'"
+        no_equals.toml)
+    lbl_scene_test(cli.scene_no_name "scene file line 2: expected name = value: the name before = is missing" no_name.toml)
+    lbl_scene_test(cli.scene_unknown "the scene file sets sigma-x \\(line 2\\), which is no setting" unknown.toml)
+    lbl_scene_test(cli.scene_section "the scene file has a section \\[camera\\]" section.toml)
+    lbl_scene_test(cli.scene_open_section "scene file line 1: a section header '\\[camera' without its closing \\]"
+        open_section.toml)
+    lbl_scene_test(cli.scene_open_array "scene file line 1: the value's \\[ is never closed by \\]" open_array.toml)
+    lbl_scene_test(cli.scene_empty_value "the scene file sets sigma-s to nothing \\(line 1\\)" empty_value.toml)
 endif()
 
 # A project outside this tree finds the installed package and runs: one
@@ -137,9 +233,12 @@ if(TARGET lbl::openvdb)
         SKIP_REGULAR_EXPRESSION "consumer openvdb skipped")
 endif()
 
-# The README's example builds and runs.
-add_test(NAME examples.quickstart COMMAND lbl-quickstart)
-set_tests_properties(examples.quickstart PROPERTIES PASS_REGULAR_EXPRESSION "Green-Kubo")
+# The README's example builds and runs: formula (8) at sigma_s 0.9, sigma_a 0.1 is 1 / 4.4 both ways;
+# the light that entered (at most 64^2 sites x 200 steps) is in the volume, and some reached the centre.
+lbl_value_test(examples.quickstart $<TARGET_FILE:lbl-quickstart> 0 REJECT "nan|inf"
+    CHECKS "diffusion coefficient: ([0-9.]+) \\(formula 8\\)|0.2272725|0.2272735"
+           "\\(formula 8\\), ([0-9.]+) \\(Green-Kubo\\)|0.2272725|0.2272735"
+           "photons in the volume: ([0-9.e+]+)|1|819200" "site density at the centre: ([0-9.e+-]+)|1e-4|1")
 
 # GLSL generation, checked with the glslang reference compiler.
 find_package(Threads REQUIRED)
