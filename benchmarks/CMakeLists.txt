@@ -11,18 +11,46 @@ endif()
 add_test(NAME benchmarks.smoke COMMAND lbl-bench --smoke)
 set_tests_properties(benchmarks.smoke PROPERTIES PASS_REGULAR_EXPRESSION "stream_only" FAIL_REGULAR_EXPRESSION "ERROR")
 
+# The smokes below check the exit status and their numbers (tests/cli/expect_values.cmake: each
+# regex may not hold a "|", the field separator;
+# CHECK_<i> "<regex whose group is the number>|<low>|<high>"; NaN or a missing number fails).
+set(LBL_EXPECT_VALUES ${PROJECT_SOURCE_DIR}/tests/cli/expect_values.cmake)
+set(LBL_NUMBER "([0-9.e+-]+)")
+
 # Error against run time: the lattice and finite differences against exact solutions (docs/accuracy.md).
+# Deterministic; the bounds are about twice what the quick sizes reach (d1q2 6.7e-5 and 9.4e-4,
+# d3q19 0.0073, the lighting's finest residual 9.9e-5 from the converged field).
 lbl_add_tool(lbl-accuracy SOURCES lbl_accuracy.cpp KERNELS)
-add_test(NAME benchmarks.accuracy_smoke COMMAND lbl-accuracy --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/accuracy-smoke)
-set_tests_properties(benchmarks.accuracy_smoke PROPERTIES PASS_REGULAR_EXPRESSION "lighting summary")
+add_test(NAME benchmarks.accuracy_smoke COMMAND ${CMAKE_COMMAND} -DSTATUS=0 -DREJECT=nan -DCHECKS=4
+    "-DCHECK_1=lbl_rho0\\.5 n=256 L2 ${LBL_NUMBER}|0|1.5e-4"
+    "-DCHECK_2=lbl_rho0\\.8 n=256 L2 ${LBL_NUMBER}|0|2e-3"
+    "-DCHECK_3=lbl_d3q19 n=32 L2 ${LBL_NUMBER}|0|0.015"
+    "-DCHECK_4=finest: residual [0-9.e+-]+ \\(step [0-9]+, [0-9.]+ s\\) estimated [0-9.e+-]+, true L1 ${LBL_NUMBER}|0|2e-4"
+    "-DCOMMAND=$<TARGET_FILE:lbl-accuracy>;--quick;--threads;1;--output;${CMAKE_CURRENT_BINARY_DIR}/accuracy-smoke"
+    -P ${LBL_EXPECT_VALUES})
 
 # The slab against Monte Carlo and discrete ordinates over tau x albedo x g (docs/validation.md).
+# The tool exits 1 when a lattice solve fails or does not converge; the physical model's errors stay
+# within the full table's (0.0146 / 0.0134 on D3Q27, 0.0212 / 0.0155 on D3Q19), Monte Carlo within
+# 3 standard errors on every row.
 lbl_add_tool(lbl-slab-table SOURCES lbl_slab_table.cpp)
-add_test(NAME benchmarks.slab_table_smoke COMMAND lbl-slab-table --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/slab-table-smoke.csv
-    --markdown ${CMAKE_CURRENT_BINARY_DIR}/slab-table-smoke.md)
-set_tests_properties(benchmarks.slab_table_smoke PROPERTIES PASS_REGULAR_EXPRESSION "slab table summary")
+add_test(NAME benchmarks.slab_table_smoke COMMAND ${CMAKE_COMMAND} -DSTATUS=0 -DREJECT=failed|nan -DCHECKS=4
+    "-DREGEX=MC within 3 standard errors of exact \\(R and T\\): 4 of 4 rows"
+    "-DCHECK_1=D3Q27 .R - exact. max ${LBL_NUMBER}|0|0.015"
+    "-DCHECK_2=D3Q27 .R - exact. max [0-9.e+-]+ mean [0-9.e+-]+, .T - exact. max ${LBL_NUMBER}|0|0.015"
+    "-DCHECK_3=D3Q19 .R - exact. max ${LBL_NUMBER}|0|0.022"
+    "-DCHECK_4=D3Q19 .R - exact. max [0-9.e+-]+ mean [0-9.e+-]+, .T - exact. max ${LBL_NUMBER}|0|0.022"
+    "-DCOMMAND=$<TARGET_FILE:lbl-slab-table>;--quick;--threads;1;--output;${CMAKE_CURRENT_BINARY_DIR}/slab-table-smoke.csv;--markdown;${CMAKE_CURRENT_BINARY_DIR}/slab-table-smoke.md"
+    -P ${LBL_EXPECT_VALUES})
 
 # The default cloud: lbl (each model) and Monte Carlo at equal time against a converged Monte Carlo image (docs/validation.md).
+# The tool exits 1 on a non-finite error or unconverged lighting. The reference gets a time budget,
+# so its noise (about 0.01 here) moves with the machine: the physical model's relative MSE (0.012)
+# is held to 0.05, which lighting that is wrong (dark, NaN) exceeds by far.
 lbl_add_tool(lbl-equal-time SOURCES lbl_equal_time.cpp KERNELS)
-add_test(NAME benchmarks.equal_time_smoke COMMAND lbl-equal-time --quick --threads 1 --output ${CMAKE_CURRENT_BINARY_DIR}/equal-time-smoke.csv)
-set_tests_properties(benchmarks.equal_time_smoke PROPERTIES PASS_REGULAR_EXPRESSION "equal-time summary")
+add_test(NAME benchmarks.equal_time_smoke COMMAND ${CMAKE_COMMAND} -DSTATUS=0 -DREJECT=nan -DCHECKS=2
+    "-DREGEX=equal-time summary: done"
+    "-DCHECK_1=lbl physical-d3q27 single\\+multiple +tolerance [0-9.e+-]+ +[0-9]+ steps +[0-9.]+ s: relative MSE ${LBL_NUMBER}|0|0.05"
+    "-DCHECK_2=lbl physical-d3q19 single\\+multiple +tolerance [0-9.e+-]+ +[0-9]+ steps +[0-9.]+ s: relative MSE ${LBL_NUMBER}|0|0.05"
+    "-DCOMMAND=$<TARGET_FILE:lbl-equal-time>;--quick;--threads;1;--output;${CMAKE_CURRENT_BINARY_DIR}/equal-time-smoke.csv"
+    -P ${LBL_EXPECT_VALUES})

@@ -239,6 +239,7 @@ int run(const Study& st) {
                          "physical-" + l + (t == "delta-m" ? "" : "-" + t) + (i == "directional" ? "" : "-" + i)});
     }
     bool full_size_done = false;
+    int bad_runs = 0;  // images with a non-finite error or lighting that did not converge
     for (const Run& run : runs) {
         const lbl::scene::Model model = run.model;
         const lbl::scene::LatticeKind lattice = run.lattice;
@@ -267,6 +268,7 @@ int run(const Study& st) {
                 const auto image = lit.render(camera, sky, st.step);
                 const double seconds = light_seconds + since(r0);
                 const double e = relative_mse(image, reference.radiance, mask);
+                if (!std::isfinite(e) || !light.report.converged) ++bad_runs;
                 const char* light_name = lattice_only ? "lattice" : "single+multiple";
                 std::fprintf(csv, "lbl,%s,%s,tolerance %g (%lld steps),%.4g,%.4g\n", name.c_str(), light_name, tol,
                              light.report.steps, seconds, e);
@@ -290,6 +292,10 @@ int run(const Study& st) {
         }
     }
     if (csv != stdout) std::fclose(csv);
+    if (bad_runs > 0) {
+        std::printf("equal-time summary: %d images with a non-finite error or unconverged lighting\n", bad_runs);
+        return 1;
+    }
     std::printf("equal-time summary: done\n");
     return 0;
 }

@@ -304,6 +304,18 @@ int run(Options o) {
     if (!o.markdown.empty()) write_text(o.markdown, markdown(rows, o, text));
     std::fprintf(stderr, "slab table summary (%.1f s in all, %zu rows):\n%s", seconds_since(start), rows.size(),
                  text.c_str());
+    // The table keeps a failed lattice as one marked entry, but the run is not a success.
+    int failed = 0, unconverged = 0;
+    for (const Row& r : rows)
+        for (const auto* m : {&r.d3q27, &r.d3q19, &r.seed}) {
+            failed += std::isnan(m->R) || std::isnan(m->T) ? 1 : 0;
+            unconverged += !m->converged && !std::isnan(m->R) ? 1 : 0;
+        }
+    if (failed > 0 || unconverged > 0) {
+        std::fprintf(stderr, "lbl-slab-table: error: %d lattice solves failed and %d did not converge\n", failed,
+                     unconverged);
+        return 1;
+    }
     return 0;
 }
 
