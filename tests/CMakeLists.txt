@@ -243,9 +243,16 @@ lbl_value_test(examples.quickstart $<TARGET_FILE:lbl-quickstart> 0 REJECT "nan|i
 # GLSL generation, checked with the glslang reference compiler.
 find_package(Threads REQUIRED)
 find_package(glslang CONFIG REQUIRED)
+# Debian builds glslang without RTTI: UBSan's vptr check needs its classes' type information, so it
+# is off in the targets that call glslang (the sanitize preset's other checks stay on).
+set(LBL_GLSLANG_OPTIONS)
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined")
+    set(LBL_GLSLANG_OPTIONS -fno-sanitize=vptr)
+endif()
 add_executable(lbl-glsl-tests main.cpp test_glsl.cpp)
 target_link_libraries(lbl-glsl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_eigenvalues
     glslang::glslang glslang::glslang-default-resource-limits)
+target_compile_options(lbl-glsl-tests PRIVATE ${LBL_GLSLANG_OPTIONS})
 catch_discover_tests(lbl-glsl-tests TEST_PREFIX "glsl: ")
 
 # The GL runtime on OSMesa: generated shaders run and match the CPU.
@@ -253,6 +260,7 @@ if(TARGET lbl::gl)
     add_executable(lbl-gl-tests main.cpp test_gl.cpp test_gl_pruning.cpp test_gl_physical.cpp test_gl_index.cpp)
     target_link_libraries(lbl-gl-tests PRIVATE lbl::gl lbl_project_options Catch2::Catch2
         glslang::glslang glslang::glslang-default-resource-limits lbl_kernels)
+    target_compile_options(lbl-gl-tests PRIVATE ${LBL_GLSLANG_OPTIONS})
     catch_discover_tests(lbl-gl-tests TEST_PREFIX "gl: ")
 endif()
 

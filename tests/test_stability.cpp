@@ -23,7 +23,6 @@ namespace {
 struct Amplifier {
     using descriptor = D1Q2;
     static constexpr int q = 2;
-    static constexpr bool isotropic = true;
     [[nodiscard]] Matrix<D1Q2> lambda() const { return 1.1 * Matrix<D1Q2>::Identity(); }
     template <class V>
     void collide(std::array<V, q>& f, const V& density) const {
