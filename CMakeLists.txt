@@ -88,6 +88,11 @@ if(LBL_HAVE_OPENVDB)
     add_library(lbl::openvdb ALIAS lbl_openvdb)
     set_target_properties(lbl_openvdb PROPERTIES EXPORT_NAME openvdb)
     target_link_libraries(lbl_openvdb INTERFACE lbl OpenVDB::openvdb)
+    # TBB's concurrent_hash_map, inside OpenVDB's trees, casts its sentinel address 0x3 to a node
+    # pointer: UBSan's alignment check would stop every sanitized program that holds a grid.
+    if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined")
+        target_compile_options(lbl_openvdb INTERFACE $<BUILD_INTERFACE:-fno-sanitize=alignment>)
+    endif()
     install(TARGETS lbl_openvdb EXPORT lblTargets_openvdb COMPONENT development)
     install(EXPORT lblTargets_openvdb NAMESPACE lbl:: DESTINATION ${LBL_CMAKE_DIR} COMPONENT development)
 else()
