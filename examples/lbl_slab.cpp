@@ -22,8 +22,8 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
-#include <unistd.h>
 
+#include <lbl/core/system_memory.hpp>
 #include <lbl/scene/slab.hpp>
 
 #include "tool.hpp"
@@ -39,7 +39,7 @@ std::string gibibytes(double bytes) {
 /// Refuses a slab whose largest lattice would not fit in this machine's memory, before allocating it.
 void require_memory(const lbl::scene::SlabProblem& p, std::optional<long long> res) {
     const double needed = lbl::scene::slab_memory_bytes(p, res);
-    const double memory = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
+    const double memory = lbl::physical_memory_bytes();
     if (memory > 0 && needed > memory) {
         const long long cells = res ? *res : 2 * lbl::scene::default_slab_cells(p.tau);
         throw std::invalid_argument(

@@ -20,11 +20,10 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include <openvdb/openvdb.h>
 
 #include "lbl/core/extents.hpp"
+#include "lbl/core/system_memory.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/io/atomic_file.hpp"
 #include "lbl/io/child_process.hpp"
@@ -44,12 +43,6 @@ struct VdbGrid {
 };
 
 namespace detail {
-
-/// The machine's physical memory in bytes; 0 where the system does not say.
-inline double physical_memory_bytes() {
-    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
-    return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
-}
 
 /// OpenVDB's grid and transform types must be registered before any file is read or written.
 inline void initialize_openvdb() {
@@ -259,7 +252,7 @@ inline GridVolume read_vdb(const std::string& path, const std::string& grid_name
                     volume.extents.validate();
                     // A few bytes of file can claim a box of terabytes: refused before allocating.
                     const double bytes = static_cast<double>(volume.extents.sites()) * sizeof(float);
-                    if (const double memory = detail::physical_memory_bytes(); memory > 0 && bytes > memory) {
+                    if (const double memory = physical_memory_bytes(); memory > 0 && bytes > memory) {
                         char text[160];
                         std::snprintf(text, sizeof text, "%lld x %lld x %lld voxels, %.1f GiB densely, more than the %.1f GiB",
                                       nx, ny, nz, bytes / 1073741824.0, memory / 1073741824.0);
