@@ -187,6 +187,7 @@ TEST_CASE("the EGL device platform runs the same step", "[gl][egl]") {
     std::optional<gl::Context> context;
     try {
         context.emplace(gl::Context::egl());
+        test::keep_loaded_libraries_for_leak_reports();
     } catch (const gl::Unavailable& e) {
         WARN("EGL test skipped: " << e.what());
         return;
