@@ -5,6 +5,7 @@
 // cloud_image.cpp); lbl_cloud.cpp holds the flags, cloud_run.cpp the run.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -26,8 +27,10 @@ struct VolumeOptions {
     std::uint64_t seed = 1;
 };
 
-/// The density field: read and resampled, or generated; `source` says which.
-DensityField<float> load_density(const VolumeOptions& o, std::string& source);
+/// The density field: read and resampled, or generated; `source` says which. `before` is called
+/// with the lattice's extents before the field is made (the memory check).
+DensityField<float> load_density(const VolumeOptions& o, std::string& source,
+                                 const std::function<void(const Extents&)>& before);
 /// Whether this build reads and writes .vdb files (cloud_vdb.cpp, as the two below).
 bool has_openvdb();
 /// One float or double grid of a .vdb file, dense (io::read_vdb).

@@ -1,5 +1,6 @@
 // lbl-cloud's run: the scene from the flags, the lighting on the backend asked
 // for, the picture and the light field, the summary.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -8,9 +9,11 @@
 
 #include <omp.h>
 
+#include <lbl/core/system_memory.hpp>
 #include <lbl/io/atomic_file.hpp>
 #include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/render/camera.hpp>
+#include <lbl/render/image.hpp>
 #include <lbl/scene/lighting.hpp>
 #if LBL_WITH_GL
 #include <lbl/backend/gl/context.hpp>
@@ -79,13 +82,37 @@ int run(Options o) {
     settings.steady.progress = o.progress == "auto" ? -1 : o.progress == "on" ? 1 : 0;
     settings.steady.validate();
     check_image_options(o.image);
+    const bool rendered = !o.image.output.empty() || !o.image.pfm.empty();
 
+    // Before the volume is made: the lighting, the density, the renderer's copies of the light
+    // and the image must fit in memory together.
+    const auto backend_kind = o.backend == "gl" ? lbl::scene::BackendKind::gl : lbl::scene::BackendKind::cpu;
+    lbl::scene::OtherMemory besides;
+    double resident_at_check = 0.0;
+    auto check_memory = [&](const lbl::Extents& e) {
+        const bool directional = settings.directional && !lbl::scene::lattice_medium(scene).medium.isotropic();
+        const double q = scene.lattice == lbl::scene::LatticeKind::d3q27 ? 27.0 : 19.0;
+        // The density field; after the lighting, the renderer's copies of the scattered light (by
+        // direction too where the phase is anisotropic), its sun transmittance, and the image.
+        // The .vdb file's light flux needs the scattered light by direction copied, three flux
+        // fields and its grids (about 4 bytes a voxel each); the image and the file come one after
+        // the other.
+        besides.per_site = sizeof(float);
+        const double render = rendered ? sizeof(float) * (2.0 + (directional ? q : 0.0)) : 0.0;
+        const double light_file = o.vdb.empty() ? 0.0 : sizeof(float) * (directional ? q + 3.0 + 6.0 : 3.0);
+        besides.after_per_site = std::max(render, light_file);
+        besides.after_fixed = rendered ? lbl::render::Image::bytes(o.image.width, o.image.height) : 0.0;
+        if (rendered) lbl::render::Image::require_memory_for(o.image.width, o.image.height);
+        resident_at_check = lbl::resident_bytes();
+        lbl::scene::require_lighting_memory(scene, settings.parts(), backend_kind, lbl::scene::LatticeShape{e, true},
+                                            besides);
+    };
     const auto load_start = std::chrono::steady_clock::now();
     std::string source;
-    scene.density = load_density(o.volume, source);
+    scene.density = load_density(o.volume, source, check_memory);
     scene.extents = scene.density->extents();
     const double load_seconds = since(load_start);
-    if (!o.image.output.empty() || !o.image.pfm.empty())
+    if (rendered)
         if (!camera_sees_volume(o.image, scene))
             std::fprintf(stderr,
                          "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
@@ -143,6 +170,12 @@ int run(Options o) {
     std::printf("  %-15s %.2f s volume, %.2f s lighting (%.0f MLUPS), %.2f s image\n", "time", load_seconds,
                 r.seconds + light.uncollided_seconds, light.mlups(), render_seconds);
     std::printf("  %-15s %.2f s\n", "total", since(start));
+    const double estimate = besides.peak_with(lbl::scene::lighting_memory(scene, settings.parts(), backend_kind),
+                                              double(scene.extents.sites()));
+    std::printf("  %-15s %s peak resident, %s estimated before the run (%s for the run beside the %s held then)\n",
+                "memory", lbl::format_bytes(lbl::peak_resident_bytes()).c_str(),
+                lbl::format_bytes(resident_at_check + estimate).c_str(), lbl::format_bytes(estimate).c_str(),
+                lbl::format_bytes(resident_at_check).c_str());
     std::string files;
     for (const auto& f : written) files += (files.empty() ? "" : ", ") + f;
     std::printf("  %-15s %s\n", "files", files.empty() ? "none" : files.c_str());

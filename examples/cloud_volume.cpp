@@ -20,9 +20,11 @@ std::string dims(const Extents& e) {
 
 }  // namespace
 
-DensityField<float> load_density(const VolumeOptions& o, std::string& source) {
+DensityField<float> load_density(const VolumeOptions& o, std::string& source,
+                                 const std::function<void(const Extents&)>& before) {
     if (o.input.empty()) {
         source = "generated cumulus, seed " + std::to_string(o.seed);
+        before(Extents{o.size, o.size, o.size});
         return scene::generate_cloud(scene::cumulus(Extents{o.size, o.size, o.size}, o.seed));
     }
     const std::filesystem::path path(o.input);
@@ -46,6 +48,7 @@ DensityField<float> load_density(const VolumeOptions& o, std::string& source) {
     volume.values = io::prepare_density(std::move(volume.values), volume.extents, o.normalize, o.input);
     if (o.up == "y") volume = io::y_up_to_z_up(volume);
     const Extents target = io::lattice_extents_for(volume.extents, o.size);
+    before(target);
     source = o.input + " (" + dims(volume.extents) + ")";
     return DensityField<float>(target, io::resample(volume, target));
 }

@@ -30,23 +30,12 @@
 
 namespace {
 
-std::string gibibytes(double bytes) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.3g GiB", bytes / double(1 << 30));
-    return text;
-}
-
-/// Refuses a slab whose largest lattice would not fit in this machine's memory, before allocating it.
+/// Refuses a slab whose largest lattice would not fit in the memory available, before allocating it.
 void require_memory(const lbl::scene::SlabProblem& p, std::optional<long long> res) {
-    const double needed = lbl::scene::slab_memory_bytes(p, res);
-    const double memory = lbl::physical_memory_bytes();
-    if (memory > 0 && needed > memory) {
-        const long long cells = res ? *res : 2 * lbl::scene::default_slab_cells(p.tau);
-        throw std::invalid_argument(
-            (res ? "--res " + std::to_string(*res) : "--tau " + lbl::format_value(p.tau)) + " needs a lattice of " +
-            std::to_string(cells) + " cells, " + gibibytes(needed) + " of memory, more than this machine's " +
-            gibibytes(memory) + "; use a smaller " + (res ? "--res" : "--tau, or --res for one coarser lattice"));
-    }
+    const long long cells = res ? *res : 2 * lbl::scene::default_slab_cells(p.tau);
+    lbl::require_memory((res ? "--res " + std::to_string(*res) : "--tau " + lbl::format_value(p.tau)) +
+                            ": a lattice of " + std::to_string(cells) + " cells",
+                        lbl::scene::slab_memory_bytes(p, res), res ? "use a smaller --res" : "use a smaller --tau, or --res for one coarser lattice");
 }
 
 /// The resolution warning in this tool's terms: the --res that resolves the mean free path.

@@ -25,7 +25,8 @@ add_executable(lbl-tests
     test_scene_physical.cpp
     test_slab_ordinates.cpp
     test_kernel_table.cpp
-    test_real_clouds.cpp)
+    test_real_clouds.cpp
+    test_memory.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_kernels)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
@@ -121,6 +122,10 @@ lbl_cli_test(cli.bad_size 2 "--size = 0 must be positive" --model d3q19 --size 0
 lbl_cli_test(cli.wrong_flag 2 "--rho applies to --model d1q2 only" --model d3q19 --rho 0.5)
 lbl_cli_test(cli.unknown_model 2 "--model: d3q27 not in" --model d3q27)
 lbl_cli_test(cli.too_many_threads 2 "--threads = 1e\\+05 is outside the valid range \\[0, 4096\\]" --model d3q19 --threads 100000)
+# A lattice larger than the memory allowed (LBL_MEMORY_LIMIT: the same on any machine): refused before it is made.
+lbl_cli_test(cli.d3q19_memory 2 "a D3Q19 lattice of 1000 x 1000 x 1000 sites needs [0-9.]+ GB, and [0-9.]+ [kMG]?B of memory is available"
+    --model d3q19 --size 1000)
+set_tests_properties(cli.d3q19_memory PROPERTIES ENVIRONMENT LBL_MEMORY_LIMIT=1G)
 # lbl-stability: the verdict line, the warning for oscillating settings, refused input.
 function(lbl_stability_test name status regex)
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"
@@ -172,9 +177,9 @@ lbl_slab_test(cli.slab_bad_tau 2 "--tau = -1 is outside the valid range \\(0, in
 lbl_slab_test(cli.slab_bad_g 2 "--g = 1 is outside the valid range \\(-1, 1\\)" --g 1)
 lbl_slab_test(cli.slab_nan_albedo 2 "--albedo = nan is not a number" --albedo nan)
 # Too large for memory: refused before anything is allocated, naming the memory and the flag.
-lbl_slab_test(cli.slab_tau_memory 2 "--tau 1e\\+09 needs a lattice of 32000000000 cells, [0-9.e+]+ GiB of memory, more than this machine's"
+lbl_slab_test(cli.slab_tau_memory 2 "--tau 1e\\+09: a lattice of 32000000000 cells needs [0-9.]+ [kMGTPE]B, and [0-9.]+ [kMGTPE]?B of memory is available; use a smaller --tau"
     --tau 1e9)
-lbl_slab_test(cli.slab_res_memory 2 "--res 100000000000 needs a lattice of 100000000000 cells, .*use a smaller --res"
+lbl_slab_test(cli.slab_res_memory 2 "--res 100000000000: a lattice of 100000000000 cells needs .* of memory is available; use a smaller --res"
     --res 100000000000)
 lbl_slab_test(cli.slab_tau_cells 2 "tau = 1e\\+300 needs more than 2\\^50 cells" --tau 1e300)
 lbl_slab_test(cli.slab_bad_progress 2 "--progress: sometimes not in" --progress sometimes)

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -527,4 +528,47 @@ TEST_CASE("lbl-cloud looks straight down without an up of its own, and turns wit
             }
     CHECK(worst < 1e-4);
     CHECK(largest > 1e-2);  // not a picture that looks the same either way
+}
+
+TEST_CASE("lbl-cloud refuses a lattice or an image larger than the memory it may use (status 2), writing nothing",
+          "[tool][memory]") {
+    const fs::path d = work_dir();
+    const fs::path png = d / "too-large.png";
+    // LBL_MEMORY_LIMIT makes the test the same on any machine: 4 GiB, where 1024^3 needs about 100 GB.
+    const Result lattice = run_tool("--size 1024 --output " + png.string(), "LBL_MEMORY_LIMIT=4G ");
+    CHECK(lattice.status == 2);
+    CHECK_THAT(lattice.err, Catch::Matchers::Contains("lighting a 1024 x 1024 x 1024 lattice (populations") &&
+                                Catch::Matchers::Contains("of memory is available") &&
+                                Catch::Matchers::Contains("the largest lattice of its proportions that fits is "));
+    CHECK_FALSE(fs::exists(png));
+    const Result image = run_tool("--size 12 --width 100000 --height 100000 --output " + png.string(),
+                                  "LBL_MEMORY_LIMIT=4G ");
+    CHECK(image.status == 2);
+    CHECK_THAT(image.err, Catch::Matchers::Contains("a 100000 x 100000 image needs 150 GB") &&
+                              Catch::Matchers::Contains("the largest image of its proportions that fits is "));
+    CHECK_FALSE(fs::exists(png));
+    const Result bad = run_tool("--size 12 --output " + png.string(), "LBL_MEMORY_LIMIT=lots ");
+    CHECK(bad.status == 2);
+    CHECK_THAT(bad.err, Catch::Matchers::Contains("LBL_MEMORY_LIMIT=lots: expected a positive number of bytes"));
+}
+
+TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run holds at its peak", "[tool][memory]") {
+    const fs::path d = work_dir();
+    // Anisotropic (the droplet phase) and isotropic: with and without the light by direction.
+    for (const std::string phase : {"", " --phase hg --g 0"}) {
+        const Result r = run_tool("--size 112 --width 64 --height 48 --output " + (d / "memory.png").string() + phase);
+        REQUIRE(r.status == 0);
+        const std::regex line("memory +([0-9.]+) (kB|MB|GB) peak resident, ([0-9.]+) (kB|MB|GB) estimated");
+        std::smatch m;
+        REQUIRE(std::regex_search(r.out, m, line));
+        auto bytes = [](const std::string& number, const std::string& unit) {
+            return std::stod(number) * (unit == "kB" ? 1e3 : unit == "MB" ? 1e6 : 1e9);
+        };
+        const double peak = bytes(m[1], m[2]), estimate = bytes(m[3], m[4]);
+        INFO(r.out);
+        // With what the program held at the check (its libraries: tens of MB); where the estimate
+        // errs it errs high.
+        CHECK(estimate > 0.95 * peak);
+        CHECK(estimate < 1.2 * peak);
+    }
 }

@@ -14,6 +14,7 @@
 
 #include "lbl/core/buffer.hpp"
 #include "lbl/core/extents.hpp"
+#include "lbl/core/system_memory.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/descriptor/descriptor.hpp"
 #include "lbl/layout/layout.hpp"
@@ -36,7 +37,7 @@ public:
     using buffer_type = Buffer<T>;
 
     explicit Lattice(Extents extents, Boundaries boundaries = Boundaries::periodic())
-        : extents_((extents.validate(), extents)),
+        : extents_((extents.validate(), require_memory_for(extents), extents)),
           boundaries_(boundaries),
           mapping_(extents_),
           current_(mapping_.size(), T(0)),
@@ -45,6 +46,21 @@ public:
             if (extents_[a] != 1 && !boundaries_.is_periodic(a))
                 throw std::invalid_argument(std::string(D::name) + " has no velocity along axis " + std::to_string(a) +
                                             ", so that axis must be periodic");
+    }
+
+    /// The bytes a lattice of these extents allocates (one buffer in place, two otherwise): what a
+    /// memory budget asks of it before it is made.
+    [[nodiscard]] static double bytes(const Extents& e) {
+        return double(sizeof(T)) * double(mapping_type(e).size()) * (in_place ? 1.0 : 2.0);
+    }
+
+    /// Refuses (MemoryRefused) a lattice of these extents that cannot fit in the memory available,
+    /// before it is allocated. Below 64 MiB nothing is checked: no budget is that tight.
+    static void require_memory_for(const Extents& e) {
+        if (const double need = bytes(e); need > 0x1p26)
+            require_memory("a " + std::string(D::name) + " lattice of " + std::to_string(e.nx) + " x " +
+                               std::to_string(e.ny) + " x " + std::to_string(e.nz) + " sites",
+                           need);
     }
 
     [[nodiscard]] const Extents& extents() const { return extents_; }

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "lbl/core/system_memory.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/io/atomic_file.hpp"
 
@@ -51,11 +52,34 @@ struct Image {
     int width = 0, height = 0;
     std::vector<float> rgb;
 
-    /// A w x h image, every value 0.
+    /// What a w x h image holds while it is made and written: its floats and the 8-bit copy a PNG
+    /// is made from.
+    [[nodiscard]] static double bytes(long long w, long long h) {
+        return double(w) * double(h) * (3.0 * sizeof(float) + 3.0);
+    }
+
+    /// A w x h image, every value 0; refused (MemoryRefused) where it and its 8-bit copy cannot fit.
     [[nodiscard]] static Image blank(int w, int h) {
         require_positive("image width", w);
         require_positive("image height", h);
+        require_memory_for(w, h);
         return {w, h, std::vector<float>(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3, 0.0f)};
+    }
+
+    /// Throws MemoryRefused when a w x h image (Image::bytes), plus `other` bytes held beside it,
+    /// does not fit in the memory available, naming the largest image of its proportions that does.
+    static void require_memory_for(long long w, long long h, double other = 0.0,
+                                   double available = available_memory_bytes()) {
+        const double need = bytes(w, h) + other;
+        if (need <= available) return;
+        const double scale = available > other ? std::sqrt((available - other) / bytes(w, h)) : 0.0;
+        const long long fw = std::max(0LL, static_cast<long long>(double(w) * scale)),
+                        fh = std::max(0LL, static_cast<long long>(double(h) * scale));
+        require_memory("a " + std::to_string(w) + " x " + std::to_string(h) + " image",
+                       need, fw > 0 && fh > 0 ? "the largest image of its proportions that fits is " + std::to_string(fw) +
+                                                    " x " + std::to_string(fh)
+                                              : "not even a one-pixel image fits",
+                       available);
     }
 
     [[nodiscard]] std::size_t pixels() const {

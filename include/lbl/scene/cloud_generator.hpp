@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "lbl/core/density_field.hpp"
+#include "lbl/core/system_memory.hpp"
 #include "lbl/core/validate.hpp"
 
 namespace lbl::scene {
@@ -115,6 +116,10 @@ inline double ellipsoid_weight(const CloudParameters& p, long long x, long long 
 inline DensityField<float> generate_cloud(const CloudParameters& p) {
     p.validate();
     const Extents e = p.extents;
+    // The automaton's three states and the next one, the weights, the average and the result.
+    require_memory("generating a " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz) +
+                       " cloud",
+                   double(e.sites()) * (4 * sizeof(std::uint8_t) + sizeof(double) + 2 * sizeof(float)));
     CloudAutomaton automaton(e);
     std::vector<double> weight(e.sites());
     for (long long z = 0; z < e.nz; ++z)

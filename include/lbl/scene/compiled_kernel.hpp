@@ -28,17 +28,6 @@
 
 namespace lbl::scene {
 
-template <LatticeKind L>
-struct descriptor_of;
-template <>
-struct descriptor_of<LatticeKind::d3q19> {
-    using type = D3Q19;
-};
-template <>
-struct descriptor_of<LatticeKind::d3q27> {
-    using type = D3Q27;
-};
-
 /// The key's collision for a medium (per step for the seed's model, per length and the scene's
 /// voxel size for the physical one).
 template <KernelKey K>

@@ -37,6 +37,7 @@
 #include "lbl/phase/discrete_ordinates.hpp"
 #include "lbl/render/renderer.hpp"
 #include "lbl/scene/kernel.hpp"
+#include "lbl/scene/memory.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/steady_state.hpp"
 #include "lbl/scene/truncation.hpp"
@@ -47,6 +48,8 @@ struct LightingSettings {
     SteadyStateSettings steady;
     bool uncollided = true;   ///< also solve for the sun's uncollided light
     bool directional = true;  ///< keep the light by direction, for the renderer's directional in-scattering
+
+    [[nodiscard]] LightingParts parts() const { return {uncollided, directional}; }
 };
 
 struct Illumination {
@@ -180,6 +183,7 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
                                 const Device& device = Device::cpu()) {
     scene.validate();
     settings.steady.validate();
+    require_lighting_memory(scene, settings.parts(), device.backend);
     Illumination result;
     result.extents = scene.extents;
     SteadyStateSettings steady = settings.steady;

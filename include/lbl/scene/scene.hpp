@@ -12,6 +12,8 @@
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/core/validate.hpp"
+#include "lbl/descriptor/d3q19.hpp"
+#include "lbl/descriptor/d3q27.hpp"
 #include "lbl/scene/medium.hpp"
 #include "lbl/scene/sun.hpp"
 
@@ -19,6 +21,18 @@ namespace lbl::scene {
 
 /// The lattice a scene is lit on: D3Q19 (the seed's) or D3Q27 (Lebedev's weights, exact to degree 7).
 enum class LatticeKind { d3q19, d3q27 };
+
+/// A LatticeKind's descriptor type.
+template <LatticeKind L>
+struct descriptor_of;
+template <>
+struct descriptor_of<LatticeKind::d3q19> {
+    using type = D3Q19;
+};
+template <>
+struct descriptor_of<LatticeKind::d3q27> {
+    using type = D3Q27;
+};
 
 /// "d3q19" or "d3q27" as a LatticeKind (the names the tools' --lattice takes).
 inline LatticeKind parse_lattice(std::string_view name) {

@@ -17,11 +17,15 @@
 
 namespace lbl::cpu {
 
+/// The lattice of a CPU scene kernel on descriptor D.
+template <Descriptor D>
+using SceneLattice = Lattice<D, layout::SoA, float, streaming::in_place>;
+
 /// A CPU lattice of a scene, open on every face, and its stepper.
 template <Descriptor D, class C, class Density>
 class SceneStepper final : public scene::SceneStepper {
 public:
-    using lattice_type = Lattice<D, layout::SoA, float, streaming::in_place>;
+    using lattice_type = SceneLattice<D>;
 
     SceneStepper(const Extents& extents, const C& collision, const Density& density, std::span<const double> inflow,
                  const Source* source)
