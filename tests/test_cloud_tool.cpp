@@ -552,6 +552,18 @@ TEST_CASE("lbl-cloud refuses a lattice or an image larger than the memory it may
     CHECK_THAT(bad.err, Catch::Matchers::Contains("LBL_MEMORY_LIMIT=lots: expected a positive number of bytes"));
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool sanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool sanitized = true;
+#else
+constexpr bool sanitized = false;
+#endif
+#else
+constexpr bool sanitized = false;
+#endif
+
 TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run holds at its peak", "[tool][memory]") {
     const fs::path d = work_dir();
     // Anisotropic (the droplet phase) and isotropic: with and without the light by direction.
@@ -567,8 +579,12 @@ TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run hol
         const double peak = bytes(m[1], m[2]), estimate = bytes(m[3], m[4]);
         INFO(r.out);
         // With what the program held at the check (its libraries: tens of MB); where the estimate
-        // errs it errs high.
-        CHECK(estimate > 0.95 * peak);
-        CHECK(estimate < 1.2 * peak);
+        // errs it errs high. Under AddressSanitizer the resident memory also holds its shadow and
+        // the freed blocks it keeps in quarantine, which no estimate of lbl's can know.
+        CHECK(estimate > 0.0);
+        if (!sanitized) {
+            CHECK(estimate > 0.95 * peak);
+            CHECK(estimate < 1.2 * peak);
+        }
     }
 }
