@@ -568,7 +568,10 @@ TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run hol
     const fs::path d = work_dir();
     // Anisotropic (the droplet phase) and isotropic: with and without the light by direction.
     for (const std::string phase : {"", " --phase hg --g 0"}) {
-        const Result r = run_tool("--size 112 --width 64 --height 48 --output " + (d / "memory.png").string() + phase);
+        // Under a sanitizer only the line is checked: a small lattice will do.
+        const std::string size = sanitized ? "24" : "112";
+        const Result r = run_tool("--size " + size + " --width 64 --height 48 --output " + (d / "memory.png").string() +
+                                  phase);
         REQUIRE(r.status == 0);
         const std::regex line("memory +([0-9.]+) (kB|MB|GB) peak resident, ([0-9.]+) (kB|MB|GB) estimated");
         std::smatch m;
