@@ -26,7 +26,8 @@ add_executable(lbl-tests
     test_slab_ordinates.cpp
     test_kernel_table.cpp
     test_real_clouds.cpp
-    test_memory.cpp)
+    test_memory.cpp
+    test_reflection_blocks.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_kernels)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")

@@ -16,7 +16,7 @@
 // lets 68% through an axial link instead of 61%): one exponential per link length
 // and site. Isotropic: P_ij = w_i, so the update is O(q),
 //   f_i <- e_i f_i + albedo w_i sum_j (1 - e_j) f_j;
-// HG: the same with the dense product by albedo P (collision/dense_update.hpp).
+// HG: the same with the product by albedo P on its reflection blocks (collision/dense_update.hpp).
 // Either way the CPU SIMD kernels and the GLSL generator run it as they run the others.
 //
 // Populations carry flux: f_i c_i summed over i is the energy current, so the
@@ -53,16 +53,14 @@ public:
         return w;
     }();
 
-    explicit Physical(PhysicalCoefficients c, Phase phase = {}) : c_(c), phase_(phase) {
-        c_.validate();
-        const double t = c_.sigma_t();
-        const double albedo = t > 0.0 ? c_.sigma_s / t : 0.0;
-        phase_matrix_ = phase::ordinate_phase_matrix<D>(phase_);
+    explicit Physical(PhysicalCoefficients c, Phase phase = {})
+        : c_(validated(c)),
+          phase_(phase),
+          phase_matrix_(phase::ordinate_phase_matrix<D>(phase_)),
+          scattering_(scattering_matrix(c_, phase_matrix_)),
+          product_(scattering_) {
+        const double albedo = albedo_of(c_);
         for (int i = 0; i < q; ++i) {
-            for (int j = 0; j < q; ++j) {
-                scattering_[i][j] = albedo * phase_matrix_(i, j);
-                scattering_float_[i][j] = static_cast<float>(scattering_[i][j]);
-            }
             gain_[i] = albedo * phase::ordinate_weights<D>[i];
             gain_float_[i] = static_cast<float>(gain_[i]);
         }
@@ -91,6 +89,8 @@ public:
         return m;
     }
     [[nodiscard]] Matrix<D> lambda() const { return lambda_at(1.0); }
+    /// Whether the product runs on the reflection blocks (collision/reflection_blocks.hpp).
+    [[nodiscard]] bool blocked() const { return product_.blocked(); }
 
     template <class V>
     void collide(std::array<V, q>& f, const V& density) const {
@@ -127,12 +127,7 @@ public:
                 f[i] = lbl::fma(V(S(gain[i])), scattered, through[i]);
             });
         } else {
-            const auto& scattering = [&]() -> const auto& {
-                if constexpr (single) return scattering_float_;
-                else return scattering_;
-            }
-            ();
-            const std::array<V, q> in = dense_product<false>(scattering, interacting);
+            const std::array<V, q> in = product_(interacting);
             unroll<q - 1>([&](auto k) {
                 constexpr int i = k + 1;
                 f[i] = through[i] + in[i];
@@ -147,11 +142,30 @@ private:
         return false;
     }
 
+    using Scattering = std::array<std::array<double, q>, q>;
+
+    static PhysicalCoefficients validated(PhysicalCoefficients c) {
+        c.validate();
+        return c;
+    }
+    static double albedo_of(const PhysicalCoefficients& c) {
+        const double t = c.sigma_t();
+        return t > 0.0 ? c.sigma_s / t : 0.0;
+    }
+    /// albedo P
+    static Scattering scattering_matrix(const PhysicalCoefficients& c, const Matrix<D>& phase) {
+        const double albedo = albedo_of(c);
+        Scattering out{};
+        for (int i = 0; i < q; ++i)
+            for (int j = 0; j < q; ++j) out[i][j] = albedo * phase(i, j);
+        return out;
+    }
+
     PhysicalCoefficients c_;
     Phase phase_;
     Matrix<D> phase_matrix_;
-    std::array<std::array<double, q>, q> scattering_{};  // albedo P
-    std::array<std::array<float, q>, q> scattering_float_{};
+    Scattering scattering_;  // albedo P
+    ScatteringProduct<D, false> product_;
     std::array<double, q> gain_{};  // albedo w_i
     std::array<float, q> gain_float_{};
     std::array<double, 4> exponent_{};  // -sigma_t h sqrt(|c|^2) by |c|^2

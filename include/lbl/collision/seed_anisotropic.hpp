@@ -25,46 +25,44 @@ public:
     static constexpr bool isotropic = false;
     static constexpr bool uses_rest = A::absorbs;
 
-    SeedAnisotropic(ScatteringCoefficients s, Phase phase) : s_(s), phase_(phase) {
-        s_.validate();
-        require_absorption<A>(s_);
-        require_bounded_spectrum<q>(lambda(), "sigma_s = " + format_value(s.sigma_s) + ", sigma_a = " +
-                                                  format_value(s.sigma_a) + ", g = " + format_value(phase.g()));
-        const Matrix<D> omega = lambda() - Matrix<D>::Identity();
-        for (int i = 0; i < q; ++i)
-            for (int j = 0; j < q; ++j) {
-                omega_[i][j] = omega(i, j);
-                omega_float_[i][j] = static_cast<float>(omega(i, j));
-            }
-    }
+    SeedAnisotropic(ScatteringCoefficients s, Phase phase)
+        : s_(s), phase_(phase), omega_(checked_omega(s_, phase_)), product_(omega_) {}
 
     [[nodiscard]] const ScatteringCoefficients& coefficients() const { return s_; }
     [[nodiscard]] const Phase& phase() const { return phase_; }
     [[nodiscard]] Matrix<D> lambda() const { return seed_lambda<D>(s_, phase_); }
     [[nodiscard]] double omega(int i, int j) const { return omega_[i][j]; }
+    /// Whether the product runs on the reflection blocks (collision/reflection_blocks.hpp).
+    [[nodiscard]] bool blocked() const { return product_.blocked(); }
 
     template <class V>
     void collide(std::array<V, q>& f, const V& density) const {
-        // Coefficients already in the kernel's precision: the product is q^2 broadcasts and FMAs.
-        using S = typename value_traits<V>::scalar_type;
-        const auto& omega = coefficients<S>();
         const auto moving = moving_sum(f);
-        auto out = dense_update<uses_rest>(omega, f, density);
+        auto out = dense_update(product_, f, density);
         if constexpr (uses_rest) out[0] = f[0] + (moving - moving_sum(out));
         f = out;
     }
 
 private:
-    template <class S>
-    const auto& coefficients() const {
-        if constexpr (std::is_same_v<S, float>) return omega_float_;
-        else return omega_;
+    using Omega = std::array<std::array<double, q>, q>;
+
+    static Omega checked_omega(ScatteringCoefficients& s, const Phase& phase) {
+        s.validate();
+        require_absorption<A>(s);
+        const Matrix<D> lambda = seed_lambda<D>(s, phase);
+        require_bounded_spectrum<q>(lambda, "sigma_s = " + format_value(s.sigma_s) + ", sigma_a = " +
+                                                format_value(s.sigma_a) + ", g = " + format_value(phase.g()));
+        const Matrix<D> omega = lambda - Matrix<D>::Identity();
+        Omega out{};
+        for (int i = 0; i < q; ++i)
+            for (int j = 0; j < q; ++j) out[i][j] = omega(i, j);
+        return out;
     }
 
     ScatteringCoefficients s_;
     Phase phase_;
-    std::array<std::array<double, q>, q> omega_{};
-    std::array<std::array<float, q>, q> omega_float_{};
+    Omega omega_;
+    ScatteringProduct<D, uses_rest> product_;
 };
 
 }  // namespace lbl::collision

@@ -48,19 +48,30 @@ struct CompensatedSum {
     }
 };
 
-/// Sum of the moving populations f_1 .. f_{q-1}, in a fixed order, with its rounding error
-/// (Knuth's TwoSum per addition: no branch, exact for any magnitudes).
+namespace detail {
+
+/// f[lo] + ... + f[lo + n - 1] as a pairwise tree of TwoSums, each node's error carried up: the
+/// additions of one level are independent, so the sum takes log2(n) additions' latency, not n.
+template <std::size_t lo, std::size_t n, class V, std::size_t Q>
+CompensatedSum<V> pairwise_sum(const std::array<V, Q>& f) {
+    if constexpr (n == 1) {
+        return {f[lo], constant<V>(0.0)};
+    } else {
+        const auto a = pairwise_sum<lo, n / 2>(f);
+        const auto c = pairwise_sum<lo + n / 2, n - n / 2>(f);
+        const V t = a.sum + c.sum;
+        const V b = t - a.sum;
+        return {t, (a.error + c.error) + ((a.sum - (t - b)) + (c.sum - b))};
+    }
+}
+
+}  // namespace detail
+
+/// Sum of the moving populations f_1 .. f_{q-1}, in a fixed order (a pairwise tree), with its
+/// rounding error (Knuth's TwoSum per addition: no branch, exact for any magnitudes).
 template <class V, std::size_t Q>
 CompensatedSum<V> moving_sum(const std::array<V, Q>& f) {
-    V s = f[1];
-    V error = constant<V>(0.0);
-    for (std::size_t j = 2; j < Q; ++j) {
-        const V t = s + f[j];
-        const V b = t - s;
-        error = error + ((s - (t - b)) + (f[j] - b));
-        s = t;
-    }
-    return {s, error};
+    return detail::pairwise_sum<1, Q - 1>(f);
 }
 
 /// Column-normalised redistribution matrix P over the moving directions (rest row/column zero).
