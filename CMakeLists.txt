@@ -22,20 +22,30 @@ target_link_libraries(lbl INTERFACE Eigen3::Eigen xsimd OpenMP::OpenMP_CXX)
 # Flags for our own targets (examples, tests, benchmarks): warnings; no
 # implicit contraction of a*b+c into FMA, so that the scalar and SIMD
 # instantiations of a kernel round alike (the kernels call fma explicitly where
-# it pays); and the instruction set the SIMD kernels are compiled for. The default, AVX2 + FMA,
-# runs on any x86-64 CPU from 2013 on; "native" tunes for the build machine
-# (AVX-512 where it has it; the binary then needs such a CPU); "generic" is
-# baseline x86-64 (SSE2). Users of the installed headers choose their own flags.
-set(LBL_SIMD_ARCH "avx2" CACHE STRING "Instruction set of lbl's own binaries: avx2, native or generic")
-set_property(CACHE LBL_SIMD_ARCH PROPERTY STRINGS avx2 native generic)
+# it pays); and the instruction set. The default, "dispatch", builds every
+# CPU kernel's stepper for SSE2, AVX2 + FMA and AVX-512 and picks the widest the
+# CPU runs (LBL_ISA=sse2|avx2|avx512 picks another), the rest for baseline
+# x86-64; "avx2" builds everything for AVX2 + FMA (any x86-64 CPU from 2013
+# on); "native" for the build machine (the binary then needs such a CPU);
+# "generic" baseline x86-64 (SSE2) alone. Users of the installed headers choose
+# their own flags.
+set(LBL_SIMD_ARCH "dispatch" CACHE STRING "Instruction set of lbl's own binaries: dispatch, avx2, native or generic")
+set_property(CACHE LBL_SIMD_ARCH PROPERTY STRINGS dispatch avx2 native generic)
 add_library(lbl_project_options INTERFACE)
 target_compile_options(lbl_project_options INTERFACE -Wall -Wextra -Wpedantic -ffp-contract=off)
-if(LBL_SIMD_ARCH STREQUAL "avx2")
+set(LBL_KERNEL_DISPATCH OFF)
+if(LBL_SIMD_ARCH STREQUAL "dispatch")
+    if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+        set(LBL_KERNEL_DISPATCH ON)
+    else()
+        message(STATUS "LBL_SIMD_ARCH=dispatch is for x86-64; ${CMAKE_SYSTEM_PROCESSOR} builds for its own default")
+    endif()
+elseif(LBL_SIMD_ARCH STREQUAL "avx2")
     target_compile_options(lbl_project_options INTERFACE -mavx2 -mfma)
 elseif(LBL_SIMD_ARCH STREQUAL "native")
     target_compile_options(lbl_project_options INTERFACE -march=native)
 elseif(NOT LBL_SIMD_ARCH STREQUAL "generic")
-    message(FATAL_ERROR "LBL_SIMD_ARCH = ${LBL_SIMD_ARCH}: expected avx2, native or generic")
+    message(FATAL_ERROR "LBL_SIMD_ARCH = ${LBL_SIMD_ARCH}: expected dispatch, avx2, native or generic")
 endif()
 
 # Installed: the headers, the CMake package (lblConfig.cmake and every

@@ -1,6 +1,21 @@
 find_package(benchmark REQUIRED)
 
 lbl_add_tool(lbl-bench SOURCES lbl_bench.cpp GL OPENVDB NO_CLI11 LIBS benchmark::benchmark)
+# The CPU kernel benchmarks, once per instruction set where the build dispatches (only the
+# registration functions global: lbl_isa_object), else once with the build's flags. Their one
+# start-up code is Google Benchmark's stream anchor, a call into the library; the collisions
+# are made when first used.
+if(LBL_KERNEL_DISPATCH)
+    foreach(isa IN LISTS LBL_ISAS)
+        lbl_isa_object(object NAME lbl_bench_${isa} ISA ${isa} KEEP "^lbl_bench_register_" ALLOW_STARTUP
+            SOURCES lbl_bench_kernels.cpp LINK lbl_project_options benchmark::benchmark)
+        target_compile_definitions(lbl_bench_${isa} PRIVATE LBL_BENCH_ISA=${isa})
+        target_sources(lbl-bench PRIVATE ${object})
+    endforeach()
+    target_compile_definitions(lbl-bench PRIVATE LBL_BENCH_DISPATCH=1)
+else()
+    target_sources(lbl-bench PRIVATE lbl_bench_kernels.cpp)
+endif()
 # The pruning benchmarks read smoke.vdb where OpenVDB is found.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
 if(TARGET lbl::openvdb)

@@ -52,8 +52,9 @@ def table(context, rows):
     out = []
     sizes = sorted({k[1] for k in rows if k[1] > 0})
     threads = sorted({k[2] for k in rows})
-    out.append(f"Machine: {context.get('num_cpus', '?')} CPUs at {context.get('mhz_per_cpu', '?')} MHz "
-               f"(as reported by Google Benchmark), run on {context.get('date', '?')}. "
+    out.append(f"Machine: {context.get('cpu_model') or '?'}, {context.get('num_cpus', '?')} CPUs at "
+               f"{context.get('mhz_per_cpu', '?')} MHz (as reported by Google Benchmark), run on "
+               f"{context.get('date', '?')}; CPU kernels on {context.get('lbl_isa', '?')}. "
                f"float populations, D3Q19, open lattice with a density field; bytes per site update: "
                f"156 for collisions (19 read, 19 written, density), 152 for the stream-only kernel.")
     out.append("")
@@ -111,6 +112,22 @@ def targets(rows):
             s, c = get(f"step/{layout}/hg/simd", t), get(f"step/{layout}/hg/scalar", t)
             if s and c:
                 out.append(f"| HG SIMD / scalar, {layout}, {t} thread(s) | {s['MLUPS'] / c['MLUPS']:.2f} | >= 3 |")
+    stream = get("stream_only/SoA-AA/simd")
+    loop = get("stream_copy_loop")
+    if stream:
+        out.append(f"| stream-only SoA-AA / memcpy copy beside | {stream['vs_copy']:.2f} | >= 0.80 |")
+        if loop:
+            out.append(f"| stream-only SoA-AA / SIMD-loop copy (separate rows) | {stream['GBs'] / loop['GBs']:.2f} | "
+                       f">= 0.80 |")
+    patterns = [k for k in rows if k[0].startswith("stream_only/") and k[1] == n and k[2] == t_all]
+    if patterns:
+        top = max(patterns, key=lambda k: rows[k]["vs_copy"])
+        out.append(f"| best stream-only ({top[0].split('/')[1]}) / memcpy copy beside | {rows[top]['vs_copy']:.2f} | "
+                   f">= 0.80 |")
+    for kernel in ("isotropic", "hg", "physical_isotropic", "physical_hg"):
+        wide, avx2 = compute.get(f"{kernel}/avx512"), compute.get(f"{kernel}/avx2")
+        if wide and avx2:
+            out.append(f"| {kernel} collide-only, AVX-512 / AVX2 | {wide / avx2:.2f} | >= 1.3 |")
     if iso1 and t_all > 1:
         out.append(f"| isotropic {best} SIMD, {t_all} threads / 1 thread | {iso['MLUPS'] / iso1['MLUPS']:.2f} | >= 1.7 |")
     if compute:

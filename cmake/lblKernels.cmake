@@ -1,4 +1,4 @@
-# lbl_add_kernels(<name> [BACKENDS cpu gl] [KERNELS id...] [LINK target...])
+# lbl_add_kernels(<name> [BACKENDS cpu gl] [KERNELS id...] [LINK target...] [DISPATCH | NO_DISPATCH])
 #
 # A static library <name> of scene kernels, one translation unit per collision
 # on a lattice holding its kernels of every backend given (so they compile in
@@ -10,8 +10,63 @@
 # BACKENDS given (default: cpu) that include/lbl/scene/kernel_list.inc lists.
 # GL kernels need the lbl::gl target. LINK adds targets to link (e.g. compile
 # options of the calling project).
+#
+# DISPATCH (the default where LBL_KERNEL_DISPATCH is true, x86-64 only) builds
+# each CPU kernel's stepper once per instruction set, SSE2, AVX2 + FMA and
+# AVX-512 (lbl_isa_object), and the kernels run the widest the CPU has
+# (backend/cpu/isa.hpp); without it the steppers take the library's own flags.
 set(LBL_KERNEL_LIST "${CMAKE_CURRENT_LIST_DIR}/../include/lbl/scene/kernel_list.inc"
     CACHE FILEPATH "The list of lbl's scene kernels (kernel_list.inc)")
+
+# The compile flags of each instruction set of a dispatching build.
+set(LBL_ISA_FLAGS_sse2 -march=x86-64)
+set(LBL_ISA_FLAGS_avx2 -march=x86-64-v3)
+# GCC 12's own avx512fintrin.h initialises its undefined vectors from themselves, which
+# -W(maybe-)uninitialized reports in every file that inlines xsimd's AVX-512 exp (the code itself is
+# built with the warning for the other two sets).
+set(LBL_ISA_FLAGS_avx512 -march=x86-64-v4 $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+set(LBL_ISAS avx512 avx2 sse2)  # widest first, as lbl::cpu::x86_isas
+set(_LBL_LOCALIZE_SCRIPT "${CMAKE_CURRENT_LIST_DIR}/lblLocalizeObject.cmake")
+
+# lbl_isa_object(<out> NAME <name> ISA <sse2|avx2|avx512> KEEP <regex> SOURCES file... [LINK target...]
+#                [PRECOMPILE header...] [ALLOW_STARTUP])
+#
+# Compiles SOURCES for one instruction set into the object file named in <out>, to add to a
+# target's sources. Only the symbols whose mangled names match KEEP stay global in it
+# (lblLocalizeObject.cmake): whatever else those files compile (inline functions, templates
+# shared with the rest of the program) keeps its wide instructions to itself, so one binary
+# can hold code for CPUs that the rest of it must still run on. Code that runs before main (a
+# namespace-scope object with a constructor) would run on every CPU, so it fails the build
+# unless ALLOW_STARTUP says what there is of it is known to be plain.
+function(lbl_isa_object out)
+    cmake_parse_arguments(PARSE_ARGV 1 arg "ALLOW_STARTUP" "NAME;ISA;KEEP" "SOURCES;LINK;PRECOMPILE")
+    if(NOT DEFINED LBL_ISA_FLAGS_${arg_ISA})
+        message(FATAL_ERROR "lbl_isa_object(${arg_NAME}): ISA ${arg_ISA}: expected one of ${LBL_ISAS}")
+    endif()
+    foreach(tool LINKER NM OBJCOPY)
+        if(NOT CMAKE_${tool})
+            message(FATAL_ERROR "lbl_isa_object(${arg_NAME}): no ${tool} found (binutils)")
+        endif()
+    endforeach()
+    add_library(${arg_NAME} OBJECT ${arg_SOURCES})
+    target_link_libraries(${arg_NAME} PRIVATE lbl::lbl ${arg_LINK})
+    # GCC emits the inline variables and function statics of templates as "unique" symbols,
+    # which objcopy keeps global: -fno-gnu-unique makes them weak, and so local here.
+    target_compile_options(${arg_NAME} PRIVATE ${LBL_ISA_FLAGS_${arg_ISA}} $<$<CXX_COMPILER_ID:GNU>:-fno-gnu-unique>)
+    if(arg_PRECOMPILE)
+        target_precompile_headers(${arg_NAME} PRIVATE ${arg_PRECOMPILE})
+    endif()
+    set(object "${CMAKE_CURRENT_BINARY_DIR}/${arg_NAME}.o")
+    add_custom_command(OUTPUT "${object}"
+        COMMAND "${CMAKE_COMMAND}" "-DLINKER=${CMAKE_LINKER}" "-DNM=${CMAKE_NM}" "-DOBJCOPY=${CMAKE_OBJCOPY}"
+                "-DINPUTS=$<JOIN:$<TARGET_OBJECTS:${arg_NAME}>,|>" "-DKEEP=${arg_KEEP}" "-DOUTPUT=${object}"
+                "-DALLOW_STARTUP=${arg_ALLOW_STARTUP}" -P "${_LBL_LOCALIZE_SCRIPT}"
+        DEPENDS ${arg_NAME} "$<TARGET_OBJECTS:${arg_NAME}>" "${_LBL_LOCALIZE_SCRIPT}"
+        COMMENT "Linking ${arg_NAME}.o (${arg_ISA}), its entry points alone global"
+        VERBATIM)
+    set_source_files_properties("${object}" PROPERTIES EXTERNAL_OBJECT TRUE GENERATED TRUE)
+    set(${out} "${object}" PARENT_SCOPE)
+endfunction()
 
 # Every id kernel_list.inc lists, into <out>.
 function(lbl_kernel_ids out)
@@ -60,7 +115,7 @@ function(_lbl_gl_runtime out lattice)
 endfunction()
 
 function(lbl_add_kernels name)
-    cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "BACKENDS;KERNELS;LINK")
+    cmake_parse_arguments(PARSE_ARGV 1 arg "DISPATCH;NO_DISPATCH" "" "BACKENDS;KERNELS;LINK")
     if(arg_UNPARSED_ARGUMENTS)
         message(FATAL_ERROR "lbl_add_kernels(${name}): unknown arguments ${arg_UNPARSED_ARGUMENTS}")
     endif()
@@ -79,6 +134,12 @@ function(lbl_add_kernels name)
     if(NOT arg_KERNELS)
         message(FATAL_ERROR "lbl_add_kernels(${name}): no kernels for backends ${arg_BACKENDS}")
     endif()
+    set(dispatch ${LBL_KERNEL_DISPATCH})
+    if(arg_DISPATCH)
+        set(dispatch ON)
+    elseif(arg_NO_DISPATCH)
+        set(dispatch OFF)
+    endif()
     string(MAKE_C_IDENTIFIER "${name}" function)
     set(dir "${CMAKE_CURRENT_BINARY_DIR}/${name}")
     set(sources "")
@@ -88,6 +149,9 @@ function(lbl_add_kernels name)
     set(lattices "")
     set(gl_lattices "")
     set(groups "")
+    foreach(isa IN LISTS LBL_ISAS)
+        set(isa_sources_${isa} "")
+    endforeach()
     foreach(id IN LISTS arg_KERNELS)
         if(NOT id IN_LIST known)
             message(FATAL_ERROR "lbl_add_kernels(${name}): no kernel '${id}'; kernel_list.inc lists: ${known}")
@@ -110,6 +174,7 @@ function(lbl_add_kernels name)
             set(group_${g}_preamble "extern template ${split_signature};\n")
             set(group_${g}_includes "")
             set(group_${g}_kernels "")
+            set(group_${g}_steppers "")
             set(group_${g}_gl OFF)
         endif()
         string(APPEND group_${g}_includes "#include <lbl/backend/${backend}/scene_backend.hpp>\n")
@@ -124,6 +189,11 @@ function(lbl_add_kernels name)
         set(signature "std::unique_ptr<lbl::scene::SceneKernel> lbl::scene::make_kernel<${key}>(const lbl::scene::Scene&, const lbl::scene::Medium&, const lbl::scene::Device&)")
         list(APPEND group_${g}_kernels "${id}")
         string(APPEND group_${g}_body "template ${signature};\n")
+        if(backend STREQUAL "cpu")
+            # The stepper of each instruction set, in a file of its own (isa_stepper.hpp).
+            set(types "lbl::scene::collision_of<${key}>, lbl::scene::density_of<lbl::scene::DensityKind::${density}>")
+            string(APPEND group_${g}_steppers "template lbl::scene::SceneStepper* lbl::cpu::new_scene_stepper<lbl::cpu::Isa::@isa@, ${types}>(const lbl::cpu::StepperRequest<${types}>&);\n")
+        endif()
         string(APPEND declarations "extern template ${signature};\n")
         string(APPEND entries "    lbl::scene::KernelEntry{${key}, &lbl::scene::make_kernel<${key}>},\n")
     endforeach()
@@ -144,6 +214,19 @@ ${group_${g}_includes}#include <lbl/scene/compiled_kernel.hpp>
 
 ${group_${g}_preamble}${group_${g}_body}" @ONLY)
         list(APPEND sources "${source}")
+        if(dispatch AND group_${g}_steppers)
+            foreach(isa IN LISTS LBL_ISAS)
+                string(REPLACE "@isa@" "${isa}" steppers "${group_${g}_steppers}")
+                set(isa_source "${dir}/${isa}/${group}.cpp")
+                file(CONFIGURE OUTPUT "${isa_source}" CONTENT
+"// Generated by lbl_add_kernels: the CPU steppers of ${kernel_names} for ${isa}.
+#include <lbl/backend/cpu/isa_stepper.hpp>
+#include <lbl/scene/compiled_kernel.hpp>
+
+${steppers}" @ONLY)
+                list(APPEND isa_sources_${isa} "${isa_source}")
+            endforeach()
+        endif()
     endforeach()
     file(CONFIGURE OUTPUT "${dir}/include/lbl/kernels/${name}.hpp" CONTENT
 "#pragma once
@@ -173,7 +256,7 @@ lbl::scene::KernelTable lbl::kernels::${function}() {
     static const std::array entries{
 ${entries}    };
     return lbl::scene::KernelTable(&lbl::analysis::von_neumann_matrix<Eigen::MatrixXd>,
-                                   {std::span<const lbl::scene::KernelEntry>(entries)});
+                                   {std::span<const lbl::scene::KernelEntry>(entries)}, lbl::cpu::kernel_isas);
 }
 " @ONLY)
     list(REMOVE_DUPLICATES backends)
@@ -193,8 +276,25 @@ ${runtime}" @ONLY)
         list(PREPEND sources "${dir}/gl_runtime.cpp")
     endif()
     lbl_eigenvalues_library()
+    set(isa_objects "")
+    if(dispatch)
+        if(NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+            message(FATAL_ERROR "lbl_add_kernels(${name}): DISPATCH is for x86-64 (this is ${CMAKE_SYSTEM_PROCESSOR})")
+        endif()
+        foreach(isa IN LISTS LBL_ISAS)
+            if(isa_sources_${isa})
+                lbl_isa_object(object NAME ${name}_${isa} ISA ${isa} KEEP "^_ZN3lbl3cpu17new_scene_stepper"
+                    SOURCES ${isa_sources_${isa}} LINK ${arg_LINK}
+                    PRECOMPILE "<lbl/backend/cpu/isa_stepper.hpp>" "<lbl/scene/compiled_kernel.hpp>")
+                list(APPEND isa_objects "${object}")
+            endif()
+        endforeach()
+    endif()
     # The table and the GL runtime first: they would otherwise finish alone after the kernels.
-    add_library(${name} STATIC "${dir}/table.cpp" ${sources})
+    add_library(${name} STATIC "${dir}/table.cpp" ${sources} ${isa_objects})
+    if(isa_objects)
+        target_compile_definitions(${name} PRIVATE LBL_CPU_DISPATCH=1)
+    endif()
     target_link_libraries(${name} PUBLIC lbl_eigenvalues)
     # The kernels share their headers: parsed once.
     set(headers "<lbl/scene/compiled_kernel.hpp>")

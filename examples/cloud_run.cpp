@@ -83,6 +83,9 @@ int run(Options o) {
     settings.steady.validate();
     check_image_options(o.image);
     const bool rendered = !o.image.output.empty() || !o.image.pfm.empty();
+    const lbl::scene::KernelTable kernels = lbl::kernels::lbl_kernels();
+    // The CPU kernels' instruction set (LBL_ISA may ask for one this CPU or build lacks).
+    const std::string cpu_code = o.backend == "cpu" ? lbl::cpu::describe(kernels.cpu_isa()) : "";
 
     // Before the volume is made: the lighting, the density, the renderer's copies of the light
     // and the image must fit in memory together.
@@ -123,15 +126,15 @@ int run(Options o) {
         if (!path->empty()) outputs.add(*path);
 
     // Lighting.
-    std::string backend_name = "cpu, " + std::to_string(omp_get_max_threads()) + " threads";
+    std::string backend_name = "cpu " + cpu_code + ", " + std::to_string(omp_get_max_threads()) + " threads";
     lbl::scene::Illumination light;
     if (o.backend == "cpu") {
-        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels());
+        light = lbl::scene::light_scene(scene, settings, kernels);
     } else {
 #if LBL_WITH_GL
         const auto context = lbl::gl::Context::create(o.gl_platform);
         backend_name = "gl, " + context.renderer();
-        light = lbl::scene::light_scene(scene, settings, lbl::kernels::lbl_kernels(), lbl::scene::Device::gl(context));
+        light = lbl::scene::light_scene(scene, settings, kernels, lbl::scene::Device::gl(context));
 #endif
     }
     if (!light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());

@@ -27,7 +27,8 @@ add_executable(lbl-tests
     test_kernel_table.cpp
     test_real_clouds.cpp
     test_memory.cpp
-    test_reflection_blocks.cpp)
+    test_reflection_blocks.cpp
+    test_isa.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_kernels)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
@@ -208,6 +209,28 @@ if(TARGET lbl-cloud)
         open_section.toml)
     lbl_scene_test(cli.scene_open_array "scene file line 1: the value's \\[ is never closed by \\]" open_array.toml)
     lbl_scene_test(cli.scene_empty_value "the scene file sets sigma-s to nothing \\(line 1\\)" empty_value.toml)
+endif()
+
+# The instruction set chosen at run time, on CPUs this one is not: lbl-cloud under QEMU's user
+# mode as a Haswell (AVX2, no AVX-512) and a Nehalem (no AVX), where an instruction of a wider
+# set anywhere but in its own stepper would end the run (SIGILL). QEMU cannot run AVX-512, so the
+# widest set is checked on a CPU that has it by test_isa.cpp alone.
+if(TARGET lbl-cloud AND LBL_KERNEL_DISPATCH)
+    find_program(LBL_QEMU_X86_64 qemu-x86_64)
+    if(LBL_QEMU_X86_64)
+        foreach(cpu_isa IN ITEMS "Haswell|avx2" "Nehalem|sse2")
+            string(REPLACE "|" ";" cpu_isa "${cpu_isa}")
+            list(GET cpu_isa 0 cpu)
+            list(GET cpu_isa 1 isa)
+            add_test(NAME cli.isa_${isa} COMMAND ${CMAKE_COMMAND} -DSTATUS=0
+                "-DREGEX=backend +cpu ${isa} .*files +.*isa-${isa}\\.png"
+                "-DCOMMAND=${LBL_QEMU_X86_64};-cpu;${cpu};$<TARGET_FILE:lbl-cloud>;--size;16;--width;32;--height;24;--output;${CMAKE_CURRENT_BINARY_DIR}/isa-${isa}.png"
+                -P ${LBL_EXPECT})
+        endforeach()
+    else()
+        add_test(NAME required.qemu COMMAND ${CMAKE_COMMAND} -DPART=qemu-x86_64
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/require_part.cmake)
+    endif()
 endif()
 
 # A project outside this tree finds the installed package and runs: one

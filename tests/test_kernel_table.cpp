@@ -96,7 +96,7 @@ TEST_CASE("kernel table: the compiled table holds every kernel of its backends a
     std::vector<scene::KernelEntry> cpu_entries;
     for (const auto& e : table.entries())
         if (e.key.backend == scene::BackendKind::cpu) cpu_entries.push_back(e);
-    const scene::KernelTable cpu_only(nullptr, {std::span<const scene::KernelEntry>(cpu_entries)});
+    const scene::KernelTable cpu_only(nullptr, {std::span<const scene::KernelEntry>(cpu_entries)}, table.cpu_isas());
     scene::Scene sc;
     sc.extents = {4, 4, 4};
     const scene::KernelKey gl = scene::choose_kernel(sc, scene::BackendKind::gl);

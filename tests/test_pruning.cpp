@@ -157,8 +157,9 @@ void check_no_absorption_matches(const Full& full_collision, const Pruned& prune
                  << ", largest of a site density " << worst);
     CHECK(rest_empty);
     // The kernels round differently (the full one parks S - S' in f_0 and re-emits it), so the
-    // sites drift apart by a random walk of float roundings; no bias separates the totals.
-    CHECK(total < 2e-8);
+    // sites drift apart by a random walk of float roundings; no bias separates the totals
+    // (2.5e-8 after 300 steps where the multiply-adds are not fused, 4 lanes of SSE2).
+    CHECK(total < 4e-8);
     CHECK(l1 < 2e-7 * total_full);
     CHECK(worst < 1e-5);
 }

@@ -44,7 +44,8 @@ template <BackendKind B>
 KernelTable header_only_kernels() {
     static constexpr auto entries = detail::header_only_entries<B>(
         std::make_index_sequence<detail::kernel_count<B>()>{});
-    return KernelTable(&analysis::von_neumann_matrix<Eigen::MatrixXd>, {std::span<const KernelEntry>(entries)});
+    return KernelTable(&analysis::von_neumann_matrix<Eigen::MatrixXd>, {std::span<const KernelEntry>(entries)},
+                       cpu::kernel_isas);
 }
 
 }  // namespace lbl::scene

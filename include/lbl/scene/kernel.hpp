@@ -16,6 +16,7 @@
 #include <cmath>
 #include <initializer_list>
 #include <memory>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -25,6 +26,7 @@
 #include <Eigen/Core>
 
 #include "lbl/analysis/stability.hpp"
+#include "lbl/backend/cpu/isa.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/scene/scene.hpp"
@@ -209,9 +211,11 @@ public:
 struct Device {
     BackendKind backend = BackendKind::cpu;
     const gl::Context* gl_context = nullptr;
+    /// The CPU kernels' instruction set; none: LBL_ISA, else the widest this CPU runs (backend/cpu/isa.hpp).
+    std::optional<cpu::Isa> isa;
 
-    static Device cpu() { return {}; }
-    static Device gl(const gl::Context& context) { return {BackendKind::gl, &context}; }
+    static Device cpu(std::optional<cpu::Isa> isa = std::nullopt) { return {BackendKind::cpu, nullptr, isa}; }
+    static Device gl(const gl::Context& context) { return {BackendKind::gl, &context, std::nullopt}; }
 };
 
 /// One entry of a kernel table: a key and how to make its kernel for a scene and a medium (the
@@ -240,8 +244,10 @@ using StabilityAnalysis = analysis::StabilityReport (*)(const Eigen::MatrixXd& l
 class KernelTable {
 public:
     KernelTable() = default;
-    KernelTable(StabilityAnalysis analysis, std::initializer_list<std::span<const KernelEntry>> parts)
-        : analysis_(analysis) {
+    /// cpu_isas: the instruction sets its CPU kernels are built for, the widest first (backend/cpu/isa.hpp).
+    KernelTable(StabilityAnalysis analysis, std::initializer_list<std::span<const KernelEntry>> parts,
+                std::span<const cpu::Isa> cpu_isas)
+        : analysis_(analysis), cpu_isas_(cpu_isas.begin(), cpu_isas.end()) {
         for (const auto& part : parts) add(part);
     }
     void add(std::span<const KernelEntry> entries) {
@@ -252,7 +258,20 @@ public:
     void add(const KernelTable& other) {
         add(other.entries());
         if (!analysis_) analysis_ = other.analysis_;
+        if (cpu_isas_.empty()) {
+            cpu_isas_ = other.cpu_isas_;
+        } else if (!other.cpu_isas_.empty()) {  // what every CPU kernel has
+            std::erase_if(cpu_isas_, [&](cpu::Isa isa) {
+                return std::find(other.cpu_isas_.begin(), other.cpu_isas_.end(), isa) == other.cpu_isas_.end();
+            });
+        }
     }
+    /// The instruction set its CPU kernels run for a device: the device's, LBL_ISA's, or the widest
+    /// this CPU runs (cpu::choose_isa; an error names what was asked and what there is).
+    [[nodiscard]] cpu::Isa cpu_isa(const Device& device = Device::cpu()) const {
+        return cpu::choose_isa(cpu_isas_, device.isa);
+    }
+    [[nodiscard]] std::span<const cpu::Isa> cpu_isas() const { return cpu_isas_; }
     [[nodiscard]] bool contains(const KernelKey& key) const {
         return std::any_of(entries_.begin(), entries_.end(), [&](const KernelEntry& e) { return e.key == key; });
     }
@@ -270,7 +289,13 @@ public:
                                         ", not on " + std::string(token(device.backend)));
         if (key.backend == BackendKind::gl && !device.gl_context)
             throw std::invalid_argument("a GL kernel needs a GL context");
-        return find(key).make(scene, medium, device);
+        const KernelEntry& entry = find(key);
+        if (key.backend == BackendKind::cpu) {
+            Device chosen = device;
+            chosen.isa = cpu_isa(device);
+            return entry.make(scene, medium, chosen);
+        }
+        return entry.make(scene, medium, device);
     }
     /// The von Neumann analysis of a kernel at medium density `density` (8 wave numbers per axis).
     [[nodiscard]] analysis::StabilityReport stability(const SceneKernel& kernel, double density) const {
@@ -282,6 +307,7 @@ public:
 
 private:
     StabilityAnalysis analysis_ = nullptr;
+    std::vector<cpu::Isa> cpu_isas_;
     std::vector<KernelEntry> entries_;
 };
 

@@ -2,12 +2,18 @@
 // The CPU backend of scene kernels: SoA, in-place streaming, float, SIMD
 // batches over a row and OpenMP over rows (stream_collide.hpp), empty blocks
 // of the density only streamed, a Source added where the lighting gives one.
+//
+// The SIMD width is the scene::Device's instruction set. A kernel library
+// built with LBL_SIMD_ARCH=dispatch (LBL_CPU_DISPATCH=1 in its files) has the
+// stepper of each kernel once per instruction set, each in a file built for
+// it (isa_stepper.hpp); elsewhere the stepper is the including file's own.
 #include <memory>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "lbl/backend/cpu/isa.hpp"
 #include "lbl/backend/cpu/stepper.hpp"
 #include "lbl/core/block_mask.hpp"
 #include "lbl/core/lattice.hpp"
@@ -21,8 +27,8 @@ namespace lbl::cpu {
 template <Descriptor D>
 using SceneLattice = Lattice<D, layout::SoA, float, streaming::in_place>;
 
-/// A CPU lattice of a scene, open on every face, and its stepper.
-template <Descriptor D, class C, class Density>
+/// A CPU lattice of a scene, open on every face, and its stepper (SIMD batches of Exec).
+template <Descriptor D, class C, class Density, class Exec = simd>
 class SceneStepper final : public scene::SceneStepper {
 public:
     using lattice_type = SceneLattice<D>;
@@ -51,24 +57,65 @@ private:
     lattice_type lattice_;
     std::optional<Source> source_;
     SourcedDensity<Density> density_;
-    Stepper<simd, lattice_type, C, SourcedDensity<Density>> stepper_;
+    Stepper<Exec, lattice_type, C, SourcedDensity<Density>> stepper_;
 };
 
-struct SceneBackend {
+/// What a stepper is made of.
+template <class C, class Density>
+struct StepperRequest {
+    const Extents& extents;
+    const C& collision;
+    const Density& density;
+    std::span<const double> inflow;
+    const Source* source;
+};
+
+/// A new stepper running instruction set I: defined in isa_stepper.hpp, instantiated by
+/// lbl_add_kernels in a file built for I.
+template <Isa I, class C, class Density>
+scene::SceneStepper* new_scene_stepper(const StepperRequest<C, Density>& request);
+
+/// The CPU backend; `dispatch`: its steppers come from the files built per instruction set.
+/// (A program takes its CPU kernels either from lbl_add_kernels or from header_only_kernels.)
+template <bool dispatch>
+struct BasicSceneBackend {
     static constexpr scene::BackendKind kind = scene::BackendKind::cpu;
     static constexpr scene::DensityKind density = scene::DensityKind::masked;
 
-    explicit SceneBackend(const scene::Device& /*device*/) {}
+    /// The instruction sets the steppers of this file's kernels run.
+    static constexpr std::span<const Isa> built() {
+        if constexpr (dispatch) return x86_isas;
+        else return std::span<const Isa>(&this_file_isa, 1);
+    }
+
+    explicit BasicSceneBackend(const scene::Device& device) : isa_(choose_isa(built(), device.isa)) {}
 
     template <Collision C, class Density>
     std::unique_ptr<scene::SceneStepper> make_stepper(const scene::Scene& scene, const C& collision,
                                                       const Density& density, std::span<const double> inflow,
                                                       const Source* source) const {
-        return std::make_unique<SceneStepper<typename C::descriptor, C, Density>>(scene.extents, collision, density,
-                                                                                  inflow, source);
+        if constexpr (dispatch) {
+            const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
+            switch (isa_) {
+                case Isa::avx512: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx512>(request));
+                case Isa::avx2: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx2>(request));
+                case Isa::sse2: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::sse2>(request));
+                case Isa::other: break;
+            }
+            throw std::logic_error("no CPU stepper for " + std::string(token(isa_)));
+        } else {
+            return std::make_unique<SceneStepper<typename C::descriptor, C, Density>>(scene.extents, collision,
+                                                                                      density, inflow, source);
+        }
     }
-    [[nodiscard]] static std::string name() { return "cpu"; }
+    [[nodiscard]] Isa isa() const { return isa_; }
+    [[nodiscard]] std::string name() const { return "cpu " + std::string(token(isa_)); }
+
+private:
+    Isa isa_;
 };
+
+using SceneBackend = BasicSceneBackend<LBL_CPU_DISPATCH != 0>;
 
 }  // namespace lbl::cpu
 

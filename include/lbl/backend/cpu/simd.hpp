@@ -1,7 +1,8 @@
 #pragma once
 // SIMD batches as kernel value types: a batch holds one population of
-// value_traits<V>::lanes neighbouring sites along x. The architecture is
-// xsimd's default for the compile flags (AVX2 + FMA in lbl's default build).
+// value_traits<V>::lanes neighbouring sites along x. cpu::simd takes xsimd's
+// default architecture for the file's compile flags; simd_on<Arch> names one
+// (the kernels built once per instruction set, backend/cpu/isa_stepper.hpp).
 #include <array>
 #include <cstddef>
 
@@ -41,11 +42,13 @@ struct scalar {
     template <class T>
     using value = T;
 };
-struct simd {
+template <class Arch>
+struct simd_on {
     static constexpr const char* name = "simd";
     template <class T>
-    using value = xsimd::batch<T>;
+    using value = xsimd::batch<T, Arch>;
 };
+struct simd : simd_on<xsimd::default_arch> {};
 
 }  // namespace cpu
 }  // namespace lbl

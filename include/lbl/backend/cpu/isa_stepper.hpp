@@ -1,0 +1,35 @@
+#pragma once
+// The CPU scene stepper for one instruction set, for a file built for it:
+// lbl_add_kernels (cmake/lblKernels.cmake) compiles one such file per
+// instruction set and kernel group with that set's flags, and keeps only
+// new_scene_stepper global in its object, so that no inline function compiled
+// there for a wider set can stand in for the one the rest of the program uses.
+#include "lbl/backend/cpu/scene_backend.hpp"
+
+namespace lbl::cpu {
+
+/// xsimd's architecture for an instruction set.
+template <Isa I>
+struct isa_arch;
+template <>
+struct isa_arch<Isa::sse2> {
+    using type = xsimd::sse2;
+};
+template <>
+struct isa_arch<Isa::avx2> {
+    using type = xsimd::fma3<xsimd::avx2>;
+};
+template <>
+struct isa_arch<Isa::avx512> {
+    using type = xsimd::avx512bw;
+};
+
+template <Isa I, class C, class Density>
+scene::SceneStepper* new_scene_stepper(const StepperRequest<C, Density>& r) {
+    static_assert(I == this_file_isa, "a stepper for an instruction set is built in a file compiled for it");
+    using Exec = simd_on<typename isa_arch<I>::type>;
+    return new SceneStepper<typename C::descriptor, C, Density, Exec>(r.extents, r.collision, r.density, r.inflow,
+                                                                      r.source);
+}
+
+}  // namespace lbl::cpu
