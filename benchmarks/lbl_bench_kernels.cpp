@@ -87,14 +87,14 @@ void copy_buffer_loop(const Real* a, Real* b, std::size_t count) {
 // alone; beside them, on the same lattice and threads, two steps of the stream-only kernel
 // (same layout, pattern and code) and two copies of the same bytes, so that the ratios to
 // both ceilings come from the same moments of a shared, noisy machine. Times are per step.
-template <class Exec, class L, class S, class C>
+template <class Exec, class L, class S, class C, class T = Real>
 void step(benchmark::State& state, const C& collision, bool with_density) {
     const long long n = state.range(0);
     const int threads = static_cast<int>(state.range(1));
     omp_set_num_threads(threads);
     const Extents e{n, n, n};
-    Lattice<D3Q19, L, Real, S> lattice(e, Boundaries::open());
-    lattice.fill(Real(1) / 19);
+    Lattice<D3Q19, L, T, S> lattice(e, Boundaries::open());
+    lattice.fill(T(Real(1) / 19));
     lattice.set_inflow(5, 1.0);
     const auto density = cloud_density(e);
     const std::size_t copy_count = e.sites() * 19;
@@ -121,10 +121,11 @@ void step(benchmark::State& state, const C& collision, bool with_density) {
                 2;
         benchmark::DoNotOptimize(b.data());
     }
-    const double bytes = (2.0 * 19 + (with_density ? 1 : 0)) * sizeof(Real);
+    // The density is read as float whatever the populations are stored in.
+    const double bytes = 2.0 * 19 * sizeof(T) + (with_density ? sizeof(Real) : 0);
     set_counters(state, e.sites(), bytes, threads);
     // Ratios of effective bandwidth: kernel bytes per kernel time over ceiling bytes per ceiling time.
-    state.counters["vs_stream_only"] = (bytes / kernel) / (2.0 * 19 * sizeof(Real) / stream);
+    state.counters["vs_stream_only"] = (bytes / kernel) / (2.0 * 19 * sizeof(T) / stream);
     state.counters["vs_copy"] = (bytes / kernel) / (2.0 * 19 * sizeof(Real) / copy);
 }
 
@@ -224,7 +225,8 @@ void register_pruning(const std::string& name, const PruningVolume& (*volume)())
     add("hg/all", [](benchmark::State& s, V v) { pruning(s, v, hg_conserving, v.field, hg_no_absorption, v.sparse); });
 }
 
-template <class L, class S>
+// A layout and streaming pattern's benchmarks, its populations stored in T.
+template <class L, class S, class T = Real>
 void register_layout(const std::string& layout, const std::vector<long long>& sizes, const std::vector<int>& threads) {
     auto add = [&](const std::string& name, auto fn) {
         auto* b = benchmark::RegisterBenchmark(name.c_str(), fn);
@@ -232,14 +234,26 @@ void register_layout(const std::string& layout, const std::vector<long long>& si
             for (int t : threads) b->Args({n, t});
         b->ArgNames({"n", "threads"})->Unit(benchmark::kMillisecond)->UseManualTime();
     };
-    add("stream_only/" + layout + "/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, vacuum, false); });
-    add("stream_only/" + layout + "/scalar", [](benchmark::State& s) { step<cpu::scalar, L, S>(s, vacuum, false); });
-    add("step/" + layout + "/isotropic/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, isotropic(), true); });
+    add("stream_only/" + layout + "/simd", [](benchmark::State& s) { step<cpu::simd, L, S, decltype(vacuum), T>(s, vacuum, false); });
+    add("stream_only/" + layout + "/scalar",
+        [](benchmark::State& s) { step<cpu::scalar, L, S, decltype(vacuum), T>(s, vacuum, false); });
+    using Iso = collision::SeedIsotropic<D3Q19>;
+    using HG = collision::SeedAnisotropic<D3Q19>;
+    add("step/" + layout + "/isotropic/simd", [](benchmark::State& s) { step<cpu::simd, L, S, Iso, T>(s, isotropic(), true); });
     add("step/" + layout + "/isotropic/scalar",
-        [](benchmark::State& s) { step<cpu::scalar, L, S>(s, isotropic(), true); });
-    add("step/" + layout + "/hg/simd", [](benchmark::State& s) { step<cpu::simd, L, S>(s, henyey_greenstein(), true); });
+        [](benchmark::State& s) { step<cpu::scalar, L, S, Iso, T>(s, isotropic(), true); });
+    add("step/" + layout + "/hg/simd", [](benchmark::State& s) { step<cpu::simd, L, S, HG, T>(s, henyey_greenstein(), true); });
     add("step/" + layout + "/hg/scalar",
-        [](benchmark::State& s) { step<cpu::scalar, L, S>(s, henyey_greenstein(), true); });
+        [](benchmark::State& s) { step<cpu::scalar, L, S, HG, T>(s, henyey_greenstein(), true); });
+    if constexpr (std::is_same_v<S, streaming::in_place> && std::is_same_v<L, layout::SoA>) {
+        // The lighting's kernels: the physical model of a natural cloud (albedo 0.999, HG 0.85).
+        using PhysicalIso = collision::Physical<phase::Isotropic, D3Q19>;
+        using PhysicalHG = collision::Physical<phase::HenyeyGreenstein, D3Q19>;
+        add("step/" + layout + "/physical_isotropic/simd",
+            [](benchmark::State& s) { step<cpu::simd, L, S, PhysicalIso, T>(s, physical_isotropic(), true); });
+        add("step/" + layout + "/physical_hg/simd",
+            [](benchmark::State& s) { step<cpu::simd, L, S, PhysicalHG, T>(s, physical_hg(), true); });
+    }
 }
 
 }  // namespace
@@ -276,5 +290,7 @@ extern "C" void LBL_BENCH_REGISTER(const lbl_bench::Options& o) {
     register_layout<layout::SoA, streaming::in_place>("SoA-AA", o.sizes, o.threads);
     register_layout<layout::AoS, streaming::in_place>("AoS-AA", o.sizes, o.threads);
     register_layout<AoSoA, streaming::in_place>("AoSoA-AA", o.sizes, o.threads);
+    // Half storage (core/half.hpp): half the bytes, the same arithmetic in float.
+    register_layout<layout::SoA, streaming::in_place, half>("SoA-AA-half", o.sizes, o.threads);
     for (const auto& [name, volume] : o.volumes) register_pruning(name, volume);
 }

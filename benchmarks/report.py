@@ -18,7 +18,7 @@ import re
 import sys
 
 BEGIN, END = "<!-- lbl-bench:begin -->", "<!-- lbl-bench:end -->"
-LAYOUTS = ("SoA", "AoS", "AoSoA", "SoA-AA", "AoS-AA", "AoSoA-AA")  # -AA: in-place streaming
+LAYOUTS = ("SoA", "AoS", "AoSoA", "SoA-AA", "AoS-AA", "AoSoA-AA", "SoA-AA-half")  # -AA: in place; -half: FP16
 SEED_STEPS = 6600  # steps to steady state of the seed's 128^3 run: L^2 / (pi^2 D), L = 128, D = 0.25
 
 
@@ -71,7 +71,7 @@ def table(context, rows):
                 out.append(f"| STREAM-style copy (SIMD loop) | | | {n} | {t} | {loop['ms']:.2f} | "
                            f"{loop['MLUPS']:.1f} | {loop['GBs']:.2f} | | {loop['GBs'] / copy['GBs']:.2f} |")
             for layout in LAYOUTS:
-                for kernel in ("stream_only", "isotropic", "hg"):
+                for kernel in ("stream_only", "isotropic", "hg", "physical_isotropic", "physical_hg"):
                     for code in ("simd", "scalar"):
                         key = (f"stream_only/{layout}/{code}" if kernel == "stream_only"
                                else f"step/{layout}/{kernel}/{code}", n, t)
@@ -80,7 +80,8 @@ def table(context, rows):
                             continue
                         vs_stream = f"{r['vs_stream']:.2f}" if kernel != "stream_only" else ""
                         vs_copy = f"{r['vs_copy']:.2f}"
-                        label = {"stream_only": "stream-only", "isotropic": "isotropic", "hg": "HG"}[kernel]
+                        label = {"stream_only": "stream-only", "isotropic": "isotropic", "hg": "HG",
+                                 "physical_isotropic": "physical isotropic", "physical_hg": "physical HG"}[kernel]
                         out.append(f"| {label} | {layout} | {code} | {n} | {t} | {r['ms']:.2f} | {r['MLUPS']:.1f} | "
                                    f"{r['GBs']:.2f} | {vs_stream} | {vs_copy} |")
     return out
@@ -95,11 +96,12 @@ def targets(rows):
     def get(kind, threads=t_all):
         return rows.get((kind, n, threads))
 
-    best = max(LAYOUTS, key=lambda l: get(f"step/{l}/isotropic/simd")["GBs"]
+    float_layouts = [l for l in LAYOUTS if not l.endswith("-half")]
+    best = max(float_layouts, key=lambda l: get(f"step/{l}/isotropic/simd")["GBs"]
                if get(f"step/{l}/isotropic/simd") else 0)
     iso = get(f"step/{best}/isotropic/simd")
     iso1 = get(f"step/{best}/isotropic/simd", 1)
-    best_hg = max(LAYOUTS, key=lambda l: get(f"step/{l}/hg/simd")["GBs"]
+    best_hg = max(float_layouts, key=lambda l: get(f"step/{l}/hg/simd")["GBs"]
                   if get(f"step/{l}/hg/simd") else 0)
     hg = get(f"step/{best_hg}/hg/simd")
     out.append(f"| target ({n}^3, {t_all} threads unless stated) | measured | goal |")
@@ -119,7 +121,8 @@ def targets(rows):
         if loop:
             out.append(f"| stream-only SoA-AA / SIMD-loop copy (separate rows) | {stream['GBs'] / loop['GBs']:.2f} | "
                        f">= 0.80 |")
-    patterns = [k for k in rows if k[0].startswith("stream_only/") and k[1] == n and k[2] == t_all]
+    patterns = [k for k in rows
+                if k[0].startswith("stream_only/") and "-half" not in k[0] and k[1] == n and k[2] == t_all]
     if patterns:
         top = max(patterns, key=lambda k: rows[k]["vs_copy"])
         out.append(f"| best stream-only ({top[0].split('/')[1]}) / memcpy copy beside | {rows[top]['vs_copy']:.2f} | "
@@ -128,6 +131,10 @@ def targets(rows):
         wide, avx2 = compute.get(f"{kernel}/avx512"), compute.get(f"{kernel}/avx2")
         if wide and avx2:
             out.append(f"| {kernel} collide-only, AVX-512 / AVX2 | {wide / avx2:.2f} | >= 1.3 |")
+    for kernel in ("isotropic", "physical_isotropic", "physical_hg"):
+        full, half = get(f"step/SoA-AA/{kernel}/simd"), get(f"step/SoA-AA-half/{kernel}/simd")
+        if full and half:
+            out.append(f"| {kernel} SoA-AA step, float / half storage time | {full['ms'] / half['ms']:.2f} | >= 1.6 |")
     if iso1 and t_all > 1:
         out.append(f"| isotropic {best} SIMD, {t_all} threads / 1 thread | {iso['MLUPS'] / iso1['MLUPS']:.2f} | >= 1.7 |")
     if compute:

@@ -43,9 +43,12 @@ function(lbl_isa_object out)
     if(NOT DEFINED LBL_ISA_FLAGS_${arg_ISA})
         message(FATAL_ERROR "lbl_isa_object(${arg_NAME}): ISA ${arg_ISA}: expected one of ${LBL_ISAS}")
     endif()
-    foreach(tool LINKER NM OBJCOPY)
-        if(NOT CMAKE_${tool})
-            message(FATAL_ERROR "lbl_isa_object(${arg_NAME}): no ${tool} found (binutils)")
+    # GNU ld for the relocatable link (lld has no --force-group-allocation), whichever linker
+    # the compiler uses.
+    find_program(LBL_RELOCATABLE_LINKER NAMES ld.bfd ld DOC "GNU ld, for lbl_isa_object's relocatable links")
+    foreach(tool LBL_RELOCATABLE_LINKER CMAKE_NM CMAKE_OBJCOPY)
+        if(NOT ${tool})
+            message(FATAL_ERROR "lbl_isa_object(${arg_NAME}): no ${tool} found (GNU binutils)")
         endif()
     endforeach()
     add_library(${arg_NAME} OBJECT ${arg_SOURCES})
@@ -58,7 +61,7 @@ function(lbl_isa_object out)
     endif()
     set(object "${CMAKE_CURRENT_BINARY_DIR}/${arg_NAME}.o")
     add_custom_command(OUTPUT "${object}"
-        COMMAND "${CMAKE_COMMAND}" "-DLINKER=${CMAKE_LINKER}" "-DNM=${CMAKE_NM}" "-DOBJCOPY=${CMAKE_OBJCOPY}"
+        COMMAND "${CMAKE_COMMAND}" "-DLINKER=${LBL_RELOCATABLE_LINKER}" "-DNM=${CMAKE_NM}" "-DOBJCOPY=${CMAKE_OBJCOPY}"
                 "-DINPUTS=$<JOIN:$<TARGET_OBJECTS:${arg_NAME}>,|>" "-DKEEP=${arg_KEEP}" "-DOUTPUT=${object}"
                 "-DALLOW_STARTUP=${arg_ALLOW_STARTUP}" -P "${_LBL_LOCALIZE_SCRIPT}"
         DEPENDS ${arg_NAME} "$<TARGET_OBJECTS:${arg_NAME}>" "${_LBL_LOCALIZE_SCRIPT}"
@@ -191,8 +194,15 @@ function(lbl_add_kernels name)
         string(APPEND group_${g}_body "template ${signature};\n")
         if(backend STREQUAL "cpu")
             # The stepper of each instruction set, in a file of its own (isa_stepper.hpp).
+            # The physical model's kernels store float or half (scene::Storage), the others float.
             set(types "lbl::scene::collision_of<${key}>, lbl::scene::density_of<lbl::scene::DensityKind::${density}>")
-            string(APPEND group_${g}_steppers "template lbl::scene::SceneStepper* lbl::cpu::new_scene_stepper<lbl::cpu::Isa::@isa@, ${types}>(const lbl::cpu::StepperRequest<${types}>&);\n")
+            set(storages float)
+            if(collision MATCHES "^physical_")
+                list(APPEND storages lbl::half)
+            endif()
+            foreach(storage IN LISTS storages)
+                string(APPEND group_${g}_steppers "template lbl::scene::SceneStepper* lbl::cpu::new_scene_stepper<lbl::cpu::Isa::@isa@, ${types}, ${storage}>(const lbl::cpu::StepperRequest<${types}>&);\n")
+            endforeach()
         endif()
         string(APPEND declarations "extern template ${signature};\n")
         string(APPEND entries "    lbl::scene::KernelEntry{${key}, &lbl::scene::make_kernel<${key}>},\n")

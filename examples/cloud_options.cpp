@@ -84,6 +84,12 @@ void add_options(CLI::App& app, Options& o) {
     solver->add_option("--gl", o.gl_platform, "GL platform for --backend gl")
         ->check(CLI::IsMember({"osmesa", "egl"}))
         ->capture_default_str();
+    solver
+        ->add_option("--storage", o.storage,
+                     "What the scattered light's populations are stored in: float, or half (2 bytes, computed in "
+                     "float; the physical model on the CPU)")
+        ->check(CLI::IsMember({"float", "half"}))
+        ->capture_default_str();
     solver->add_option("--threads", o.threads, "CPU threads (0: OpenMP's default)")->capture_default_str();
     solver->add_option("--progress", o.progress, "Progress bar on stderr: auto (when a terminal), on, off")
         ->check(CLI::IsMember({"auto", "on", "off"}))

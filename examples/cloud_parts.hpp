@@ -77,7 +77,7 @@ struct Options {
     // Solver
     double tolerance = 1e-5;
     long long max_steps = 20000;
-    std::string backend = "cpu", gl_platform = "osmesa", progress = "auto";
+    std::string backend = "cpu", gl_platform = "osmesa", progress = "auto", storage = "float";
     int threads = 0;
     // Camera and image
     std::optional<Vec> camera, target, camera_up;

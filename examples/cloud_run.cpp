@@ -81,6 +81,10 @@ int run(Options o) {
     settings.steady.max_steps = o.max_steps;
     settings.steady.progress = o.progress == "auto" ? -1 : o.progress == "on" ? 1 : 0;
     settings.steady.validate();
+    settings.storage = lbl::scene::parse_storage(o.storage);
+    if (settings.storage == lbl::scene::Storage::float16 && (o.backend != "cpu" || seed))
+        throw std::invalid_argument("--storage half: the physical model on the CPU backend stores half (this run: " +
+                                    std::string(seed ? "the seed's model" : "the GL backend") + ")");
     check_image_options(o.image);
     const bool rendered = !o.image.output.empty() || !o.image.pfm.empty();
     const lbl::scene::KernelTable kernels = lbl::kernels::lbl_kernels();
@@ -126,7 +130,8 @@ int run(Options o) {
         if (!path->empty()) outputs.add(*path);
 
     // Lighting.
-    std::string backend_name = "cpu " + cpu_code + ", " + std::to_string(omp_get_max_threads()) + " threads";
+    std::string backend_name = "cpu " + cpu_code + ", " + std::to_string(omp_get_max_threads()) + " threads, " +
+                               std::string(lbl::scene::token(settings.storage)) + " populations";
     lbl::scene::Illumination light;
     if (o.backend == "cpu") {
         light = lbl::scene::light_scene(scene, settings, kernels);

@@ -28,7 +28,8 @@ add_executable(lbl-tests
     test_real_clouds.cpp
     test_memory.cpp
     test_reflection_blocks.cpp
-    test_isa.cpp)
+    test_isa.cpp
+    test_half.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_kernels)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
@@ -231,6 +232,17 @@ if(TARGET lbl-cloud AND LBL_KERNEL_DISPATCH)
         add_test(NAME required.qemu COMMAND ${CMAKE_COMMAND} -DPART=qemu-x86_64
             -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/require_part.cmake)
     endif()
+endif()
+
+# Half storage: the physical model on the CPU stores it and says so; elsewhere it is refused.
+if(TARGET lbl-cloud)
+    add_test(NAME cli.storage_half COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=backend +cpu .*half populations"
+        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--size;16;--width;32;--height;24;--storage;half;--output;${CMAKE_CURRENT_BINARY_DIR}/storage-half.png"
+        -P ${LBL_EXPECT})
+    add_test(NAME cli.storage_half_seed COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+        "-DREGEX=--storage half: the physical model on the CPU backend stores half \\(this run: the seed's model\\)"
+        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--size;16;--model;seed;--storage;half;--output;${CMAKE_CURRENT_BINARY_DIR}/storage-seed.png"
+        -P ${LBL_EXPECT})
 endif()
 
 # A project outside this tree finds the installed package and runs: one

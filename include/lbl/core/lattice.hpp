@@ -23,7 +23,7 @@
 
 namespace lbl {
 
-template <Descriptor D, Layout L = layout::SoA, std::floating_point T = float,
+template <Descriptor D, Layout L = layout::SoA, PopulationType T = float,
           streaming::Pattern S = streaming::two_buffer>
 class Lattice {
 public:

@@ -44,18 +44,27 @@ class SourcedDensity : public Density {
 public:
     static constexpr int max_q = 27;
 
-    /// `source` (nullptr: none) must outlive this.
-    SourcedDensity(const Density& density, const Source* source, int q) : Density(density) {
+    /// `source` (nullptr: none) must outlive this; its light enters at `scale` times its strength
+    /// (a lattice that stores its populations scaled, backend/cpu/scene_backend.hpp).
+    SourcedDensity(const Density& density, const Source* source, int q, double scale = 1.0)
+        : Density(density), source_(source), q_(q) {
         if (!source) return;
         if (q > max_q) throw std::invalid_argument("a source over more than 27 directions");
         strength_ = source->strength.data();
-        for (int i = 0; i < q; ++i) share_[std::size_t(i)] = static_cast<float>(source->share[std::size_t(i)]);
+        set_scale(scale);
+    }
+    void set_scale(double scale) {
+        if (!source_) return;
+        for (int i = 0; i < q_; ++i)
+            share_[std::size_t(i)] = static_cast<float>(source_->share[std::size_t(i)] * scale);
     }
     /// Per site, or nullptr for no source.
     [[nodiscard]] const float* source() const { return strength_; }
     [[nodiscard]] float share(int i) const { return share_[std::size_t(i)]; }
 
 private:
+    const Source* source_ = nullptr;
+    int q_ = 0;
     const float* strength_ = nullptr;
     std::array<float, max_q> share_{};
 };

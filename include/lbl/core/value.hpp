@@ -6,9 +6,20 @@
 // number of lanes, fma and exp, and loads and stores of consecutive lanes.
 #include <cmath>
 #include <concepts>
+#include <type_traits>
 #include <utility>
 
+#include "lbl/core/half.hpp"
+
 namespace lbl {
+
+/// What a lattice stores its populations in: a floating-point type, or half (computed in float).
+template <class T>
+concept PopulationType = std::floating_point<T> || std::same_as<T, half>;
+
+/// The type a stored population is computed in.
+template <PopulationType T>
+using compute_type_t = std::conditional_t<std::is_same_v<T, half>, float, T>;
 
 template <class V>
 struct value_traits;
@@ -30,6 +41,8 @@ struct value_traits<V> {
     static V load(const V* p) { return *p; }
     static V load_aligned(const V* p) { return *p; }
     static void store(V* p, const V& v) { *p = v; }
+    static V load(const half* p) { return static_cast<V>(static_cast<float>(*p)); }
+    static void store(half* p, const V& v) { *p = half(v); }
     /// Lanes [0, k) from a, the rest from b (one lane: a when k > 0).
     static V blend_first(int k, const V& a, const V& b) { return k > 0 ? a : b; }
 };

@@ -66,7 +66,7 @@ concept Backend = std::constructible_from<B, const Device&> &&
              const density_of<B::density>& d, std::span<const double> inflow, const Source* source) {
     { B::kind } -> std::convertible_to<BackendKind>;
     { B::density } -> std::convertible_to<DensityKind>;
-    { b.make_stepper(s, c, d, inflow, source) } -> std::same_as<std::unique_ptr<SceneStepper>>;
+    { b.make_stepper(s, c, d, inflow, source, Storage::float32) } -> std::same_as<std::unique_ptr<SceneStepper>>;
 };
 
 template <KernelKey K>
@@ -119,14 +119,14 @@ public:
         return lambda_at_density(collision_, density);
     }
 
-    [[nodiscard]] std::unique_ptr<SceneStepper> stepper(std::span<const double> inflow,
-                                                        const Source* source) const override {
+    [[nodiscard]] std::unique_ptr<SceneStepper> stepper(std::span<const double> inflow, const Source* source,
+                                                        Storage storage) const override {
         if (inflow.size() != std::size_t(descriptor::q))
             throw std::invalid_argument("inflow for " + std::to_string(inflow.size()) + " directions; " +
                                         std::string(descriptor::name) + " has " + std::to_string(descriptor::q));
         if constexpr (K.density == DensityKind::masked)
-            return backend_.make_stepper(*scene_, collision_, *sparse_, inflow, source);
-        else return backend_.make_stepper(*scene_, collision_, *field_, inflow, source);
+            return backend_.make_stepper(*scene_, collision_, *sparse_, inflow, source, storage);
+        else return backend_.make_stepper(*scene_, collision_, *field_, inflow, source, storage);
     }
 
 private:

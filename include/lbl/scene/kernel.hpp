@@ -203,8 +203,10 @@ public:
     [[nodiscard]] virtual Eigen::MatrixXd update_matrix(double density) const = 0;
     /// A new lattice of the scene's extents, open faces with `inflow`, all populations 0, and
     /// `source` (copied; nullptr: none) added at every site each step (core/source.hpp).
+    /// `storage`: what the populations are kept in (half: the CPU kernels of the physical model).
     [[nodiscard]] virtual std::unique_ptr<SceneStepper> stepper(std::span<const double> inflow,
-                                                                const Source* source = nullptr) const = 0;
+                                                                const Source* source = nullptr,
+                                                                Storage storage = Storage::float32) const = 0;
 };
 
 /// Where a kernel runs: the CPU, or a GL context (OSMesa or EGL).

@@ -48,8 +48,11 @@ struct LightingSettings {
     SteadyStateSettings steady;
     bool uncollided = true;   ///< also solve for the sun's uncollided light
     bool directional = true;  ///< keep the light by direction, for the renderer's directional in-scattering
+    /// What the scattered light's populations are stored in (the uncollided light's: float, for its
+    /// exponential decay).
+    Storage storage = Storage::float32;
 
-    [[nodiscard]] LightingParts parts() const { return {uncollided, directional}; }
+    [[nodiscard]] LightingParts parts() const { return {uncollided, directional, storage}; }
 };
 
 struct Illumination {
@@ -217,7 +220,7 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
         if (!coarse.empty()) result.warning += (result.warning.empty() ? "" : "; ") + coarse;
     }
     {
-        const auto stepper = kernel->stepper(inflow, marched ? &marched->source : nullptr);
+        const auto stepper = kernel->stepper(inflow, marched ? &marched->source : nullptr, settings.storage);
         result.report = iterate_to_steady_state(*stepper, steady, "lighting");
         stepper->fluence(result.total);
         // The renderer scatters the light by direction only for an anisotropic lattice phase.

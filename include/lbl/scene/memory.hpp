@@ -56,10 +56,12 @@ decltype(auto) with_descriptor(LatticeKind l, F&& f) {
 
 /// Host bytes of one lattice of a scene kernel: the CPU's populations, or on GL the host copy made
 /// to upload them and to read them back.
-inline double lattice_bytes(LatticeKind l, BackendKind backend, const Extents& e) {
+inline double lattice_bytes(LatticeKind l, BackendKind backend, const Extents& e,
+                            Storage storage = Storage::float32) {
     return with_descriptor(l, [&](auto d) {
         using D = decltype(d);
-        if (backend == BackendKind::cpu) return cpu::SceneLattice<D>::bytes(e);
+        if (backend == BackendKind::cpu)
+            return storage == Storage::float16 ? cpu::SceneLattice<D, half>::bytes(e) : cpu::SceneLattice<D>::bytes(e);
         return double(sizeof(float)) * double(D::q) * double(e.sites());
     });
 }
@@ -86,6 +88,7 @@ inline bool sun_along_a_velocity(const Scene& scene) {
 struct LightingParts {
     bool uncollided = true;   ///< the sun's uncollided light
     bool directional = true;  ///< the light by direction, where the lattice's phase is anisotropic
+    Storage storage = Storage::float32;  ///< the scattered light's populations
 };
 
 /// The lattice a lighting will run: its extents, and whether the scene has a density field (a
@@ -103,7 +106,8 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
     const Extents& e = shape.extents;
     const double sites = double(e.sites()), field = double(sizeof(float)) * sites;
     const int q = detail::with_descriptor(scene.lattice, [](auto d) { return decltype(d)::q; });
-    const double lattice = detail::lattice_bytes(scene.lattice, backend, e);
+    const double lattice = detail::lattice_bytes(scene.lattice, backend, e, settings.storage);
+    const double uncollided_lattice = detail::lattice_bytes(scene.lattice, backend, e);
     // Per kernel: a field of ones for a homogeneous scene, and on the CPU the empty-block mask.
     const double ones = shape.density_field ? 0.0 : field;
     const double mask = backend == BackendKind::cpu
@@ -130,7 +134,7 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
     };
     auto uncollided_lattice_run = [&]() {
         MemoryEstimate m;
-        m.add("populations", lattice);  // the uncollided light's
+        m.add("populations", uncollided_lattice);  // the uncollided light's, in float
         m.add("density of ones", 2.0 * ones);
         m.add("empty-block mask", 2.0 * mask);
         m.add("fluence", 2.0 * field);

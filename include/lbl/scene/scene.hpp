@@ -51,6 +51,18 @@ inline Truncation parse_truncation(std::string_view name) {
     throw std::invalid_argument("truncation " + std::string(name) + ": expected delta-m or none");
 }
 
+/// What the scattered light's lattice stores its populations in: float, or IEEE half (2 bytes,
+/// computed in float; the CPU kernels of the physical model).
+enum class Storage { float32, float16 };
+
+constexpr std::string_view token(Storage s) { return s == Storage::float16 ? "half" : "float"; }
+
+inline Storage parse_storage(std::string_view name) {
+    if (name == "float") return Storage::float32;
+    if (name == "half") return Storage::float16;
+    throw std::invalid_argument("storage " + std::string(name) + ": expected float or half");
+}
+
 struct Scene {
     Extents extents{128, 128, 128};
     double voxel_size = 1.0;  ///< world length of one site, for output files and the camera

@@ -46,15 +46,16 @@ double slab_lattice_bytes(long long cells) {
     return 2.0 * double(populations) * sizeof(double) + 2.0 * double(cells) * sizeof(float);
 }
 
-/// The slab's steady state for a 3-D collision over `cells` sites in z, in double.
-template <Collision C>
+/// The slab's steady state for a 3-D collision over `cells` sites in z, its populations stored in T
+/// (double by default; float and half to measure what storage costs in accuracy).
+template <Collision C, PopulationType T = double>
 SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSettings settings = {}) {
     using D = typename C::descriptor;
     require_positive("cells", cells);
     Boundaries b;
     b.axis[2] = BoundaryKind::open;
     const Extents e{1, 1, cells};
-    using SlabLattice = Lattice<D, layout::SoA, double>;
+    using SlabLattice = Lattice<D, layout::SoA, T>;
     std::optional<SlabLattice> allocated;
     try {
         allocated.emplace(e, b);

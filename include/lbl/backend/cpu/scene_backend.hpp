@@ -7,6 +7,8 @@
 // built with LBL_SIMD_ARCH=dispatch (LBL_CPU_DISPATCH=1 in its files) has the
 // stepper of each kernel once per instruction set, each in a file built for
 // it (isa_stepper.hpp); elsewhere the stepper is the including file's own.
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <span>
@@ -14,6 +16,7 @@
 #include <vector>
 
 #include "lbl/backend/cpu/isa.hpp"
+#include "lbl/collision/physical.hpp"
 #include "lbl/backend/cpu/stepper.hpp"
 #include "lbl/core/block_mask.hpp"
 #include "lbl/core/lattice.hpp"
@@ -23,39 +26,121 @@
 
 namespace lbl::cpu {
 
-/// The lattice of a CPU scene kernel on descriptor D.
-template <Descriptor D>
-using SceneLattice = Lattice<D, layout::SoA, float, streaming::in_place>;
+/// The lattice of a CPU scene kernel on descriptor D, storing T.
+template <Descriptor D, PopulationType T = float>
+using SceneLattice = Lattice<D, layout::SoA, T, streaming::in_place>;
 
-/// A CPU lattice of a scene, open on every face, and its stepper (SIMD batches of Exec).
-template <Descriptor D, class C, class Density, class Exec = simd>
+/// Whether a collision's CPU kernels can store half: the physical model's.
+template <class C>
+inline constexpr bool stores_half = false;
+template <class Phase, Descriptor D>
+inline constexpr bool stores_half<collision::Physical<Phase, D>> = true;
+
+/// The scale a lattice storing T keeps its populations at: 1, except for half, whose 11 bits of
+/// precision hold from 6.1e-5 to 65504. There the largest inflow and source strength (`peak`)
+/// is put near 2^10, a power of two, so that scaling is exact and values 10^7 times smaller keep
+/// their full precision; SceneStepper lowers it when the light grows past 2^13.
+template <PopulationType T>
+double storage_scale(double peak) {
+    if constexpr (!std::is_same_v<T, half>) {
+        return 1.0;
+    } else {
+        if (!(peak > 0.0) || !std::isfinite(peak)) return 1.0;
+        return std::exp2(std::floor(std::log2(1024.0 / peak)));
+    }
+}
+
+/// A CPU lattice of a scene storing T, open on every face, and its stepper (SIMD batches of Exec).
+template <Descriptor D, class C, class Density, class Exec = simd, PopulationType T = float>
 class SceneStepper final : public scene::SceneStepper {
 public:
-    using lattice_type = SceneLattice<D>;
+    using lattice_type = SceneLattice<D, T>;
 
     SceneStepper(const Extents& extents, const C& collision, const Density& density, std::span<const double> inflow,
                  const Source* source)
         : lattice_(extents, Boundaries::open()),
           source_(source ? std::optional<Source>(*source) : std::nullopt),
-          density_(density, source_ ? &*source_ : nullptr, D::q),
+          scale_(storage_scale<T>(peak_of(inflow, source_ ? &*source_ : nullptr))),
+          density_(density, source_ ? &*source_ : nullptr, D::q, scale_),
           stepper_(lattice_, collision, density_) {
         if (source_) source_->validate(extents.sites(), D::q);
-        for (int i = 0; i < D::q; ++i) lattice_.set_inflow(i, inflow[std::size_t(i)]);
+        for (int i = 0; i < D::q; ++i) lattice_.set_inflow(i, inflow[std::size_t(i)] * scale_);
     }
     SceneStepper(const SceneStepper&) = delete;
     SceneStepper& operator=(const SceneStepper&) = delete;
 
-    void advance(long long steps) override { stepper_.advance(steps); }
-    void density(std::vector<float>& rho) override { stepper_.density(rho); }
-    void fluence(std::vector<float>& rho) override { stepper_.fluence(rho); }
-    void directional_fluence(std::vector<float>& out) override { stepper_.directional_fluence(out); }
+    void advance(long long steps) override {
+        if constexpr (std::is_same_v<T, half>) {
+            // Half overflows at 65504: the range is checked every few steps (a read of the lattice,
+            // 1/32 of the steps' traffic).
+            for (long long done = 0; done < steps;) {
+                const long long k = std::min<long long>(range_check_interval, steps - done);
+                stepper_.advance(k);
+                done += k;
+                keep_in_range();
+            }
+        } else {
+            stepper_.advance(steps);
+        }
+    }
+    void density(std::vector<float>& rho) override {
+        stepper_.density(rho);
+        unscale(rho);
+    }
+    void fluence(std::vector<float>& rho) override {
+        stepper_.fluence(rho);
+        unscale(rho);
+    }
+    void directional_fluence(std::vector<float>& out) override {
+        stepper_.directional_fluence(out);
+        unscale(out);
+    }
     [[nodiscard]] std::size_t sites() const override { return stepper_.sites(); }
     [[nodiscard]] Extents extents() const override { return stepper_.extents(); }
     [[nodiscard]] lattice_type& lattice() { return lattice_; }
+    /// Populations are kept at scale() times the light they carry.
+    [[nodiscard]] double scale() const { return scale_; }
 
 private:
+    static constexpr long long range_check_interval = 32;
+
+    static double peak_of(std::span<const double> inflow, const Source* source) {
+        double peak = 0.0;
+        for (double f : inflow) peak = std::max(peak, std::abs(f));
+        if (source) {
+            double share = 0.0, strength = 0.0;
+            for (double s : source->share) share = std::max(share, s);
+            for (float s : source->strength) strength = std::max(strength, double(std::abs(s)));
+            peak = std::max(peak, share * strength);
+        }
+        return peak;
+    }
+    void unscale(std::vector<float>& v) const {
+        if (scale_ == 1.0) return;
+        const float inverse = static_cast<float>(1.0 / scale_);  // a power of two: exact
+        for (float& x : v) x *= inverse;
+    }
+    /// Halves the scale by 2^4 at a time while a population exceeds 2^13 (an eighth of half's range).
+    void keep_in_range() {
+        auto populations = lattice_.populations();
+        float largest = 0.0f;
+#pragma omp parallel for reduction(max : largest) schedule(static) if (populations.size() >= 65536)
+        for (std::size_t k = 0; k < populations.size(); ++k) {
+            const float v = populations[k];
+            largest = std::max(largest, v < 0.0f ? -v : v);  // NaN stays out, as the guard reports it
+        }
+        if (!(largest > 8192.0f)) return;
+        double factor = 1.0;
+        while (largest * factor > 8192.0) factor /= 16.0;
+        for (auto& v : populations) v = half(static_cast<float>(v) * static_cast<float>(factor));
+        for (int i = 0; i < D::q; ++i) lattice_.set_inflow(i, static_cast<float>(lattice_.inflow()[i]) * factor);
+        scale_ *= factor;
+        density_.set_scale(scale_);
+    }
+
     lattice_type lattice_;
     std::optional<Source> source_;
+    double scale_;
     SourcedDensity<Density> density_;
     Stepper<Exec, lattice_type, C, SourcedDensity<Density>> stepper_;
 };
@@ -70,9 +155,9 @@ struct StepperRequest {
     const Source* source;
 };
 
-/// A new stepper running instruction set I: defined in isa_stepper.hpp, instantiated by
-/// lbl_add_kernels in a file built for I.
-template <Isa I, class C, class Density>
+/// A new stepper running instruction set I, storing T: defined in isa_stepper.hpp, instantiated
+/// by lbl_add_kernels in a file built for I.
+template <Isa I, class C, class Density, PopulationType T>
 scene::SceneStepper* new_scene_stepper(const StepperRequest<C, Density>& request);
 
 /// The CPU backend; `dispatch`: its steppers come from the files built per instruction set.
@@ -93,25 +178,37 @@ struct BasicSceneBackend {
     template <Collision C, class Density>
     std::unique_ptr<scene::SceneStepper> make_stepper(const scene::Scene& scene, const C& collision,
                                                       const Density& density, std::span<const double> inflow,
-                                                      const Source* source) const {
-        if constexpr (dispatch) {
-            const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
-            switch (isa_) {
-                case Isa::avx512: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx512>(request));
-                case Isa::avx2: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx2>(request));
-                case Isa::sse2: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::sse2>(request));
-                case Isa::other: break;
-            }
-            throw std::logic_error("no CPU stepper for " + std::string(token(isa_)));
-        } else {
-            return std::make_unique<SceneStepper<typename C::descriptor, C, Density>>(scene.extents, collision,
-                                                                                      density, inflow, source);
+                                                      const Source* source, scene::Storage storage) const {
+        if (storage == scene::Storage::float16) {
+            if constexpr (stores_half<C>)
+                return make_stepper<half>(scene, collision, density, inflow, source);
+            else throw std::invalid_argument("--storage half: the physical model's kernels store half, not this one");
         }
+        return make_stepper<float>(scene, collision, density, inflow, source);
     }
     [[nodiscard]] Isa isa() const { return isa_; }
     [[nodiscard]] std::string name() const { return "cpu " + std::string(token(isa_)); }
 
 private:
+    template <PopulationType T, Collision C, class Density>
+    std::unique_ptr<scene::SceneStepper> make_stepper(const scene::Scene& scene, const C& collision,
+                                                      const Density& density, std::span<const double> inflow,
+                                                      const Source* source) const {
+        if constexpr (dispatch) {
+            const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
+            switch (isa_) {
+                case Isa::avx512: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx512, C, Density, T>(request));
+                case Isa::avx2: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx2, C, Density, T>(request));
+                case Isa::sse2: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::sse2, C, Density, T>(request));
+                case Isa::other: break;
+            }
+            throw std::logic_error("no CPU stepper for " + std::string(token(isa_)));
+        } else {
+            return std::make_unique<SceneStepper<typename C::descriptor, C, Density, simd, T>>(
+                scene.extents, collision, density, inflow, source);
+        }
+    }
+
     Isa isa_;
 };
 

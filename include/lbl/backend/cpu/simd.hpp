@@ -5,8 +5,12 @@
 // (the kernels built once per instruction set, backend/cpu/isa_stepper.hpp).
 #include <array>
 #include <cstddef>
+#include <type_traits>
 
 #include <xsimd/xsimd.hpp>
+#if defined(__F16C__) || defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 #include "lbl/core/value.hpp"
 
@@ -23,6 +27,41 @@ struct value_traits<xsimd::batch<T, A>> {
     static V load(const T* p) { return V::load_unaligned(p); }
     static V load_aligned(const T* p) { return V::load_aligned(p); }
     static void store(T* p, const V& v) { v.store_unaligned(p); }
+    /// Half storage, converted with the instruction set's own instructions (F16C, AVX-512F) where
+    /// the file is built for them, else lane by lane (bit for bit the same: core/half.hpp).
+    static V load(const half* p) requires std::is_same_v<T, float> {
+#if defined(__AVX512F__)
+        if constexpr (V::size == 16) return _mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)));
+#endif
+#if defined(__F16C__)
+        if constexpr (V::size == 8) return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+        if constexpr (V::size == 4) return _mm_cvtph_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)));
+#endif
+        alignas(64) std::array<T, V::size> lane;
+        for (std::size_t l = 0; l < V::size; ++l) lane[l] = static_cast<float>(p[l]);
+        return V::load_aligned(lane.data());
+    }
+    static void store(half* p, const V& v) requires std::is_same_v<T, float> {
+#if defined(__AVX512F__)
+        if constexpr (V::size == 16) {
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), _mm512_cvtps_ph(v, _MM_FROUND_TO_NEAREST_INT));
+            return;
+        }
+#endif
+#if defined(__F16C__)
+        if constexpr (V::size == 8) {
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm256_cvtps_ph(v, _MM_FROUND_TO_NEAREST_INT));
+            return;
+        }
+        if constexpr (V::size == 4) {
+            _mm_storel_epi64(reinterpret_cast<__m128i*>(p), _mm_cvtps_ph(v, _MM_FROUND_TO_NEAREST_INT));
+            return;
+        }
+#endif
+        alignas(64) std::array<T, V::size> lane;
+        v.store_aligned(lane.data());
+        for (std::size_t l = 0; l < V::size; ++l) p[l] = half(lane[l]);
+    }
     /// Lanes [0, k) from a, the rest from b.
     static V blend_first(int k, const V& a, const V& b) {
         alignas(64) static constexpr auto lane_index = [] {

@@ -153,8 +153,9 @@ void collide_group(const C& collision, std::array<V, C::q>& f, const Density& de
 
 template <class V, class Lat>
 std::array<V, Lat::q> inflow_values(const Lat& lattice) {
+    using S = typename value_traits<V>::scalar_type;
     std::array<V, Lat::q> inflow;
-    for (int i = 0; i < Lat::q; ++i) inflow[i] = V(lattice.inflow()[i]);
+    for (int i = 0; i < Lat::q; ++i) inflow[i] = V(static_cast<S>(lattice.inflow()[i]));
     return inflow;
 }
 
@@ -239,7 +240,7 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
                 if (valid == W) {
                     map.template store<V>(buffer, target, x, i, f[i]);
                 } else {  // lanes past the row end would land on real sites
-                    alignas(64) std::array<T, W> lane;
+                    alignas(64) std::array<compute_type_t<T>, W> lane;
                     if constexpr (W == 1) lane[0] = f[i];
                     else f[i].store_aligned(lane.data());
                     for (int l = 0; l < valid; ++l) buffer[map.index(target, x + l, i)] = lane[l];
@@ -299,11 +300,11 @@ void in_place_local_step(Lat& lattice, const C& collision, const Density& densit
 }  // namespace detail
 
 /// One lattice step: stream and collide every site, with the lattice's streaming pattern.
-template <class Exec = simd, Descriptor D, Layout L, std::floating_point T, streaming::Pattern S, Collision C,
+template <class Exec = simd, Descriptor D, Layout L, PopulationType T, streaming::Pattern S, Collision C,
           class Density = UniformDensity>
 requires std::is_same_v<typename C::descriptor, D>
 void stream_collide(Lattice<D, L, T, S>& lattice, const C& collision, const Density& density = {}) {
-    using V = typename Exec::template value<T>;
+    using V = typename Exec::template value<compute_type_t<T>>;
     static_assert(lanes<V> <= static_cast<int>(RowGeometry::max_lanes), "SIMD groups wider than the row padding");
     detail::check_density_extents(density, lattice.extents());
     if constexpr (std::is_same_v<S, streaming::two_buffer>) detail::pull_step<V>(lattice, collision, density);

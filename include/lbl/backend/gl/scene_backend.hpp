@@ -106,7 +106,10 @@ struct SceneBackend {
     template <Collision C>
     std::unique_ptr<scene::SceneStepper> make_stepper(const scene::Scene& scene, const C& collision,
                                                       const DensityField<float>& density,
-                                                      std::span<const double> inflow, const Source* source) const {
+                                                      std::span<const double> inflow, const Source* source,
+                                                      scene::Storage storage) const {
+        if (storage != scene::Storage::float32)
+            throw std::invalid_argument("--storage half: the GL backend stores its populations in float");
         return make_shader_stepper<typename C::descriptor>(*context, shader_collision(collision), scene.extents, inflow,
                                                            density, source);
     }
