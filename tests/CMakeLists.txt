@@ -215,8 +215,9 @@ endif()
 # The instruction set chosen at run time, on CPUs this one is not: lbl-cloud under QEMU's user
 # mode as a Haswell (AVX2, no AVX-512) and a Nehalem (no AVX), where an instruction of a wider
 # set anywhere but in its own stepper would end the run (SIGILL). QEMU cannot run AVX-512, so the
-# widest set is checked on a CPU that has it by test_isa.cpp alone.
-if(TARGET lbl-cloud AND LBL_KERNEL_DISPATCH)
+# widest set is checked on a CPU that has it by test_isa.cpp alone. Not in sanitized builds:
+# QEMU cannot give AddressSanitizer its shadow memory.
+if(TARGET lbl-cloud AND LBL_KERNEL_DISPATCH AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
     find_program(LBL_QEMU_X86_64 qemu-x86_64)
     if(LBL_QEMU_X86_64)
         foreach(cpu_isa IN ITEMS "Haswell|avx2" "Nehalem|sse2")
