@@ -224,8 +224,13 @@ ${group_${g}_includes}#include <lbl/scene/compiled_kernel.hpp>
 
 ${group_${g}_preamble}${group_${g}_body}" @ONLY)
         list(APPEND sources "${source}")
+        # Dispatching, the SSE2 steppers are the kernel file's own (it is built for baseline x86-64,
+        # scene_backend.hpp); the wider sets get files of their own.
         if(dispatch AND group_${g}_steppers)
             foreach(isa IN LISTS LBL_ISAS)
+                if(isa STREQUAL "sse2")
+                    continue()
+                endif()
                 string(REPLACE "@isa@" "${isa}" steppers "${group_${g}_steppers}")
                 set(isa_source "${dir}/${isa}/${group}.cpp")
                 file(CONFIGURE OUTPUT "${isa_source}" CONTENT

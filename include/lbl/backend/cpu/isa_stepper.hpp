@@ -8,13 +8,10 @@
 
 namespace lbl::cpu {
 
-/// xsimd's architecture for an instruction set.
+/// xsimd's architecture for an instruction set wider than the baseline (SSE2's stepper is the
+/// kernel file's own, scene_backend.hpp).
 template <Isa I>
 struct isa_arch;
-template <>
-struct isa_arch<Isa::sse2> {
-    using type = xsimd::sse2;
-};
 template <>
 struct isa_arch<Isa::avx2> {
     using type = xsimd::fma3<xsimd::avx2>;

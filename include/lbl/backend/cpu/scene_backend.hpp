@@ -4,9 +4,10 @@
 // of the density only streamed, a Source added where the lighting gives one.
 //
 // The SIMD width is the scene::Device's instruction set. A kernel library
-// built with LBL_SIMD_ARCH=dispatch (LBL_CPU_DISPATCH=1 in its files) has the
-// stepper of each kernel once per instruction set, each in a file built for
-// it (isa_stepper.hpp); elsewhere the stepper is the including file's own.
+// built with LBL_SIMD_ARCH=dispatch (LBL_CPU_DISPATCH=1 in its files, built
+// for baseline x86-64) has the SSE2 stepper of each kernel in its own file and
+// the AVX2 and AVX-512 ones each in a file built for them (isa_stepper.hpp);
+// elsewhere the stepper is the including file's own.
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -199,7 +200,9 @@ private:
             switch (isa_) {
                 case Isa::avx512: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx512, C, Density, T>(request));
                 case Isa::avx2: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx2, C, Density, T>(request));
-                case Isa::sse2: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::sse2, C, Density, T>(request));
+                case Isa::sse2:  // the baseline this file is built for: its own
+                    return std::make_unique<SceneStepper<typename C::descriptor, C, Density, simd_on<xsimd::sse2>, T>>(
+                        scene.extents, collision, density, inflow, source);
                 case Isa::other: break;
             }
             throw std::logic_error("no CPU stepper for " + std::string(token(isa_)));
