@@ -15,6 +15,8 @@
 #include <lbl/scene/kernel.hpp>
 #include <lbl/scene/lighting.hpp>
 
+#include "scene_helpers.hpp"
+
 using namespace lbl;
 
 namespace {
@@ -40,14 +42,7 @@ scene::Scene forward_cloud(double sun_intensity) {
 }
 
 std::vector<float> fluence_after(const scene::Scene& sc, scene::Storage storage, int steps) {
-    const scene::KernelTable table = kernels::lbl_kernels();
-    const auto kernel = table.make(scene::choose_kernel(sc, scene::BackendKind::cpu), sc, sc.medium,
-                                   scene::Device::cpu());
-    const auto stepper = kernel->stepper(kernel->inflow(sc.sun, sc.sky), nullptr, storage);
-    stepper->advance(steps);
-    std::vector<float> out;
-    stepper->fluence(out);
-    return out;
+    return test::fluence_after(sc, steps, scene::Device::cpu(), storage);
 }
 
 }  // namespace
@@ -129,21 +124,13 @@ TEST_CASE("half: light that grows past the scale is scaled down, not lost to inf
     scene::Scene sc;
     sc.extents = {24, 20, 16};
     sc.medium = scene::Medium{4.0, 0.0, 0.0, scene::Model::physical};
-    const scene::KernelTable table = kernels::lbl_kernels();
-    const auto kernel = table.make(scene::choose_kernel(sc, scene::BackendKind::cpu), sc, sc.medium,
-                                   scene::Device::cpu());
     Source source;
     source.strength.assign(sc.extents.sites(), 1.0f);
     source.share.assign(19, 1.0 / 18);
     source.share[0] = 0.0;
     const std::vector<double> dark(19, 0.0);
-    std::vector<float> a, b;
-    const auto in_float = kernel->stepper(dark, &source, scene::Storage::float32);
-    const auto in_half = kernel->stepper(dark, &source, scene::Storage::float16);
-    in_float->advance(300);
-    in_half->advance(300);
-    in_float->fluence(a);
-    in_half->fluence(b);
+    const auto a = test::fluence_after(sc, 300, scene::Device::cpu(), scene::Storage::float32, &dark, &source);
+    const auto b = test::fluence_after(sc, 300, scene::Device::cpu(), scene::Storage::float16, &dark, &source);
     double peak = 0.0;
     for (float v : a) peak = std::max(peak, double(v));
     // A population is about fluence / (18 mean |c|) = fluence / 23: past 65504 / 2^14.

@@ -14,6 +14,8 @@
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/kernel.hpp>
 
+#include "scene_helpers.hpp"
+
 using namespace lbl;
 
 namespace {
@@ -36,17 +38,6 @@ public:
 private:
     std::optional<std::string> old_;
 };
-
-/// The fluence after `steps` steps of the scene's CPU kernel on instruction set isa.
-std::vector<float> fluence_on(const scene::KernelTable& table, const scene::Scene& sc, cpu::Isa isa, int steps) {
-    const auto kernel = table.make(scene::choose_kernel(sc, scene::BackendKind::cpu), sc, sc.medium,
-                                   scene::Device::cpu(isa));
-    const auto stepper = kernel->stepper(kernel->inflow(sc.sun, sc.sky));
-    stepper->advance(steps);
-    std::vector<float> out;
-    stepper->fluence(out);
-    return out;
-}
 
 }  // namespace
 
@@ -107,13 +98,13 @@ TEST_CASE("isa: every instruction set this CPU runs lights a cloud alike", "[isa
                                                     : scene::Medium{0.9, 0.1, 0.0, model};
         sc.sun = scene::Sun{{0.3, 0.2, -1}, 1.0};
         sc.sky = 0.1;
-        const auto reference = fluence_on(table, sc, runs.front(), 60);
+        const auto reference = test::fluence_after(sc, 60, scene::Device::cpu(runs.front()));
         double total = 0.0;
         for (float v : reference) total += v;
         REQUIRE(total > 0.0);
         for (cpu::Isa isa : runs) {
             INFO(cpu::token(runs.front()) << " against " << cpu::token(isa));
-            const auto other = fluence_on(table, sc, isa, 60);
+            const auto other = test::fluence_after(sc, 60, scene::Device::cpu(isa));
             REQUIRE(other.size() == reference.size());
             double worst = 0.0;
             for (std::size_t s = 0; s < other.size(); ++s)
