@@ -20,7 +20,7 @@ namespace lbl::collision {
 
 /// sum_j omega_ij f_j for i = 1 .. q-1 (entry 0 left default).
 template <bool with_rest, std::size_t q, class V, class S>
-std::array<V, q> dense_product(const std::array<std::array<S, q>, q>& omega, const std::array<V, q>& f) {
+LBL_INLINE std::array<V, q> dense_product(const std::array<std::array<S, q>, q>& omega, const std::array<V, q>& f) {
     std::array<V, q> out{};
     // Rows in blocks: `block` independent FMA chains in flight hide the FMA latency
     // and fit the SIMD registers; each row still sums over j in order.
@@ -60,7 +60,7 @@ public:
     [[nodiscard]] bool blocked() const { return blocks_.exact(); }
 
     template <class V>
-    [[nodiscard]] std::array<V, q> operator()(const std::array<V, q>& f) const {
+    [[nodiscard]] LBL_INLINE std::array<V, q> operator()(const std::array<V, q>& f) const {
         if (blocks_.exact()) return blocks_.apply(f);
         using S = typename value_traits<V>::scalar_type;
         if constexpr (std::is_same_v<S, float>) return dense_product<with_rest>(dense_float_, f);
@@ -75,7 +75,7 @@ private:
 
 /// f_i + density (omega f)_i for i = 1 .. q-1; out_0 = f_0.
 template <Descriptor D, bool with_rest, class V>
-std::array<V, D::q> dense_update(const ScatteringProduct<D, with_rest>& omega, const std::array<V, D::q>& f,
+LBL_INLINE std::array<V, D::q> dense_update(const ScatteringProduct<D, with_rest>& omega, const std::array<V, D::q>& f,
                                  const V& density) {
     std::array<V, D::q> out = omega(f);
     unroll<D::q - 1>([&](auto k) { out[k + 1] = f[k + 1] + density * out[k + 1]; });

@@ -93,7 +93,7 @@ public:
     [[nodiscard]] bool blocked() const { return product_.blocked(); }
 
     template <class V>
-    void collide(std::array<V, q>& f, const V& density) const {
+    LBL_INLINE void collide(std::array<V, q>& f, const V& density) const {
         using S = typename value_traits<V>::scalar_type;
         constexpr bool single = std::is_same_v<S, float>;
         const auto& exponent = [&]() -> const auto& {

@@ -111,7 +111,7 @@ struct Orbits {
 /// The unnormalised Walsh-Hadamard transform (its own inverse up to 2^k) of the 2^k values
 /// value(u), into a[offset + u].
 template <int k, int offset, class V, std::size_t n, class Value>
-void walsh_hadamard(std::array<V, n>& out, Value value) {
+LBL_INLINE void walsh_hadamard(std::array<V, n>& out, Value value) {
     V* a = out.data() + offset;
     unroll<(1 << k)>([&](auto u) { a[u] = value(u); });
     unroll<k>([&](auto b) {
@@ -186,7 +186,7 @@ public:
     }
 
     template <class V>
-    [[nodiscard]] std::array<V, q> apply(const std::array<V, q>& x) const {
+    [[nodiscard]] LBL_INLINE std::array<V, q> apply(const std::array<V, q>& x) const {
         using S = typename value_traits<V>::scalar_type;
         const auto& block = [&]() -> const auto& {
             if constexpr (std::is_same_v<S, float>) return block_float_;

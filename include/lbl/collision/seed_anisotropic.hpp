@@ -36,7 +36,7 @@ public:
     [[nodiscard]] bool blocked() const { return product_.blocked(); }
 
     template <class V>
-    void collide(std::array<V, q>& f, const V& density) const {
+    LBL_INLINE void collide(std::array<V, q>& f, const V& density) const {
         const auto moving = moving_sum(f);
         auto out = dense_update(product_, f, density);
         if constexpr (uses_rest) out[0] = f[0] + (moving - moving_sum(out));

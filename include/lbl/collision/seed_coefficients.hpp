@@ -43,7 +43,7 @@ struct CompensatedSum {
     V sum;
     V error;
     /// The difference of two sums, rounded once more.
-    friend V operator-(const CompensatedSum& a, const CompensatedSum& b) {
+    LBL_INLINE friend V operator-(const CompensatedSum& a, const CompensatedSum& b) {
         return (a.sum - b.sum) + (a.error - b.error);
     }
 };
@@ -53,7 +53,7 @@ namespace detail {
 /// f[lo] + ... + f[lo + n - 1] as a pairwise tree of TwoSums, each node's error carried up: the
 /// additions of one level are independent, so the sum takes log2(n) additions' latency, not n.
 template <std::size_t lo, std::size_t n, class V, std::size_t Q>
-CompensatedSum<V> pairwise_sum(const std::array<V, Q>& f) {
+LBL_INLINE CompensatedSum<V> pairwise_sum(const std::array<V, Q>& f) {
     if constexpr (n == 1) {
         return {f[lo], constant<V>(0.0)};
     } else {
@@ -70,7 +70,7 @@ CompensatedSum<V> pairwise_sum(const std::array<V, Q>& f) {
 /// Sum of the moving populations f_1 .. f_{q-1}, in a fixed order (a pairwise tree), with its
 /// rounding error (Knuth's TwoSum per addition: no branch, exact for any magnitudes).
 template <class V, std::size_t Q>
-CompensatedSum<V> moving_sum(const std::array<V, Q>& f) {
+LBL_INLINE CompensatedSum<V> moving_sum(const std::array<V, Q>& f) {
     return detail::pairwise_sum<1, Q - 1>(f);
 }
 

@@ -31,7 +31,7 @@ public:
     [[nodiscard]] Matrix<D> lambda() const { return seed_lambda<D>(s_, phase::Isotropic{}); }
 
     template <class V>
-    void collide(std::array<V, q>& f, const V& density) const {
+    LBL_INLINE void collide(std::array<V, q>& f, const V& density) const {
         const auto moving = moving_sum(f);
         const V source = f[0] + constant<V>(s_.sigma_s) * moving.sum;
         const V sigma_t = constant<V>(s_.sigma_t());

@@ -31,7 +31,7 @@ public:
     }
 
     template <class V>
-    void collide(std::array<V, q>& f, const V& density) const {
+    LBL_INLINE void collide(std::array<V, q>& f, const V& density) const {
         const V reverse = density * constant<V>(1.0 - rho_);
         std::array<V, q> out;
         for (int i = 0; i < q; ++i) out[i] = f[i] + reverse * (f[D::opposite[i]] - f[i]);

@@ -32,7 +32,7 @@ public:
     }
 
     template <class V>
-    void collide(std::array<V, q>& f, const V& density) const {
+    LBL_INLINE void collide(std::array<V, q>& f, const V& density) const {
         const V sigma_t = constant<V>(s_.sigma_t());
         for (int i = 0; i < q; ++i)
             if (direction_class<D>[i] != DirectionClass::rest) f[i] = f[i] - density * sigma_t * f[i];

@@ -4,6 +4,7 @@
 // It is the stream-only ceiling of the benchmarks: the same access pattern as
 // any collision, no arithmetic.
 #include "lbl/collision/collision.hpp"
+#include "lbl/core/value.hpp"
 
 namespace lbl::collision {
 
@@ -17,7 +18,7 @@ public:
     [[nodiscard]] Matrix<D> lambda() const { return Matrix<D>::Identity(); }
 
     template <class V>
-    void collide(std::array<V, q>& /*f*/, const V& /*density*/) const {}
+    LBL_INLINE void collide(std::array<V, q>& /*f*/, const V& /*density*/) const {}
 };
 
 }  // namespace lbl::collision

@@ -11,6 +11,15 @@
 
 #include "lbl/core/half.hpp"
 
+/// Per-site code is forced inline into the stepper's loop: a call left out of line (the compiler's
+/// growth limits leave large ones so) takes its std::array<V, q> through memory, every population
+/// of the site a round trip through the stack. Measured: the HG update 45 -> 71 MLUPS per thread.
+#if defined(__GNUC__) || defined(__clang__)
+#define LBL_INLINE [[gnu::always_inline]] inline
+#else
+#define LBL_INLINE inline
+#endif
+
 namespace lbl {
 
 /// What a lattice stores its populations in: a floating-point type, or half (computed in float).
@@ -68,12 +77,18 @@ V exp(const V& x) {
 template <class V>
 inline constexpr int lanes = value_traits<V>::lanes;
 
+namespace detail {
+template <class Body, int... k>
+LBL_INLINE constexpr void unroll_each(Body& body, std::integer_sequence<int, k...>) {
+    (body(std::integral_constant<int, k>{}), ...);
+}
+}  // namespace detail
+
 /// Calls body(std::integral_constant<int, k>) for k = 0 .. N-1, unrolled: kernels index
 /// small arrays of values by constants so that they stay in registers.
 template <int N, class Body>
-constexpr void unroll(Body&& body) {
-    [&]<int... k>(std::integer_sequence<int, k...>) { (body(std::integral_constant<int, k>{}), ...); }
-    (std::make_integer_sequence<int, N>{});
+LBL_INLINE constexpr void unroll(Body&& body) {
+    detail::unroll_each(body, std::make_integer_sequence<int, N>{});
 }
 
 }  // namespace lbl

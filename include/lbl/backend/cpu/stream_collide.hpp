@@ -47,7 +47,7 @@ namespace cpu {
 
 /// Medium density of `valid` consecutive sites from site0 as a V (lanes past `valid` are 0).
 template <class V, class Density>
-V density_of(const Density& density, std::size_t site0, int valid) {
+LBL_INLINE V density_of(const Density& density, std::size_t site0, int valid) {
     using T = typename value_traits<V>::scalar_type;
     if constexpr (std::is_same_v<Density, UniformDensity>) {
         return constant<V>(1.0);
@@ -124,7 +124,7 @@ inline constexpr int first_direction = leaves_rest_out<C> ? 1 : 0;
 
 /// `valid` consecutive floats from p as a V (lanes past `valid` are 0).
 template <class V>
-V lanes_from(const float* p, int valid) {
+LBL_INLINE V lanes_from(const float* p, int valid) {
     using T = typename value_traits<V>::scalar_type;
     if constexpr (std::is_same_v<T, float>)
         if (valid == lanes<V>) return value_traits<V>::load(p);
@@ -137,7 +137,7 @@ V lanes_from(const float* p, int valid) {
 /// collision is the identity and the group only streams (a source is 0 where the density is).
 /// Then a SourcedDensity's source, if it has one (core/source.hpp).
 template <class V, class C, class Density>
-void collide_group(const C& collision, std::array<V, C::q>& f, const Density& density, std::size_t row,
+LBL_INLINE void collide_group(const C& collision, std::array<V, C::q>& f, const Density& density, std::size_t row,
                    std::size_t row_site, long long x0, int valid) {
     using T = typename value_traits<V>::scalar_type;
     if constexpr (requires { density.mask(); })
@@ -147,7 +147,9 @@ void collide_group(const C& collision, std::array<V, C::q>& f, const Density& de
     if constexpr (requires { density.source(); })
         if (const float* source = density.source()) {
             const V strength = lanes_from<V>(source + site0, valid);
-            for (int i = first_direction<C>; i < C::q; ++i) f[i] = lbl::fma(V(T(density.share(i))), strength, f[i]);
+            constexpr int first = first_direction<C>;
+            unroll<C::q - first>(
+                [&](auto k) { f[first + k] = lbl::fma(V(T(density.share(first + k))), strength, f[first + k]); });
         }
 }
 
@@ -163,14 +165,16 @@ std::array<V, Lat::q> inflow_values(const Lat& lattice) {
 /// from buffer slot slot(i) of its source row at x0 - c_ix, or the inflow where that row is outside;
 /// directions before `first` are 0.
 template <class V, Descriptor D, int first, class Map, class T, class Slot>
-std::array<V, D::q> gather(const Map& map, const T* buffer, const std::array<long long, D::q>& source_row, long long x0,
+LBL_INLINE std::array<V, D::q> gather(const Map& map, const T* buffer, const std::array<long long, D::q>& source_row, long long x0,
                            const std::array<V, D::q>& inflow, Slot slot) {
     std::array<V, D::q> f;
-    for (int i = 0; i < first; ++i) f[i] = V(0);
-    for (int i = first; i < D::q; ++i)
-        f[i] = source_row[i] < 0 ? inflow[i]
-                                 : map.template load<V>(buffer, static_cast<std::size_t>(source_row[i]),
-                                                        x0 - lbl::detail::velocity<D>(i, 0), slot(i));
+    unroll<D::q>([&](auto i) {
+        if constexpr (i < first) f[i] = V(0);
+        else
+            f[i] = source_row[i] < 0 ? inflow[i]
+                                     : map.template load<V>(buffer, static_cast<std::size_t>(source_row[i]),
+                                                            x0 - lbl::detail::velocity<D>(i, 0), slot(i));
+    });
     return f;
 }
 
@@ -200,7 +204,7 @@ void pull_step(Lat& lattice, const C& collision, const Density& density) {
             auto f = gather<V, D, first>(map, cur, source_row, x0, inflow, [](int i) { return i; });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
             collide_group(collision, f, density, row, row_site, x0, valid);
-            for (int i = first; i < q; ++i) map.template store<V>(next, row, x0, i, f[i]);
+            unroll<q - first>([&](auto k) { map.template store<V>(next, row, x0, first + k, f[first + k]); });
         }
     }
 }
@@ -233,8 +237,9 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
             auto f = gather<V, D, first>(map, buffer, source_row, x0, inflow, [](int i) { return D::opposite[i]; });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
             collide_group(collision, f, density, row, row_site, x0, valid);
-            for (int i = first; i < q; ++i) {
-                if (target_row[i] < 0) continue;  // leaves through an open face
+            unroll<q - first>([&](auto k) {
+                constexpr int i = first + k;
+                if (target_row[i] < 0) return;  // leaves through an open face
                 const auto target = static_cast<std::size_t>(target_row[i]);
                 const long long x = x0 + lbl::detail::velocity<D>(i, 0);
                 if (valid == W) {
@@ -245,7 +250,7 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
                     else f[i].store_aligned(lane.data());
                     for (int l = 0; l < valid; ++l) buffer[map.index(target, x + l, i)] = lane[l];
                 }
-            }
+            });
         }
     }
 
@@ -288,11 +293,16 @@ void in_place_local_step(Lat& lattice, const C& collision, const Density& densit
         const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
         for (long long x0 = 0; x0 < e.nx; x0 += W) {  // a partial group's extra lanes stay in the padding
             std::array<V, q> f;
-            for (int i = 0; i < first; ++i) f[i] = V(0);
-            for (int i = first; i < q; ++i) f[i] = map.template load<V>(buffer, row, x0, i);
+            unroll<q>([&](auto i) {
+                if constexpr (i < first) f[i] = V(0);
+                else f[i] = map.template load<V>(buffer, row, x0, i);
+            });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
             collide_group(collision, f, density, row, row_site, x0, valid);
-            for (int i = first; i < q; ++i) map.template store<V>(buffer, row, x0, D::opposite[i], f[i]);
+            unroll<q - first>([&](auto k) {
+                constexpr int i = first + k;
+                map.template store<V>(buffer, row, x0, D::opposite[i], f[i]);
+            });
         }
     }
 }
