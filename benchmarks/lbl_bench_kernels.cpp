@@ -121,8 +121,10 @@ void step(benchmark::State& state, const C& collision, bool with_density) {
                 2;
         benchmark::DoNotOptimize(b.data());
     }
-    // The density is read as float whatever the populations are stored in.
-    const double bytes = 2.0 * 19 * sizeof(T) + (with_density ? sizeof(Real) : 0);
+    // The density is read as float whatever the populations are stored in; a collision that leaves
+    // the rest direction out moves 18 populations.
+    const int moving = leaves_rest_out<C> ? 18 : 19;
+    const double bytes = 2.0 * moving * sizeof(T) + (with_density ? sizeof(Real) : 0);
     set_counters(state, e.sites(), bytes, threads);
     // Ratios of effective bandwidth: kernel bytes per kernel time over ceiling bytes per ceiling time.
     state.counters["vs_stream_only"] = (bytes / kernel) / (2.0 * 19 * sizeof(T) / stream);

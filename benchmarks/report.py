@@ -56,7 +56,9 @@ def table(context, rows):
                f"{context.get('mhz_per_cpu', '?')} MHz (as reported by Google Benchmark), run on "
                f"{context.get('date', '?')}; CPU kernels on {context.get('lbl_isa', '?')}. "
                f"float populations, D3Q19, open lattice with a density field; bytes per site update: "
-               f"156 for collisions (19 read, 19 written, density), 152 for the stream-only kernel.")
+               f"156 for collisions (19 read, 19 written, density), 148 for the physical ones (they leave "
+               f"the rest direction out: 18 and 18), 152 for the stream-only kernel; half the population "
+               f"bytes in half storage.")
     out.append("")
     out.append("| kernel | layout | code | n^3 | threads | ms/step | MLUPS | GB/s | / stream-only beside | / copy beside |")
     out.append("|---|---|---|---|---|---|---|---|---|---|")
