@@ -173,8 +173,12 @@ int run(Options o) {
                 lbl::analysis::to_string(light.stability.verdict), light.stability.spectral_radius,
                 light.stability.oscillation);
     std::printf("  %-15s %lld to steady state + %lld uncollided\n", "steps", r.steps, light.uncollided_steps);
-    std::printf("  %-15s %.3g (tolerance %.3g, %s); estimated error %.2g\n", "residual", r.residual, o.tolerance,
-                r.converged ? "converged" : "NOT converged", r.estimated_error);
+    if (std::isfinite(r.noise_floor))
+        std::printf("  %-15s %.3g (tolerance %.3g, converged to the noise of half storage, relative %.2g)\n",
+                    "residual", r.residual, o.tolerance, r.noise_floor);
+    else
+        std::printf("  %-15s %.3g (tolerance %.3g, %s); estimated error %.2g\n", "residual", r.residual, o.tolerance,
+                    r.converged ? "converged" : "NOT converged", r.estimated_error);
     std::printf("  %-15s %.2f s volume, %.2f s lighting (%.0f MLUPS), %.2f s image\n", "time", load_seconds,
                 r.seconds + light.uncollided_seconds, light.mlups(), render_seconds);
     std::printf("  %-15s %.2f s\n", "total", since(start));

@@ -8,12 +8,14 @@
 #include <limits>
 #include <vector>
 
+#include <lbl/backend/cpu/simd.hpp>
 #include <lbl/collision/physical.hpp>
 #include <lbl/core/half.hpp>
 #include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/kernel.hpp>
 #include <lbl/scene/lighting.hpp>
+#include <lbl/scene/slab.hpp>
 
 #include "scene_helpers.hpp"
 
@@ -89,6 +91,78 @@ TEST_CASE("half: floats round to the nearest half, ties to even", "[half]") {
             ++off;
     }
     CHECK(off == 0);
+}
+
+TEST_CASE("half: stochastic rounding is unbiased, leaves halves as they are, and is the same on every path",
+          "[half]") {
+    const std::uint32_t step_key = dither_step_key(7);
+    constexpr std::uint32_t sites = 1u << 16;
+    auto bits_of = [&](std::uint32_t site, std::uint32_t i) { return dither_bits(dither_site_key(site * 19, step_key), i); };
+    for (const float v : {1.0f + 0x1p-12f, 1.0f + 0x1.8p-11f, 1000.3f, 3.0e-4f, 6.5e-5f, 0.7071f, 40000.5f, -2.3f}) {
+        CAPTURE(v);
+        for (const std::uint32_t i : {0u, 7u, 18u}) {
+            double sum = 0.0;
+            bool halves = true, neighbours = true;
+            for (std::uint32_t s = 0; s < sites; ++s) {
+                const float d = dither_for_half(v, bits_of(s, i));
+                halves = halves && static_cast<float>(half(d)) == d;
+                neighbours = neighbours && std::abs(d - v) < std::abs(v) * 0x1p-10f;
+                sum += d;
+            }
+            CHECK(halves);      // the store's conversion is then exact
+            CHECK(neighbours);  // one of the two halves beside v
+            // The mean is v: its standard error is at most half an ulp / 256.
+            CHECK(std::abs(sum / sites - v) < std::abs(v) * 0x1p-10 / 64);
+        }
+    }
+    for (const float exact : {1.0f, 1.5f, 1024.0f, 0x1p-14f, 65504.0f, 0.0f, -0.0f})
+        for (std::uint32_t s = 0; s < 4096; ++s)
+            REQUIRE(std::bit_cast<std::uint32_t>(dither_for_half(exact, bits_of(s, 3))) ==
+                    std::bit_cast<std::uint32_t>(exact));
+    for (std::uint32_t s = 0; s < 4096; ++s) {
+        REQUIRE(dither_for_half(std::numeric_limits<float>::infinity(), bits_of(s, 1)) ==
+                std::numeric_limits<float>::infinity());
+        REQUIRE(std::isnan(dither_for_half(std::numeric_limits<float>::quiet_NaN(), bits_of(s, 1))));
+    }
+    // The batch of this build's instruction set gives each lane what the scalar function gives.
+    using V = xsimd::batch<float>;
+    using T = value_traits<V>;
+    alignas(64) std::array<float, V::size> in, out;
+    bool same = true;
+    for (std::uint32_t first = 0; first < 4000; first += 7) {
+        for (std::size_t l = 0; l < V::size; ++l) in[l] = 1.0f + float(first + l) * 0.37f + 0x1p-13f;
+        const auto keys = T::lane_keys(first * 19, 19) ^ T::key_type(step_key);
+        T::dither_for_half(V::load_aligned(in.data()), keys, 5).store_aligned(out.data());
+        for (std::size_t l = 0; l < V::size; ++l)
+            same = same && out[l] == dither_for_half(in[l], bits_of(first + std::uint32_t(l), 5));
+    }
+    CHECK(same);
+}
+
+TEST_CASE("half: slab R and T within 1e-3 of float storage", "[half]") {
+    // A 1 x 1 x 64 slab: the x and y directions return to their own site every step, so each update
+    // is a small change of the value it replaces, which rounding to nearest would lose. The run stops
+    // at the noise of the storage (steady_state.hpp) and averages R and T over the states after it.
+    struct Case {
+        double tau, albedo, g;
+    };
+    for (const Case c : {Case{1.0, 0.9, 0.0}, Case{8.0, 0.9, 0.0}, Case{8.0, 0.999, 0.0}, Case{4.0, 0.999, 0.85}}) {
+        CAPTURE(c.tau, c.albedo, c.g);
+        const long long cells = 64;
+        const PhysicalCoefficients coefficients{c.albedo * c.tau, (1.0 - c.albedo) * c.tau, 1.0 / double(cells)};
+        auto run = [&]<class T>(T) {
+            const collision::Physical<phase::HenyeyGreenstein, D3Q19> hg(coefficients, phase::HenyeyGreenstein(c.g));
+            return scene::slab_steady_state<decltype(hg), T>(hg, cells, scene::slab_settings());
+        };
+        const auto f = run(float{});
+        const auto h = run(half{});
+        CHECK(f.report.converged);
+        CHECK(h.report.converged);
+        CHECK(std::isfinite(h.report.noise_floor));  // below its noise, not below the tolerance 1e-10
+        CHECK(h.report.steps < 20 * f.report.steps + 10000);
+        CHECK(std::abs(h.reflectance - f.reflectance) < 1e-3);
+        CHECK(std::abs(h.transmittance - f.transmittance) < 1e-3);
+    }
 }
 
 TEST_CASE("half: the physical kernels store half to within its rounding of float", "[half]") {

@@ -83,4 +83,39 @@ private:
 
 static_assert(sizeof(half) == 2);
 
+// Stochastic rounding. Rounded to nearest, an update smaller than half a half-ulp
+// (2^-12 of the value) is lost every step, so light that changes slowly stagnates
+// short of its steady state. Rounded up with probability equal to the dropped
+// fraction, the stored value is right on average. In half's normal range a float
+// whose low 13 fraction bits are 0 is a half, and the float bit patterns step
+// uniformly across binades: adding r uniform in [0, 2^13) to the bits and clearing
+// those 13 bits rounds up with probability (dropped bits) / 2^13, exactly, and the
+// store's conversion to half is then exact. 0, infinities and NaN stay what they
+// are; below half's normal range (6.1e-5) the store rounds the result once more, to
+// nearest, and beyond 65504 it overflows as before.
+
+/// A step's key, mixed from the step count (splitmix64's finaliser).
+constexpr std::uint32_t dither_step_key(long long step) {
+    std::uint64_t z = static_cast<std::uint64_t>(step) + 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return static_cast<std::uint32_t>(z ^ (z >> 31));
+}
+
+/// A site's key in a step: its index times q (the index of its first population), mixed with the
+/// step's key.
+constexpr std::uint32_t dither_site_key(std::uint32_t first_population, std::uint32_t step_key) {
+    return first_population ^ step_key;
+}
+
+/// 13 random bits for population i of a site: one multiplicative hash.
+constexpr std::uint32_t dither_bits(std::uint32_t site_key, std::uint32_t i) {
+    return ((site_key + i) * 0x9E3779B1u) >> 19;
+}
+
+/// v rounded stochastically to a half, as a float (r: dither_bits).
+inline float dither_for_half(float v, std::uint32_t r) {
+    return std::bit_cast<float>((std::bit_cast<std::uint32_t>(v) + r) & 0xffffe000u);
+}
+
 }  // namespace lbl

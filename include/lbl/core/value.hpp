@@ -6,6 +6,7 @@
 // number of lanes, fma and exp, and loads and stores of consecutive lanes.
 #include <cmath>
 #include <concepts>
+#include <cstdint>
 #include <type_traits>
 #include <utility>
 
@@ -54,6 +55,12 @@ struct value_traits<V> {
     static void store(half* p, const V& v) { *p = half(v); }
     /// Lanes [0, k) from a, the rest from b (one lane: a when k > 0).
     static V blend_first(int k, const V& a, const V& b) { return k > 0 ? a : b; }
+    /// Stochastic rounding to half (core/half.hpp): a key per lane, lane l's first + l stride.
+    using key_type = std::uint32_t;
+    static key_type lane_keys(std::uint32_t first, std::uint32_t /*stride*/) { return first; }
+    static V dither_for_half(const V& v, key_type site_key, std::uint32_t i) requires std::is_same_v<V, float> {
+        return lbl::dither_for_half(v, dither_bits(site_key, i));
+    }
 };
 
 /// A model coefficient as a value of the kernel's type (a literal in generated code).

@@ -172,6 +172,8 @@ public:
     virtual void directional_fluence(std::vector<float>& out) = 0;
     [[nodiscard]] virtual std::size_t sites() const = 0;
     [[nodiscard]] virtual Extents extents() const = 0;
+    /// Whether its stored populations are rounded stochastically (half storage): steady_state.hpp.
+    [[nodiscard]] virtual bool rounds_stochastically() const { return false; }
 };
 
 /// The descriptor of a kernel, at run time: what the generic analysis needs.

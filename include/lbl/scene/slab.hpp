@@ -78,10 +78,16 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
     cpu::Stepper<cpu::scalar, SlabLattice, C> stepper(lattice, collision);
     SlabResult r;
     r.report = iterate_to_steady_state(stepper, settings, "slab of " + std::to_string(cells) + " cells");
-    const auto flux = analysis::flux_balance(lattice, collision);
-    r.reflectance = flux.outflow_face[analysis::face_index(2, false)] / flux.inflow;
-    r.transmittance = flux.outflow_face[analysis::face_index(2, true)] / flux.inflow;
-    r.absorbed = flux.absorbed / flux.inflow;
+    // Stochastically rounded storage fluctuates about the steady state by its noise: R, T and the
+    // absorption are then the mean of `samples` states 2 steps apart (about the noise / sqrt(100)).
+    const int samples = stepper.rounds_stochastically() && r.report.converged ? 128 : 1;
+    for (int k = 0; k < samples; ++k) {
+        if (k > 0) stepper.advance(2);
+        const auto flux = analysis::flux_balance(lattice, collision);
+        r.reflectance += flux.outflow_face[analysis::face_index(2, false)] / flux.inflow / samples;
+        r.transmittance += flux.outflow_face[analysis::face_index(2, true)] / flux.inflow / samples;
+        r.absorbed += flux.absorbed / flux.inflow / samples;
+    }
     return r;
 }
 

@@ -8,7 +8,13 @@
 // the rate a, estimated from consecutive residuals, turns the residual into an
 // estimate of the remaining relative L1 error, e_t = r k a^k / (1 - a^k) (the
 // changes still to come, summed), and the steps still needed into an ETA. The run stops when r falls
-// below the tolerance or at the step limit. At every check the run-time guard (analysis/guard.hpp)
+// below the tolerance or at the step limit.
+//
+// Stochastically rounded storage (half, core/half.hpp) leaves a noise N in every snapshot of the
+// field, so r has a floor near N / k that a small tolerance may lie below. When r stops falling
+// there, the interval k is doubled once: if the change over the interval, r k, stays about the same
+// (noise) rather than doubling (a slow signal), the field has reached its fixed point to within its
+// noise, and the run stops there, converged, with N = r k reported. At every check the run-time guard (analysis/guard.hpp)
 // stops a run whose densities turn non-finite or whose total grows beyond the inflow.
 #include <algorithm>
 #include <chrono>
@@ -62,6 +68,8 @@ struct SteadyStateReport {
     double rate = std::numeric_limits<double>::quiet_NaN();             ///< estimated error decay per step
     double estimated_error = std::numeric_limits<double>::quiet_NaN();  ///< relative L1, to steady state
     bool converged = false;
+    /// Relative L1 noise of the field where the run stopped at it (stochastically rounded storage).
+    double noise_floor = std::numeric_limits<double>::quiet_NaN();
     double seconds = 0.0;
     std::vector<ResidualSample> history;
 };
@@ -77,6 +85,16 @@ inline double relative_change(const std::vector<float>& now, const std::vector<f
     }
     if (total == 0.0) return diff == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
     return diff / (total * double(steps));
+}
+
+/// Whether a stepper's stored populations carry rounding noise (stochastically rounded half).
+template <Stepper S>
+bool rounds_stochastically(const S& stepper) {
+    if constexpr (requires {
+                      { stepper.rounds_stochastically() } -> std::convertible_to<bool>;
+                  })
+        return stepper.rounds_stochastically();
+    else return false;
 }
 
 /// The stepper's extents where it has them; otherwise its sites as one row (the guard names site indices).
@@ -103,25 +121,48 @@ SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings&
     analysis::RunGuard guard(stepper_extents(stepper), settings.guard);
     guard.check(before, 0);
     double previous = std::numeric_limits<double>::quiet_NaN();
+    const bool noisy = rounds_stochastically(stepper);
+    // A snapshot's noise adds about N / k to the residual (N ~ 5e-5 in a cloud): four times the
+    // interval keeps it well below a tolerance of 1e-5.
+    long long interval = noisy ? 4 * settings.check_interval : settings.check_interval;
+    double change_before_doubling = std::numeric_limits<double>::quiet_NaN();  // r k, when k was doubled
     while (report.steps < settings.max_steps) {
-        const long long k = std::min<long long>(settings.check_interval, settings.max_steps - report.steps);
+        const long long k = std::min<long long>(interval, settings.max_steps - report.steps);
         stepper.advance(k);
         report.steps += k;
         stepper.density(now);
         guard.check(now, report.steps);
         report.residual = relative_change(now, before, k);
         report.history.push_back({report.steps, report.residual, elapsed()});
-        // Rate per step from two residuals k apart; only meaningful while they fall.
-        if (previous > 0.0 && report.residual > 0.0 && report.residual < previous) {
+        // Rate per step from two residuals k apart; only meaningful while they fall (with noisy
+        // storage, while they fall by more than its noise makes them waver: 10%).
+        if (previous > 0.0 && report.residual > 0.0 && report.residual < (noisy ? 0.9 : 1.0) * previous) {
             report.rate = std::pow(report.residual / previous, 1.0 / double(k));
             const double ak = std::pow(report.rate, double(k));
             report.estimated_error = report.residual * double(k) * ak / (1.0 - ak);
         }
+        const double falling_from = previous;
         previous = report.residual;
         std::swap(before, now);
         if (report.residual <= settings.tolerance && report.steps >= settings.min_steps) {
             report.converged = true;
             break;
+        }
+        if (noisy && report.steps >= settings.min_steps) {
+            const double change = report.residual * double(k);
+            if (std::isfinite(change_before_doubling)) {  // the first residual after doubling k
+                if (change < 1.5 * change_before_doubling) {
+                    report.noise_floor = change;
+                    report.estimated_error = std::max(report.estimated_error, change);
+                    report.converged = true;
+                    break;
+                }
+                change_before_doubling = std::numeric_limits<double>::quiet_NaN();
+            } else if (report.residual >= falling_from && interval < 64 * settings.check_interval) {
+                change_before_doubling = change;
+                interval *= 2;
+                previous = std::numeric_limits<double>::quiet_NaN();  // no rate across the two intervals
+            }
         }
         if (bar.enabled()) {
             double remaining = std::numeric_limits<double>::quiet_NaN();

@@ -98,6 +98,7 @@ public:
     }
     [[nodiscard]] std::size_t sites() const override { return stepper_.sites(); }
     [[nodiscard]] Extents extents() const override { return stepper_.extents(); }
+    [[nodiscard]] bool rounds_stochastically() const override { return stepper_.rounds_stochastically(); }
     [[nodiscard]] lattice_type& lattice() { return lattice_; }
     /// Populations are kept at scale() times the light they carry.
     [[nodiscard]] double scale() const { return scale_; }

@@ -5,6 +5,7 @@
 // (the kernels built once per instruction set, backend/cpu/isa_stepper.hpp).
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <type_traits>
 
 #include <xsimd/xsimd.hpp>
@@ -61,6 +62,20 @@ struct value_traits<xsimd::batch<T, A>> {
         alignas(64) std::array<T, V::size> lane;
         v.store_aligned(lane.data());
         for (std::size_t l = 0; l < V::size; ++l) p[l] = half(lane[l]);
+    }
+    /// Stochastic rounding to half, lane by lane as core/half.hpp's dither_for_half (bit for bit).
+    using key_type = xsimd::batch<std::uint32_t, A>;
+    static key_type lane_keys(std::uint32_t first, std::uint32_t stride) {
+        alignas(64) static constexpr auto lane = [] {
+            std::array<std::uint32_t, V::size> l{};
+            for (std::size_t i = 0; i < V::size; ++i) l[i] = static_cast<std::uint32_t>(i);
+            return l;
+        }();
+        return key_type(first) + key_type::load_aligned(lane.data()) * key_type(stride);
+    }
+    static V dither_for_half(const V& v, const key_type& site_key, std::uint32_t i) requires std::is_same_v<T, float> {
+        const key_type r = ((site_key + key_type(i)) * key_type(0x9E3779B1u)) >> 19;
+        return xsimd::bitwise_cast<V>((xsimd::bitwise_cast<key_type>(v) + r) & key_type(0xffffe000u));
     }
     /// Lanes [0, k) from a, the rest from b.
     static V blend_first(int k, const V& a, const V& b) {

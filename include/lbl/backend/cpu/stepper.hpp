@@ -1,5 +1,6 @@
 #pragma once
 // A CPU lattice as a scene::Stepper: advance n steps, read the site densities.
+#include <type_traits>
 #include <vector>
 
 #include "lbl/backend/cpu/stream_collide.hpp"
@@ -24,6 +25,8 @@ public:
     void directional_fluence(std::vector<float>& out) const { lattice_->site_directions(out, fluence_weights<C>); }
     [[nodiscard]] std::size_t sites() const { return lattice_->sites(); }
     [[nodiscard]] Extents extents() const { return lattice_->extents(); }
+    /// Half is stored stochastically rounded (stream_collide.hpp).
+    [[nodiscard]] bool rounds_stochastically() const { return std::is_same_v<typename Lat::value_type, half>; }
     [[nodiscard]] Lat& lattice() { return *lattice_; }
 
 private:

@@ -19,6 +19,7 @@
 // UniformDensity no density is read.
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <type_traits>
 
 #include "lbl/backend/cpu/simd.hpp"
@@ -153,6 +154,23 @@ LBL_INLINE void collide_group(const C& collision, std::array<V, C::q>& f, const 
         }
 }
 
+/// Before half storage, each population rounded stochastically to a half (core/half.hpp), by bits
+/// keyed to its site, direction and the step: the same on every instruction set, layout and
+/// thread count (an add, a multiply, a shift, an add and an and per population). Other storage is
+/// left as it is.
+template <class T, int first, class V, std::size_t Q>
+LBL_INLINE void prepare_for_storage(std::array<V, Q>& f, std::size_t site0, std::uint32_t step_key) {
+    if constexpr (std::is_same_v<T, half>) {
+        using K = typename value_traits<V>::key_type;
+        constexpr auto q = static_cast<std::uint32_t>(Q);
+        const K site_keys = value_traits<V>::lane_keys(static_cast<std::uint32_t>(site0) * q, q) ^ K(step_key);
+        unroll<static_cast<int>(Q) - first>([&](auto k) {
+            constexpr int i = first + k;
+            f[i] = value_traits<V>::dither_for_half(f[i], site_keys, static_cast<std::uint32_t>(i));
+        });
+    }
+}
+
 template <class V, class Lat>
 std::array<V, Lat::q> inflow_values(const Lat& lattice) {
     using S = typename value_traits<V>::scalar_type;
@@ -191,6 +209,8 @@ void pull_step(Lat& lattice, const C& collision, const Density& density) {
     const auto& map = lattice.mapping();
     const auto* cur = lattice.populations().data();
     auto* next = lattice.next_populations().data();
+    using T = typename Lat::value_type;
+    const std::uint32_t step_key = dither_step_key(lattice.steps());
     const auto inflow = inflow_values<V>(lattice);
     const long long rows = e.ny * e.nz;
 
@@ -204,6 +224,7 @@ void pull_step(Lat& lattice, const C& collision, const Density& density) {
             auto f = gather<V, D, first>(map, cur, source_row, x0, inflow, [](int i) { return i; });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
             collide_group(collision, f, density, row, row_site, x0, valid);
+            prepare_for_storage<T, first>(f, row_site + static_cast<std::size_t>(x0), step_key);
             unroll<q - first>([&](auto k) { map.template store<V>(next, row, x0, first + k, f[first + k]); });
         }
     }
@@ -225,6 +246,7 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
     const auto& map = lattice.mapping();
     T* buffer = lattice.populations().data();
     const auto inflow = inflow_values<V>(lattice);
+    const std::uint32_t step_key = dither_step_key(lattice.steps());
     const long long rows = e.ny * e.nz;
 
 #pragma omp parallel for schedule(static) if (parallel_rows(e))
@@ -237,6 +259,7 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
             auto f = gather<V, D, first>(map, buffer, source_row, x0, inflow, [](int i) { return D::opposite[i]; });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
             collide_group(collision, f, density, row, row_site, x0, valid);
+            prepare_for_storage<T, first>(f, row_site + static_cast<std::size_t>(x0), step_key);
             unroll<q - first>([&](auto k) {
                 constexpr int i = first + k;
                 if (target_row[i] < 0) return;  // leaves through an open face
@@ -285,6 +308,8 @@ void in_place_local_step(Lat& lattice, const C& collision, const Density& densit
     const Extents e = lattice.extents();
     const auto& map = lattice.mapping();
     auto* buffer = lattice.populations().data();
+    using T = typename Lat::value_type;
+    const std::uint32_t step_key = dither_step_key(lattice.steps());
     const long long rows = e.ny * e.nz;
 
 #pragma omp parallel for schedule(static) if (parallel_rows(e))
@@ -299,6 +324,7 @@ void in_place_local_step(Lat& lattice, const C& collision, const Density& densit
             });
             const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
             collide_group(collision, f, density, row, row_site, x0, valid);
+            prepare_for_storage<T, first>(f, row_site + static_cast<std::size_t>(x0), step_key);
             unroll<q - first>([&](auto k) {
                 constexpr int i = first + k;
                 map.template store<V>(buffer, row, x0, D::opposite[i], f[i]);
