@@ -94,6 +94,11 @@ static_assert(sizeof(half) == 2);
 // are; below half's normal range (6.1e-5) the store rounds the result once more, to
 // nearest, and beyond 65504 it overflows as before.
 
+/// The multiplier of dither_bits' hash and the mask that clears the 13 fraction bits half drops;
+/// the SIMD path (backend/cpu/simd.hpp) uses the same, bit for bit.
+inline constexpr std::uint32_t dither_multiplier = 0x9E3779B1u;
+inline constexpr std::uint32_t half_kept_bits = 0xffffe000u;
+
 /// A step's key, mixed from the step count (splitmix64's finaliser).
 constexpr std::uint32_t dither_step_key(long long step) {
     std::uint64_t z = static_cast<std::uint64_t>(step) + 0x9E3779B97F4A7C15ull;
@@ -110,12 +115,12 @@ constexpr std::uint32_t dither_site_key(std::uint32_t first_population, std::uin
 
 /// 13 random bits for population i of a site: one multiplicative hash.
 constexpr std::uint32_t dither_bits(std::uint32_t site_key, std::uint32_t i) {
-    return ((site_key + i) * 0x9E3779B1u) >> 19;
+    return ((site_key + i) * dither_multiplier) >> 19;
 }
 
 /// v rounded stochastically to a half, as a float (r: dither_bits).
 inline float dither_for_half(float v, std::uint32_t r) {
-    return std::bit_cast<float>((std::bit_cast<std::uint32_t>(v) + r) & 0xffffe000u);
+    return std::bit_cast<float>((std::bit_cast<std::uint32_t>(v) + r) & half_kept_bits);
 }
 
 }  // namespace lbl

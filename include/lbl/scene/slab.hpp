@@ -79,7 +79,7 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
     SlabResult r;
     r.report = iterate_to_steady_state(stepper, settings, "slab of " + std::to_string(cells) + " cells");
     // Stochastically rounded storage fluctuates about the steady state by its noise: R, T and the
-    // absorption are then the mean of `samples` states 2 steps apart (about the noise / sqrt(100)).
+    // absorption are then the mean of `samples` states 2 steps apart, which averages most of it out.
     const int samples = stepper.rounds_stochastically() && r.report.converged ? 128 : 1;
     for (int k = 0; k < samples; ++k) {
         if (k > 0) stepper.advance(2);

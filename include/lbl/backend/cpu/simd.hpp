@@ -74,8 +74,8 @@ struct value_traits<xsimd::batch<T, A>> {
         return key_type(first) + key_type::load_aligned(lane.data()) * key_type(stride);
     }
     static V dither_for_half(const V& v, const key_type& site_key, std::uint32_t i) requires std::is_same_v<T, float> {
-        const key_type r = ((site_key + key_type(i)) * key_type(0x9E3779B1u)) >> 19;
-        return xsimd::bitwise_cast<V>((xsimd::bitwise_cast<key_type>(v) + r) & key_type(0xffffe000u));
+        const key_type r = ((site_key + key_type(i)) * key_type(dither_multiplier)) >> 19;
+        return xsimd::bitwise_cast<V>((xsimd::bitwise_cast<key_type>(v) + r) & key_type(half_kept_bits));
     }
     /// Lanes [0, k) from a, the rest from b.
     static V blend_first(int k, const V& a, const V& b) {
