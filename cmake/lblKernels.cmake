@@ -203,6 +203,8 @@ function(lbl_add_kernels name)
             foreach(storage IN LISTS storages)
                 string(APPEND group_${g}_steppers "template lbl::scene::SceneStepper* lbl::cpu::new_scene_stepper<lbl::cpu::Isa::@isa@, ${types}, ${storage}>(const lbl::cpu::StepperRequest<${types}>&);\n")
             endforeach()
+            # And the lattice the sweep solver iterates (backend/cpu/sweep.hpp).
+            string(APPEND group_${g}_steppers "template lbl::scene::SceneSweeper* lbl::cpu::new_scene_sweeper<lbl::cpu::Isa::@isa@, ${types}>(const lbl::cpu::StepperRequest<${types}>&, int);\n")
         endif()
         string(APPEND declarations "extern template ${signature};\n")
         string(APPEND entries "    lbl::scene::KernelEntry{${key}, &lbl::scene::make_kernel<${key}>},\n")
@@ -298,7 +300,7 @@ ${runtime}" @ONLY)
         endif()
         foreach(isa IN LISTS LBL_ISAS)
             if(isa_sources_${isa})
-                lbl_isa_object(object NAME ${name}_${isa} ISA ${isa} KEEP "^_ZN3lbl3cpu17new_scene_stepper"
+                lbl_isa_object(object NAME ${name}_${isa} ISA ${isa} KEEP "^_ZN3lbl3cpu17new_scene_s(tepper|weeper)"
                     SOURCES ${isa_sources_${isa}} LINK ${arg_LINK}
                     PRECOMPILE "<lbl/backend/cpu/isa_stepper.hpp>" "<lbl/scene/compiled_kernel.hpp>")
                 list(APPEND isa_objects "${object}")

@@ -77,9 +77,22 @@ void add_options(CLI::App& app, Options& o) {
     medium->add_option("--sun-intensity", o.sun_intensity, "Sun irradiance")->capture_default_str();
     medium->add_option("--sky", o.sky, "Isotropic sky radiance entering the lattice")->capture_default_str();
     auto* solver = app.add_option_group("solver");
-    solver->add_option("--tolerance", o.tolerance, "Stop when the relative L1 change per step is below this")
+    solver
+        ->add_option("--solver", o.solver,
+                     "How the lighting reaches steady state: step (time stepping, every backend) or sweep (transport "
+                     "sweeps with a coarse balance, the CPU's; the same fixed point)")
+        ->check(CLI::IsMember({"step", "sweep"}))
+        ->capture_default_str();
+    solver
+        ->add_option("--tolerance", o.tolerance,
+                     "Stop when the relative L1 change per step (per sweep with --solver sweep) is below this")
         ->capture_default_str();
     solver->add_option("--max-steps", o.max_steps, "Step limit")->capture_default_str();
+    solver->add_option("--max-sweeps", o.max_sweeps, "Sweep limit of --solver sweep")->capture_default_str();
+    solver
+        ->add_option("--coarse-cells", o.coarse_cells,
+                     "Edge in sites of the cells whose light balance accelerates the sweeps (0: none)")
+        ->capture_default_str();
     solver->add_option("--backend", o.backend, "cpu or gl")->check(CLI::IsMember({"cpu", "gl"}))->capture_default_str();
     solver->add_option("--gl", o.gl_platform, "GL platform for --backend gl")
         ->check(CLI::IsMember({"osmesa", "egl"}))

@@ -81,6 +81,14 @@ int run(Options o) {
     settings.steady.max_steps = o.max_steps;
     settings.steady.progress = o.progress == "auto" ? -1 : o.progress == "on" ? 1 : 0;
     settings.steady.validate();
+    settings.solver = o.solver == "sweep" ? lbl::scene::Solver::sweep : lbl::scene::Solver::step;
+    settings.sweep.tolerance = o.tolerance;
+    settings.sweep.max_iterations = o.max_sweeps;
+    settings.sweep.block = o.coarse_cells;
+    settings.sweep.progress = settings.steady.progress;
+    settings.sweep.validate();
+    if (settings.solver == lbl::scene::Solver::sweep && o.backend != "cpu")
+        throw std::invalid_argument("--solver sweep runs on the CPU backend; --backend gl steps in time (--solver step)");
     settings.storage = lbl::scene::parse_storage(o.storage);
     if (settings.storage == lbl::scene::Storage::float16 && (o.backend != "cpu" || seed))
         throw std::invalid_argument("--storage half: the physical model on the CPU backend stores half (this run: " +
@@ -143,9 +151,13 @@ int run(Options o) {
 #endif
     }
     if (!light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());
-    if (!light.report.converged)
-        std::fprintf(stderr, "lbl-cloud: warning: not converged: residual %.3g after %lld steps (tolerance %.3g)\n",
-                     light.report.residual, light.report.steps, o.tolerance);
+    if (!light.report.converged) {
+        if (light.report.sweeps > 0)
+            std::fprintf(stderr, "lbl-cloud: warning: not converged: %s\n", light.report.stopped_because.c_str());
+        else
+            std::fprintf(stderr, "lbl-cloud: warning: not converged: residual %.3g after %lld steps (tolerance %.3g)\n",
+                         light.report.residual, light.report.steps, o.tolerance);
+    }
 
     // Image and light field.
     const auto render_start = std::chrono::steady_clock::now();
@@ -172,7 +184,11 @@ int run(Options o) {
     std::printf("  %-15s %s (spectral radius %.6g, oscillation %.3g per step)\n", "stability",
                 lbl::analysis::to_string(light.stability.verdict), light.stability.spectral_radius,
                 light.stability.oscillation);
-    std::printf("  %-15s %lld to steady state + %lld uncollided\n", "steps", r.steps, light.uncollided_steps);
+    if (r.sweeps > 0)
+        std::printf("  %-15s %lld to steady state (each a step and a sweep; coarse cells of %d sites, %.2f s of "
+                    "their balance) + %lld uncollided\n",
+                    "sweeps", r.sweeps, o.coarse_cells, r.coarse_seconds, light.uncollided_steps);
+    else std::printf("  %-15s %lld to steady state + %lld uncollided\n", "steps", r.steps, light.uncollided_steps);
     if (std::isfinite(r.noise_floor))
         std::printf("  %-15s %.3g (tolerance %.3g, converged to the noise of half storage, relative %.2g)\n",
                     "residual", r.residual, o.tolerance, r.noise_floor);

@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
     std::optional<long long> res;
     std::string model = "physical", lattice = "d3q27";
     bool json = false;
-    std::string progress = "auto";
+    std::string progress = "auto", solver = "step";
     app.add_option("--tau", tau, "optical thickness, > 0")->capture_default_str();
     app.add_option("--albedo", albedo, "single-scattering albedo, in [0, 1]")->capture_default_str();
     app.add_option("--g", g, "Henyey-Greenstein asymmetry, in (-1, 1)")->capture_default_str();
@@ -70,6 +70,11 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_option("--lattice", lattice, "velocity set of the physical model: d3q27 or d3q19")
         ->check(CLI::IsMember({"d3q27", "d3q19"}))
+        ->capture_default_str();
+    app.add_option("--solver", solver,
+                   "step (time stepping) or sweep (transport sweeps with a coarse balance: the same fixed point, "
+                   "far fewer iterations in thick, nearly conservative slabs)")
+        ->check(CLI::IsMember({"step", "sweep"}))
         ->capture_default_str();
     app.add_flag("--json", json, "print a JSON object with steps, seconds and the error estimate");
     app.add_option("--progress", progress, "progress bar on stderr: auto (when a terminal), on, off")
@@ -86,10 +91,13 @@ int main(int argc, char** argv) {
         p.lattice = lbl::scene::parse_lattice(lattice);
         if (res && p.model == lbl::scene::Model::physical) warn_if_coarse(p, *res);
         require_memory(p, res);
-        auto settings = lbl::scene::slab_settings();
-        settings.progress = progress == "auto" ? -1 : progress == "on" ? 1 : 0;
-        // Time grows with the square of the cells across; say so before a run that takes long.
-        if (const double work = lbl::scene::slab_min_site_updates(p, res); work > 1e7 && settings.progress != 1)
+        lbl::scene::SlabSettings settings;
+        settings.solver = lbl::scene::parse_solver(solver);
+        settings.steady.progress = progress == "auto" ? -1 : progress == "on" ? 1 : 0;
+        settings.sweep.progress = settings.steady.progress;
+        // Time stepping grows with the square of the cells across; say so before a run that takes long.
+        if (const double work = lbl::scene::slab_min_site_updates(p, res);
+            settings.solver == lbl::scene::Solver::step && work > 1e7 && settings.steady.progress != 1)
             std::fprintf(stderr,
                          "lbl-slab: note: this slab takes at least %.2g site updates, more where it scatters much "
                          "(the time grows with the square of the cells across); --progress on shows each "
@@ -99,9 +107,9 @@ int main(int argc, char** argv) {
         if (!s.converged) std::fprintf(stderr, "lbl-slab: warning: a lattice did not reach its steady state\n");
         if (json) {
             std::printf(
-                "{\"R\": %.9g, \"T\": %.9g, \"T_direct\": %.9g, \"steps\": %lld, \"seconds\": %.6g, "
-                "\"cells\": %lld, \"extrapolated\": %s, \"error\": ",
-                s.R, s.T, s.T_direct, s.steps, s.seconds, s.cells, s.extrapolated ? "true" : "false");
+                "{\"R\": %.9g, \"T\": %.9g, \"T_direct\": %.9g, \"steps\": %lld, \"sweeps\": %lld, "
+                "\"seconds\": %.6g, \"cells\": %lld, \"extrapolated\": %s, \"error\": ",
+                s.R, s.T, s.T_direct, s.steps, s.sweeps, s.seconds, s.cells, s.extrapolated ? "true" : "false");
             if (std::isnan(s.error)) std::printf("null}\n");
             else std::printf("%.3g}\n", s.error);
         } else {

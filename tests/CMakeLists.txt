@@ -29,7 +29,8 @@ add_executable(lbl-tests
     test_memory.cpp
     test_reflection_blocks.cpp
     test_isa.cpp
-    test_half.cpp)
+    test_half.cpp
+    test_sweep.cpp)
 target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_kernels)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
@@ -51,8 +52,8 @@ endforeach()
 
 # The OpenVDB reader and writer, where OpenVDB is installed.
 if(TARGET lbl::openvdb)
-    add_executable(lbl-vdb-tests main.cpp test_openvdb.cpp)
-    target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2 lbl_eigenvalues)
+    add_executable(lbl-vdb-tests main.cpp test_openvdb.cpp study_sweeps.cpp)
+    target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2 lbl_kernels)
     target_compile_definitions(lbl-vdb-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
     catch_discover_tests(lbl-vdb-tests TEST_PREFIX "vdb: ")
 endif()

@@ -135,6 +135,27 @@ public:
         }
     }
 
+    /// Lambda_ii at medium density rho, for every direction (the rest's 1): what stays on its own
+    /// direction across a link, e_i + (1 - e_i) albedo P_ii, which the sweeps (backend/cpu/sweep.hpp)
+    /// carry along it.
+    template <class V>
+    LBL_INLINE std::array<V, q> diagonal(const V& density) const {
+        using S = typename value_traits<V>::scalar_type;
+        std::array<V, 4> kept{};
+        unroll<3>([&](auto k) {
+            constexpr int length2 = k + 1;
+            if constexpr (has_length2(length2)) kept[length2] = lbl::exp(density * V(S(exponent_[length2])));
+        });
+        std::array<V, q> d{};
+        d[0] = V(S(1));
+        unroll<q - 1>([&](auto k) {
+            constexpr int i = k + 1;
+            const V e = kept[detail::norm2<D>(i)];
+            d[i] = lbl::fma(V(S(1)) - e, V(S(scattering_[i][i])), e);
+        });
+        return d;
+    }
+
 private:
     static constexpr bool has_length2(int k) {
         for (int i = 0; i < q; ++i)

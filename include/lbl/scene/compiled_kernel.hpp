@@ -129,6 +129,18 @@ public:
         else return backend_.make_stepper(*scene_, collision_, *field_, inflow, source, storage);
     }
 
+    [[nodiscard]] std::unique_ptr<SceneSweeper> sweeper(std::span<const double> inflow, const Source* source,
+                                                        int block) const override {
+        if constexpr (requires { backend_.make_sweeper(*scene_, collision_, *field_, inflow, source, block); }) {
+            if constexpr (K.density == DensityKind::masked)
+                return backend_.make_sweeper(*scene_, collision_, *sparse_, inflow, source, block);
+            else return backend_.make_sweeper(*scene_, collision_, *field_, inflow, source, block);
+        } else {
+            throw std::invalid_argument("the sweep solver runs on the CPU backend; " + std::string(token(K.backend)) +
+                                        " kernels step in time (--solver step)");
+        }
+    }
+
 private:
     const Scene* scene_;
     collision_type collision_;

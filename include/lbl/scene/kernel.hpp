@@ -29,6 +29,7 @@
 #include "lbl/backend/cpu/isa.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/core/source.hpp"
+#include "lbl/scene/coarse_balance.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/truncation.hpp"
 
@@ -209,6 +210,11 @@ public:
     [[nodiscard]] virtual std::unique_ptr<SceneStepper> stepper(std::span<const double> inflow,
                                                                 const Source* source = nullptr,
                                                                 Storage storage = Storage::float32) const = 0;
+    /// A lattice as stepper() makes it, to be solved by sweeps (scene/sweep_solver.hpp) on coarse
+    /// cells of `block` sites (0: one cell, no acceleration); the CPU backend's (others throw
+    /// std::invalid_argument).
+    [[nodiscard]] virtual std::unique_ptr<SceneSweeper> sweeper(std::span<const double> inflow,
+                                                                const Source* source, int block) const = 0;
 };
 
 /// Where a kernel runs: the CPU, or a GL context (OSMesa or EGL).

@@ -27,6 +27,7 @@
 #include <cmath>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "lbl/analysis/guard.hpp"
@@ -40,19 +41,22 @@
 #include "lbl/scene/memory.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/steady_state.hpp"
+#include "lbl/scene/sweep_solver.hpp"
 #include "lbl/scene/truncation.hpp"
 
 namespace lbl::scene {
 
 struct LightingSettings {
-    SteadyStateSettings steady;
+    SteadyStateSettings steady;  ///< time stepping's
+    SweepSettings sweep;         ///< the sweeps'
+    Solver solver = Solver::step;
     bool uncollided = true;   ///< also solve for the sun's uncollided light
     bool directional = true;  ///< keep the light by direction, for the renderer's directional in-scattering
     /// What the scattered light's populations are stored in (the uncollided light's: float, for its
     /// exponential decay).
     Storage storage = Storage::float32;
 
-    [[nodiscard]] LightingParts parts() const { return {uncollided, directional, storage}; }
+    [[nodiscard]] LightingParts parts() const { return {uncollided, directional, storage, solver == Solver::sweep}; }
 };
 
 struct Illumination {
@@ -186,6 +190,15 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
                                 const Device& device = Device::cpu()) {
     scene.validate();
     settings.steady.validate();
+    const bool sweeps = settings.solver == Solver::sweep;
+    if (sweeps) {
+        settings.sweep.validate();
+        if (device.backend != BackendKind::cpu)
+            throw std::invalid_argument("the sweep solver runs on the CPU backend; on " +
+                                        std::string(token(device.backend)) + " the lighting steps in time");
+        if (settings.storage != Storage::float32)
+            throw std::invalid_argument("the sweep solver stores float; half storage is for time stepping");
+    }
     require_lighting_memory(scene, settings.parts(), device.backend);
     Illumination result;
     result.extents = scene.extents;
@@ -219,12 +232,20 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
         const std::string coarse = resolution_warning(medium.per_length(scene.voxel_size));
         if (!coarse.empty()) result.warning += (result.warning.empty() ? "" : "; ") + coarse;
     }
-    {
+    // The renderer scatters the light by direction only for an anisotropic lattice phase.
+    const bool by_direction = settings.directional && !medium.isotropic();
+    if (sweeps) {
+        const auto sweeper = kernel->sweeper(inflow, marched ? &marched->source : nullptr, settings.sweep.block);
+        SweepSettings s = settings.sweep;
+        if (s.progress < 0) s.progress = settings.steady.progress;
+        result.report = solve_by_sweeps(*sweeper, s, "lighting");
+        sweeper->fluence(result.total);
+        if (by_direction) sweeper->directional_fluence(result.directional);
+    } else {
         const auto stepper = kernel->stepper(inflow, marched ? &marched->source : nullptr, settings.storage);
         result.report = iterate_to_steady_state(*stepper, steady, "lighting");
         stepper->fluence(result.total);
-        // The renderer scatters the light by direction only for an anisotropic lattice phase.
-        if (settings.directional && !medium.isotropic()) stepper->directional_fluence(result.directional);
+        if (by_direction) stepper->directional_fluence(result.directional);
     }
     if (marched) {
         // The marched beam is the uncollided light; by direction it is given the directions the
@@ -258,14 +279,23 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     const auto start = std::chrono::steady_clock::now();
     const auto uncollided = kernels.make(choose_uncollided_kernel(scene, device.backend), scene,
                                          uncollided_medium(medium), device);
-    result.uncollided_steps = uncollided_steps(scene.extents);
-    const auto stepper = uncollided->stepper(uncollided->inflow(scene.sun, 0.0));
-    stepper->advance(result.uncollided_steps);
-    stepper->fluence(result.uncollided);
+    std::vector<float> all;  // by direction
+    if (sweeps) {
+        // Nothing scatters it: one sweep carries it through the lattice exactly.
+        const auto sweeper = uncollided->sweeper(uncollided->inflow(scene.sun, 0.0), nullptr, 0);
+        sweeper->iterate(nullptr);
+        result.uncollided_steps = 1;
+        sweeper->fluence(result.uncollided);
+        if (!result.directional.empty()) sweeper->directional_fluence(all);
+    } else {
+        result.uncollided_steps = uncollided_steps(scene.extents);
+        const auto stepper = uncollided->stepper(uncollided->inflow(scene.sun, 0.0));
+        stepper->advance(result.uncollided_steps);
+        stepper->fluence(result.uncollided);
+        if (!result.directional.empty()) stepper->directional_fluence(all);
+    }
     if (!result.directional.empty()) {
         // Nothing scatters the uncollided light: only the directions the sun enters on carry it.
-        std::vector<float> all;
-        stepper->directional_fluence(all);
         const std::size_t q = result.directions.velocities.size(), sites = scene.extents.sites();
         for (std::size_t i = 0; i < q; ++i)
             if (sun_inflow[i] != 0.0) result.uncollided_directions.push_back(int(i));

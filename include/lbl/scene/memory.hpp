@@ -89,6 +89,7 @@ struct LightingParts {
     bool uncollided = true;   ///< the sun's uncollided light
     bool directional = true;  ///< the light by direction, where the lattice's phase is anisotropic
     Storage storage = Storage::float32;  ///< the scattered light's populations
+    bool sweeps = false;  ///< solved by sweeps (scene/sweep_solver.hpp): two buffers of float populations
 };
 
 /// The lattice a lighting will run: its extents, and whether the scene has a density field (a
@@ -106,7 +107,10 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
     const Extents& e = shape.extents;
     const double sites = double(e.sites()), field = double(sizeof(float)) * sites;
     const int q = detail::with_descriptor(scene.lattice, [](auto d) { return decltype(d)::q; });
-    const double lattice = detail::lattice_bytes(scene.lattice, backend, e, settings.storage);
+    // The sweeps keep the field before the step beside the one they sweep, Lambda_ii per site for
+    // up to four classes of direction, and two density fields.
+    const double lattice = settings.sweeps ? 2.0 * detail::lattice_bytes(scene.lattice, backend, e) + 6.0 * field
+                                           : detail::lattice_bytes(scene.lattice, backend, e, settings.storage);
     const double uncollided_lattice = detail::lattice_bytes(scene.lattice, backend, e);
     // Per kernel: a field of ones for a homogeneous scene, and on the CPU the empty-block mask.
     const double ones = shape.density_field ? 0.0 : field;

@@ -20,6 +20,7 @@
 #include "lbl/analysis/flux.hpp"
 #include "lbl/analysis/guard.hpp"
 #include "lbl/backend/cpu/stepper.hpp"
+#include "lbl/backend/cpu/sweep.hpp"
 #include "lbl/collision/physical.hpp"
 #include "lbl/collision/seed_anisotropic.hpp"
 #include "lbl/collision/seed_isotropic.hpp"
@@ -28,6 +29,7 @@
 #include "lbl/descriptor/d3q27.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/steady_state.hpp"
+#include "lbl/scene/sweep_solver.hpp"
 
 namespace lbl::scene {
 
@@ -46,14 +48,29 @@ double slab_lattice_bytes(long long cells) {
     return 2.0 * double(populations) * sizeof(double) + 2.0 * double(cells) * sizeof(float);
 }
 
+/// The slab's faces: x and y periodic over one site, z open.
+inline Boundaries slab_boundaries() {
+    Boundaries b;
+    b.axis[2] = BoundaryKind::open;
+    return b;
+}
+
+/// Adds `weight` times a slab lattice's R, T and absorption (outflow and absorption over inflow).
+template <class Lat, Collision C>
+void add_slab_fluxes(SlabResult& r, const Lat& lattice, const C& collision, double weight = 1.0) {
+    const auto flux = analysis::flux_balance(lattice, collision);
+    r.reflectance += weight * flux.outflow_face[analysis::face_index(2, false)] / flux.inflow;
+    r.transmittance += weight * flux.outflow_face[analysis::face_index(2, true)] / flux.inflow;
+    r.absorbed += weight * flux.absorbed / flux.inflow;
+}
+
 /// The slab's steady state for a 3-D collision over `cells` sites in z, its populations stored in T
 /// (double by default; float and half to measure what storage costs in accuracy).
 template <Collision C, PopulationType T = double>
 SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSettings settings = {}) {
     using D = typename C::descriptor;
     require_positive("cells", cells);
-    Boundaries b;
-    b.axis[2] = BoundaryKind::open;
+    const Boundaries b = slab_boundaries();
     const Extents e{1, 1, cells};
     using SlabLattice = Lattice<D, layout::SoA, T>;
     std::optional<SlabLattice> allocated;
@@ -83,11 +100,25 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
     const int samples = stepper.rounds_stochastically() && r.report.converged ? 128 : 1;
     for (int k = 0; k < samples; ++k) {
         if (k > 0) stepper.advance(2);
-        const auto flux = analysis::flux_balance(lattice, collision);
-        r.reflectance += flux.outflow_face[analysis::face_index(2, false)] / flux.inflow / samples;
-        r.transmittance += flux.outflow_face[analysis::face_index(2, true)] / flux.inflow / samples;
-        r.absorbed += flux.absorbed / flux.inflow / samples;
+        add_slab_fluxes(r, lattice, collision, 1.0 / samples);
     }
+    return r;
+}
+
+/// The slab's steady state by sweeps (scene/sweep_solver.hpp), in double: the same fixed point.
+template <Collision C>
+SlabResult slab_by_sweeps(const C& collision, long long cells, SweepSettings settings = {}) {
+    using D = typename C::descriptor;
+    require_positive("cells", cells);
+    const Extents e{1, 1, cells};
+    std::vector<double> inflow(D::q, 0.0);
+    for (int i = 0; i < D::q; ++i)
+        if (D::c[i][0] == 0 && D::c[i][1] == 0 && D::c[i][2] == 1) inflow[std::size_t(i)] = 1.0;
+    cpu::Sweeper<D, C, UniformDensity, cpu::scalar, double> sweeper(e, slab_boundaries(), collision, UniformDensity{},
+                                                                    inflow, nullptr, settings.block);
+    SlabResult r;
+    r.report = solve_by_sweeps(sweeper, settings, "slab of " + std::to_string(cells) + " cells");
+    add_slab_fluxes(r, sweeper.lattice(), collision);
     return r;
 }
 
@@ -115,7 +146,8 @@ struct SlabProblem {
 /// R, T and the unscattered T of one lattice of `cells` sites across.
 struct SlabRun {
     double R = 0.0, T = 0.0, T_direct = 0.0;
-    long long steps = 0;
+    long long steps = 0;   ///< lattice steps (with sweeps: one per sweep)
+    long long sweeps = 0;  ///< with Solver::sweep
     bool converged = true;
 };
 
@@ -129,12 +161,35 @@ inline SteadyStateSettings slab_settings() {
     return s;
 }
 
+/// How slab runs reach their steady state: time stepping (`steady`), or sweeps (`sweep`: residual
+/// 1e-11 per sweep, in double).
+struct SlabSettings {
+    SteadyStateSettings steady = slab_settings();
+    Solver solver = Solver::step;
+    SweepSettings sweep = [] {
+        SweepSettings s;
+        s.tolerance = 1e-11;
+        s.progress = 0;
+        return s;
+    }();
+
+    SlabSettings() = default;
+    SlabSettings(const SteadyStateSettings& stepping) : steady(stepping) {}  // NOLINT: time stepping as before
+};
+
+/// The slab's steady state by the settings' solver.
+template <Collision C>
+SlabResult slab_state(const C& collision, long long cells, const SlabSettings& settings) {
+    if (settings.solver == Solver::sweep) return slab_by_sweeps(collision, cells, settings.sweep);
+    return slab_steady_state(collision, cells, settings.steady);
+}
+
 /// The physical model's coefficients for the problem on `cells` sites (h = 1 / cells).
 inline PhysicalCoefficients slab_coefficients(const SlabProblem& p, long long cells) {
     return {p.albedo * p.tau, (1.0 - p.albedo) * p.tau, 1.0 / double(cells)};
 }
 
-inline SlabRun slab_run(const SlabProblem& p, long long cells, const SteadyStateSettings& settings = slab_settings()) {
+inline SlabRun slab_run(const SlabProblem& p, long long cells, const SlabSettings& settings = {}) {
     p.validate();
     require_positive("cells", cells);
     SlabRun r;
@@ -143,26 +198,27 @@ inline SlabRun slab_run(const SlabProblem& p, long long cells, const SteadyState
         r.T = full.transmittance;
         r.T_direct = direct.transmittance;
         r.steps = full.report.steps;
-        r.converged = full.report.converged;
+        r.sweeps = full.report.sweeps;
+        r.converged = full.report.converged && direct.report.converged;
     };
     if (p.model == Model::physical) {
         const PhysicalCoefficients c = slab_coefficients(p, cells);
         auto run = [&]<class D>(D) {
-            const auto direct = slab_steady_state(collision::Physical<phase::Isotropic, D>({0.0, p.tau, c.voxel_size}),
+            const auto direct = slab_state(collision::Physical<phase::Isotropic, D>({0.0, p.tau, c.voxel_size}),
                                                   cells, settings);
             if (p.g == 0.0)
-                return take(slab_steady_state(collision::Physical<phase::Isotropic, D>(c), cells, settings), direct);
+                return take(slab_state(collision::Physical<phase::Isotropic, D>(c), cells, settings), direct);
             const collision::Physical<phase::HenyeyGreenstein, D> hg(c, phase::HenyeyGreenstein(p.g));
-            take(slab_steady_state(hg, cells, settings), direct);
+            take(slab_state(hg, cells, settings), direct);
         };
         if (p.lattice == LatticeKind::d3q27) run(D3Q27{});
         else run(D3Q19{});
     } else {
         const ScatteringCoefficients s{p.albedo * p.tau / double(cells), (1.0 - p.albedo) * p.tau / double(cells)};
-        const auto direct = slab_steady_state(collision::Uncollided<D3Q19>(s), cells, settings);
-        if (p.g == 0.0) take(slab_steady_state(collision::SeedIsotropic<D3Q19>(s), cells, settings), direct);
+        const auto direct = slab_state(collision::Uncollided<D3Q19>(s), cells, settings);
+        if (p.g == 0.0) take(slab_state(collision::SeedIsotropic<D3Q19>(s), cells, settings), direct);
         else
-            take(slab_steady_state(collision::SeedAnisotropic<D3Q19>(s, phase::HenyeyGreenstein(p.g)), cells, settings),
+            take(slab_state(collision::SeedAnisotropic<D3Q19>(s, phase::HenyeyGreenstein(p.g)), cells, settings),
                  direct);
     }
     return r;
@@ -202,7 +258,8 @@ struct SlabSolution {
     /// Estimated |error| of R and T against the model's converged (cells -> infinity) value: the
     /// change of the extrapolation from (cells / 2, cells) to (cells, 2 cells); NaN for one run.
     double error = std::numeric_limits<double>::quiet_NaN();
-    long long steps = 0;  ///< all runs together
+    long long steps = 0;   ///< all runs together
+    long long sweeps = 0;  ///< all runs together, with Solver::sweep
     double seconds = 0.0;
     bool converged = true;
 };
@@ -212,12 +269,13 @@ struct SlabSolution {
 /// default_slab_cells), are combined by Richardson extrapolation, 2 X(2n) - X(n), and the error is
 /// estimated from the same extrapolation one level coarser. With `cells` given: that lattice alone.
 inline SlabSolution solve_slab(const SlabProblem& p, std::optional<long long> cells = {},
-                               const SteadyStateSettings& settings = slab_settings()) {
+                               const SlabSettings& settings = {}) {
     p.validate();
     const auto start = std::chrono::steady_clock::now();
     SlabSolution s;
     auto account = [&](const SlabRun& r) {
         s.steps += r.steps;
+        s.sweeps += r.sweeps;
         s.converged = s.converged && r.converged;
         return r;
     };

@@ -71,7 +71,14 @@ struct SteadyStateReport {
     /// Relative L1 noise of the field where the run stopped at it (stochastically rounded storage).
     double noise_floor = std::numeric_limits<double>::quiet_NaN();
     double seconds = 0.0;
-    std::vector<ResidualSample> history;
+    std::vector<ResidualSample> history;  ///< by step, or by sweep for the sweep solver
+    /// The sweep solver's (scene/sweep_solver.hpp): its iterations, each a step and a sweep, and
+    /// site updates, steps and sweeps counted alike; why it stopped short, if it did.
+    long long sweeps = 0;
+    long long site_updates = 0;
+    double coarse_seconds = 0.0;  ///< of `seconds`, in the coarse balance's solves
+    int unbalanced = 0;           ///< sweeps whose coarse balance could not be solved (left as they were)
+    std::string stopped_because;
 };
 
 /// Relative L1 change per step between two density fields `steps` apart.
@@ -179,6 +186,7 @@ SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings&
     }
     bar.finish();
     report.seconds = elapsed();
+    report.site_updates = report.steps * static_cast<long long>(stepper.sites());
     return report;
 }
 

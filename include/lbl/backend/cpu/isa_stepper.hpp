@@ -1,8 +1,8 @@
 #pragma once
-// The CPU scene stepper for one instruction set, for a file built for it:
+// The CPU scene stepper and sweeper for one instruction set, for a file built for it:
 // lbl_add_kernels (cmake/lblKernels.cmake) compiles one such file per
 // instruction set and kernel group with that set's flags, and keeps only
-// new_scene_stepper global in its object, so that no inline function compiled
+// new_scene_stepper and new_scene_sweeper global in its object, so that no inline function compiled
 // there for a wider set can stand in for the one the rest of the program uses.
 #include "lbl/backend/cpu/scene_backend.hpp"
 
@@ -27,6 +27,14 @@ scene::SceneStepper* new_scene_stepper(const StepperRequest<C, Density>& r) {
     using Exec = simd_on<typename isa_arch<I>::type>;
     return new SceneStepper<typename C::descriptor, C, Density, Exec, T>(r.extents, r.collision, r.density,
                                                                          r.inflow, r.source);
+}
+
+template <Isa I, class C, class Density>
+scene::SceneSweeper* new_scene_sweeper(const StepperRequest<C, Density>& r, int block) {
+    static_assert(I == this_file_isa, "a sweeper for an instruction set is built in a file compiled for it");
+    using Exec = simd_on<typename isa_arch<I>::type>;
+    return new Sweeper<typename C::descriptor, C, Density, Exec>(r.extents, Boundaries::open(), r.collision, r.density,
+                                                                 r.inflow, r.source, block);
 }
 
 }  // namespace lbl::cpu

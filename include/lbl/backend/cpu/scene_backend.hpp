@@ -19,6 +19,7 @@
 #include "lbl/backend/cpu/isa.hpp"
 #include "lbl/collision/physical.hpp"
 #include "lbl/backend/cpu/stepper.hpp"
+#include "lbl/backend/cpu/sweep.hpp"
 #include "lbl/core/block_mask.hpp"
 #include "lbl/core/lattice.hpp"
 #include "lbl/core/source.hpp"
@@ -162,6 +163,10 @@ struct StepperRequest {
 template <Isa I, class C, class Density, PopulationType T>
 scene::SceneStepper* new_scene_stepper(const StepperRequest<C, Density>& request);
 
+/// A new sweeper running instruction set I (backend/cpu/sweep.hpp), as new_scene_stepper.
+template <Isa I, class C, class Density>
+scene::SceneSweeper* new_scene_sweeper(const StepperRequest<C, Density>& request, int block);
+
 /// The CPU backend; `dispatch`: its steppers come from the files built per instruction set.
 /// (A program takes its CPU kernels either from lbl_add_kernels or from header_only_kernels.)
 template <bool dispatch>
@@ -187,6 +192,27 @@ struct BasicSceneBackend {
             else throw std::invalid_argument("--storage half: the physical model's kernels store half, not this one");
         }
         return make_stepper<float>(scene, collision, density, inflow, source);
+    }
+    template <Collision C, class Density>
+    std::unique_ptr<scene::SceneSweeper> make_sweeper(const scene::Scene& scene, const C& collision,
+                                                      const Density& density, std::span<const double> inflow,
+                                                      const Source* source, int block) const {
+        using D = typename C::descriptor;
+        if constexpr (dispatch) {
+            const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
+            switch (isa_) {
+                case Isa::avx512: return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx512, C, Density>(request, block));
+                case Isa::avx2: return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx2, C, Density>(request, block));
+                case Isa::sse2:
+                    return std::make_unique<Sweeper<D, C, Density, simd_on<xsimd::sse2>>>(
+                        scene.extents, Boundaries::open(), collision, density, inflow, source, block);
+                case Isa::other: break;
+            }
+            throw std::logic_error("no CPU sweeper for " + std::string(token(isa_)));
+        } else {
+            return std::make_unique<Sweeper<D, C, Density, simd>>(scene.extents, Boundaries::open(), collision, density,
+                                                                  inflow, source, block);
+        }
     }
     [[nodiscard]] Isa isa() const { return isa_; }
     [[nodiscard]] std::string name() const { return "cpu " + std::string(token(isa_)); }

@@ -1,0 +1,557 @@
+#pragma once
+// Transport sweeps on the CPU: the backend's part of the sweep solver
+// (scene/sweep_solver.hpp).
+//
+// The lattice's steady state is f_i(r) = [Lambda(r) g(r)]_i + s_i(r), with
+// g_j(r) = f_j(r - c_j) (the inflow outside an open face). Split Lambda into its
+// diagonal d and the rest: the light that stays on direction i crosses the
+// lattice along c_i as f_i(r) = d_i(r) f_i(r - c_i) + (what scatters into i),
+// which one pass in upwind order solves exactly given the scattered part. A
+// source iteration therefore is one lattice step f' = Lambda g[f_old] + s
+// followed by the sweep, in place,
+//   f_i(r) = f'_i(r) + d_i(r) (f_i(r - c_i) - f_old_i(r - c_i)),
+// whose fixed point is the step's (the bracket is then 0). It carries the
+// uncollided light through the whole lattice in one iteration and the light in
+// a forward-peaked phase's own direction with it; what changes direction takes
+// one iteration per scattering, which the coarse balance accelerates.
+//
+// Directions are swept plane by plane along z (c_z != 0, rows of a plane in
+// parallel), row by row along y (c_z = 0, planes in parallel) or along the row
+// (c = +-x, rows in parallel). An axis periodic with one site across (the
+// slab's x and y) is no axis for a sweep: the neighbour there is the site
+// itself, and a direction with no other component is solved at the site,
+// f_i = (f'_i - d_i f_old_i) / (1 - d_i). A periodic axis of more sites would
+// close the lines on themselves: refused.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "lbl/analysis/diffusion.hpp"
+#include "lbl/backend/cpu/stream_collide.hpp"
+#include "lbl/collision/collision.hpp"
+#include "lbl/core/density_field.hpp"
+#include "lbl/core/lattice.hpp"
+#include "lbl/core/source.hpp"
+#include "lbl/layout/soa.hpp"
+#include "lbl/scene/coarse_balance.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace lbl::cpu {
+
+/// Lambda_ii at a site of medium density rho for every direction, as a V: the collision's own
+/// `diagonal` where it has one (the physical model's, exact in density), else the seed's scaling
+/// 1 + rho (Lambda_ii - 1) (collision.hpp).
+template <class C>
+class CollisionDiagonal {
+public:
+    static constexpr int q = C::q;
+
+    explicit CollisionDiagonal(const C& collision) : collision_(collision) {
+        const auto lambda = collision.lambda();
+        for (int i = 0; i < q; ++i) lambda_[std::size_t(i)] = lambda(i, i);
+    }
+
+    template <class V>
+    LBL_INLINE std::array<V, q> operator()(const V& density) const {
+        if constexpr (requires { collision_.diagonal(density); }) {
+            return collision_.diagonal(density);
+        } else {
+            using S = typename value_traits<V>::scalar_type;
+            std::array<V, q> d;
+            unroll<q>([&](auto i) { d[i] = lbl::fma(density, V(S(lambda_[i] - 1.0)), V(S(1))); });
+            return d;
+        }
+    }
+
+private:
+    C collision_;
+    std::array<double, q> lambda_{};
+};
+
+/// A lattice of descriptor D solved by sweeps, storing T (float or double), with SIMD batches of
+/// Exec in its steps.
+///
+/// Lambda_ii depends on the site's density and on the direction's class only (axial, face or body
+/// diagonal, rest), for every collision lbl has: it is kept per site and class, computed once. The
+/// sweep also adds up, as it writes each direction's final values, the site densities and the
+/// coarse balance of the new field (scene/coarse_balance.hpp), and the light per cell of the step
+/// before it: each pass hands its rows out by coarse cells, so that every cell has one writer.
+template <Descriptor D, class C, class Density, class Exec = simd, PopulationType T = float>
+class Sweeper final : public scene::SceneSweeper {
+    static_assert(std::is_same_v<T, float> || std::is_same_v<T, double>, "sweeps store float or double");
+
+public:
+    using lattice_type = Lattice<D, layout::SoA, T, streaming::two_buffer>;
+    static constexpr int q = D::q;
+    static constexpr int first = detail::first_direction<C>;
+    /// The density the steps read: with the source where the scene has one.
+    using step_density = std::conditional_t<std::is_same_v<Density, UniformDensity>, UniformDensity,
+                                            SourcedDensity<Density>>;
+
+    Sweeper(const Extents& extents, const Boundaries& boundaries, const C& collision, const Density& density,
+            std::span<const double> inflow, const Source* source, int block)
+        : lattice_(extents, boundaries),
+          collision_(collision),
+          source_(source ? std::optional<Source>(*source) : std::nullopt),
+          density_(make_step_density(density, source_ ? &*source_ : nullptr)),
+          grid_(extents, block > 0 ? block : int(std::max({extents.nx, extents.ny, extents.nz}))) {
+        if (inflow.size() != std::size_t(q))
+            throw std::invalid_argument("inflow for " + std::to_string(inflow.size()) + " directions; " +
+                                        std::string(D::name) + " has " + std::to_string(q));
+        if (source_) source_->validate(extents.sites(), q);
+        if constexpr (!std::is_same_v<Density, UniformDensity>) detail::check_density_extents(density, extents);
+        for (int a = 0; a < 3; ++a)
+            if (boundaries.is_periodic(a) && extents[a] > 1)
+                throw std::invalid_argument("sweeps need open faces: axis " + std::to_string(a) + " is periodic over " +
+                                            std::to_string(extents[a]) + " sites");
+        for (int i = 0; i < q; ++i) lattice_.set_inflow(i, inflow[std::size_t(i)]);
+        classify();
+        count_inflow_and_source();
+        keep_diagonal(CollisionDiagonal<C>(collision));
+        count_isotropic_transfer();
+        count_diffusion_scale(collision);
+    }
+    Sweeper(const Sweeper&) = delete;  // density_ refers to source_
+    Sweeper& operator=(const Sweeper&) = delete;
+
+    void iterate(std::vector<double>* stepped_mass) override {
+        stream_collide<Exec>(lattice_, collision_, density_);
+        sweep(stepped_mass);
+    }
+
+    /// The balance the last sweep added up.
+    void balance(scene::CoarseBalance& out) override { std::swap(out, balance_); }
+
+    void finish(const std::vector<double>* added, std::vector<float>& rho) override {
+        if (added && added->size() != grid_.size()) throw std::invalid_argument("finish: one value per coarse cell");
+        const Extents e = lattice_.extents();
+        rho.assign(e.sites(), 0.0f);
+        const auto& map = lattice_.mapping();
+        T* f = lattice_.populations().data();
+        const long long b = grid_.block, rows = e.ny * e.nz;
+#pragma omp parallel for schedule(static) if (parallel_rows(e))
+        for (long long r = 0; r < rows; ++r) {
+            thread_local std::vector<T> per_site;
+            per_site.resize(std::size_t(e.nx));
+            if (added) {
+                const std::size_t cell_row = cell_of_row(r % e.ny, r / e.ny);
+                for (long long x = 0; x < e.nx; ++x) {
+                    const std::size_t cell = cell_row + std::size_t(x / b);
+                    per_site[std::size_t(x)] = static_cast<T>((*added)[cell] / cell_sites_[cell]);
+                }
+            }
+            float* density = rho.data() + std::size_t(r * e.nx);
+            for (int i = first; i < q; ++i) {
+                T* fi = f + map.index(std::size_t(r), 0, i);
+                if (added) {
+                    const T share = static_cast<T>(isotropic_share_[std::size_t(i)]);
+#pragma omp simd
+                    for (long long x = 0; x < e.nx; ++x) fi[x] += share * per_site[std::size_t(x)];
+                }
+#pragma omp simd
+                for (long long x = 0; x < e.nx; ++x) density[x] += static_cast<float>(fi[x]);
+            }
+        }
+    }
+    [[nodiscard]] const std::vector<double>& isotropic_transfer() const override { return isotropic_transfer_; }
+    [[nodiscard]] const std::vector<double>& sites_per_cell() const override { return cell_sites_; }
+    [[nodiscard]] const std::vector<double>& diffusion_scale() const override { return diffusion_scale_; }
+
+    [[nodiscard]] const std::vector<double>& inflow_per_cell() const override { return inflow_cell_; }
+    [[nodiscard]] const std::vector<double>& source_per_cell() const override { return source_cell_; }
+    [[nodiscard]] const scene::CoarseGrid& grid() const override { return grid_; }
+    void fluence(std::vector<float>& rho) override { lattice_.site_densities(rho, fluence_weights<C>); }
+    void directional_fluence(std::vector<float>& out) override {
+        lattice_.site_directions(out, fluence_weights<C>);
+    }
+    [[nodiscard]] std::size_t sites() const override { return lattice_.sites(); }
+    [[nodiscard]] Extents extents() const override { return lattice_.extents(); }
+    [[nodiscard]] lattice_type& lattice() { return lattice_; }
+
+private:
+    using V = typename Exec::template value<T>;
+    static constexpr int classes = 4;  // DirectionClass: rest, axial, diagonal, body diagonal
+
+    static step_density make_step_density(const Density& density, const Source* source) {
+        if constexpr (std::is_same_v<Density, UniformDensity>) {
+            if (source) throw std::invalid_argument("a source needs a density field");
+            return density;
+        } else {
+            return step_density(density, source, q);
+        }
+    }
+
+    /// Each direction's velocity with the components along one-site periodic axes taken out, and
+    /// the pass that sweeps it.
+    void classify() {
+        const Extents e = lattice_.extents();
+        const Boundaries& b = lattice_.boundaries();
+        for (int i = first; i < q; ++i) {
+            auto& c = effective_[std::size_t(i)];
+            for (int a = 0; a < 3; ++a) c[std::size_t(a)] = b.is_periodic(a) && e[a] == 1 ? 0 : velocity3(i, a);
+            if (c[2] != 0) along_z_[c[2] > 0 ? 0 : 1].push_back(i);
+            else if (c[1] != 0) along_y_[c[1] > 0 ? 0 : 1].push_back(i);
+            else if (c[0] != 0) along_x_.push_back(i);
+            else at_site_.push_back(i);
+        }
+    }
+    static int velocity3(int i, int a) { return a < D::d ? D::c[i][a] : 0; }
+    static int class_of(int i) { return static_cast<int>(direction_class<D>[std::size_t(i)]); }
+
+    /// Lambda_ii per site for each class of direction, after checking that the collision's
+    /// diagonal is one value per class.
+    void keep_diagonal(const CollisionDiagonal<C>& diagonal) {
+        std::array<int, classes> representative{};
+        representative.fill(-1);
+        for (int i = first; i < q; ++i)
+            if (representative[std::size_t(class_of(i))] < 0) representative[std::size_t(class_of(i))] = i;
+        for (double rho : {0.37, 1.0}) {
+            const auto d = diagonal(rho);
+            for (int i = first; i < q; ++i) {
+                const double r = d[std::size_t(representative[std::size_t(class_of(i))])];
+                if (std::abs(d[std::size_t(i)] - r) > 1e-9 * std::max(1.0, std::abs(r)))
+                    throw std::logic_error("sweeps need Lambda_ii alike within a class of directions: direction " +
+                                           std::to_string(i) + " differs");
+            }
+        }
+        const Extents e = lattice_.extents();
+        const std::size_t sites = e.sites();
+        for (int k = 0; k < classes; ++k)
+            if (representative[std::size_t(k)] >= 0) diagonal_[std::size_t(k)].resize(sites);
+        constexpr int W = lanes<V>;
+        const long long rows = e.ny * e.nz;
+#pragma omp parallel for schedule(static) if (parallel_rows(e))
+        for (long long r = 0; r < rows; ++r) {
+            const std::size_t row_site = std::size_t(r * e.nx);
+            for (long long x0 = 0; x0 < e.nx; x0 += W) {
+                const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
+                const auto d = diagonal(density_of<V>(density_, row_site + std::size_t(x0), valid));
+                alignas(64) std::array<T, W> lane;
+                for (int k = 0; k < classes; ++k) {
+                    const int i = representative[std::size_t(k)];
+                    if (i < 0) continue;
+                    if constexpr (W == 1) lane[0] = d[std::size_t(i)];
+                    else d[std::size_t(i)].store_aligned(lane.data());
+                    std::copy_n(lane.begin(), valid, diagonal_[std::size_t(k)].begin() + std::ptrdiff_t(row_site + x0));
+                }
+            }
+        }
+    }
+
+    [[nodiscard]] std::size_t cell_of_row(long long y, long long z) const {
+        const long long b = grid_.block;
+        return std::size_t(((z / b) * grid_.cells.ny + y / b) * grid_.cells.nx);
+    }
+
+    void count_inflow_and_source() {
+        const Extents e = lattice_.extents();
+        const long long b = grid_.block;
+        inflow_cell_.assign(grid_.size(), 0.0);
+        source_cell_.assign(grid_.size(), 0.0);
+        const auto& inflow = lattice_.inflow();
+        for (long long z = 0; z < e.nz; ++z)
+            for (long long y = 0; y < e.ny; ++y) {
+                const std::size_t cell_row = cell_of_row(y, z);
+                for (int i = first; i < q; ++i) {
+                    const double in = double(inflow[std::size_t(i)]);
+                    if (in == 0.0) continue;
+                    const auto& c = effective_[std::size_t(i)];
+                    const long long sy = y - c[1], sz = z - c[2];
+                    if (sy < 0 || sy >= e.ny || sz < 0 || sz >= e.nz) {  // the whole row comes from outside
+                        for (long long x = 0; x < e.nx; ++x) inflow_cell_[cell_row + std::size_t(x / b)] += in;
+                    } else if (c[0] != 0) {  // the row's first site downstream
+                        const long long x = c[0] > 0 ? 0 : e.nx - 1;
+                        inflow_cell_[cell_row + std::size_t(x / b)] += in;
+                    }
+                }
+                if (source_) {
+                    double share = 0.0;
+                    for (int i = first; i < q; ++i) share += double(static_cast<float>(source_->share[std::size_t(i)]));
+                    for (long long x = 0; x < e.nx; ++x)
+                        source_cell_[cell_row + std::size_t(x / b)] +=
+                            share * double(source_->strength[e.site(x, y, z)]);
+                }
+            }
+    }
+
+    /// Isotropic light by direction (sky_weights, summing to 1), and where one step moves a unit
+    /// of it spread over a cell.
+    void count_isotropic_transfer() {
+        double sum = 0.0;
+        for (int i = first; i < q; ++i) sum += sky_weights<C>[std::size_t(i)];
+        for (int i = first; i < q; ++i) isotropic_share_[std::size_t(i)] = sky_weights<C>[std::size_t(i)] / sum;
+        const Extents e = lattice_.extents();
+        const long long b = grid_.block;
+        cell_sites_.assign(grid_.size(), 0.0);
+        for (long long z = 0; z < e.nz; ++z)
+            for (long long y = 0; y < e.ny; ++y)
+                for (long long x = 0; x < e.nx; ++x) cell_sites_[cell_of_row(y, z) + std::size_t(x / b)] += 1.0;
+        // One unit per site, counted as the balance counts a field, then per unit of the cell's light.
+        scene::CoarseBalance unit;
+        unit.reset(grid_);
+        std::vector<T> row(std::size_t(e.nx));
+        for (long long z = 0; z < e.nz; ++z)
+            for (long long y = 0; y < e.ny; ++y)
+                for (int i = first; i < q; ++i) {
+                    std::fill(row.begin(), row.end(), static_cast<T>(isotropic_share_[std::size_t(i)]));
+                    add_to_balance(unit, y, z, i, row.data());
+                }
+        isotropic_transfer_ = std::move(unit.transfer);
+        for (std::size_t cell = 0; cell < grid_.size(); ++cell)
+            for (int k = 0; k < scene::CoarseGrid::neighbours; ++k)
+                isotropic_transfer_[cell * scene::CoarseGrid::neighbours + std::size_t(k)] /= cell_sites_[cell];
+    }
+
+    /// Green-Kubo D of the collision's direction chain at medium density rho, its columns scaled to
+    /// sum to 1 (what scatters, whatever is absorbed); infinity where light only streams.
+    static double diffusion_at(const C& collision, double rho) {
+        if (!(rho > 1e-6)) return std::numeric_limits<double>::infinity();
+        Matrix<D> lambda = lambda_at_density(collision, rho);
+        if constexpr (first == 1) {  // no light at rest: a chain that never enters it
+            lambda.col(0).setConstant(1.0 / (q - 1));
+            lambda(0, 0) = 0.0;
+        }
+        for (int j = 0; j < q; ++j) {
+            const double sum = lambda.col(j).sum();
+            if (sum > 0.0) lambda.col(j) /= sum;
+        }
+        try {
+            const double d = analysis::diffusion_green_kubo<D>(lambda, 0);
+            return d > 0.0 && std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
+        } catch (const std::invalid_argument&) {
+            return std::numeric_limits<double>::infinity();
+        }
+    }
+
+    void count_diffusion_scale(const C& collision) {
+        const Extents e = lattice_.extents();
+        const long long b = grid_.block;
+        std::vector<double> density(grid_.size(), 0.0);
+        for (long long z = 0; z < e.nz; ++z)
+            for (long long y = 0; y < e.ny; ++y)
+                for (long long x = 0; x < e.nx; ++x) {
+                    double rho = 1.0;
+                    if constexpr (!std::is_same_v<Density, UniformDensity>) rho = double(density_[e.site(x, y, z)]);
+                    density[cell_of_row(y, z) + std::size_t(x / b)] += rho;
+                }
+        // D by density on a table (one Green-Kubo solve per entry), read by each cell's mean density.
+        double largest = 0.0;
+        for (std::size_t cell = 0; cell < grid_.size(); ++cell) {
+            density[cell] /= cell_sites_[cell];
+            largest = std::max(largest, density[cell]);
+        }
+        constexpr int entries = 64;
+        std::array<double, entries + 1> table{};
+        for (int k = 0; k <= entries; ++k) table[std::size_t(k)] = diffusion_at(collision, largest * k / entries);
+        diffusion_scale_.assign(grid_.size(), 1.0);
+        // The hops' own diffusion per axis, b^2 / (2 A) sum_slots t |offset|^2 over the A axes light
+        // crosses (the slab's x and y, one periodic site each, it does not).
+        int axes = 0;
+        for (int a = 0; a < 3; ++a) axes += lattice_.boundaries().is_periodic(a) && e[a] == 1 ? 0 : 1;
+        const double cap = 64.0;  // where light mostly streams: no diffusion, the hops' own rate times this
+        for (std::size_t cell = 0; cell < grid_.size(); ++cell) {
+            const double at = largest > 0.0 ? density[cell] / largest * entries : 0.0;
+            const auto k = std::min<std::size_t>(entries - 1, std::size_t(at));
+            const double w = at - double(k), d0 = table[k], d1 = table[k + 1];
+            const double d = std::isfinite(d0) && std::isfinite(d1) ? d0 + w * (d1 - d0) : INFINITY;
+            double spread = 0.0;  // sum_slots t |offset|^2
+            for (int k = 0; k < scene::CoarseGrid::neighbours; ++k) {
+                int o2 = 0;
+                for (int a = 0; a < 3; ++a) o2 += scene::CoarseGrid::offset_of(k, a) * scene::CoarseGrid::offset_of(k, a);
+                spread += double(o2) * isotropic_transfer_[cell * scene::CoarseGrid::neighbours + std::size_t(k)];
+            }
+            const double scale = spread > 0.0 ? 2.0 * axes * d / (double(b * b) * spread) : cap;
+            diffusion_scale_[cell] = std::clamp(std::isfinite(scale) ? scale : cap, 1e-3, cap);
+        }
+    }
+
+    /// The light of direction i in row (y, z) per coarse cell of the row, into sums (cells_x).
+    void cell_sums(const T* fi, double* sums) const {
+        const long long nx = lattice_.extents().nx, b = grid_.block;
+        for (long long cx = 0; cx < grid_.cells.nx; ++cx) {
+            T sum = 0;
+            for (long long x = cx * b, x1 = std::min(nx, (cx + 1) * b); x < x1; ++x) sum += fi[x];
+            sums[cx] = double(sum);
+        }
+    }
+
+    /// Adds the final values of direction i in row (y, z) to a coarse balance: the light of each
+    /// cell, and where one step moves it.
+    void add_to_balance(scene::CoarseBalance& balance, long long y, long long z, int i, const T* fi) const {
+        const Extents e = lattice_.extents();
+        const long long b = grid_.block, cells_x = grid_.cells.nx;
+        thread_local std::vector<double> sums;
+        sums.resize(std::size_t(cells_x));
+        cell_sums(fi, sums.data());
+        const auto& c = effective_[std::size_t(i)];
+        const long long ty = y + c[1], tz = z + c[2];
+        const bool leaves = ty < 0 || ty >= e.ny || tz < 0 || tz >= e.nz;
+        const int oy = leaves ? 0 : int(ty / b - y / b), oz = leaves ? 0 : int(tz / b - z / b);
+        const std::size_t cell_row = cell_of_row(y, z);
+        for (long long cx = 0; cx < cells_x; ++cx) {
+            const std::size_t cell = cell_row + std::size_t(cx);
+            const double sum = sums[std::size_t(cx)];
+            balance.mass[cell] += sum;
+            if (leaves) continue;
+            double* u = balance.transfer.data() + cell * scene::CoarseGrid::neighbours;
+            if (c[0] == 0) {
+                u[scene::CoarseGrid::offset_slot(0, oy, oz)] += sum;
+            } else {
+                const long long x0 = cx * b, x1 = std::min(e.nx, x0 + b);
+                const long long edge = c[0] > 0 ? x1 - 1 : x0;  // the site that crosses in x
+                const double crossing = double(fi[edge]);
+                u[scene::CoarseGrid::offset_slot(0, oy, oz)] += sum - crossing;
+                const long long tx = edge + c[0];
+                if (tx >= 0 && tx < e.nx) u[scene::CoarseGrid::offset_slot(c[0], oy, oz)] += crossing;
+            }
+        }
+    }
+
+    /// Adds the step's values of direction i in row (y, z), before the sweep, to its cells' light.
+    void add_stepped(long long y, long long z, const T* fi, std::vector<double>& stepped) const {
+        thread_local std::vector<double> sums;
+        sums.resize(std::size_t(grid_.cells.nx));
+        cell_sums(fi, sums.data());
+        const std::size_t cell_row = cell_of_row(y, z);
+        for (long long cx = 0; cx < grid_.cells.nx; ++cx) stepped[cell_row + std::size_t(cx)] += sums[std::size_t(cx)];
+    }
+
+    /// f_i(x) += d(x) (new_i(x - c_x) - old_i(x - c_x)) over the row, from the upstream row's values.
+    static void correct_row(T* fi, const T* d, const T* upstream_new, const T* upstream_old, int cx, long long nx) {
+        const long long x0 = std::max<long long>(0, cx), x1 = std::min<long long>(nx, nx + cx);
+#pragma omp simd
+        for (long long x = x0; x < x1; ++x) fi[x] += d[x] * (upstream_new[x - cx] - upstream_old[x - cx]);
+    }
+
+    /// Sweeps direction i through the lattice in upwind order, adding its step values and its
+    /// final values to a thread's accumulators.
+    void sweep_direction(int i, scene::CoarseBalance& balance, std::vector<double>* stepped) {
+        const Extents e = lattice_.extents();
+        const auto& map = lattice_.mapping();
+        T* f = lattice_.populations().data();
+        const T* old = lattice_.next_populations().data();
+        const auto& c = effective_[std::size_t(i)];
+        const std::vector<T>& diagonal = diagonal_[std::size_t(class_of(i))];
+        auto row_of = [&](long long y, long long z) { return std::size_t(z * e.ny + y); };
+        auto at = [&](std::size_t row) { return f + map.index(row, 0, i); };
+        auto at_old = [&](std::size_t row) { return old + map.index(row, 0, i); };
+        // One row: its step values counted, corrected from the upstream row (none outside: the
+        // inflow there is the same before and after), its final values counted.
+        auto row_pass = [&](long long y, long long z, long long yu, long long zu) {
+            const std::size_t row = row_of(y, z);
+            T* fi = at(row);
+            if (stepped) add_stepped(y, z, fi, *stepped);
+            if (yu >= 0 && yu < e.ny && zu >= 0 && zu < e.nz)
+                correct_row(fi, diagonal.data() + row * std::size_t(e.nx), at(row_of(yu, zu)), at_old(row_of(yu, zu)),
+                            c[0], e.nx);
+            add_to_balance(balance, y, z, i, fi);
+        };
+        if (c[2] != 0) {  // plane by plane from the upstream face
+            for (long long k = 0; k < e.nz; ++k) {
+                const long long z = c[2] > 0 ? k : e.nz - 1 - k;
+                for (long long y = 0; y < e.ny; ++y) row_pass(y, z, y - c[1], z - c[2]);
+            }
+        } else if (c[1] != 0) {  // row by row
+            for (long long z = 0; z < e.nz; ++z)
+                for (long long k = 0; k < e.ny; ++k) {
+                    const long long y = c[1] > 0 ? k : e.ny - 1 - k;
+                    row_pass(y, z, y - c[1], z);
+                }
+        } else {  // along each row, or at the site
+            for (long long z = 0; z < e.nz; ++z)
+                for (long long y = 0; y < e.ny; ++y) {
+                    const std::size_t row = row_of(y, z);
+                    T* fi = at(row);
+                    if (stepped) add_stepped(y, z, fi, *stepped);
+                    const T* fo = at_old(row);
+                    const T* di = diagonal.data() + row * std::size_t(e.nx);
+                    if (c[0] > 0) {
+                        for (long long x = 1; x < e.nx; ++x) fi[x] += di[x] * (fi[x - 1] - fo[x - 1]);
+                    } else if (c[0] < 0) {
+                        for (long long x = e.nx - 2; x >= 0; --x) fi[x] += di[x] * (fi[x + 1] - fo[x + 1]);
+                    } else {
+                        for (long long x = 0; x < e.nx; ++x) {
+                            const T keep = T(1) - di[x];  // what leaves the direction at the site
+                            if (keep > T(1e-6)) fi[x] = (fi[x] - di[x] * fo[x]) / keep;
+                        }
+                    }
+                    add_to_balance(balance, y, z, i, fi);
+                }
+        }
+    }
+
+    /// Every direction swept on its own (they are independent): the directions in parallel, each
+    /// thread adding up into its own balance, summed after.
+    void sweep(std::vector<double>* stepped_mass) {
+        const Extents e = lattice_.extents();
+        const int threads = parallel_rows(e) ? max_threads() : 1;
+        if (int(thread_balance_.size()) < threads) {
+            thread_balance_.resize(std::size_t(threads));
+            thread_stepped_.resize(std::size_t(threads));
+        }
+        for (int t = 0; t < threads; ++t) {
+            thread_balance_[std::size_t(t)].reset(grid_);
+            if (stepped_mass) thread_stepped_[std::size_t(t)].assign(grid_.size(), 0.0);
+        }
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
+        for (int i = first; i < q; ++i) {
+            const auto t = std::size_t(thread_index());
+            sweep_direction(i, thread_balance_[t], stepped_mass ? &thread_stepped_[t] : nullptr);
+        }
+        balance_ = std::move(thread_balance_[0]);
+        for (int t = 1; t < threads; ++t) {
+            const auto& other = thread_balance_[std::size_t(t)];
+            for (std::size_t k = 0; k < balance_.mass.size(); ++k) balance_.mass[k] += other.mass[k];
+            for (std::size_t k = 0; k < balance_.transfer.size(); ++k) balance_.transfer[k] += other.transfer[k];
+        }
+        if (stepped_mass) {
+            *stepped_mass = thread_stepped_[0];
+            for (int t = 1; t < threads; ++t)
+                for (std::size_t k = 0; k < stepped_mass->size(); ++k)
+                    (*stepped_mass)[k] += thread_stepped_[std::size_t(t)][k];
+        }
+    }
+
+    static int max_threads() {
+#ifdef _OPENMP
+        return omp_get_max_threads();
+#else
+        return 1;
+#endif
+    }
+    static int thread_index() {
+#ifdef _OPENMP
+        return omp_get_thread_num();
+#else
+        return 0;
+#endif
+    }
+
+    lattice_type lattice_;
+    C collision_;
+    std::optional<Source> source_;
+    step_density density_;
+    scene::CoarseGrid grid_;
+    std::array<std::vector<T>, classes> diagonal_;  // Lambda_ii per site, by class of direction
+    std::array<std::array<int, 3>, q> effective_{};
+    std::array<std::vector<int>, 2> along_z_, along_y_;
+    std::vector<int> along_x_, at_site_;
+    std::vector<double> inflow_cell_, source_cell_, cell_sites_, isotropic_transfer_;
+    std::array<double, q> isotropic_share_{};
+    std::vector<double> diffusion_scale_;
+    scene::CoarseBalance balance_;
+    std::vector<scene::CoarseBalance> thread_balance_;
+    std::vector<std::vector<double>> thread_stepped_;
+};
+
+}  // namespace lbl::cpu
