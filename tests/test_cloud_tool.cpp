@@ -566,8 +566,9 @@ constexpr bool sanitized = false;
 
 TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run holds at its peak", "[tool][memory]") {
     const fs::path d = work_dir();
-    // Anisotropic (the droplet phase) and isotropic: with and without the light by direction.
-    for (const std::string phase : {"", " --phase hg --g 0"}) {
+    // Anisotropic (the droplet phase) and isotropic: with and without the light by direction; time
+    // stepping's lattice and the sweeps' two buffers.
+    for (const std::string phase : {"", " --phase hg --g 0", " --solver sweep", " --phase hg --g 0 --solver sweep"}) {
         // Under a sanitizer only the line is checked: a small lattice will do.
         const std::string size = sanitized ? "24" : "112";
         const Result r = run_tool("--size " + size + " --width 64 --height 48 --output " + (d / "memory.png").string() +

@@ -89,7 +89,7 @@ namespace detail {
 /// The light to add to each coarse cell, isotropically, that balances every cell at once; false
 /// if its linear solve failed.
 inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance& now, const CoarseBalance& stepped_from,
-                               const std::vector<double>& stepped_mass, CoarseMultigrid& solver,
+                               const std::vector<double>& stepped_mass, CoarseMultigrid& solver, double weight,
                                std::vector<double>& added) {
     const CoarseGrid& grid = sweeper.grid();
     const std::vector<double>& inflow = sweeper.inflow_per_cell();
@@ -168,7 +168,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
                 const double d = e[level.index(x, y, z)] * scale[cell];
                 if (!std::isfinite(d)) return false;
                 // Never more taken than a cell holds: half of it at most.
-                added[cell] = std::max(d, -0.5 * now.mass[cell]);
+                added[cell] = std::max(weight * d, -0.5 * now.mass[cell]);
             }
     return true;
 }
@@ -190,6 +190,7 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
     CoarseBalance now, stepped_from;  // of the field after the sweep, and of the one the step started from
     std::vector<double> stepped_mass, added;
     CoarseMultigrid multigrid;
+    double weight = 1.0;  // of the coarse corrections
     std::vector<float> before, density;
     double previous = std::numeric_limits<double>::quiet_NaN(), best = std::numeric_limits<double>::infinity();
     int best_at = 0;
@@ -201,7 +202,7 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
         ++report.steps;
         const auto coarse_start = std::chrono::steady_clock::now();
         const bool solved =
-            balance && detail::balance_correction(sweeper, now, stepped_from, stepped_mass, multigrid, added);
+            balance && detail::balance_correction(sweeper, now, stepped_from, stepped_mass, multigrid, weight, added);
         report.coarse_seconds +=
             std::chrono::duration<double>(std::chrono::steady_clock::now() - coarse_start).count();
         if (balance && !solved) ++report.unbalanced;
@@ -224,6 +225,12 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
             s << label << ": the light turned non-finite in sweep " << iteration << "; the last finite residual was "
               << (std::isfinite(previous) ? previous : best);
             throw analysis::NumericalFailure(s.str(), iteration, {0, 0, 0});
+        }
+        // Where the corrections overshoot (the residual rises after one), they are weighted down, and
+        // back up while the residual falls fast.
+        if (solved && previous > 0.0) {
+            if (report.residual > previous) weight = std::max(weight / 2, 1.0 / 16);
+            else if (report.residual < 0.7 * previous) weight = std::min(1.0, weight * 1.25);
         }
         if (previous > 0.0 && report.residual > 0.0 && report.residual < previous) {
             report.rate = report.residual / previous;
