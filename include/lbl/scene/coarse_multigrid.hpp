@@ -19,6 +19,7 @@
 #include <Eigen/Dense>
 
 #include "lbl/core/extents.hpp"
+#include "lbl/scene/coarse_balance.hpp"
 
 namespace lbl::scene {
 
@@ -44,7 +45,8 @@ public:
             a.assign(n * points, 0.0);
             free.assign(n, 0);
             for (int s = 0; s < points; ++s)
-                offset[std::size_t(s)] = (s / 9 - 1) * px * py + (s / 3 % 3 - 1) * px + (s % 3 - 1);
+                offset[std::size_t(s)] = CoarseGrid::offset_of(s, 2) * px * py + CoarseGrid::offset_of(s, 1) * px +
+                                         CoarseGrid::offset_of(s, 0);
         }
         [[nodiscard]] std::size_t size() const { return std::size_t(px * py * pz); }
         [[nodiscard]] std::size_t index(long long x, long long y, long long z) const {
@@ -76,9 +78,11 @@ public:
                         for (int s = 0; s < points; ++s) {
                             const double v = fine.a[i * points + std::size_t(s)];
                             if (v == 0.0) continue;
-                            const long long nx = x + s % 3 - 1, ny = y + s / 3 % 3 - 1, nz = z + s / 9 - 1;
+                            const long long nx = x + CoarseGrid::offset_of(s, 0), ny = y + CoarseGrid::offset_of(s, 1),
+                                            nz = z + CoarseGrid::offset_of(s, 2);
                             // (v != 0 only towards free cells of the grid: nx, ny, nz >= 0)
-                            const int cs = int(nz / 2 - z / 2 + 1) * 9 + int(ny / 2 - y / 2 + 1) * 3 + int(nx / 2 - x / 2 + 1);
+                            const int cs = CoarseGrid::offset_slot(int(nx / 2 - x / 2), int(ny / 2 - y / 2),
+                                                                   int(nz / 2 - z / 2));
                             coarse.a[c * points + std::size_t(cs)] += v;
                         }
                     }

@@ -109,10 +109,10 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
     const int q = detail::with_descriptor(scene.lattice, [](auto d) { return decltype(d)::q; });
     // The sweeps keep the field before the step beside the one they sweep, Lambda_ii per site for
     // up to four classes of direction, and two density fields.
-    const double lattice = settings.sweeps ? 2.0 * detail::lattice_bytes(scene.lattice, backend, e) + 6.0 * field
-                                           : detail::lattice_bytes(scene.lattice, backend, e, settings.storage);
-    const double uncollided_lattice = settings.sweeps ? 2.0 * detail::lattice_bytes(scene.lattice, backend, e) + 6.0 * field
-                                                      : detail::lattice_bytes(scene.lattice, backend, e);
+    const double sweeper = 2.0 * detail::lattice_bytes(scene.lattice, backend, e) + 6.0 * field;
+    const double lattice =
+        settings.sweeps ? sweeper : detail::lattice_bytes(scene.lattice, backend, e, settings.storage);
+    const double uncollided_lattice = settings.sweeps ? sweeper : detail::lattice_bytes(scene.lattice, backend, e);
     // Per kernel: a field of ones for a homogeneous scene, and on the CPU the empty-block mask.
     const double ones = shape.density_field ? 0.0 : field;
     const double mask = backend == BackendKind::cpu

@@ -55,6 +55,15 @@ inline Boundaries slab_boundaries() {
     return b;
 }
 
+/// The slab's inflow: a unit of light per step on the +z direction.
+template <Descriptor D>
+std::array<double, D::q> slab_inflow() {
+    std::array<double, D::q> inflow{};
+    for (int i = 0; i < D::q; ++i)
+        if (D::c[i][0] == 0 && D::c[i][1] == 0 && D::c[i][2] == 1) inflow[std::size_t(i)] = 1.0;
+    return inflow;
+}
+
 /// Adds `weight` times a slab lattice's R, T and absorption (outflow and absorption over inflow).
 template <class Lat, Collision C>
 void add_slab_fluxes(SlabResult& r, const Lat& lattice, const C& collision, double weight = 1.0) {
@@ -83,12 +92,8 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
         throw std::runtime_error(s.str());
     }
     SlabLattice& lattice = *allocated;
-    int normal = -1;  // the +z direction
-    for (int i = 0; i < D::q; ++i)
-        if (D::c[i][0] == 0 && D::c[i][1] == 0 && D::c[i][2] == 1) normal = i;
-    lattice.set_inflow(normal, 1.0);
-    std::array<double, D::q> inflow{};
-    inflow[static_cast<std::size_t>(normal)] = 1.0;
+    const auto inflow = slab_inflow<D>();
+    for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[std::size_t(i)]);
     settings.guard.inflow_per_step = analysis::inflow_per_step<D>(e, b, inflow);
     // Nothing reaches the far face before one crossing.
     settings.min_steps = std::max(settings.min_steps, std::min(settings.max_steps, 2 * cells + 2));
@@ -111,9 +116,7 @@ SlabResult slab_by_sweeps(const C& collision, long long cells, SweepSettings set
     using D = typename C::descriptor;
     require_positive("cells", cells);
     const Extents e{1, 1, cells};
-    std::vector<double> inflow(D::q, 0.0);
-    for (int i = 0; i < D::q; ++i)
-        if (D::c[i][0] == 0 && D::c[i][1] == 0 && D::c[i][2] == 1) inflow[std::size_t(i)] = 1.0;
+    const auto inflow = slab_inflow<D>();
     cpu::Sweeper<D, C, UniformDensity, cpu::scalar, double> sweeper(e, slab_boundaries(), collision, UniformDensity{},
                                                                     inflow, nullptr, settings.block);
     SlabResult r;

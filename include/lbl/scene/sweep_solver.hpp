@@ -30,7 +30,8 @@
 // the lattice's fixed point r = 0, so D = 0: the correction changes nothing
 // there, whatever l is (it is consistent with the lattice by construction). The
 // 27-point system is solved by multigrid-preconditioned BiCGSTAB
-// (coarse_multigrid.hpp); a correction never takes more than half a cell's light.
+// (coarse_multigrid.hpp); a correction never takes more than half a cell's light,
+// and the corrections are weighted down (to 1/16 at most) while they overshoot.
 //
 // The residual is the relative L1 change of the site density per iteration,
 // and as for time stepping its decay rate a turns it into an estimate of the
@@ -105,6 +106,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
     CoarseMultigrid::Level& level = solver.finest();
     level.shape(c);
     std::vector<double> survival(n, 0.0), scale(n, 0.0);
+    std::vector<char> free(n, 0);  // cells with a balance to close
     auto cell_of = [&](long long x, long long y, long long z) { return std::size_t((z * c.ny + y) * c.nx + x); };
     auto upstream = [&](long long x, long long y, long long z, int k, std::size_t& from) {  // B = C - offset(k)
         const long long fx = x - CoarseGrid::offset_of(k, 0), fy = y - CoarseGrid::offset_of(k, 1),
@@ -126,10 +128,12 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
                 if (!(arrived > 0.0) || !(kept >= 0.0)) continue;
                 survival[cell] = kept / arrived;
                 // More light kept than arrived is not a balance of this lattice's light: leave the cell.
-                if (survival[cell] <= 1.0 + 1e-3) level.free[level.index(x, y, z)] = 1;
+                free[cell] = survival[cell] <= 1.0 + 1e-3;
+                level.free[level.index(x, y, z)] = free[cell];
             }
-    // Unknown e_C = D_C / m_C (D_C the light added), row C divided by m_C:
-    //   e_C - s_C sum_B t_{B->C} (m_B / m_C) e_B = (s_C (I_C + sum_B U_{B->C}) + S_C - M_C) / m_C.
+    // Unknown e_C = D_C / m_C (D_C the light added), the file's equation divided by m_C:
+    //   (1 - s_C k_C) e_C - s_C sum_{B != C} l_B t_{B->C} (m_B / m_C) e_B = r_C / m_C,
+    // k_C = 1 - l_C (1 - t_CC) what a step keeps in the cell.
     std::vector<double> rhs(level.size(), 0.0);
     for (long long z = 0; z < c.nz; ++z)
         for (long long y = 0; y < c.ny; ++y)
@@ -146,9 +150,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
                 for (int k = 0; k < K; ++k) {
                     if (!upstream(x, y, z, k, from)) continue;
                     arriving += now.transfer[from * K + std::size_t(k)];
-                    const long long fx = x - CoarseGrid::offset_of(k, 0), fy = y - CoarseGrid::offset_of(k, 1),
-                                    fz = z - CoarseGrid::offset_of(k, 2);
-                    if (!level.free[level.index(fx, fy, fz)]) continue;
+                    if (!free[from]) continue;
                     // B's slot seen from C is that of -offset(k).
                     if (from == cell) continue;  // the cell's own: below
                     a[CoarseMultigrid::points - 1 - k] -=

@@ -15,9 +15,9 @@
 // a forward-peaked phase's own direction with it; what changes direction takes
 // one iteration per scattering, which the coarse balance accelerates.
 //
-// Directions are swept plane by plane along z (c_z != 0, rows of a plane in
-// parallel), row by row along y (c_z = 0, planes in parallel) or along the row
-// (c = +-x, rows in parallel). An axis periodic with one site across (the
+// The directions are independent of one another and are swept in parallel, one
+// thread each: plane by plane along z (c_z != 0), row by row along y (c_z = 0)
+// or along the row (c = +-x). An axis periodic with one site across (the
 // slab's x and y) is no axis for a sweep: the neighbour there is the site
 // itself, and a direction with no other component is solved at the site,
 // f_i = (f'_i - d_i f_old_i) / (1 - d_i). A periodic axis of more sites would
@@ -83,9 +83,9 @@ private:
 ///
 /// Lambda_ii depends on the site's density and on the direction's class only (axial, face or body
 /// diagonal, rest), for every collision lbl has: it is kept per site and class, computed once. The
-/// sweep also adds up, as it writes each direction's final values, the site densities and the
-/// coarse balance of the new field (scene/coarse_balance.hpp), and the light per cell of the step
-/// before it: each pass hands its rows out by coarse cells, so that every cell has one writer.
+/// sweep also adds up, as it writes each direction's final values, the coarse balance of the new
+/// field (scene/coarse_balance.hpp), and the light per cell of the step before it, each thread
+/// into its own accumulators.
 template <Descriptor D, class C, class Density, class Exec = simd, PopulationType T = float>
 class Sweeper final : public scene::SceneSweeper {
     static_assert(std::is_same_v<T, float> || std::is_same_v<T, double>, "sweeps store float or double");
@@ -191,19 +191,13 @@ private:
         }
     }
 
-    /// Each direction's velocity with the components along one-site periodic axes taken out, and
-    /// the pass that sweeps it.
+    /// Each direction's velocity with the components along one-site periodic axes taken out.
     void classify() {
         const Extents e = lattice_.extents();
         const Boundaries& b = lattice_.boundaries();
-        for (int i = first; i < q; ++i) {
-            auto& c = effective_[std::size_t(i)];
-            for (int a = 0; a < 3; ++a) c[std::size_t(a)] = b.is_periodic(a) && e[a] == 1 ? 0 : velocity3(i, a);
-            if (c[2] != 0) along_z_[c[2] > 0 ? 0 : 1].push_back(i);
-            else if (c[1] != 0) along_y_[c[1] > 0 ? 0 : 1].push_back(i);
-            else if (c[0] != 0) along_x_.push_back(i);
-            else at_site_.push_back(i);
-        }
+        for (int i = first; i < q; ++i)
+            for (int a = 0; a < 3; ++a)
+                effective_[std::size_t(i)][std::size_t(a)] = b.is_periodic(a) && e[a] == 1 ? 0 : velocity3(i, a);
     }
     static int velocity3(int i, int a) { return a < D::d ? D::c[i][a] : 0; }
     static int class_of(int i) { return static_cast<int>(direction_class<D>[std::size_t(i)]); }
@@ -544,8 +538,6 @@ private:
     scene::CoarseGrid grid_;
     std::array<std::vector<T>, classes> diagonal_;  // Lambda_ii per site, by class of direction
     std::array<std::array<int, 3>, q> effective_{};
-    std::array<std::vector<int>, 2> along_z_, along_y_;
-    std::vector<int> along_x_, at_site_;
     std::vector<double> inflow_cell_, source_cell_, cell_sites_, isotropic_transfer_;
     std::array<double, q> isotropic_share_{};
     std::vector<double> diffusion_scale_;
