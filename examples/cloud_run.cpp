@@ -195,8 +195,8 @@ int run(Options o) {
     else
         std::printf("  %-15s %.3g (tolerance %.3g, %s); estimated error %.2g\n", "residual", r.residual, o.tolerance,
                     r.converged ? "converged" : "NOT converged", r.estimated_error);
-    std::printf("  %-15s %.2f s volume, %.2f s lighting (%.0f MLUPS), %.2f s image\n", "time", load_seconds,
-                r.seconds + light.uncollided_seconds, light.mlups(), render_seconds);
+    std::printf("  %-15s %.2f s volume, %.2f s lighting (%.2f s of it iterating, %.0f MLUPS), %.2f s image\n", "time",
+                load_seconds, light.seconds, r.seconds + light.uncollided_seconds, light.mlups(), render_seconds);
     std::printf("  %-15s %.2f s\n", "total", since(start));
     const double estimate = besides.peak_with(lbl::scene::lighting_memory(scene, settings.parts(), backend_kind),
                                               double(scene.extents.sites()));

@@ -4,8 +4,11 @@
 // through 2q arrays at once, and 4 KiB pages would cost a TLB miss every few
 // rows of each.
 #include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <new>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #if defined(__linux__)
@@ -36,6 +39,16 @@ struct BufferAllocator {
         return static_cast<T*>(p);
     }
     void deallocate(T* p, std::size_t) noexcept { std::free(p); }
+    /// Buffer<T>(n) and resize(n) leave the values unset (default-initialised), for a parallel
+    /// first touch (fill_parallel); a value given is stored as usual.
+    template <class U>
+    void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... Args>
+    void construct(U* p, Args&&... args) {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
 
     template <class U>
     bool operator==(const BufferAllocator<U>&) const noexcept {
@@ -45,5 +58,31 @@ struct BufferAllocator {
 
 template <class T>
 using Buffer = std::vector<T, BufferAllocator<T>>;
+
+/// Sets every value of a buffer, the threads each touching their part first: the pages of a
+/// large buffer are then faulted in (and zeroed by the system) on every core at once.
+template <class T>
+void fill_parallel(Buffer<T>& buffer, T value) {
+    const auto n = static_cast<std::ptrdiff_t>(buffer.size());
+    T* data = buffer.data();
+#pragma omp parallel for schedule(static) if (n >= (std::ptrdiff_t(1) << 20))
+    for (std::ptrdiff_t k = 0; k < n; ++k) data[k] = value;
+}
+
+/// Makes room for n values in a std::vector about to be filled, backed by transparent huge pages
+/// when large (as Buffer): for the per-site fields a lattice hands out, where first touching
+/// 4 KiB pages can cost more than computing them.
+template <class T, class A>
+void reserve_huge(std::vector<T, A>& v, std::size_t n) {
+    if (v.capacity() >= n) return;
+    std::vector<T, A>().swap(v);
+    v.reserve(n);
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    constexpr std::size_t huge_page = BufferAllocator<T>::huge_page;
+    const auto begin = reinterpret_cast<std::uintptr_t>(v.data()), end = begin + n * sizeof(T);
+    const std::uintptr_t first = (begin + huge_page - 1) / huge_page * huge_page, last = end / huge_page * huge_page;
+    if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);  // advice only
+#endif
+}
 
 }  // namespace lbl

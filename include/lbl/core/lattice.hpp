@@ -40,8 +40,10 @@ public:
         : extents_((extents.validate(), require_memory_for(extents), extents)),
           boundaries_(boundaries),
           mapping_(extents_),
-          current_(mapping_.size(), T(0)),
-          next_(in_place ? 0 : current_.size(), T(0)) {
+          current_(mapping_.size()),
+          next_(in_place ? 0 : current_.size()) {
+        fill_parallel(current_, T(0));
+        fill_parallel(next_, T(0));
         for (int a = D::d; a < 3; ++a)
             if (extents_[a] != 1 && !boundaries_.is_periodic(a))
                 throw std::invalid_argument(std::string(D::name) + " has no velocity along axis " + std::to_string(a) +
@@ -107,6 +109,7 @@ public:
     void site_densities(std::vector<float>& out, const std::array<double, q>& weight) const {
         std::array<float, q> w{};
         for (int i = 0; i < q; ++i) w[i] = static_cast<float>(weight[i]);
+        reserve_huge(out, sites());
         out.assign(sites(), 0.0f);
         const long long nx = extents_.nx, rows = extents_.ny * extents_.nz;
 #pragma omp parallel for schedule(static) if (sites() >= 4096)
@@ -126,6 +129,7 @@ public:
             w[i] = static_cast<float>(weight[i]);
             slot[i] = in_place && steps_ % 2 == 0 ? D::opposite[i] : i;
         }
+        reserve_huge(out, sites() * std::size_t(q));
         out.assign(sites() * std::size_t(q), 0.0f);
         const long long nx = extents_.nx, rows = extents_.ny * extents_.nz;
 #pragma omp parallel for schedule(static) if (sites() >= 4096)

@@ -66,6 +66,7 @@ struct Illumination {
     SteadyStateReport report;
     long long uncollided_steps = 0;
     double uncollided_seconds = 0.0;
+    double seconds = 0.0;  ///< all of light_scene: setup, steady state, uncollided light, the fields handed out
     std::string kernel;                   ///< the kernel the scene chose
     analysis::StabilityReport stability;  ///< von Neumann analysis of the kernel at the scene's largest density
     std::string warning;                  ///< non-empty for stable but oscillating settings: the decay factor
@@ -188,6 +189,10 @@ inline MarchedSun march_sun(const Scene& scene, const Medium& medium, const Latt
 /// Lights the scene with a kernel of `kernels` on `device`.
 inline Illumination light_scene(const Scene& scene, const LightingSettings& settings, const KernelTable& kernels,
                                 const Device& device = Device::cpu()) {
+    const auto lighting_start = std::chrono::steady_clock::now();
+    auto since_start = [&] {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - lighting_start).count();
+    };
     scene.validate();
     settings.steady.validate();
     const bool sweeps = settings.solver == Solver::sweep;
@@ -272,9 +277,13 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
                     result.directional[s * q + std::size_t(result.uncollided_directions[k])] += a;
                 }
         }
+        result.seconds = since_start();
         return result;
     }
-    if (!settings.uncollided) return result;
+    if (!settings.uncollided) {
+        result.seconds = since_start();
+        return result;
+    }
 
     const auto start = std::chrono::steady_clock::now();
     const auto uncollided = kernels.make(choose_uncollided_kernel(scene, device.backend), scene,
@@ -307,6 +316,7 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
                     all[site * q + std::size_t(result.uncollided_directions[k])];
     }
     result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.seconds = since_start();
     return result;
 }
 
