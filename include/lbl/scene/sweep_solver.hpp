@@ -18,7 +18,7 @@
 // this by the residual r_C = s_C (I_C + sum_B U_{B->C}) + S_C - M_C. The
 // correction adds light D_C to each cell, spread evenly and isotropically,
 // that closes every cell's balance at once:
-//   D_C - s_C [(1 - l_C (1 - t_CC)) D_C + sum_{B != C} l_B t_{B->C} D_B] = r_C,
+//   D_C - s_C (1 - l_C (1 - t_CC)) D_C - sum_{B != C} s_B l_B t_{B->C} D_B = r_C,
 // where t_{B->C} is what one step moves of isotropic light spread over B into
 // C, and l_B scales those hops to the lattice's own diffusion: l = D / D_hop,
 // D the Green-Kubo coefficient of the collision at the cell's mean density
@@ -28,7 +28,11 @@
 // overshoot. s_C = (M'_C - S_C) / A_C, from what arrived in C in the step just
 // taken and what it left there (M'_C), is the lattice's own absorption, and at
 // the lattice's fixed point r = 0, so D = 0: the correction changes nothing
-// there, whatever l is (it is consistent with the lattice by construction). The
+// there, whatever l is (it is consistent with the lattice by construction). Light
+// added in B meets B's survival, capped at 1, wherever it goes, so that no
+// column of the system loses more than it holds: an M-matrix, for any noise in
+// the measured s (survival taken at the arrival instead made the system
+// indefinite at albedo 0.999 and the multigrid diverge). The
 // 27-point system is solved by multigrid-preconditioned BiCGSTAB
 // (coarse_multigrid.hpp); a correction never takes more than half a cell's light,
 // and the corrections are weighted down (to 1/16 at most) while they overshoot.
@@ -105,7 +109,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
     if (!(largest > 0.0)) return false;
     CoarseMultigrid::Level& level = solver.finest();
     level.shape(c);
-    std::vector<double> survival(n, 0.0), scale(n, 0.0);
+    std::vector<double> survival(n, 0.0);
     std::vector<char> free(n, 0);  // cells with a balance to close
     auto cell_of = [&](long long x, long long y, long long z) { return std::size_t((z * c.ny + y) * c.nx + x); };
     auto upstream = [&](long long x, long long y, long long z, int k, std::size_t& from) {  // B = C - offset(k)
@@ -124,39 +128,41 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
                 for (int k = 0; k < K; ++k)
                     if (upstream(x, y, z, k, from)) arrived += stepped_from.transfer[from * K + std::size_t(k)];
                 const double kept = stepped_mass[cell] - source[cell];
-                scale[cell] = std::max(now.mass[cell], 1e-6 * largest);
                 if (!(arrived > 0.0) || !(kept >= 0.0)) continue;
                 survival[cell] = kept / arrived;
                 // More light kept than arrived is not a balance of this lattice's light: leave the cell.
                 free[cell] = survival[cell] <= 1.0 + 1e-3;
                 level.free[level.index(x, y, z)] = free[cell];
             }
-    // Unknown e_C = D_C / m_C (D_C the light added), the file's equation divided by m_C:
-    //   (1 - s_C k_C) e_C - s_C sum_{B != C} l_B t_{B->C} (m_B / m_C) e_B = r_C / m_C,
+    // Unknown D_C / M (M the largest cell's light). What one step does to light added in B is
+    // taken at B's survival s_B, capped at 1, wherever the light goes: each column then sums to
+    // (1 - s_B) plus what leaves the lattice, >= 0, and the matrix is an M-matrix, as are its
+    // aggregates in the multigrid. The right-hand side is the measured residual, so the
+    // correction stays 0 at the lattice's fixed point whatever the matrix approximates.
+    //   (1 - s_C k_C) D_C - sum_{B != C} s_B l_B t_{B->C} D_B = r_C,
     // k_C = 1 - l_C (1 - t_CC) what a step keeps in the cell.
     std::vector<double> rhs(level.size(), 0.0);
+    auto capped = [&](std::size_t cell) { return std::min(survival[cell], 1.0); };
     for (long long z = 0; z < c.nz; ++z)
         for (long long y = 0; y < c.ny; ++y)
             for (long long x = 0; x < c.nx; ++x) {
                 const std::size_t cell = cell_of(x, y, z), row = level.index(x, y, z);
                 if (!level.free[row]) continue;
-                const double s = survival[cell];
                 double arriving = inflow[cell];
                 double* a = level.a.data() + row * CoarseMultigrid::points;
                 // What a step keeps in the cell, when the light leaves it as fast as it diffuses.
                 const double kept_in_cell = 1.0 - lambda[cell] * (1.0 - isotropic[cell * K + 13]);
-                a[13] = 1.0 - s * kept_in_cell;
+                a[13] = 1.0 - capped(cell) * kept_in_cell;
                 std::size_t from = 0;
                 for (int k = 0; k < K; ++k) {
                     if (!upstream(x, y, z, k, from)) continue;
                     arriving += now.transfer[from * K + std::size_t(k)];
                     if (!free[from]) continue;
                     // B's slot seen from C is that of -offset(k).
-                    if (from == cell) continue;  // the cell's own: below
-                    a[CoarseMultigrid::points - 1 - k] -=
-                        s * lambda[from] * isotropic[from * K + std::size_t(k)] * scale[from] / scale[cell];
+                    if (from == cell) continue;  // the cell's own: above
+                    a[CoarseMultigrid::points - 1 - k] -= capped(from) * lambda[from] * isotropic[from * K + std::size_t(k)];
                 }
-                rhs[row] = (s * arriving + source[cell] - now.mass[cell]) / scale[cell];
+                rhs[row] = (survival[cell] * arriving + source[cell] - now.mass[cell]) / largest;
             }
     solver.build();
     std::vector<double> e;
@@ -167,7 +173,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
         for (long long y = 0; y < c.ny; ++y)
             for (long long x = 0; x < c.nx; ++x) {
                 const std::size_t cell = cell_of(x, y, z);
-                const double d = e[level.index(x, y, z)] * scale[cell];
+                const double d = e[level.index(x, y, z)] * largest;
                 if (!std::isfinite(d)) return false;
                 // Never more taken than a cell holds: half of it at most.
                 added[cell] = std::max(weight * d, -0.5 * now.mass[cell]);

@@ -135,6 +135,7 @@ public:
     void finish(const std::vector<double>* added, std::vector<float>& rho) override {
         if (added && added->size() != grid_.size()) throw std::invalid_argument("finish: one value per coarse cell");
         const Extents e = lattice_.extents();
+        reserve_huge(rho, e.sites());
         rho.assign(e.sites(), 0.0f);
         const auto& map = lattice_.mapping();
         T* f = lattice_.populations().data();
@@ -294,12 +295,13 @@ private:
         scene::CoarseBalance unit;
         unit.reset(grid_);
         std::vector<T> row(std::size_t(e.nx));
-        for (long long z = 0; z < e.nz; ++z)
-            for (long long y = 0; y < e.ny; ++y)
-                for (int i = first; i < q; ++i) {
-                    std::fill(row.begin(), row.end(), static_cast<T>(isotropic_share_[std::size_t(i)]));
-                    add_to_balance(unit, y, z, i, row.data());
-                }
+        for (int i = first; i < q; ++i) {
+            std::fill(row.begin(), row.end(), static_cast<T>(isotropic_share_[std::size_t(i)]));
+            BlockSums sums(*this, i, unit, nullptr);
+            for (long long z = 0; z < e.nz; ++z)
+                for (long long y = 0; y < e.ny; ++y) sums.add_final(y, z, row.data());
+            sums.flush();
+        }
         isotropic_transfer_ = std::move(unit.transfer);
         for (std::size_t cell = 0; cell < grid_.size(); ++cell)
             for (int k = 0; k < scene::CoarseGrid::neighbours; ++k)
@@ -369,56 +371,110 @@ private:
         }
     }
 
-    /// The light of direction i in row (y, z) per coarse cell of the row, into sums (cells_x).
-    void cell_sums(const T* fi, double* sums) const {
-        const long long nx = lattice_.extents().nx, b = grid_.block;
-        for (long long cx = 0; cx < grid_.cells.nx; ++cx) {
-            T sum = 0;
-            for (long long x = cx * b, x1 = std::min(nx, (cx + 1) * b); x < x1; ++x) sum += fi[x];
-            sums[cx] = double(sum);
+    /// Direction i's light added up over the rows of one plane and block of rows: row by row into
+    /// per-x sums (vector adds), by where a step moves the row in y, then per coarse cell once a
+    /// block: the light of each cell and where one step moves it (`into`), and the step's values
+    /// before the sweep (`stepped`).
+    class BlockSums {
+    public:
+        BlockSums(const Sweeper& sweeper, int i, scene::CoarseBalance& into, std::vector<double>* stepped)
+            : s_(sweeper), c_(sweeper.effective_[std::size_t(i)]), e_(sweeper.lattice_.extents()), into_(into),
+              stepped_(stepped) {
+            for (auto& v : sums_) v.assign(std::size_t(e_.nx), T(0));
+            if (stepped_) before_.assign(std::size_t(e_.nx), T(0));
         }
-    }
+        BlockSums(const BlockSums&) = delete;
+        BlockSums& operator=(const BlockSums&) = delete;
+        ~BlockSums() = default;
 
-    /// Adds the final values of direction i in row (y, z) to a coarse balance: the light of each
-    /// cell, and where one step moves it.
-    void add_to_balance(scene::CoarseBalance& balance, long long y, long long z, int i, const T* fi) const {
-        const Extents e = lattice_.extents();
-        const long long b = grid_.block, cells_x = grid_.cells.nx;
-        thread_local std::vector<double> sums;
-        sums.resize(std::size_t(cells_x));
-        cell_sums(fi, sums.data());
-        const auto& c = effective_[std::size_t(i)];
-        const long long ty = y + c[1], tz = z + c[2];
-        const bool leaves = ty < 0 || ty >= e.ny || tz < 0 || tz >= e.nz;
-        const int oy = leaves ? 0 : int(ty / b - y / b), oz = leaves ? 0 : int(tz / b - z / b);
-        const std::size_t cell_row = cell_of_row(y, z);
-        for (long long cx = 0; cx < cells_x; ++cx) {
-            const std::size_t cell = cell_row + std::size_t(cx);
-            const double sum = sums[std::size_t(cx)];
-            balance.mass[cell] += sum;
-            if (leaves) continue;
-            double* u = balance.transfer.data() + cell * scene::CoarseGrid::neighbours;
-            if (c[0] == 0) {
-                u[scene::CoarseGrid::offset_slot(0, oy, oz)] += sum;
-            } else {
-                const long long x0 = cx * b, x1 = std::min(e.nx, x0 + b);
-                const long long edge = c[0] > 0 ? x1 - 1 : x0;  // the site that crosses in x
-                const double crossing = double(fi[edge]);
-                u[scene::CoarseGrid::offset_slot(0, oy, oz)] += sum - crossing;
-                const long long tx = edge + c[0];
-                if (tx >= 0 && tx < e.nx) u[scene::CoarseGrid::offset_slot(c[0], oy, oz)] += crossing;
+        /// Row (y, z)'s values as the step left them.
+        void add_stepped(long long y, long long z, const T* fi) {
+            if (!stepped_) return;
+            move_to(y, z);
+            add(before_.data(), fi);
+            any_before_ = true;
+        }
+        /// Row (y, z)'s final values.
+        void add_final(long long y, long long z, const T* fi) {
+            move_to(y, z);
+            const long long ty = y + c_[1];
+            const int kind = ty < 0 || ty >= e_.ny ? out : int(ty / s_.grid_.block - y / s_.grid_.block) + 1;
+            add(sums_[std::size_t(kind)].data(), fi);
+            used_[std::size_t(kind)] = true;
+        }
+        /// Adds up the last block.
+        void flush() {
+            if (z_ < 0) return;
+            const long long b = s_.grid_.block, cells_x = s_.grid_.cells.nx;
+            const std::size_t cell_row = s_.cell_of_row(block_y_ * b, z_);
+            const long long tz = z_ + c_[2];
+            const bool leaves_z = tz < 0 || tz >= e_.nz;
+            const int oz = leaves_z ? 0 : int(tz / b - z_ / b);
+            for (int kind = 0; kind < kinds; ++kind) {
+                if (!used_[std::size_t(kind)]) continue;
+                T* sum = sums_[std::size_t(kind)].data();
+                const bool leaves = leaves_z || kind == out;
+                for (long long cx = 0; cx < cells_x; ++cx) {
+                    const std::size_t cell = cell_row + std::size_t(cx);
+                    const long long x0 = cx * b, x1 = std::min(e_.nx, x0 + b);
+                    double total = 0.0;
+                    for (long long x = x0; x < x1; ++x) total += double(sum[x]);
+                    into_.mass[cell] += total;
+                    if (leaves) continue;
+                    double* u = into_.transfer.data() + cell * scene::CoarseGrid::neighbours;
+                    const int oy = kind - 1;
+                    if (c_[0] == 0) {
+                        u[scene::CoarseGrid::offset_slot(0, oy, oz)] += total;
+                    } else {
+                        const long long edge = c_[0] > 0 ? x1 - 1 : x0;  // the site that crosses in x
+                        const double crossing = double(sum[edge]);
+                        u[scene::CoarseGrid::offset_slot(0, oy, oz)] += total - crossing;
+                        const long long tx = edge + c_[0];
+                        if (tx >= 0 && tx < e_.nx) u[scene::CoarseGrid::offset_slot(c_[0], oy, oz)] += crossing;
+                    }
+                }
+                std::fill_n(sum, e_.nx, T(0));
+                used_[std::size_t(kind)] = false;
+            }
+            if (any_before_) {
+                for (long long cx = 0; cx < cells_x; ++cx) {
+                    double total = 0.0;
+                    for (long long x = cx * b, x1 = std::min(e_.nx, (cx + 1) * b); x < x1; ++x)
+                        total += double(before_[std::size_t(x)]);
+                    (*stepped_)[cell_row + std::size_t(cx)] += total;
+                }
+                std::fill(before_.begin(), before_.end(), T(0));
+                any_before_ = false;
             }
         }
-    }
 
-    /// Adds the step's values of direction i in row (y, z), before the sweep, to its cells' light.
-    void add_stepped(long long y, long long z, const T* fi, std::vector<double>& stepped) const {
-        thread_local std::vector<double> sums;
-        sums.resize(std::size_t(grid_.cells.nx));
-        cell_sums(fi, sums.data());
-        const std::size_t cell_row = cell_of_row(y, z);
-        for (long long cx = 0; cx < grid_.cells.nx; ++cx) stepped[cell_row + std::size_t(cx)] += sums[std::size_t(cx)];
-    }
+    private:
+        static constexpr int kinds = 4, out = 3;  // moved to y offset -1, 0, +1; out of the lattice
+
+        void move_to(long long y, long long z) {
+            const long long block_y = y / s_.grid_.block;
+            if (z == z_ && block_y == block_y_) return;
+            flush();
+            z_ = z;
+            block_y_ = block_y;
+        }
+        void add(T* sum, const T* fi) const {
+            const long long nx = e_.nx;
+#pragma omp simd
+            for (long long x = 0; x < nx; ++x) sum[x] += fi[x];
+        }
+
+        const Sweeper& s_;
+        const std::array<int, 3>& c_;
+        const Extents e_;
+        scene::CoarseBalance& into_;
+        std::vector<double>* stepped_;
+        std::array<std::vector<T>, kinds> sums_;
+        std::array<bool, kinds> used_{};
+        std::vector<T> before_;
+        bool any_before_ = false;
+        long long z_ = -1, block_y_ = -1;
+    };
 
     /// f_i(x) += d(x) (new_i(x - c_x) - old_i(x - c_x)) over the row, from the upstream row's values.
     static void correct_row(T* fi, const T* d, const T* upstream_new, const T* upstream_old, int cx, long long nx) {
@@ -431,11 +487,12 @@ private:
     /// final values to a thread's accumulators.
     void sweep_direction(int i, scene::CoarseBalance& balance, std::vector<double>* stepped) {
         const Extents e = lattice_.extents();
+        BlockSums sums(*this, i, balance, stepped);
         const auto& map = lattice_.mapping();
         T* f = lattice_.populations().data();
         const T* old = lattice_.next_populations().data();
         const auto& c = effective_[std::size_t(i)];
-        const std::vector<T>& diagonal = diagonal_[std::size_t(class_of(i))];
+        const Buffer<T>& diagonal = diagonal_[std::size_t(class_of(i))];
         auto row_of = [&](long long y, long long z) { return std::size_t(z * e.ny + y); };
         auto at = [&](std::size_t row) { return f + map.index(row, 0, i); };
         auto at_old = [&](std::size_t row) { return old + map.index(row, 0, i); };
@@ -444,11 +501,11 @@ private:
         auto row_pass = [&](long long y, long long z, long long yu, long long zu) {
             const std::size_t row = row_of(y, z);
             T* fi = at(row);
-            if (stepped) add_stepped(y, z, fi, *stepped);
+            sums.add_stepped(y, z, fi);
             if (yu >= 0 && yu < e.ny && zu >= 0 && zu < e.nz)
                 correct_row(fi, diagonal.data() + row * std::size_t(e.nx), at(row_of(yu, zu)), at_old(row_of(yu, zu)),
                             c[0], e.nx);
-            add_to_balance(balance, y, z, i, fi);
+            sums.add_final(y, z, fi);
         };
         if (c[2] != 0) {  // plane by plane from the upstream face
             for (long long k = 0; k < e.nz; ++k) {
@@ -466,7 +523,7 @@ private:
                 for (long long y = 0; y < e.ny; ++y) {
                     const std::size_t row = row_of(y, z);
                     T* fi = at(row);
-                    if (stepped) add_stepped(y, z, fi, *stepped);
+                    sums.add_stepped(y, z, fi);
                     const T* fo = at_old(row);
                     const T* di = diagonal.data() + row * std::size_t(e.nx);
                     if (c[0] > 0) {
@@ -479,9 +536,10 @@ private:
                             if (keep > T(1e-6)) fi[x] = (fi[x] - di[x] * fo[x]) / keep;
                         }
                     }
-                    add_to_balance(balance, y, z, i, fi);
+                    sums.add_final(y, z, fi);
                 }
         }
+        sums.flush();
     }
 
     /// Every direction swept on its own (they are independent): the directions in parallel, each
@@ -536,7 +594,7 @@ private:
     std::optional<Source> source_;
     step_density density_;
     scene::CoarseGrid grid_;
-    std::array<std::vector<T>, classes> diagonal_;  // Lambda_ii per site, by class of direction
+    std::array<Buffer<T>, classes> diagonal_;  // Lambda_ii per site, by class of direction
     std::array<std::array<int, 3>, q> effective_{};
     std::vector<double> inflow_cell_, source_cell_, cell_sites_, isotropic_transfer_;
     std::array<double, q> isotropic_share_{};
