@@ -201,7 +201,8 @@ struct BasicSceneBackend {
         if constexpr (dispatch) {
             const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
             switch (isa_) {
-                case Isa::avx512: return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx512, C, Density>(request, block));
+                // AVX-512 CPUs sweep with AVX2 (LBL_SWEEPER_ISAS, cmake/lblKernels.cmake).
+                case Isa::avx512:
                 case Isa::avx2: return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx2, C, Density>(request, block));
                 case Isa::sse2:
                     return std::make_unique<Sweeper<D, C, Density, simd_on<xsimd::sse2>>>(
