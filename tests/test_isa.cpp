@@ -83,8 +83,10 @@ TEST_CASE("isa: LBL_ISA picks the set, and a wrong one is an error that names it
 
 TEST_CASE("isa: every instruction set this CPU runs lights a cloud alike", "[isa]") {
     // A physical forward-scattering cloud (HG product, exponentials, empty blocks) and the seed's
-    // isotropic model with absorption (compensated sums): the sets with FMA round alike, SSE2
-    // (a multiply and an add for each FMA) within float rounding.
+    // isotropic model with absorption (compensated sums): the sets with FMA agree to a few float
+    // roundings (AVX-512 and AVX2 differ by 3e-7 in the physical model after 60 steps, measured on
+    // Zen 5: xsimd's math differs by set), SSE2 (a multiply and an add for each FMA) within float
+    // rounding.
     const scene::KernelTable table = kernels::lbl_kernels();
     std::vector<cpu::Isa> runs;
     for (cpu::Isa isa : table.cpu_isas())
@@ -103,7 +105,8 @@ TEST_CASE("isa: every instruction set this CPU runs lights a cloud alike", "[isa
         for (float v : reference) total += v;
         REQUIRE(total > 0.0);
         for (cpu::Isa isa : runs) {
-            INFO(cpu::token(runs.front()) << " against " << cpu::token(isa));
+            INFO(cpu::token(runs.front()) << " against " << cpu::token(isa) << ", "
+                                          << (model == scene::Model::physical ? "physical" : "seed") << " model");
             const auto other = test::fluence_after(sc, 60, scene::Device::cpu(isa));
             REQUIRE(other.size() == reference.size());
             double worst = 0.0;
@@ -111,7 +114,7 @@ TEST_CASE("isa: every instruction set this CPU runs lights a cloud alike", "[isa
                 worst = std::max(worst, std::abs(double(other[s]) - reference[s]) / std::max(1e-3, double(reference[s])));
             const bool both_fused = isa != cpu::Isa::sse2 && runs.front() != cpu::Isa::sse2;
             INFO("largest relative difference " << worst);
-            if (both_fused) CHECK(worst == 0.0);
+            if (both_fused) CHECK(worst < 2e-6);
             else CHECK(worst < 1e-4);
         }
     }
