@@ -142,6 +142,10 @@ void add_options(CLI::App& app, Options& o) {
         "Light field as OpenVDB float grids (a name ending in .vdb): density, light, light_scattered and, for an "
         "anisotropic lattice phase, light_scattered_flux_x/y/z (its net flux F: a renderer "
         "scatters it towards w as (light_scattered + 3 g F.w) / (4 pi), g the lattice's)");
+    output->add_option("--history", o.history,
+                       "The lighting's residual history as CSV (a name ending in .csv): iteration (the step count at "
+                       "each residual check, or the sweep with --solver sweep), residual (per step, or per sweep), "
+                       "seconds since the iterations began");
 }
 
 }  // namespace lbl::cloud

@@ -86,6 +86,7 @@ struct Options {
     lbl::cloud::ImageOptions image;
     // Output
     std::string vdb;
+    std::string history;
 };
 
 /// Lights the scene the options describe, writes the files and the summary; the exit status.

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,18 @@ std::string dims(const lbl::Extents& e) {
     return std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz);
 }
 
+/// The residual as the report holds it: a line per residual check of the steps (every few steps, per
+/// step), or per sweep with --solver sweep.
+void write_history(const std::string& file, const lbl::scene::SteadyStateReport& report) {
+    std::FILE* f = std::fopen(file.c_str(), "w");
+    if (!f) throw std::runtime_error("--history: cannot write " + file);
+    bool ok = std::fprintf(f, "iteration,residual,seconds\n") > 0;
+    for (const auto& sample : report.history)
+        ok = ok && std::fprintf(f, "%lld,%.9g,%.6f\n", sample.step, sample.residual, sample.seconds) > 0;
+    ok = std::fclose(f) == 0 && ok;
+    if (!ok) throw std::runtime_error("--history: writing " + file + " failed");
+}
+
 void check_options(const Options& o) {
     lbl::require_positive("--size", o.volume.size);
     // Where the voxel size is taken: a zero, NaN or subnormal one would surface later as a camera error.
@@ -41,6 +54,7 @@ void check_options(const Options& o) {
     if (o.image.output.empty() && o.image.pfm.empty() && o.vdb.empty())
         throw std::invalid_argument("nothing to write: give --output, --pfm or --vdb");
     require_extension("--vdb", o.vdb, ".vdb");
+    require_extension("--history", o.history, ".csv");
     if (!o.vdb.empty() && !has_openvdb())
         throw std::invalid_argument("--vdb: this build writes no .vdb files (OpenVDB was not found)");
 #if !LBL_WITH_GL
@@ -134,7 +148,7 @@ int run(Options o) {
     // Every output checked before the lighting, and written as one set: a run that fails leaves
     // every earlier file as it was and none of its own.
     lbl::io::OutputSet outputs(lbl::io::OutputSet::Folders::create);
-    for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb})
+    for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb, &o.history})
         if (!path->empty()) outputs.add(*path);
 
     // Lighting.
@@ -164,6 +178,8 @@ int run(Options o) {
     write_images(o.image, scene, light, outputs);
     const double render_seconds = since(render_start);
     if (!o.vdb.empty()) outputs.write(o.vdb, [&](const std::string& file) { write_light_vdb(file, scene, light); });
+    if (!o.history.empty())
+        outputs.write(o.history, [&](const std::string& file) { write_history(file, light.report); });
     const std::vector<std::string> written = outputs.paths();
     outputs.commit();
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -365,6 +366,46 @@ TEST_CASE("lbl-cloud stopped by --max-steps is not converged (status 3), at odd 
         CHECK_THAT(r.err, Catch::Matchers::Contains("not converged"));
         CHECK(fs::exists(png));
     }
+}
+
+TEST_CASE("lbl-cloud --history writes the residual by iteration, and refuses another extension", "[tool][outputs]") {
+    const fs::path d = work_dir();
+    for (const std::string solver : {"step", "sweep"}) {
+        const fs::path csv = d / ("history-" + solver + ".csv");
+        const Result r = run_tool("--size 12 --width 8 --height 8 --solver " + solver + " --output " +
+                                  (d / ("history-" + solver + ".png")).string() + " --history " + csv.string());
+        INFO(solver << ": " << r.err);
+        REQUIRE(r.status == 0);
+        std::istringstream lines(read_all(csv));
+        std::string line;
+        REQUIRE(std::getline(lines, line));
+        CHECK(line == "iteration,residual,seconds");
+        long long last = 0;
+        double residual = 1.0, seconds = 0.0;
+        int rows = 0;
+        while (std::getline(lines, line)) {
+            long long iteration = 0;
+            double res = 0.0, sec = 0.0;
+            REQUIRE(std::sscanf(line.c_str(), "%lld,%lf,%lf", &iteration, &res, &sec) == 3);
+            CHECK(iteration > last);
+            CHECK(sec >= seconds);
+            last = iteration;
+            residual = res;
+            seconds = sec;
+            ++rows;
+        }
+        CHECK(rows >= 2);
+        CHECK(residual <= 1e-5);  // the default tolerance, reached
+        // The last row is the iteration the summary reports.
+        CHECK_THAT(r.out, Catch::Matchers::Contains(" " + std::to_string(last) + " to steady state"));
+    }
+    const fs::path wrong = d / "history.txt";
+    const Result r =
+        run_tool("--size 12 --width 8 --height 8 --output " + (d / "history.png").string() + " --history " +
+                 wrong.string());
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Catch::Matchers::Contains("--history") && Catch::Matchers::Contains(".csv"));
+    CHECK_FALSE(fs::exists(wrong));
 }
 
 TEST_CASE("lbl-cloud reads a volume whose extension is in capitals", "[tool]") {
