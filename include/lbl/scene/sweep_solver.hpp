@@ -160,7 +160,8 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
                     if (!free[from]) continue;
                     // B's slot seen from C is that of -offset(k).
                     if (from == cell) continue;  // the cell's own: above
-                    a[CoarseMultigrid::points - 1 - k] -= capped(from) * lambda[from] * isotropic[from * K + std::size_t(k)];
+                    a[CoarseMultigrid::points - 1 - k] -=
+                        capped(from) * lambda[from] * isotropic[from * K + std::size_t(k)];
                 }
                 rhs[row] = (survival[cell] * arriving + source[cell] - now.mass[cell]) / largest;
             }

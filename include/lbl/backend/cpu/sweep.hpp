@@ -385,7 +385,6 @@ private:
         }
         BlockSums(const BlockSums&) = delete;
         BlockSums& operator=(const BlockSums&) = delete;
-        ~BlockSums() = default;
 
         /// Row (y, z)'s values as the step left them.
         void add_stepped(long long y, long long z, const T* fi) {
@@ -417,8 +416,7 @@ private:
                 for (long long cx = 0; cx < cells_x; ++cx) {
                     const std::size_t cell = cell_row + std::size_t(cx);
                     const long long x0 = cx * b, x1 = std::min(e_.nx, x0 + b);
-                    double total = 0.0;
-                    for (long long x = x0; x < x1; ++x) total += double(sum[x]);
+                    const double total = cell_total(sum, x0, x1);
                     into_.mass[cell] += total;
                     if (leaves) continue;
                     double* u = into_.transfer.data() + cell * scene::CoarseGrid::neighbours;
@@ -437,12 +435,9 @@ private:
                 used_[std::size_t(kind)] = false;
             }
             if (any_before_) {
-                for (long long cx = 0; cx < cells_x; ++cx) {
-                    double total = 0.0;
-                    for (long long x = cx * b, x1 = std::min(e_.nx, (cx + 1) * b); x < x1; ++x)
-                        total += double(before_[std::size_t(x)]);
-                    (*stepped_)[cell_row + std::size_t(cx)] += total;
-                }
+                for (long long cx = 0; cx < cells_x; ++cx)
+                    (*stepped_)[cell_row + std::size_t(cx)] +=
+                        cell_total(before_.data(), cx * b, std::min(e_.nx, (cx + 1) * b));
                 std::fill(before_.begin(), before_.end(), T(0));
                 any_before_ = false;
             }
@@ -457,6 +452,11 @@ private:
             flush();
             z_ = z;
             block_y_ = block_y;
+        }
+        static double cell_total(const T* sum, long long x0, long long x1) {
+            double total = 0.0;
+            for (long long x = x0; x < x1; ++x) total += double(sum[x]);
+            return total;
         }
         void add(T* sum, const T* fi) const {
             const long long nx = e_.nx;
