@@ -57,12 +57,15 @@ TEST_CASE("memory budget: the lighting's parts are the allocations it makes", "[
     CHECK(part(both, "sun source") == 0.0);
     CHECK(part(both, "populations") == cpu::SceneLattice<D3Q19>::bytes(e));
     CHECK(part(both, "density of ones") == 2.0 * field);
+    // Beside the scattered light's by direction, the uncollided light's on the sun's directions only.
+    CHECK(part(both, "fluence by direction") == (19.0 + 3.0) * field);
     CHECK(part(scene::lighting_memory(axial, {.uncollided = false}, scene::BackendKind::cpu), "density of ones") ==
           field);
     axial.sun.direction = {1.0, 0.0, -1.0};  // a face diagonal
     CHECK(part(scene::lighting_memory(axial, {}, scene::BackendKind::cpu), "sun source") == 0.0);
-    // After the lattices: the fluence, the uncollided fluence and both by direction.
-    CHECK(peak.result == Approx(2.0 * field + 1.5 * 19.0 * field));
+    // After the lattices: the fluence, the uncollided fluence and both by direction (the uncollided
+    // light's on at most three directions).
+    CHECK(peak.result == Approx(2.0 * field + (19.0 + 3.0) * field));
     // Beside the result after the lattices are gone, or beside the lattices: whichever is more.
     const scene::OtherMemory small{4.0, 0.0, 1.0, 0.0}, large{4.0, 0.0, 1000.0, 0.0};
     const double sites = double(e.sites());

@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -17,7 +18,7 @@ using namespace lbl;
 
 namespace {
 
-double relative_l1(const std::vector<float>& a, const std::vector<float>& b) {
+double relative_l1(std::span<const float> a, std::span<const float> b) {
     REQUIRE(a.size() == b.size());
     if (a.empty()) return 0.0;  // neither has it (the light by direction of an isotropic phase)
     double diff = 0, total = 0;
@@ -88,6 +89,11 @@ TEST_CASE("sweeps: the fixed point of time stepping, for every model and lattice
             CHECK(relative_l1(sweep.total, step.total) < 1e-5);
             CHECK(relative_l1(sweep.uncollided, step.uncollided) < 1e-5);
             CHECK(relative_l1(sweep.directional, step.directional) < 1e-5);
+            // The uncollided light by direction, of the sun's directions only: along -z all of it.
+            CHECK(sweep.uncollided_directions == step.uncollided_directions);
+            CHECK(relative_l1(sweep.uncollided_directional, step.uncollided_directional) < 1e-5);
+            if (sweep.uncollided_directions.size() == 1)
+                CHECK(relative_l1(sweep.uncollided_directional, sweep.uncollided) < 1e-6);
             CHECK(sweep.report.sweeps < step.report.steps / 4);
         }
 }

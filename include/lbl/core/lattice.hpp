@@ -122,23 +122,34 @@ public:
     }
     /// weight_i f_i per site and direction, site-major (out[s q + i]), after any number of steps:
     /// in place, after an odd count, what streamed into the site along i (as site_density).
-    void site_directions(std::vector<float>& out, const std::array<double, q>& weight) const {
+    /// Of the given directions only (in their order) where `directions` is not empty. Written by
+    /// every thread: a Buffer's pages are first touched in parallel.
+    template <class A>
+    void site_directions(std::vector<float, A>& out, const std::array<double, q>& weight,
+                         std::span<const int> directions = {}) const {
+        std::array<int, q> all{};
+        for (int i = 0; i < q; ++i) all[std::size_t(i)] = i;
+        if (directions.empty()) directions = all;
+        const std::size_t n = directions.size();
         std::array<float, q> w{};
         std::array<int, q> slot{};
-        for (int i = 0; i < q; ++i) {
-            w[i] = static_cast<float>(weight[i]);
-            slot[i] = in_place && steps_ % 2 == 0 ? D::opposite[i] : i;
+        for (std::size_t k = 0; k < n; ++k) {
+            const int i = directions[k];
+            if (i < 0 || i >= q) throw std::out_of_range("site_directions: direction " + std::to_string(i));
+            w[k] = static_cast<float>(weight[std::size_t(i)]);
+            slot[k] = in_place && steps_ % 2 == 0 ? D::opposite[i] : i;
         }
-        reserve_huge(out, sites() * std::size_t(q));
-        out.assign(sites() * std::size_t(q), 0.0f);
+        out.clear();
+        reserve_huge(out, sites() * n);
+        out.resize(sites() * n);
         const long long nx = extents_.nx, rows = extents_.ny * extents_.nz;
 #pragma omp parallel for schedule(static) if (sites() >= 4096)
         for (long long row = 0; row < rows; ++row) {
-            float* u = out.data() + std::size_t(row * nx) * std::size_t(q);
-            for (int i = 0; i < q; ++i)
+            float* u = out.data() + std::size_t(row * nx) * n;
+            for (std::size_t k = 0; k < n; ++k)
                 for (long long x = 0; x < nx; ++x)
-                    u[std::size_t(x) * std::size_t(q) + std::size_t(i)] =
-                        w[i] * static_cast<float>(current_[mapping_.index(std::size_t(row), x, slot[i])]);
+                    u[std::size_t(x) * n + k] =
+                        w[k] * static_cast<float>(current_[mapping_.index(std::size_t(row), x, slot[k])]);
         }
     }
     /// Total photon count, summed in double.

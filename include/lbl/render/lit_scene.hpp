@@ -56,7 +56,8 @@ private:
     const scene::Scene* scene_;
     scene::Medium lattice_medium_;
     InScattering mode_;
-    std::vector<float> scattered_, scattered_directional_;
+    std::vector<float> scattered_;
+    Buffer<float> scattered_directional_;
     AngularLight angular_;
     Volume volume_;
 };

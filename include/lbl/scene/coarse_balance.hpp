@@ -8,10 +8,12 @@
 // its 26 neighbours; what leaves through an open face is lost).
 #include <algorithm>
 #include <cstddef>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "lbl/core/buffer.hpp"
 #include "lbl/core/extents.hpp"
 
 namespace lbl::scene {
@@ -79,7 +81,7 @@ public:
     [[nodiscard]] virtual const CoarseGrid& grid() const = 0;
     /// Light density per site as the renderer needs it, and by direction (as SceneStepper's).
     virtual void fluence(std::vector<float>& rho) = 0;
-    virtual void directional_fluence(std::vector<float>& out) = 0;
+    virtual void directional_fluence(Buffer<float>& out, std::span<const int> directions) = 0;
     [[nodiscard]] virtual std::size_t sites() const = 0;
     [[nodiscard]] virtual Extents extents() const = 0;
 };

@@ -27,6 +27,7 @@
 
 #include "lbl/analysis/stability.hpp"
 #include "lbl/backend/cpu/isa.hpp"
+#include "lbl/core/buffer.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/scene/coarse_balance.hpp"
@@ -169,8 +170,9 @@ public:
     virtual void density(std::vector<float>& rho) = 0;
     /// Light density per site as the renderer needs it.
     virtual void fluence(std::vector<float>& rho) = 0;
-    /// The fluence by direction, site-major (out[s q + i]): per site, q values summing to its fluence.
-    virtual void directional_fluence(std::vector<float>& out) = 0;
+    /// The fluence by direction, site-major (out[s q + i]): per site, q values summing to its
+    /// fluence; of `directions` only (n per site, in their order) where that is not empty.
+    virtual void directional_fluence(Buffer<float>& out, std::span<const int> directions) = 0;
     [[nodiscard]] virtual std::size_t sites() const = 0;
     [[nodiscard]] virtual Extents extents() const = 0;
     /// Whether its stored populations are rounded stochastically (half storage): steady_state.hpp.

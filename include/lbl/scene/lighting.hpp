@@ -73,10 +73,10 @@ struct Illumination {
     LatticeMedium lattice_medium;         ///< what the lattice ran (truncation.hpp) and the share f moved into the beam
     LatticeInfo directions;               ///< the lattice's directions and their weights
     /// The fluence by direction, site-major (q per site, summing to total), with LightingSettings::directional.
-    std::vector<float> directional;
+    Buffer<float> directional;
     /// The uncollided light's, for the directions that carry any (the sun's: up to three), site-major.
     std::vector<int> uncollided_directions;
-    std::vector<float> uncollided_directional;
+    Buffer<float> uncollided_directional;
 
     /// Light that has scattered at least once: total - uncollided (total if no uncollided field).
     [[nodiscard]] std::vector<float> scattered() const {
@@ -86,8 +86,8 @@ struct Illumination {
         return s;
     }
     /// The scattered light by direction: directional - uncollided_directional (directional if none).
-    [[nodiscard]] std::vector<float> scattered_directional() const {
-        std::vector<float> s = directional;
+    [[nodiscard]] Buffer<float> scattered_directional() const {
+        Buffer<float> s = directional;
         const std::size_t q = directions.velocities.size(), n = uncollided_directions.size();
         if (n == 0 || s.size() != q * extents.sites() || uncollided_directional.size() != n * extents.sites()) return s;
         for (std::size_t site = 0; site < extents.sites(); ++site)
@@ -103,7 +103,7 @@ struct Illumination {
         std::array<std::vector<float>, 3> flux;
         const std::size_t q = directions.velocities.size(), sites = extents.sites();
         if (directional.size() != q * sites || q == 0) return flux;
-        const std::vector<float> a = scattered_directional();
+        const Buffer<float> a = scattered_directional();
         std::vector<std::array<double, 3>> n(q, {0.0, 0.0, 0.0});
         for (std::size_t i = 0; i < q; ++i) {
             const auto& c = directions.velocities[i];
@@ -245,12 +245,12 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
         if (s.progress < 0) s.progress = settings.steady.progress;
         result.report = solve_by_sweeps(*sweeper, s, "lighting");
         sweeper->fluence(result.total);
-        if (by_direction) sweeper->directional_fluence(result.directional);
+        if (by_direction) sweeper->directional_fluence(result.directional, {});
     } else {
         const auto stepper = kernel->stepper(inflow, marched ? &marched->source : nullptr, settings.storage);
         result.report = iterate_to_steady_state(*stepper, steady, "lighting");
         stepper->fluence(result.total);
-        if (by_direction) stepper->directional_fluence(result.directional);
+        if (by_direction) stepper->directional_fluence(result.directional, {});
     }
     if (marched) {
         // The marched beam is the uncollided light; by direction it is given the directions the
@@ -288,32 +288,24 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     const auto start = std::chrono::steady_clock::now();
     const auto uncollided = kernels.make(choose_uncollided_kernel(scene, device.backend), scene,
                                          uncollided_medium(medium), device);
-    std::vector<float> all;  // by direction
+    // Nothing scatters the uncollided light: only the directions the sun enters on carry it.
+    if (!result.directional.empty())
+        for (std::size_t i = 0; i < sun_inflow.size(); ++i)
+            if (sun_inflow[i] != 0.0) result.uncollided_directions.push_back(int(i));
+    const bool by_sun_direction = !result.uncollided_directions.empty();
     if (sweeps) {
-        // Nothing scatters it: one sweep carries it through the lattice exactly.
+        // One sweep carries it through the lattice exactly.
         const auto sweeper = uncollided->sweeper(uncollided->inflow(scene.sun, 0.0), nullptr, 0);
         sweeper->iterate(nullptr);
         result.uncollided_steps = 1;
         sweeper->fluence(result.uncollided);
-        if (!result.directional.empty()) sweeper->directional_fluence(all);
+        if (by_sun_direction) sweeper->directional_fluence(result.uncollided_directional, result.uncollided_directions);
     } else {
         result.uncollided_steps = uncollided_steps(scene.extents);
         const auto stepper = uncollided->stepper(uncollided->inflow(scene.sun, 0.0));
         stepper->advance(result.uncollided_steps);
         stepper->fluence(result.uncollided);
-        if (!result.directional.empty()) stepper->directional_fluence(all);
-    }
-    if (!result.directional.empty()) {
-        // Nothing scatters the uncollided light: only the directions the sun enters on carry it.
-        const std::size_t q = result.directions.velocities.size(), sites = scene.extents.sites();
-        for (std::size_t i = 0; i < q; ++i)
-            if (sun_inflow[i] != 0.0) result.uncollided_directions.push_back(int(i));
-        const std::size_t n = result.uncollided_directions.size();
-        result.uncollided_directional.resize(n * sites);
-        for (std::size_t site = 0; site < sites; ++site)
-            for (std::size_t k = 0; k < n; ++k)
-                result.uncollided_directional[site * n + k] =
-                    all[site * q + std::size_t(result.uncollided_directions[k])];
+        if (by_sun_direction) stepper->directional_fluence(result.uncollided_directional, result.uncollided_directions);
     }
     result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     result.seconds = since_start();

@@ -143,15 +143,16 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
         m.add("density of ones", 2.0 * ones);
         m.add("empty-block mask", 2.0 * mask);
         m.add("fluence", 2.0 * field);
-        // The directions the sun enters on: fewer than half of them.
-        if (directional) m.add("fluence by direction", (2.0 + 0.5) * by_direction);
+        // The scattered run's, and the uncollided light's on the directions the sun enters on (up to three).
+        if (directional) m.add("fluence by direction", by_direction + 3.0 * field);
         return m;
     };
     MemoryEstimate peak = scattered_run(source);
     if (uncollided_run && uncollided_lattice_run().total() > peak.total()) peak = uncollided_lattice_run();
-    // The fluence, the uncollided fluence and, by direction, both.
+    // The fluence, the uncollided fluence and, by direction, both (the uncollided light's on up to
+    // three directions).
     const bool uncollided = source || uncollided_run;
-    peak.result = (uncollided ? 2.0 : 1.0) * field + (uncollided ? 1.5 : 1.0) * by_direction;
+    peak.result = (uncollided ? 2.0 : 1.0) * field + by_direction + (uncollided && directional ? 3.0 * field : 0.0);
     return peak;
 }
 

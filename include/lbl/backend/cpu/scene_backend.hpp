@@ -93,8 +93,8 @@ public:
         stepper_.fluence(rho);
         unscale(rho);
     }
-    void directional_fluence(std::vector<float>& out) override {
-        stepper_.directional_fluence(out);
+    void directional_fluence(Buffer<float>& out, std::span<const int> directions) override {
+        stepper_.directional_fluence(out, directions);
         unscale(out);
     }
     [[nodiscard]] std::size_t sites() const override { return stepper_.sites(); }
@@ -118,7 +118,8 @@ private:
         }
         return peak;
     }
-    void unscale(std::vector<float>& v) const {
+    template <class A>
+    void unscale(std::vector<float, A>& v) const {
         if (scale_ == 1.0) return;
         const float inverse = static_cast<float>(1.0 / scale_);  // a power of two: exact
         for (float& x : v) x *= inverse;

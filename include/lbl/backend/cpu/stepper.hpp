@@ -22,7 +22,10 @@ public:
     /// Light density per site as the renderer needs it (collision.hpp's fluence_weights).
     void fluence(std::vector<float>& rho) const { lattice_->site_densities(rho, fluence_weights<C>); }
     /// The fluence by direction, site-major: per site, q values that sum to its fluence.
-    void directional_fluence(std::vector<float>& out) const { lattice_->site_directions(out, fluence_weights<C>); }
+    template <class A>
+    void directional_fluence(std::vector<float, A>& out, std::span<const int> directions = {}) const {
+        lattice_->site_directions(out, fluence_weights<C>, directions);
+    }
     [[nodiscard]] std::size_t sites() const { return lattice_->sites(); }
     [[nodiscard]] Extents extents() const { return lattice_->extents(); }
     /// Half is stored stochastically rounded (stream_collide.hpp).

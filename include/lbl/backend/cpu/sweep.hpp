@@ -172,8 +172,8 @@ public:
     [[nodiscard]] const std::vector<double>& source_per_cell() const override { return source_cell_; }
     [[nodiscard]] const scene::CoarseGrid& grid() const override { return grid_; }
     void fluence(std::vector<float>& rho) override { lattice_.site_densities(rho, fluence_weights<C>); }
-    void directional_fluence(std::vector<float>& out) override {
-        lattice_.site_directions(out, fluence_weights<C>);
+    void directional_fluence(Buffer<float>& out, std::span<const int> directions) override {
+        lattice_.site_directions(out, fluence_weights<C>, directions);
     }
     [[nodiscard]] std::size_t sites() const override { return lattice_.sites(); }
     [[nodiscard]] Extents extents() const override { return lattice_.extents(); }

@@ -67,9 +67,9 @@ public:
         solver_.download(host_);
         host_.site_densities(rho, fluence_weights_);
     }
-    void directional_fluence(std::vector<float>& out) override {
+    void directional_fluence(Buffer<float>& out, std::span<const int> directions) override {
         solver_.download(host_);
-        host_.site_directions(out, fluence_weights_);
+        host_.site_directions(out, fluence_weights_, directions);
     }
     [[nodiscard]] std::size_t sites() const override { return host_.sites(); }
     [[nodiscard]] Extents extents() const override { return host_.extents(); }
