@@ -5,7 +5,7 @@
 // multigrid (Hutchinson and Raithby 1986): each coarser level sums the
 // equations of 2 x 2 x 2 cells and corrects them by one value, which keeps a
 // 27-point stencil on every level; Gauss-Seidel smooths, forward before the
-// correction and backward after; the coarsest level (at most 512 cells) is
+// correction and backward after; the coarsest level (at most 64 cells) is
 // solved exactly. Cells marked fixed keep x = 0 and take no part.
 //
 // Grids are stored with one ghost cell on every side, so that a stencil never
@@ -63,7 +63,7 @@ public:
     /// Makes the coarser levels from the finest.
     void build() {
         levels_.resize(1);
-        while (levels_.back().cells.sites() > 512) {
+        while (levels_.back().cells.sites() > 64) {
             const Level& fine = levels_.back();
             Level coarse;
             const Extents& f = fine.cells;
