@@ -217,6 +217,9 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     result.kernel = kernel->name();
     result.directions = kernel->lattice();
     const std::vector<double> sun_inflow = kernel->inflow(scene.sun, 0.0);
+    std::vector<int> sun_directions;  // those the sun enters on: the uncollided light's, by direction
+    for (std::size_t i = 0; i < sun_inflow.size(); ++i)
+        if (sun_inflow[i] != 0.0) sun_directions.push_back(int(i));
     const bool source = sun_as_source(scene, sun_inflow);
     const std::vector<double> inflow = kernel->inflow(Sun{scene.sun.direction, source ? 0.0 : scene.sun.intensity},
                                                       scene.sky);
@@ -260,14 +263,13 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
         for (std::size_t s = 0; s < result.total.size(); ++s) result.total[s] += result.uncollided[s];
         if (!result.directional.empty()) {
             const std::size_t q = result.directions.velocities.size(), sites = scene.extents.sites();
+            result.uncollided_directions = sun_directions;
             std::vector<double> share;
             double sum = 0.0;
-            for (std::size_t i = 0; i < q; ++i)
-                if (sun_inflow[i] != 0.0) {
-                    result.uncollided_directions.push_back(int(i));
-                    share.push_back(sun_inflow[i] * result.directions.speed(i));
-                    sum += share.back();
-                }
+            for (const int i : sun_directions) {
+                share.push_back(sun_inflow[std::size_t(i)] * result.directions.speed(std::size_t(i)));
+                sum += share.back();
+            }
             const std::size_t n = share.size();
             result.uncollided_directional.resize(n * sites);
             for (std::size_t s = 0; s < sites; ++s)
@@ -289,9 +291,7 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     const auto uncollided = kernels.make(choose_uncollided_kernel(scene, device.backend), scene,
                                          uncollided_medium(medium), device);
     // Nothing scatters the uncollided light: only the directions the sun enters on carry it.
-    if (!result.directional.empty())
-        for (std::size_t i = 0; i < sun_inflow.size(); ++i)
-            if (sun_inflow[i] != 0.0) result.uncollided_directions.push_back(int(i));
+    if (!result.directional.empty()) result.uncollided_directions = sun_directions;
     const bool by_sun_direction = !result.uncollided_directions.empty();
     if (sweeps) {
         // One sweep carries it through the lattice exactly.

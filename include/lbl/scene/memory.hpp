@@ -120,6 +120,8 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
                             : 0.0;
     const bool directional = settings.directional && !lattice_medium(scene).medium.isotropic();
     const double by_direction = directional ? double(q) * field : 0.0;
+    // The uncollided light's by direction: the directions the sun enters on, up to three.
+    const double by_sun_direction = directional ? 3.0 * field : 0.0;
     const bool sun = scene.sun.intensity > 0.0;
     // As light_scene decides: the physical model takes the sun as a source where it enters on
     // more than one direction, i.e. unless it shines along a velocity; otherwise the uncollided
@@ -143,16 +145,15 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
         m.add("density of ones", 2.0 * ones);
         m.add("empty-block mask", 2.0 * mask);
         m.add("fluence", 2.0 * field);
-        // The scattered run's, and the uncollided light's on the directions the sun enters on (up to three).
-        if (directional) m.add("fluence by direction", by_direction + 3.0 * field);
+        // The scattered run's, and the uncollided light's.
+        if (directional) m.add("fluence by direction", by_direction + by_sun_direction);
         return m;
     };
     MemoryEstimate peak = scattered_run(source);
     if (uncollided_run && uncollided_lattice_run().total() > peak.total()) peak = uncollided_lattice_run();
-    // The fluence, the uncollided fluence and, by direction, both (the uncollided light's on up to
-    // three directions).
+    // The fluence, the uncollided fluence and, by direction, both.
     const bool uncollided = source || uncollided_run;
-    peak.result = (uncollided ? 2.0 : 1.0) * field + by_direction + (uncollided && directional ? 3.0 * field : 0.0);
+    peak.result = (uncollided ? 2.0 : 1.0) * field + by_direction + (uncollided ? by_sun_direction : 0.0);
     return peak;
 }
 
