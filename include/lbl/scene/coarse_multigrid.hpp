@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <deque>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -54,7 +55,8 @@ public:
         }
     };
 
-    /// The finest level, to be filled by the caller (Level::shape, then a and free), and built.
+    /// The finest level, to be filled by the caller (Level::shape, then a and free), and built;
+    /// the reference stays valid through build().
     Level& finest() {
         levels_.resize(1);
         return levels_[0];
@@ -241,7 +243,7 @@ private:
         smooth(l, b, x, false);
     }
 
-    std::vector<Level> levels_;
+    std::deque<Level> levels_;  // a deque: build() adds levels without moving the finest
     std::vector<Scratch> scratch_;
     std::vector<std::size_t> coarsest_cells_;
     Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
