@@ -79,16 +79,17 @@ void add_options(CLI::App& app, Options& o) {
     auto* solver = app.add_option_group("solver");
     solver
         ->add_option("--solver", o.solver,
-                     "How the lighting reaches steady state: step (time stepping, every backend) or sweep (transport "
-                     "sweeps with a coarse balance, the CPU's; the same fixed point)")
-        ->check(CLI::IsMember({"step", "sweep"}))
+                     "How the lighting reaches steady state: step (time stepping, every backend), sweep (transport "
+                     "sweeps with a coarse balance, the CPU's with float storage; the same fixed point), or auto "
+                     "(sweep where it runs and its memory fits, else step)")
+        ->check(CLI::IsMember({"auto", "step", "sweep"}))
         ->capture_default_str();
     solver
         ->add_option("--tolerance", o.tolerance,
-                     "Stop when the relative L1 change per step (per sweep with --solver sweep) is below this")
+                     "Stop when the relative L1 change per step (per sweep, where sweeps solve) is below this")
         ->capture_default_str();
-    solver->add_option("--max-steps", o.max_steps, "Step limit")->capture_default_str();
-    solver->add_option("--max-sweeps", o.max_sweeps, "Sweep limit of --solver sweep")->capture_default_str();
+    solver->add_option("--max-steps", o.max_steps, "Step limit of time stepping")->capture_default_str();
+    solver->add_option("--max-sweeps", o.max_sweeps, "Sweep limit of the sweeps")->capture_default_str();
     solver
         ->add_option("--coarse-cells", o.coarse_cells,
                      "Edge in sites of the cells whose light balance accelerates the sweeps (0: none)")
@@ -144,7 +145,7 @@ void add_options(CLI::App& app, Options& o) {
         "scatters it towards w as (light_scattered + 3 g F.w) / (4 pi), g the lattice's)");
     output->add_option("--history", o.history,
                        "The lighting's residual history as CSV (a name ending in .csv): iteration (the step count at "
-                       "each residual check, or the sweep with --solver sweep), residual (per step, or per sweep), "
+                       "each residual check, or the sweep where sweeps solve), residual (per step, or per sweep), "
                        "seconds since the iterations began");
 }
 

@@ -77,7 +77,7 @@ struct Options {
     // Solver
     double tolerance = 1e-5;
     long long max_steps = 20000;
-    std::string solver = "step";
+    std::string solver = "auto";
     int max_sweeps = 1000, coarse_cells = 8;
     std::string backend = "cpu", gl_platform = "osmesa", progress = "auto", storage = "float";
     int threads = 0;

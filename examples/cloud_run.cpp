@@ -95,18 +95,24 @@ int run(Options o) {
     settings.steady.max_steps = o.max_steps;
     settings.steady.progress = o.progress == "auto" ? -1 : o.progress == "on" ? 1 : 0;
     settings.steady.validate();
-    settings.solver = o.solver == "sweep" ? lbl::scene::Solver::sweep : lbl::scene::Solver::step;
     settings.sweep.tolerance = o.tolerance;
     settings.sweep.max_iterations = o.max_sweeps;
     settings.sweep.block = o.coarse_cells;
     settings.sweep.progress = settings.steady.progress;
     settings.sweep.validate();
-    if (settings.solver == lbl::scene::Solver::sweep && o.backend != "cpu")
-        throw std::invalid_argument("--solver sweep runs on the CPU backend; --backend gl steps in time (--solver step)");
     settings.storage = lbl::scene::parse_storage(o.storage);
     if (settings.storage == lbl::scene::Storage::float16 && (o.backend != "cpu" || seed))
         throw std::invalid_argument("--storage half: the physical model on the CPU backend stores half (this run: " +
                                     std::string(seed ? "the seed's model" : "the GL backend") + ")");
+    const auto backend_kind = o.backend == "gl" ? lbl::scene::BackendKind::gl : lbl::scene::BackendKind::cpu;
+    const bool auto_solver = o.solver == "auto";
+    settings.solver = auto_solver        ? lbl::scene::fastest_solver(backend_kind, settings.storage)
+                      : o.solver == "sweep" ? lbl::scene::Solver::sweep
+                                            : lbl::scene::Solver::step;
+    if (settings.solver == lbl::scene::Solver::sweep && o.backend != "cpu")
+        throw std::invalid_argument("--solver sweep runs on the CPU backend; --backend gl steps in time (--solver step)");
+    if (settings.solver == lbl::scene::Solver::sweep && settings.storage != lbl::scene::Storage::float32)
+        throw std::invalid_argument("--solver sweep stores float; --storage half is for time stepping (--solver step)");
     check_image_options(o.image);
     const bool rendered = !o.image.output.empty() || !o.image.pfm.empty();
     const lbl::scene::KernelTable kernels = lbl::kernels::lbl_kernels();
@@ -115,8 +121,8 @@ int run(Options o) {
 
     // Before the volume is made: the lighting, the density, the renderer's copies of the light
     // and the image must fit in memory together.
-    const auto backend_kind = o.backend == "gl" ? lbl::scene::BackendKind::gl : lbl::scene::BackendKind::cpu;
     lbl::scene::OtherMemory besides;
+    std::string solver_note;
     double resident_at_check = 0.0;
     auto check_memory = [&](const lbl::Extents& e) {
         const bool directional = settings.directional && !lbl::scene::lattice_medium(scene).medium.isotropic();
@@ -133,8 +139,17 @@ int run(Options o) {
         besides.after_fixed = rendered ? lbl::render::Image::bytes(o.image.width, o.image.height) : 0.0;
         if (rendered) lbl::render::Image::require_memory_for(o.image.width, o.image.height);
         resident_at_check = lbl::resident_bytes();
-        lbl::scene::require_lighting_memory(scene, settings.parts(), backend_kind, lbl::scene::LatticeShape{e, true},
-                                            besides);
+        const lbl::scene::LatticeShape shape{e, true};
+        // --solver auto: time stepping where the sweeps' two buffers do not fit and its one does.
+        if (auto_solver && settings.solver == lbl::scene::Solver::sweep) try {
+                lbl::scene::require_lighting_memory(scene, settings.parts(), backend_kind, shape, besides);
+                return;
+            } catch (const lbl::MemoryRefused& refused) {
+                settings.solver = lbl::scene::Solver::step;
+                solver_note = " (--solver auto: time stepping, as the sweeps' memory does not fit: " +
+                              lbl::format_bytes(refused.needed()) + " needed)";
+            }
+        lbl::scene::require_lighting_memory(scene, settings.parts(), backend_kind, shape, besides);
     };
     const auto load_start = std::chrono::steady_clock::now();
     std::string source;
@@ -204,7 +219,9 @@ int run(Options o) {
         std::printf("  %-15s %lld to steady state (each a step and a sweep; coarse cells of %d sites, %.2f s of "
                     "their balance) + %lld uncollided\n",
                     "sweeps", r.sweeps, o.coarse_cells, r.coarse_seconds, light.uncollided_steps);
-    else std::printf("  %-15s %lld to steady state + %lld uncollided\n", "steps", r.steps, light.uncollided_steps);
+    else
+        std::printf("  %-15s %lld to steady state + %lld uncollided%s\n", "steps", r.steps, light.uncollided_steps,
+                    solver_note.c_str());
     if (std::isfinite(r.noise_floor))
         std::printf("  %-15s %.3g (tolerance %.3g, converged to the noise of half storage, relative %.2g)\n",
                     "residual", r.residual, o.tolerance, r.noise_floor);

@@ -359,13 +359,57 @@ TEST_CASE("lbl-cloud stopped by --max-steps is not converged (status 3), at odd 
     const fs::path d = work_dir();
     for (int steps : {1, 2, 3, 5}) {
         const fs::path png = d / ("max-steps-" + std::to_string(steps) + ".png");
-        const Result r = run_tool("--size 12 --width 8 --height 8 --max-steps " + std::to_string(steps) +
+        const Result r = run_tool("--size 12 --width 8 --height 8 --solver step --max-steps " + std::to_string(steps) +
                                   " --output " + png.string());
         INFO("--max-steps " << steps << ": " << r.err);
         CHECK(r.status == 3);
         CHECK_THAT(r.err, Catch::Matchers::Contains("not converged"));
         CHECK(fs::exists(png));
     }
+}
+
+TEST_CASE("lbl-cloud --solver auto sweeps where sweeps run and fit, and steps elsewhere", "[tool]") {
+    const fs::path d = work_dir();
+    const std::string png = " --output " + (d / "auto.png").string();
+    const Result sweeps = run_tool("--size 12 --width 8 --height 8" + png);
+    INFO(sweeps.out << sweeps.err);
+    CHECK(sweeps.status == 0);
+    CHECK_THAT(sweeps.out, Catch::Matchers::Contains("  sweeps ") && !Catch::Matchers::Contains("  steps "));
+    const Result half = run_tool("--size 12 --width 8 --height 8 --storage half" + png);
+    INFO(half.out << half.err);
+    CHECK(half.status == 0);
+    CHECK_THAT(half.out, Catch::Matchers::Contains("  steps ") && !Catch::Matchers::Contains("--solver auto"));
+    const Result refused = run_tool("--size 12 --width 8 --height 8 --storage half --solver sweep" + png);
+    CHECK(refused.status != 0);
+    CHECK_THAT(refused.err, Catch::Matchers::Contains("--solver sweep stores float; --storage half is for time stepping"));
+
+    // Where the sweeps' memory does not fit and stepping's does, auto steps and says why. The limit
+    // lies halfway between the two runs' own estimates (what each holds beside what the tool held).
+    auto held = [&](const std::string& solver) {
+        const Result r = run_tool("--size 96 --width 8 --height 8 --solver " + solver + " --max-steps 4 --max-sweeps 1" + png);
+        const std::regex line(
+            "estimated before the run \\(([0-9.]+) (kB|MB|GB) for the run beside the ([0-9.]+) (kB|MB|GB) held");
+        std::smatch m;
+        INFO(r.out << r.err);
+        REQUIRE(std::regex_search(r.out, m, line));
+        auto bytes = [](const std::string& number, const std::string& unit) {
+            return std::stod(number) * (unit == "kB" ? 1e3 : unit == "MB" ? 1e6 : 1e9);
+        };
+        return std::pair{bytes(m[1], m[2]), bytes(m[3], m[4])};
+    };
+    const auto [step_run, step_held] = held("step");
+    const auto [sweep_run, sweep_held] = held("sweep");
+    REQUIRE(sweep_run > 1.2 * step_run);
+    const double limit = std::max(step_held, sweep_held) + 0.5 * (step_run + sweep_run);
+    const std::string env = "LBL_MEMORY_LIMIT=" + std::to_string(static_cast<long long>(limit)) + " ";
+    const Result fallback = run_tool("--size 96 --width 8 --height 8 --max-steps 4" + png, env);
+    INFO(fallback.out << fallback.err);
+    CHECK_THAT(fallback.out, Catch::Matchers::Contains("  steps ") &&
+                                 Catch::Matchers::Contains("(--solver auto: time stepping, as the sweeps' memory does "
+                                                           "not fit"));
+    const Result forced = run_tool("--size 96 --width 8 --height 8 --solver sweep" + png, env);
+    CHECK(forced.status != 0);
+    CHECK_THAT(forced.err, Catch::Matchers::Contains("needs"));
 }
 
 TEST_CASE("lbl-cloud --history writes the residual by iteration, and refuses another extension", "[tool][outputs]") {
@@ -609,7 +653,7 @@ TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run hol
     const fs::path d = work_dir();
     // Anisotropic (the droplet phase) and isotropic: with and without the light by direction; time
     // stepping's lattice and the sweeps' two buffers.
-    for (const std::string phase : {"", " --phase hg --g 0", " --solver sweep", " --phase hg --g 0 --solver sweep"}) {
+    for (const std::string phase : {" --solver step", " --phase hg --g 0 --solver step", "", " --phase hg --g 0"}) {
         // Under a sanitizer only the line is checked: a small lattice will do.
         const std::string size = sanitized ? "24" : "112";
         const Result r = run_tool("--size " + size + " --width 64 --height 48 --output " + (d / "memory.png").string() +

@@ -59,6 +59,13 @@ struct LightingSettings {
     [[nodiscard]] LightingParts parts() const { return {uncollided, directional, storage, solver == Solver::sweep}; }
 };
 
+/// The faster solver a lighting can run: sweeps where they run (the CPU backend, float storage),
+/// time stepping elsewhere. Sweeps won on every scene measured (docs/solvers.md); they hold about
+/// 1.5 times stepping's memory, which a caller short of it may weigh (lighting_memory).
+inline Solver fastest_solver(BackendKind backend, Storage storage) {
+    return backend == BackendKind::cpu && storage == Storage::float32 ? Solver::sweep : Solver::step;
+}
+
 struct Illumination {
     Extents extents;
     std::vector<float> total;       ///< steady-state site density, sun and sky
