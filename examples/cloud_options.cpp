@@ -92,7 +92,21 @@ void add_options(CLI::App& app, Options& o) {
     solver->add_option("--max-sweeps", o.max_sweeps, "Sweep limit of the sweeps")->capture_default_str();
     solver
         ->add_option("--coarse-cells", o.coarse_cells,
-                     "Edge in sites of the cells whose light balance accelerates the sweeps (0: none)")
+                     "Edge in sites of the cells whose light balance accelerates the sweeps (0: none), or auto: 8, "
+                     "or 4 where 8 sites of the densest medium span more than 3 diffusion lengths")
+        ->check(CLI::Validator(
+            [](const std::string& text) -> std::string {
+                if (text == "auto") return {};
+                std::size_t used = 0;
+                int n = -1;
+                try {
+                    n = std::stoi(text, &used);
+                } catch (const std::exception&) {
+                }
+                return used == text.size() && n >= 0 && n <= 1024 ? std::string{}
+                                                                  : "expected auto or a whole number 0 to 1024";
+            },
+            "auto|N"))
         ->capture_default_str();
     solver->add_option("--backend", o.backend, "cpu or gl")->check(CLI::IsMember({"cpu", "gl"}))->capture_default_str();
     solver->add_option("--gl", o.gl_platform, "GL platform for --backend gl")

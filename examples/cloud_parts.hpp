@@ -78,7 +78,8 @@ struct Options {
     double tolerance = 1e-5;
     long long max_steps = 20000;
     std::string solver = "auto";
-    int max_sweeps = 1000, coarse_cells = 8;
+    int max_sweeps = 1000;
+    std::string coarse_cells = "auto";
     std::string backend = "cpu", gl_platform = "osmesa", progress = "auto", storage = "float";
     int threads = 0;
     // Camera and image

@@ -97,7 +97,7 @@ int run(Options o) {
     settings.steady.validate();
     settings.sweep.tolerance = o.tolerance;
     settings.sweep.max_iterations = o.max_sweeps;
-    settings.sweep.block = o.coarse_cells;
+    settings.sweep.block = o.coarse_cells == "auto" ? lbl::scene::SweepSettings::by_medium : std::stoi(o.coarse_cells);
     settings.sweep.progress = settings.steady.progress;
     settings.sweep.validate();
     settings.storage = lbl::scene::parse_storage(o.storage);
@@ -218,7 +218,7 @@ int run(Options o) {
     if (r.sweeps > 0)
         std::printf("  %-15s %lld to steady state (each a step and a sweep; coarse cells of %d sites, %.2f s of "
                     "their balance) + %lld uncollided\n",
-                    "sweeps", r.sweeps, o.coarse_cells, r.coarse_seconds, light.uncollided_steps);
+                    "sweeps", r.sweeps, r.coarse_cells, r.coarse_seconds, light.uncollided_steps);
     else
         std::printf("  %-15s %lld to steady state + %lld uncollided%s\n", "steps", r.steps, light.uncollided_steps,
                     solver_note.c_str());

@@ -166,6 +166,8 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
     fs::create_symlink(png.filename(), d / "same.pfm");
     refuses("--pfm " + (d / "same.pfm").string(), "given for two outputs");
     refuses("--seed -1", "a seed is a whole number >= 0, not -1");
+    refuses("--coarse-cells 3x", "--coarse-cells: expected auto or a whole number 0 to 1024");
+    refuses("--coarse-cells -1", "--coarse-cells: expected auto or a whole number 0 to 1024");
 
     const fs::path garbage = d / "garbage.vdb";
     std::ofstream(garbage) << "this is not a VDB file at all, just text";

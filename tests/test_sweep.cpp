@@ -120,6 +120,36 @@ TEST_CASE("sweeps: the coarse balance converges a thick conservative box in few 
     CHECK(fast.report.sweeps <= 40);  // measured: 35
 }
 
+TEST_CASE("sweeps: the coarse cells follow the medium, 4 sites where 8 span more than 3 diffusion lengths", "[sweep]") {
+    scene::Scene sc;
+    sc.extents = {24, 24, 24};
+    sc.sun.direction = {0, 0, -1};
+    sc.sun.intensity = 1.0;
+    const auto table = kernels::lbl_kernels();
+    auto s = sweeping(scene::SweepSettings::by_medium);
+    s.sweep.max_iterations = 2;
+    auto cells = [&](const scene::Medium& medium, const scene::LightingSettings& settings) {
+        sc.medium = medium;
+        return scene::light_scene(sc, settings, table).report.coarse_cells;
+    };
+    // Isotropic at density 1: D about 0.5, 8 sites 5.3 diffusion lengths.
+    const scene::Medium thick{0.99999, 0.00001, 0.0, scene::Model::physical};
+    CHECK(cells(thick, s) == 4);
+    // Ten times thinner: 8 sites are half a diffusion length.
+    CHECK(cells({0.1, 0.00001, 0.0, scene::Model::physical}, s) == 8);
+    // Forward scattering at the same density (delta-M leaves g 0.6 on the lattice): 8.
+    CHECK(cells({0.99999, 0.00001, 0.85, scene::Model::physical}, s) == 8);
+    // A size given is kept; 0 is plain source iteration.
+    CHECK(cells(thick, sweeping(6)) == 6);
+    CHECK(cells(thick, sweeping(0)) == 0);
+    // The thick box converges with the cells chosen, as with those named above.
+    s.sweep.max_iterations = 60;
+    sc.medium = thick;
+    const auto light = scene::light_scene(sc, s, table);
+    CHECK(light.report.converged);
+    CHECK(light.report.sweeps <= 40);
+}
+
 TEST_CASE("sweeps: a tolerance below float's round-off ends unconverged, with the residual reached", "[sweep]") {
     const auto sc = small_cloud({0.9, 0.01, 0.0, scene::Model::physical}, scene::LatticeKind::d3q19, {0, 0, -1});
     auto s = sweeping();
@@ -138,7 +168,7 @@ TEST_CASE("sweeps: settings they cannot run are refused with the reason", "[swee
     s.storage = scene::Storage::float16;
     CHECK_THROWS_WITH(scene::light_scene(sc, s, kernels::lbl_kernels()), Catch::Matchers::Contains("half storage"));
     s = sweeping();
-    s.sweep.block = -1;
+    s.sweep.block = -2;
     CHECK_THROWS_WITH(scene::light_scene(sc, s, kernels::lbl_kernels()), Catch::Matchers::Contains("block"));
     s = sweeping();
     s.sweep.tolerance = 0;

@@ -5,7 +5,7 @@
 // multigrid (Hutchinson and Raithby 1986): each coarser level sums the
 // equations of 2 x 2 x 2 cells and corrects them by one value, which keeps a
 // 27-point stencil on every level; Gauss-Seidel smooths, forward before the
-// correction and backward after; the coarsest level (at most 64 cells) is
+// correction and backward after (in eight colours, in parallel); the coarsest level (at most 64 cells) is
 // solved exactly. Cells marked fixed keep x = 0 and take no part.
 //
 // Grids are stored with one ghost cell on every side, so that a stencil never
@@ -179,8 +179,12 @@ private:
     }
     static double norm(const std::vector<double>& a) { return std::sqrt(dot(a, a)); }
 
+    /// Whether a level is large enough for its loops to pay for a parallel region.
+    static bool parallel(const Level& l) { return l.cells.sites() >= 4096; }
+
     static void apply(const Level& l, const std::vector<double>& x, std::vector<double>& y) {
         y.assign(l.size(), 0.0);
+#pragma omp parallel for schedule(static) if (parallel(l))
         for (long long z = 0; z < l.cells.nz; ++z)
             for (long long yy = 0; yy < l.cells.ny; ++yy)
                 for (long long xx = 0; xx < l.cells.nx; ++xx) {
@@ -194,22 +198,28 @@ private:
                 }
     }
 
-    /// One Gauss-Seidel pass over the free cells, forward or backward.
+    /// One Gauss-Seidel pass over the free cells in eight colours, by the parity of x, y and z,
+    /// forward or backward: no two cells of a colour share a stencil, so each colour updates in
+    /// parallel, and alike on any number of threads.
     static void smooth(const Level& l, const std::vector<double>& b, std::vector<double>& x, bool forward) {
         const long long nz = l.cells.nz, ny = l.cells.ny, nx = l.cells.nx;
-        for (long long kz = 0; kz < nz; ++kz)
-            for (long long ky = 0; ky < ny; ++ky)
-                for (long long kx = 0; kx < nx; ++kx) {
-                    const long long z = forward ? kz : nz - 1 - kz, y = forward ? ky : ny - 1 - ky,
-                                    xx = forward ? kx : nx - 1 - kx;
-                    const std::size_t i = l.index(xx, y, z);
-                    if (!l.free[i]) continue;
-                    const double* a = l.a.data() + i * points;
-                    double sum = b[i];
-                    for (int s = 0; s < points; ++s)
-                        if (s != 13) sum -= a[s] * x[std::size_t(static_cast<long long>(i) + l.offset[std::size_t(s)])];
-                    x[i] = a[13] != 0.0 ? sum / a[13] : 0.0;
-                }
+        for (int k = 0; k < 8; ++k) {
+            const int colour = forward ? k : 7 - k;
+            const long long px = colour & 1, py = (colour >> 1) & 1, pz = colour >> 2;
+#pragma omp parallel for schedule(static) if (parallel(l))
+            for (long long z = pz; z < nz; z += 2)
+                for (long long y = py; y < ny; y += 2)
+                    for (long long xx = px; xx < nx; xx += 2) {
+                        const std::size_t i = l.index(xx, y, z);
+                        if (!l.free[i]) continue;
+                        const double* a = l.a.data() + i * points;
+                        double sum = b[i];
+                        for (int s = 0; s < points; ++s)
+                            if (s != 13)
+                                sum -= a[s] * x[std::size_t(static_cast<long long>(i) + l.offset[std::size_t(s)])];
+                        x[i] = a[13] != 0.0 ? sum / a[13] : 0.0;
+                    }
+        }
     }
 
     void cycle(std::size_t level, const std::vector<double>& b, std::vector<double>& x) {
@@ -227,13 +237,16 @@ private:
         apply(l, x, s.r);
         const Level& c = levels_[level + 1];
         s.b.assign(c.size(), 0.0);
-        for (long long z = 0; z < l.cells.nz; ++z)
-            for (long long y = 0; y < l.cells.ny; ++y)
-                for (long long xx = 0; xx < l.cells.nx; ++xx) {
-                    const std::size_t i = l.index(xx, y, z);
-                    if (l.free[i]) s.b[c.index(xx / 2, y / 2, z / 2)] += b[i] - s.r[i];
-                }
+#pragma omp parallel for schedule(static) if (parallel(l))
+        for (long long cz = 0; cz < c.cells.nz; ++cz)  // a coarse plane per thread: its two fine ones
+            for (long long z = 2 * cz; z < std::min(l.cells.nz, 2 * cz + 2); ++z)
+                for (long long y = 0; y < l.cells.ny; ++y)
+                    for (long long xx = 0; xx < l.cells.nx; ++xx) {
+                        const std::size_t i = l.index(xx, y, z);
+                        if (l.free[i]) s.b[c.index(xx / 2, y / 2, cz)] += b[i] - s.r[i];
+                    }
         cycle(level + 1, s.b, s.x);
+#pragma omp parallel for schedule(static) if (parallel(l))
         for (long long z = 0; z < l.cells.nz; ++z)
             for (long long y = 0; y < l.cells.ny; ++y)
                 for (long long xx = 0; xx < l.cells.nx; ++xx) {

@@ -77,6 +77,7 @@ struct SteadyStateReport {
     long long sweeps = 0;
     long long site_updates = 0;
     double coarse_seconds = 0.0;  ///< of `seconds`, in the coarse balance's solves
+    int coarse_cells = 0;         ///< the coarse balance's cell edge in sites (0: none)
     int unbalanced = 0;           ///< sweeps whose coarse balance could not be solved (left as they were)
     std::string stopped_because;
 };

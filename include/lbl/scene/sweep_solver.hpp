@@ -77,14 +77,17 @@ inline Solver parse_solver(std::string_view s) {
 struct SweepSettings {
     double tolerance = 1e-6;     ///< relative L1 change of the site density per iteration to stop at
     int max_iterations = 1000;   ///< iteration limit
-    int block = 8;               ///< coarse cell edge in sites; 0: plain source iteration
+    static constexpr int by_medium = -1;
+    /// Coarse cell edge in sites; by_medium: 8, or 4 where 8 sites of the densest medium span more
+    /// than 3 diffusion lengths (cpu::Sweeper::coarse_cells_for); 0: plain source iteration.
+    int block = by_medium;
     int stall_iterations = 30;   ///< iterations without a 10% better residual that end the run
     int progress = -1;           ///< progress bar: -1 when stderr is a terminal, 0 off, 1 on
 
     void validate() const {
         require_in_range("tolerance", tolerance, Range{0.0, 1.0, Bound::open, Bound::open});
         require_positive("max_iterations", max_iterations);
-        require_in_range("block", double(block), Range{0.0, 1024.0});
+        if (block != by_medium) require_in_range("block", double(block), Range{0.0, 1024.0});
         require_positive("stall_iterations", stall_iterations);
     }
 };
@@ -119,6 +122,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
         from = cell_of(fx, fy, fz);
         return true;
     };
+#pragma omp parallel for schedule(static) if (n >= 4096)
     for (long long z = 0; z < c.nz; ++z)
         for (long long y = 0; y < c.ny; ++y)
             for (long long x = 0; x < c.nx; ++x) {
@@ -143,6 +147,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
     // k_C = 1 - l_C (1 - t_CC) what a step keeps in the cell.
     std::vector<double> rhs(level.size(), 0.0);
     auto capped = [&](std::size_t cell) { return std::min(survival[cell], 1.0); };
+#pragma omp parallel for schedule(static) if (n >= 4096)
     for (long long z = 0; z < c.nz; ++z)
         for (long long y = 0; y < c.ny; ++y)
             for (long long x = 0; x < c.nx; ++x) {
@@ -167,19 +172,23 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
             }
     solver.build();
     std::vector<double> e;
-    const double residual = solver.solve(rhs, e, 1e-5, 200);
+    // To 1e-3: every sweep count measured was the same as at 1e-5 (5 iterations, not 7); at
+    // 1e-2 the tau 200 slab took 91 sweeps, not 35.
+    const double residual = solver.solve(rhs, e, 1e-3, 200);
     if (!(residual <= 0.1)) return false;
     added.assign(n, 0.0);
+    bool finite = true;
+#pragma omp parallel for schedule(static) reduction(&& : finite) if (n >= 4096)
     for (long long z = 0; z < c.nz; ++z)
         for (long long y = 0; y < c.ny; ++y)
             for (long long x = 0; x < c.nx; ++x) {
                 const std::size_t cell = cell_of(x, y, z);
                 const double d = e[level.index(x, y, z)] * largest;
-                if (!std::isfinite(d)) return false;
+                finite = finite && std::isfinite(d);
                 // Never more taken than a cell holds: half of it at most.
                 added[cell] = std::max(weight * d, -0.5 * now.mass[cell]);
             }
-    return true;
+    return finite;
 }
 
 }  // namespace detail
@@ -192,7 +201,7 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
     ProgressBar bar(stderr, settings.progress);
     const auto start = std::chrono::steady_clock::now();
     auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-    const bool accelerate = settings.block > 0;
+    const bool accelerate = settings.block != 0;
     const CoarseGrid& grid = sweeper.grid();
     const long long sites = static_cast<long long>(sweeper.sites());
 
@@ -286,6 +295,7 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
     }
     report.seconds = elapsed();
     report.site_updates = 2 * report.sweeps * sites;  // a step and a sweep each
+    report.coarse_cells = accelerate ? grid.block : 0;
     return report;
 }
 

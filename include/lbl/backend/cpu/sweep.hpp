@@ -104,7 +104,9 @@ public:
           collision_(collision),
           source_(source ? std::optional<Source>(*source) : std::nullopt),
           density_(make_step_density(density, source_ ? &*source_ : nullptr)),
-          grid_(extents, block > 0 ? block : int(std::max({extents.nx, extents.ny, extents.nz}))) {
+          grid_(extents, block > 0    ? block
+                         : block == 0 ? int(std::max({extents.nx, extents.ny, extents.nz}))
+                                      : coarse_cells_for(collision, density_, extents)) {
         if (inflow.size() != std::size_t(q))
             throw std::invalid_argument("inflow for " + std::to_string(inflow.size()) + " directions; " +
                                         std::string(D::name) + " has " + std::to_string(q));
@@ -306,6 +308,22 @@ private:
         for (std::size_t cell = 0; cell < grid_.size(); ++cell)
             for (int k = 0; k < scene::CoarseGrid::neighbours; ++k)
                 isotropic_transfer_[cell * scene::CoarseGrid::neighbours + std::size_t(k)] /= cell_sites_[cell];
+    }
+
+    /// The coarse cells' edge where the caller leaves it to the medium: 8 sites, or 4 where 8 sites
+    /// of the densest medium span more than 3 diffusion lengths (8 / (3 D), D the Green-Kubo
+    /// coefficient at that density). Cells thicker than that let the isotropic corrections of the
+    /// balance overshoot their own scale (docs/solvers.md); smaller ones cost more coarse solves.
+    static int coarse_cells_for(const C& collision, const step_density& density, const Extents& e) {
+        double largest = 1.0;
+        if constexpr (!std::is_same_v<Density, UniformDensity>) {
+            largest = 0.0;
+            const long long sites = static_cast<long long>(e.sites());
+#pragma omp parallel for reduction(max : largest) schedule(static)
+            for (long long s = 0; s < sites; ++s) largest = std::max(largest, double(density[std::size_t(s)]));
+        }
+        const double d = diffusion_at(collision, largest);
+        return std::isfinite(d) && 8.0 / (3.0 * d) > 3.0 ? 4 : 8;
     }
 
     /// Green-Kubo D of the collision's direction chain at medium density rho, its columns scaled to
