@@ -370,6 +370,19 @@ TEST_CASE("lbl-cloud stopped by --max-steps is not converged (status 3), at odd 
     }
 }
 
+// Under AddressSanitizer the resident memory holds its shadow and quarantine: no limit near it holds.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool sanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool sanitized = true;
+#else
+constexpr bool sanitized = false;
+#endif
+#else
+constexpr bool sanitized = false;
+#endif
+
 TEST_CASE("lbl-cloud --solver auto sweeps where sweeps run and fit, and steps elsewhere", "[tool]") {
     const fs::path d = work_dir();
     const std::string png = " --output " + (d / "auto.png").string();
@@ -387,6 +400,7 @@ TEST_CASE("lbl-cloud --solver auto sweeps where sweeps run and fit, and steps el
 
     // Where the sweeps' memory does not fit and stepping's does, auto steps and says why. The limit
     // lies halfway between the two runs' own estimates (what each holds beside what the tool held).
+    if (sanitized) return;
     auto held = [&](const std::string& solver) {
         const Result r = run_tool("--size 96 --width 8 --height 8 --solver " + solver + " --max-steps 4 --max-sweeps 1" + png);
         const std::regex line(
@@ -638,18 +652,6 @@ TEST_CASE("lbl-cloud refuses a lattice or an image larger than the memory it may
     CHECK(bad.status == 2);
     CHECK_THAT(bad.err, Catch::Matchers::Contains("LBL_MEMORY_LIMIT=lots: expected a positive number of bytes"));
 }
-
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool sanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool sanitized = true;
-#else
-constexpr bool sanitized = false;
-#endif
-#else
-constexpr bool sanitized = false;
-#endif
 
 TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run holds at its peak", "[tool][memory]") {
     const fs::path d = work_dir();

@@ -9,6 +9,7 @@
 #include <lbl/backend/cpu/scene_backend.hpp>
 #include <lbl/core/system_memory.hpp>
 #include <lbl/render/image.hpp>
+#include <lbl/scene/lighting.hpp>
 #include <lbl/scene/memory.hpp>
 
 using namespace lbl;
@@ -78,6 +79,21 @@ TEST_CASE("memory budget: the lighting's parts are the allocations it makes", "[
     CHECK(part(iso, "fluence by direction") == 0.0);
     CHECK(part(iso, "density of ones") == 0.0);
     CHECK(iso.total() < peak.total());
+    // The sweeps' coarse balance: per cell, 8 times as many cells of 4 sites as of 8 (90 x 60 x 30:
+    // 12 x 8 x 4 cells of 8, 23 x 15 x 8 of 4), none without it; by the medium counted as 4.
+    scene::LightingSettings sweeping;
+    sweeping.solver = scene::Solver::sweep;
+    sweeping.sweep.block = 8;
+    const double coarse8 = part(scene::lighting_memory(s, sweeping.parts(), scene::BackendKind::cpu), "coarse balance");
+    CHECK(coarse8 == Approx(170.0 * 8.0 * 12 * 8 * 4));
+    sweeping.sweep.block = 4;
+    const double coarse4 = part(scene::lighting_memory(s, sweeping.parts(), scene::BackendKind::cpu), "coarse balance");
+    CHECK(coarse4 == Approx(170.0 * 8.0 * 23 * 15 * 8));
+    sweeping.sweep.block = scene::SweepSettings::by_medium;
+    CHECK(part(scene::lighting_memory(s, sweeping.parts(), scene::BackendKind::cpu), "coarse balance") == coarse4);
+    sweeping.sweep.block = 0;
+    CHECK(part(scene::lighting_memory(s, sweeping.parts(), scene::BackendKind::cpu), "coarse balance") == 0.0);
+    CHECK(part(scene::lighting_memory(s, {}, scene::BackendKind::cpu), "coarse balance") == 0.0);
     // D3Q27's lattice holds 27 populations a site.
     s.lattice = scene::LatticeKind::d3q27;
     CHECK(part(scene::lighting_memory(s, {.uncollided = false}, scene::BackendKind::cpu), "populations") ==

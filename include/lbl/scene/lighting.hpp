@@ -56,7 +56,12 @@ struct LightingSettings {
     /// exponential decay).
     Storage storage = Storage::float32;
 
-    [[nodiscard]] LightingParts parts() const { return {uncollided, directional, storage, solver == Solver::sweep}; }
+    [[nodiscard]] LightingParts parts() const {
+        const bool sweeps = solver == Solver::sweep;
+        // By the medium the cells are 8 or 4 sites: counted as 4.
+        const int cells = !sweeps ? 0 : sweep.block == SweepSettings::by_medium ? 4 : sweep.block;
+        return {uncollided, directional, storage, sweeps, cells};
+    }
 };
 
 /// The faster solver a lighting can run: sweeps where they run (the CPU backend, float storage),

@@ -90,6 +90,7 @@ struct LightingParts {
     bool directional = true;  ///< the light by direction, where the lattice's phase is anisotropic
     Storage storage = Storage::float32;  ///< the scattered light's populations
     bool sweeps = false;  ///< solved by sweeps (scene/sweep_solver.hpp): two buffers of float populations
+    int coarse_cells = 0;  ///< the sweeps' coarse cell edge in sites (0: no coarse balance)
 };
 
 /// The lattice a lighting will run: its extents, and whether the scene has a density field (a
@@ -109,6 +110,12 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
     const int q = detail::with_descriptor(scene.lattice, [](auto d) { return decltype(d)::q; });
     // The sweeps keep the field before the step beside the one they sweep, Lambda_ii per site for
     // up to four classes of direction, and two density fields.
+    // Its coarse balance: per cell, three balances and the unit transfers (27 neighbours each),
+    // the multigrid's stencils on every level and the solver's vectors, about 170 doubles.
+    const int b = settings.coarse_cells;
+    const double cells =
+        b > 0 ? double((e.nx + b - 1) / b) * double((e.ny + b - 1) / b) * double((e.nz + b - 1) / b) : 0.0;
+    const double coarse = settings.sweeps ? 170.0 * sizeof(double) * cells : 0.0;
     const double sweeper = 2.0 * detail::lattice_bytes(scene.lattice, backend, e) + 6.0 * field;
     const double lattice =
         settings.sweeps ? sweeper : detail::lattice_bytes(scene.lattice, backend, e, settings.storage);
@@ -131,6 +138,7 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
     auto scattered_run = [&](bool source) {
         MemoryEstimate m;
         m.add("populations", lattice);
+        m.add("coarse balance", coarse);
         m.add("density of ones", ones);
         m.add("empty-block mask", mask);
         // The marched beam's fluence and source strength, and the stepper's copy of the source.
