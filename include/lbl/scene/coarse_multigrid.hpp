@@ -5,7 +5,7 @@
 // multigrid (Hutchinson and Raithby 1986): each coarser level sums the
 // equations of 2 x 2 x 2 cells and corrects them by one value, which keeps a
 // 27-point stencil on every level; Gauss-Seidel smooths, forward before the
-// correction and backward after (in eight colours, in parallel); the coarsest level (at most 64 cells) is
+// correction and backward after (in slabs, in parallel); the coarsest level (at most 64 cells) is
 // solved exactly. Cells marked fixed keep x = 0 and take no part.
 //
 // Grids are stored with one ghost cell on every side, so that a stencil never
@@ -180,7 +180,7 @@ private:
     static double norm(const std::vector<double>& a) { return std::sqrt(dot(a, a)); }
 
     /// Whether a level is large enough for its loops to pay for a parallel region.
-    static bool parallel(const Level& l) { return l.cells.sites() >= 4096; }
+    static bool parallel(const Level& l) { return l.cells.sites() >= 16384; }
 
     static void apply(const Level& l, const std::vector<double>& x, std::vector<double>& y) {
         y.assign(l.size(), 0.0);
@@ -198,27 +198,33 @@ private:
                 }
     }
 
-    /// One Gauss-Seidel pass over the free cells in eight colours, by the parity of x, y and z,
-    /// forward or backward: no two cells of a colour share a stencil, so each colour updates in
-    /// parallel, and alike on any number of threads.
+    /// One Gauss-Seidel pass over the free cells, forward or backward, in slabs of planes along z:
+    /// the even slabs in parallel, then the odd ones (the reverse backward), each slab in order.
+    /// A stencil reaches one plane, so slabs of one parity share none; the slabs depend on the level
+    /// alone, so the result is the same on any number of threads.
     static void smooth(const Level& l, const std::vector<double>& b, std::vector<double>& x, bool forward) {
         const long long nz = l.cells.nz, ny = l.cells.ny, nx = l.cells.nx;
-        for (int k = 0; k < 8; ++k) {
-            const int colour = forward ? k : 7 - k;
-            const long long px = colour & 1, py = (colour >> 1) & 1, pz = colour >> 2;
-#pragma omp parallel for schedule(static) if (parallel(l))
-            for (long long z = pz; z < nz; z += 2)
-                for (long long y = py; y < ny; y += 2)
-                    for (long long xx = px; xx < nx; xx += 2) {
-                        const std::size_t i = l.index(xx, y, z);
-                        if (!l.free[i]) continue;
-                        const double* a = l.a.data() + i * points;
-                        double sum = b[i];
-                        for (int s = 0; s < points; ++s)
-                            if (s != 13)
-                                sum -= a[s] * x[std::size_t(static_cast<long long>(i) + l.offset[std::size_t(s)])];
-                        x[i] = a[13] != 0.0 ? sum / a[13] : 0.0;
-                    }
+        const long long thickness = std::max<long long>(1, nz / 16), slabs = (nz + thickness - 1) / thickness;
+        for (int k = 0; k < 2; ++k) {
+            const long long parity = forward ? k : 1 - k;
+#pragma omp parallel for schedule(dynamic, 1) if (parallel(l))
+            for (long long slab = parity; slab < slabs; slab += 2) {
+                const long long z0 = slab * thickness, z1 = std::min(nz, z0 + thickness);
+                for (long long kz = z0; kz < z1; ++kz)
+                    for (long long ky = 0; ky < ny; ++ky)
+                        for (long long kx = 0; kx < nx; ++kx) {
+                            const long long z = forward ? kz : z0 + z1 - 1 - kz, y = forward ? ky : ny - 1 - ky,
+                                            xx = forward ? kx : nx - 1 - kx;
+                            const std::size_t i = l.index(xx, y, z);
+                            if (!l.free[i]) continue;
+                            const double* a = l.a.data() + i * points;
+                            double sum = b[i];
+                            for (int s = 0; s < points; ++s)
+                                if (s != 13)
+                                    sum -= a[s] * x[std::size_t(static_cast<long long>(i) + l.offset[std::size_t(s)])];
+                            x[i] = a[13] != 0.0 ? sum / a[13] : 0.0;
+                        }
+            }
         }
     }
 

@@ -122,7 +122,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
         from = cell_of(fx, fy, fz);
         return true;
     };
-#pragma omp parallel for schedule(static) if (n >= 4096)
+#pragma omp parallel for schedule(static) if (n >= 16384)
     for (long long z = 0; z < c.nz; ++z)
         for (long long y = 0; y < c.ny; ++y)
             for (long long x = 0; x < c.nx; ++x) {
@@ -147,7 +147,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
     // k_C = 1 - l_C (1 - t_CC) what a step keeps in the cell.
     std::vector<double> rhs(level.size(), 0.0);
     auto capped = [&](std::size_t cell) { return std::min(survival[cell], 1.0); };
-#pragma omp parallel for schedule(static) if (n >= 4096)
+#pragma omp parallel for schedule(static) if (n >= 16384)
     for (long long z = 0; z < c.nz; ++z)
         for (long long y = 0; y < c.ny; ++y)
             for (long long x = 0; x < c.nx; ++x) {
@@ -178,7 +178,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
     if (!(residual <= 0.1)) return false;
     added.assign(n, 0.0);
     bool finite = true;
-#pragma omp parallel for schedule(static) reduction(&& : finite) if (n >= 4096)
+#pragma omp parallel for schedule(static) reduction(&& : finite) if (n >= 16384)
     for (long long z = 0; z < c.nz; ++z)
         for (long long y = 0; y < c.ny; ++y)
             for (long long x = 0; x < c.nx; ++x) {
