@@ -110,13 +110,13 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
     const int q = detail::with_descriptor(scene.lattice, [](auto d) { return decltype(d)::q; });
     // The sweeps keep the field before the step beside the one they sweep, Lambda_ii per site for
     // up to four classes of direction, and two density fields.
-    // Its coarse balance: per cell, three balances and the unit transfers (27 neighbours each),
+    const double sweeper = 2.0 * detail::lattice_bytes(scene.lattice, backend, e) + 6.0 * field;
+    // Their coarse balance: per cell, three balances and the unit transfers (27 neighbours each),
     // the multigrid's stencils on every level and the solver's vectors, about 170 doubles.
     const int b = settings.coarse_cells;
     const double cells =
         b > 0 ? double((e.nx + b - 1) / b) * double((e.ny + b - 1) / b) * double((e.nz + b - 1) / b) : 0.0;
     const double coarse = settings.sweeps ? 170.0 * sizeof(double) * cells : 0.0;
-    const double sweeper = 2.0 * detail::lattice_bytes(scene.lattice, backend, e) + 6.0 * field;
     const double lattice =
         settings.sweeps ? sweeper : detail::lattice_bytes(scene.lattice, backend, e, settings.storage);
     const double uncollided_lattice = settings.sweeps ? sweeper : detail::lattice_bytes(scene.lattice, backend, e);
