@@ -198,3 +198,92 @@ TEST_CASE("sweeps: a slab's R and T equal time stepping's, and a tau 200 slab co
     CHECK(thick.R > 0.95);
     CHECK(thick.T > 1e-3);
 }
+
+namespace {
+
+/// Density 1 in a ball of `radius` sites at the centre of a cube of `n` sites, 0 around it.
+DensityField<float> ball(long long n, double radius) {
+    const Extents e{n, n, n};
+    std::vector<float> v(e.sites(), 0.0f);
+    const double c = 0.5 * double(n - 1);
+    for (long long z = 0; z < n; ++z)
+        for (long long y = 0; y < n; ++y)
+            for (long long x = 0; x < n; ++x) {
+                const double r2 = (x - c) * (x - c) + (y - c) * (y - c) + (z - c) * (z - c);
+                if (r2 <= radius * radius) v[e.site(x, y, z)] = 1.0f;
+            }
+    return DensityField<float>(e, std::move(v));
+}
+
+scene::Scene ball_in_space(long long n, double radius, const scene::Medium& medium) {
+    scene::Scene sc;
+    sc.extents = {n, n, n};
+    sc.medium = medium;
+    sc.density = ball(n, radius);
+    sc.sun.direction = {0.3, -0.2, -1};
+    sc.sun.intensity = 1.0;
+    sc.sky = 0.05;
+    return sc;
+}
+
+}  // namespace
+
+TEST_CASE("sweeps: empty space is left out of the balance, all but the shell of cells around the medium", "[sweep]") {
+    const auto sc = ball_in_space(40, 6.0, {0.999, 0.001, 0.0, scene::Model::physical});
+    const auto table = kernels::lbl_kernels();
+    const auto medium = scene::lattice_medium(sc).medium;
+    const auto kernel = table.make(scene::choose_kernel(sc, scene::BackendKind::cpu), sc, medium, scene::Device::cpu());
+    const auto sweeper = kernel->sweeper(kernel->inflow(sc.sun, sc.sky), nullptr, 4);
+    const scene::CoarseGrid& grid = sweeper->grid();
+    REQUIRE(grid.cells.nx == 10);
+    const auto balanced = scene::detail::balanced_cells(*sweeper);
+    // Counted from the density: a cell takes part where it or a neighbour holds a site of medium.
+    const auto& density = sc.density->values();
+    std::vector<char> holds(grid.size(), 0);
+    for (long long z = 0; z < 40; ++z)
+        for (long long y = 0; y < 40; ++y)
+            for (long long x = 0; x < 40; ++x)
+                if (density[sc.extents.site(x, y, z)] > 0.0f)
+                    holds[std::size_t(((z / 4) * 10 + y / 4) * 10 + x / 4)] = 1;
+    int in = 0, out = 0;
+    for (long long z = 0; z < 10; ++z)
+        for (long long y = 0; y < 10; ++y)
+            for (long long x = 0; x < 10; ++x) {
+                bool near = false;
+                for (long long dz = -1; dz <= 1; ++dz)
+                    for (long long dy = -1; dy <= 1; ++dy)
+                        for (long long dx = -1; dx <= 1; ++dx) {
+                            const long long bx = x + dx, by = y + dy, bz = z + dz;
+                            if (bx >= 0 && by >= 0 && bz >= 0 && bx < 10 && by < 10 && bz < 10)
+                                near = near || holds[std::size_t((bz * 10 + by) * 10 + bx)];
+                        }
+                const std::size_t cell = std::size_t((z * 10 + y) * 10 + x);
+                CHECK(bool(balanced[cell]) == near);
+                (near ? in : out)++;
+            }
+    CHECK(in > 0);
+    CHECK(out > 0);
+    CHECK(!balanced[0]);   // a corner, far from the ball
+    CHECK(balanced[555]);  // the centre
+    // The lit ball: the fixed point of time stepping still.
+    const auto step = scene::light_scene(sc, stepping(), table);
+    const auto sweep = scene::light_scene(sc, sweeping(), table);
+    INFO(step.report.steps << " steps, " << sweep.report.sweeps << " sweeps");
+    REQUIRE(sweep.report.converged);
+    CHECK(relative_l1(sweep.total, step.total) < 1e-5);
+}
+
+TEST_CASE("sweeps: a thick ball in wide empty space converges in few sweeps", "[sweep]") {
+    // Radius 30 in 72^3 at albedo 0.99999: the corrections overshoot at first and are weighted
+    // down; kept down while the residual then fell slowly, this took 51 sweeps (lbl-cloud's sun
+    // and sky: 673, at 0.98 a sweep). Measured: 34.
+    const auto sc = ball_in_space(72, 30.0, {0.99999, 0.00001, 0.0, scene::Model::physical});
+    auto s = sweeping(scene::SweepSettings::by_medium);
+    s.sweep.tolerance = 1e-5;
+    s.sweep.max_iterations = 200;
+    const auto light = scene::light_scene(sc, s, kernels::lbl_kernels());
+    INFO(light.report.sweeps << " sweeps, residual " << light.report.residual << "; " << light.report.stopped_because);
+    CHECK(light.report.coarse_cells == 4);
+    CHECK(light.report.converged);
+    CHECK(light.report.sweeps <= 45);
+}

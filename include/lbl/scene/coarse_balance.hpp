@@ -75,6 +75,8 @@ public:
     /// density, D_hop = block^2 / (2 A) sum_B t_{C->B} |B - C|^2 the hops' own, over the A axes
     /// light crosses (3, or 1 in a slab).
     [[nodiscard]] virtual const std::vector<double>& diffusion_scale() const = 0;
+    /// Per coarse cell, 1 where no site holds medium: light there only streams.
+    [[nodiscard]] virtual const std::vector<char>& empty_cells() const = 0;
     /// Per coarse cell: the light that enters through open faces per step, and that the source adds.
     [[nodiscard]] virtual const std::vector<double>& inflow_per_cell() const = 0;
     [[nodiscard]] virtual const std::vector<double>& source_per_cell() const = 0;

@@ -37,6 +37,16 @@
 // (coarse_multigrid.hpp); a correction never takes more than half a cell's light,
 // and the corrections are weighted down (to 1/16 at most) while they overshoot.
 //
+// Empty space. Where there is no medium light only streams, which a balance of
+// isotropic light cannot describe: there the coarse light would diffuse, and the
+// wide empty space around a cloud would hold light that in truth leaves, and
+// send part of it back. A cell with no medium in it or in the 26 around it is
+// left out of the balance, as if outside the lattice (the sweeps stream its
+// light exactly; it gets no correction). The shell of empty cells around the
+// medium stays in it: the light the step moves out of the medium's cells meets
+// the hops there as on the lattice (without the shell the 112^3 isotropic
+// cumulus took 48 sweeps, not 21; docs/solvers.md).
+//
 // The residual is the relative L1 change of the site density per iteration,
 // and as for time stepping its decay rate a turns it into an estimate of the
 // remaining error, r a / (1 - a). A run that stops falling (the round-off of
@@ -94,11 +104,29 @@ struct SweepSettings {
 
 namespace detail {
 
+/// Per coarse cell, 1 where it takes part in the balance: where it or one of the 26 around it
+/// holds medium.
+inline std::vector<char> balanced_cells(const SceneSweeper& sweeper) {
+    const Extents c = sweeper.grid().cells;
+    const std::vector<char>& empty = sweeper.empty_cells();
+    std::vector<char> balanced(c.sites(), 0);
+    for (long long z = 0; z < c.nz; ++z)
+        for (long long y = 0; y < c.ny; ++y)
+            for (long long x = 0; x < c.nx; ++x) {
+                if (empty[std::size_t((z * c.ny + y) * c.nx + x)]) continue;
+                for (long long bz = std::max(0LL, z - 1); bz <= std::min(c.nz - 1, z + 1); ++bz)
+                    for (long long by = std::max(0LL, y - 1); by <= std::min(c.ny - 1, y + 1); ++by)
+                        for (long long bx = std::max(0LL, x - 1); bx <= std::min(c.nx - 1, x + 1); ++bx)
+                            balanced[std::size_t((bz * c.ny + by) * c.nx + bx)] = 1;
+            }
+    return balanced;
+}
+
 /// The light to add to each coarse cell, isotropically, that balances every cell at once; false
 /// if its linear solve failed.
-inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance& now, const CoarseBalance& stepped_from,
-                               const std::vector<double>& stepped_mass, CoarseMultigrid& solver, double weight,
-                               std::vector<double>& added) {
+inline bool balance_correction(const SceneSweeper& sweeper, const std::vector<char>& balanced, const CoarseBalance& now,
+                               const CoarseBalance& stepped_from, const std::vector<double>& stepped_mass,
+                               CoarseMultigrid& solver, double weight, std::vector<double>& added) {
     const CoarseGrid& grid = sweeper.grid();
     const std::vector<double>& inflow = sweeper.inflow_per_cell();
     const std::vector<double>& source = sweeper.source_per_cell();
@@ -135,7 +163,7 @@ inline bool balance_correction(const SceneSweeper& sweeper, const CoarseBalance&
                 if (!(arrived > 0.0) || !(kept >= 0.0)) continue;
                 survival[cell] = kept / arrived;
                 // More light kept than arrived is not a balance of this lattice's light: leave the cell.
-                free[cell] = survival[cell] <= 1.0 + 1e-3;
+                free[cell] = balanced[cell] && survival[cell] <= 1.0 + 1e-3;
                 level.free[level.index(x, y, z)] = free[cell];
             }
     // Unknown D_C / M (M the largest cell's light). What one step does to light added in B is
@@ -208,7 +236,9 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
     CoarseBalance now, stepped_from;  // of the field after the sweep, and of the one the step started from
     std::vector<double> stepped_mass, added;
     CoarseMultigrid multigrid;
+    const std::vector<char> balanced = accelerate ? detail::balanced_cells(sweeper) : std::vector<char>{};
     double weight = 1.0;  // of the coarse corrections
+    int falling = 0;
     std::vector<float> before, density;
     double previous = std::numeric_limits<double>::quiet_NaN(), best = std::numeric_limits<double>::infinity();
     int best_at = 0;
@@ -219,8 +249,8 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
         ++report.sweeps;
         ++report.steps;
         const auto coarse_start = std::chrono::steady_clock::now();
-        const bool solved =
-            balance && detail::balance_correction(sweeper, now, stepped_from, stepped_mass, multigrid, weight, added);
+        const bool solved = balance && detail::balance_correction(sweeper, balanced, now, stepped_from, stepped_mass,
+                                                                  multigrid, weight, added);
         report.coarse_seconds +=
             std::chrono::duration<double>(std::chrono::steady_clock::now() - coarse_start).count();
         if (balance && !solved) ++report.unbalanced;
@@ -245,10 +275,19 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
             throw analysis::NumericalFailure(s.str(), iteration, {0, 0, 0});
         }
         // Where the corrections overshoot (the residual rises after one), they are weighted down, and
-        // back up while the residual falls fast.
+        // back up while the residual falls fast, or after three sweeps of slow fall: a weight kept
+        // low while the residual crawls held a 72^3 ball at 0.98 a sweep for 600 sweeps.
         if (solved && previous > 0.0) {
-            if (report.residual > previous) weight = std::max(weight / 2, 1.0 / 16);
-            else if (report.residual < 0.7 * previous) weight = std::min(1.0, weight * 1.25);
+            if (report.residual > previous) {
+                weight = std::max(weight / 2, 1.0 / 16);
+                falling = 0;
+            } else if (report.residual < 0.7 * previous) {
+                weight = std::min(1.0, weight * 1.25);
+                falling = 0;
+            } else if (++falling >= 3) {
+                weight = std::min(1.0, weight * 2);
+                falling = 0;
+            }
         }
         if (previous > 0.0 && report.residual > 0.0 && report.residual < previous) {
             report.rate = report.residual / previous;

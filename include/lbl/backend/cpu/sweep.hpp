@@ -169,6 +169,7 @@ public:
     [[nodiscard]] const std::vector<double>& isotropic_transfer() const override { return isotropic_transfer_; }
     [[nodiscard]] const std::vector<double>& sites_per_cell() const override { return cell_sites_; }
     [[nodiscard]] const std::vector<double>& diffusion_scale() const override { return diffusion_scale_; }
+    [[nodiscard]] const std::vector<char>& empty_cells() const override { return empty_cell_; }
 
     [[nodiscard]] const std::vector<double>& inflow_per_cell() const override { return inflow_cell_; }
     [[nodiscard]] const std::vector<double>& source_per_cell() const override { return source_cell_; }
@@ -360,7 +361,9 @@ private:
                 }
         // D by density on a table (one Green-Kubo solve per entry), read by each cell's mean density.
         double largest = 0.0;
+        empty_cell_.assign(grid_.size(), 0);
         for (std::size_t cell = 0; cell < grid_.size(); ++cell) {
+            empty_cell_[cell] = !(density[cell] > 0.0);
             density[cell] /= cell_sites_[cell];
             largest = std::max(largest, density[cell]);
         }
@@ -617,6 +620,7 @@ private:
     std::vector<double> inflow_cell_, source_cell_, cell_sites_, isotropic_transfer_;
     std::array<double, q> isotropic_share_{};
     std::vector<double> diffusion_scale_;
+    std::vector<char> empty_cell_;
     scene::CoarseBalance balance_;
     std::vector<scene::CoarseBalance> thread_balance_;
     std::vector<std::vector<double>> thread_stepped_;
