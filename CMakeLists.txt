@@ -109,6 +109,19 @@ else()
     message(STATUS "OpenVDB not found (${LBL_OPENVDB_MISSING}): lbl::openvdb and the .vdb tests are not built")
 endif()
 
+# MPI, optional: lbl::mpi for the targets that step a lattice over ranks (include/lbl/mpi/).
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+    add_library(lbl_mpi INTERFACE)
+    add_library(lbl::mpi ALIAS lbl_mpi)
+    set_target_properties(lbl_mpi PROPERTIES EXPORT_NAME mpi)
+    target_link_libraries(lbl_mpi INTERFACE lbl MPI::MPI_CXX)
+    install(TARGETS lbl_mpi EXPORT lblTargets_mpi COMPONENT development)
+    install(EXPORT lblTargets_mpi NAMESPACE lbl:: DESTINATION ${LBL_CMAKE_DIR} COMPONENT development)
+else()
+    message(STATUS "MPI not found: lbl::mpi and its tests are not built")
+endif()
+
 # lblConfig.cmake needs LBL_GL_WITH_EGL: an installed lbl::gl links EGL if this build did.
 configure_package_config_file(cmake/lblConfig.cmake.in ${PROJECT_BINARY_DIR}/lblConfig.cmake
     INSTALL_DESTINATION ${LBL_CMAKE_DIR})

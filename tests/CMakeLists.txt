@@ -43,12 +43,26 @@ catch_discover_tests(lbl-tests)
 
 # A part the build did not find leaves its tests out; where the test preset requires every part
 # (LBL_TESTS_REQUIRE=all, CMakePresets.json) that is a failing test, not fewer tests.
-foreach(part IN ITEMS openvdb gl)
+foreach(part IN ITEMS openvdb gl mpi)
     if(NOT TARGET lbl::${part})
         add_test(NAME required.${part} COMMAND ${CMAKE_COMMAND} -DPART=lbl::${part}
             -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/require_part.cmake)
     endif()
 endforeach()
+
+# Lattices stepped over MPI ranks, where MPI is installed: 1 to 4 ranks (3: uneven blocks; 4: two
+# axes split, edges crossed) and 8 (three axes, corners), one thread each, oversubscribed.
+if(TARGET lbl::mpi)
+    add_executable(lbl-mpi-tests mpi/main.cpp mpi/test_distributed_lattice.cpp)
+    target_link_libraries(lbl-mpi-tests PRIVATE lbl::mpi lbl_project_options Catch2::Catch2)
+    foreach(ranks IN ITEMS 1 2 3 4 8)
+        add_test(NAME mpi.ranks_${ranks} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
+            --oversubscribe ${MPIEXEC_PREFLAGS} $<TARGET_FILE:lbl-mpi-tests> ${MPIEXEC_POSTFLAGS})
+        # Open MPI refuses root unless told; LeakSanitizer would report Open MPI's own allocations.
+        set_tests_properties(mpi.ranks_${ranks} PROPERTIES PROCESSORS 2 ENVIRONMENT
+            "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;ASAN_OPTIONS=detect_leaks=0")
+    endforeach()
+endif()
 
 # The OpenVDB reader and writer, where OpenVDB is installed.
 if(TARGET lbl::openvdb)

@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <span>
 #include <sstream>
 #include <stdexcept>
@@ -75,6 +76,15 @@ public:
         require_in_range("inflow per step", settings.inflow_per_step, Range{0.0, infinity});
     }
 
+    /// Sums over every part of a lattice split over ranks (lbl/mpi), each rank's guard seeing its
+    /// part, whose site 0 is at `origin` of the whole: the guard then judges the whole lattice's
+    /// total, and every rank ends where one part holds a non-finite value.
+    using Reduce = std::function<void(std::span<double>)>;
+    void distribute(Reduce sum_over_ranks, std::array<long long, 3> origin) {
+        reduce_ = std::move(sum_over_ranks);
+        origin_ = origin;
+    }
+
     /// Checks the site densities (site order, x fastest) after `step` steps; throws NumericalFailure.
     template <class T>
     void check(const std::vector<T>& density, long long step) {
@@ -93,6 +103,17 @@ public:
             }
             total += u;
             if (std::abs(u) > largest) largest = std::abs(u), at_largest = s;
+        }
+        if (reduce_) {
+            std::array<double, 2> whole{double(count_bad), total};
+            reduce_(whole);
+            total = whole[1];
+            if (whole[0] > 0.0 && count_bad == 0) {
+                std::ostringstream m;
+                m << "the run diverged: after step " << step << " " << whole[0]
+                  << " sites of another rank's part are non-finite";
+                throw NumericalFailure(m.str(), step, {0, 0, 0});
+            }
         }
         if (count_bad > 0) {
             std::ostringstream m;
@@ -129,7 +150,8 @@ public:
 private:
     [[nodiscard]] std::array<long long, 3> coordinates(std::size_t s) const {
         const auto site = static_cast<long long>(s);
-        return {site % extents_.nx, site / extents_.nx % extents_.ny, site / (extents_.nx * extents_.ny)};
+        return {origin_[0] + site % extents_.nx, origin_[1] + site / extents_.nx % extents_.ny,
+                origin_[2] + site / (extents_.nx * extents_.ny)};
     }
     [[nodiscard]] std::string site_text(std::size_t s) const {
         const auto c = coordinates(s);
@@ -143,6 +165,8 @@ private:
     bool checked_ = false;
     long long last_step_ = 0;
     double last_total_ = 0.0;
+    Reduce reduce_;
+    std::array<long long, 3> origin_{0, 0, 0};
 };
 
 }  // namespace lbl::analysis

@@ -17,11 +17,13 @@
 // noise, and the run stops there, converged, with N = r k reported. At every check the run-time guard (analysis/guard.hpp)
 // stops a run whose densities turn non-finite or whose total grows beyond the inflow.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <concepts>
 #include <cstdio>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -83,7 +85,8 @@ struct SteadyStateReport {
 };
 
 /// Relative L1 change per step between two density fields `steps` apart.
-inline double relative_change(const std::vector<float>& now, const std::vector<float>& before, long long steps) {
+/// The sums of the relative change: sum |now - before| and sum |now|.
+inline std::array<double, 2> change_sums(const std::vector<float>& now, const std::vector<float>& before) {
     double diff = 0.0, total = 0.0;
     const long long n = static_cast<long long>(now.size());
 #pragma omp parallel for reduction(+ : diff, total) schedule(static)
@@ -91,9 +94,23 @@ inline double relative_change(const std::vector<float>& now, const std::vector<f
         diff += std::abs(double(now[std::size_t(s)]) - double(before[std::size_t(s)]));
         total += std::abs(double(now[std::size_t(s)]));
     }
+    return {diff, total};
+}
+inline double relative_change(const std::array<double, 2>& sums, long long steps) {
+    const auto [diff, total] = sums;
     if (total == 0.0) return diff == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
     return diff / (total * double(steps));
 }
+inline double relative_change(const std::vector<float>& now, const std::vector<float>& before, long long steps) {
+    return relative_change(change_sums(now, before), steps);
+}
+
+/// A stepper whose lattice is split over ranks (lbl/mpi) sums its parts' values over them.
+template <class S>
+concept DistributedStepper = requires(const S& s, std::span<double> values) {
+    s.sum_over_ranks(values);
+    { s.origin() } -> std::convertible_to<std::array<long long, 3>>;
+};
 
 /// Whether a stepper's stored populations carry rounding noise (stochastically rounded half).
 template <Stepper S>
@@ -127,6 +144,8 @@ SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings&
     std::vector<float> before, now;
     stepper.density(before);
     analysis::RunGuard guard(stepper_extents(stepper), settings.guard);
+    if constexpr (DistributedStepper<S>)
+        guard.distribute([&](std::span<double> v) { stepper.sum_over_ranks(v); }, stepper.origin());
     guard.check(before, 0);
     double previous = std::numeric_limits<double>::quiet_NaN();
     const bool noisy = rounds_stochastically(stepper);
@@ -140,7 +159,9 @@ SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings&
         report.steps += k;
         stepper.density(now);
         guard.check(now, report.steps);
-        report.residual = relative_change(now, before, k);
+        auto sums = change_sums(now, before);
+        if constexpr (DistributedStepper<S>) stepper.sum_over_ranks(sums);
+        report.residual = relative_change(sums, k);
         report.history.push_back({report.steps, report.residual, elapsed()});
         // Rate per step from two residuals k apart; only meaningful while they fall (with noisy
         // storage, while they fall by more than its noise makes them waver: 10%).
@@ -187,7 +208,9 @@ SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings&
     }
     bar.finish();
     report.seconds = elapsed();
-    report.site_updates = report.steps * static_cast<long long>(stepper.sites());
+    std::array<double, 1> sites{double(stepper.sites())};
+    if constexpr (DistributedStepper<S>) stepper.sum_over_ranks(sites);
+    report.site_updates = report.steps * static_cast<long long>(sites[0]);
     return report;
 }
 

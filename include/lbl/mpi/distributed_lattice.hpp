@@ -1,0 +1,278 @@
+#pragma once
+// A lattice stepped over MPI ranks: each rank steps its block (decomposition.hpp)
+// with the CPU backend's own step, then copies into its neighbours' halos the
+// populations that cross into them, so that every owned site is updated from
+// the same values as on one rank, bit for bit.
+//
+// After a step a site's population f_i is what the next step pulls into the site
+// at r + c_i: across the face towards a neighbour only the directions with c
+// pointing at it cross (5 of D3Q19's 19, 9 of D3Q27's 27). The axes are
+// exchanged one after the other, x, y, z, each plane spanning the halos of the
+// axes before it: a population that crosses an edge or a corner reaches the
+// diagonal neighbour in two or three hops, through the halos, and no message
+// goes to a diagonal neighbour.
+#include <mpi.h>
+
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <limits>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "lbl/backend/cpu/stream_collide.hpp"
+#include "lbl/core/lattice.hpp"
+#include "lbl/mpi/decomposition.hpp"
+
+namespace lbl::mpi {
+
+template <class T>
+MPI_Datatype datatype() {
+    if constexpr (std::is_same_v<T, float>) return MPI_FLOAT;
+    else if constexpr (std::is_same_v<T, double>) return MPI_DOUBLE;
+    else static_assert(sizeof(T) == 0, "populations exchanged as float or double");
+}
+
+/// Throws with the call's name where an MPI call failed (MPI_ERRORS_RETURN set on the communicator).
+inline void require_success(int code, const char* call) {
+    if (code == MPI_SUCCESS) return;
+    char text[MPI_MAX_ERROR_STRING];
+    int length = 0;
+    MPI_Error_string(code, text, &length);
+    throw std::runtime_error(std::string(call) + " failed: " + std::string(text, std::size_t(length)));
+}
+
+/// The rank's place in the grid of blocks: a Cartesian communicator over `comm`'s ranks.
+class CartesianGrid {
+public:
+    CartesianGrid(MPI_Comm comm, const Extents& global, const Boundaries& boundaries,
+                  std::array<int, 3> fixed_dims = {0, 0, 0}) {
+        int ranks = 0;
+        require_success(MPI_Comm_size(comm, &ranks), "MPI_Comm_size");
+        const auto dims = choose_dims(ranks, global, boundaries, fixed_dims);
+        // The communicator's dimensions are (z, y, x), so that consecutive ranks share x-rows' planes.
+        const int cart_dims[3] = {dims[2], dims[1], dims[0]};
+        const int periods[3] = {0, 0, 0};
+        require_success(MPI_Cart_create(comm, 3, cart_dims, periods, 0, &comm_), "MPI_Cart_create");
+        MPI_Comm_set_errhandler(comm_, MPI_ERRORS_RETURN);
+        require_success(MPI_Comm_rank(comm_, &rank_), "MPI_Comm_rank");
+        int at[3] = {0, 0, 0};
+        require_success(MPI_Cart_coords(comm_, rank_, 3, at), "MPI_Cart_coords");
+        block_ = Block(global, boundaries, dims, {at[2], at[1], at[0]});
+        for (int a = 0; a < 3; ++a)
+            require_success(
+                MPI_Cart_shift(comm_, 2 - a, 1, &neighbour_[std::size_t(a)][0], &neighbour_[std::size_t(a)][1]),
+                "MPI_Cart_shift");
+    }
+    CartesianGrid(const CartesianGrid&) = delete;
+    CartesianGrid& operator=(const CartesianGrid&) = delete;
+    ~CartesianGrid() {
+        if (comm_ != MPI_COMM_NULL) MPI_Comm_free(&comm_);
+    }
+
+    [[nodiscard]] MPI_Comm comm() const { return comm_; }
+    [[nodiscard]] int rank() const { return rank_; }
+    [[nodiscard]] const Block& block() const { return block_; }
+    /// The rank across the low (0) or high (1) face along an axis, or MPI_PROC_NULL.
+    [[nodiscard]] int neighbour(int axis, int side) const { return neighbour_[std::size_t(axis)][std::size_t(side)]; }
+
+private:
+    MPI_Comm comm_ = MPI_COMM_NULL;
+    int rank_ = 0;
+    Block block_;
+    std::array<std::array<int, 2>, 3> neighbour_{};
+};
+
+/// A two-buffer lattice of type Lat over the ranks of a CartesianGrid, its halos kept current.
+template <class Lat>
+class DistributedLattice {
+    static_assert(!Lat::in_place, "in place, odd steps hold streamed values: the halo exchange needs two buffers");
+
+public:
+    using lattice_type = Lat;
+    using D = typename Lat::descriptor;
+    using T = typename Lat::value_type;
+    static constexpr int q = D::q;
+
+    DistributedLattice(MPI_Comm comm, const Extents& global, const Boundaries& boundaries,
+                       std::array<int, 3> fixed_dims = {0, 0, 0})
+        : grid_(comm, global, boundaries, fixed_dims),
+          lattice_(grid_.block().local(), grid_.block().local_boundaries()) {
+        for (int a = 0; a < 3; ++a)
+            for (int side = 0; side < 2; ++side) {
+                auto& crossing = crossing_[std::size_t(a)][std::size_t(side)];
+                for (int i = 0; i < q; ++i) {
+                    const int c = detail::velocity<D>(i, a);
+                    if (side == 0 ? c < 0 : c > 0) crossing.push_back(i);
+                }
+            }
+    }
+
+    [[nodiscard]] const CartesianGrid& grid() const { return grid_; }
+    [[nodiscard]] const Block& block() const { return grid_.block(); }
+    [[nodiscard]] Lat& lattice() { return lattice_; }
+    [[nodiscard]] const Lat& lattice() const { return lattice_; }
+    void set_inflow(int i, double value) { lattice_.set_inflow(i, value); }
+
+    /// One step of every rank's block, then the halo exchange. `density` is the rank's part, on
+    /// the local lattice's extents (halos included).
+    template <class Exec = cpu::simd, class C, class Density = UniformDensity>
+    void step(const C& collision, const Density& density = {}) {
+        cpu::stream_collide<Exec>(lattice_, collision, density);
+        exchange();
+    }
+
+    /// Copies into each neighbour's halo the populations that cross into it.
+    void exchange() {
+        const double start = MPI_Wtime();
+        const Block& b = block();
+        const Extents e = lattice_.extents();
+        for (int a = 0; a < 3; ++a) {
+            if (b.dims[a] == 1) continue;
+            MPI_Request requests[4];
+            int count = 0;
+            for (int side = 0; side < 2; ++side) {
+                const int other = grid_.neighbour(a, side);
+                if (other == MPI_PROC_NULL) continue;
+                // What arrives from the neighbour at `side` crosses towards the opposite side.
+                const auto& incoming = crossing_[std::size_t(a)][std::size_t(1 - side)];
+                auto& in = received_[std::size_t(side)];
+                in.resize(incoming.size() * plane_sites(e, a));
+                require_success(MPI_Irecv(in.data(), int(in.size()), datatype<T>(), other, tag(a, 1 - side),
+                                          grid_.comm(), &requests[count++]),
+                                "MPI_Irecv");
+            }
+            for (int side = 0; side < 2; ++side) {
+                const int other = grid_.neighbour(a, side);
+                if (other == MPI_PROC_NULL) continue;
+                const long long plane = side == 0 ? 1 : e[a] - 2;  // the owned sites next to the halo
+                auto& out = sent_[std::size_t(side)];
+                pack(a, plane, crossing_[std::size_t(a)][std::size_t(side)], out);
+                bytes_ += double(out.size() * sizeof(T));
+                require_success(MPI_Isend(out.data(), int(out.size()), datatype<T>(), other, tag(a, side), grid_.comm(),
+                                          &requests[count++]),
+                                "MPI_Isend");
+            }
+            require_success(MPI_Waitall(count, requests, MPI_STATUSES_IGNORE), "MPI_Waitall");
+            for (int side = 0; side < 2; ++side) {
+                if (grid_.neighbour(a, side) == MPI_PROC_NULL) continue;
+                const long long plane = side == 0 ? 0 : e[a] - 1;
+                unpack(a, plane, crossing_[std::size_t(a)][std::size_t(1 - side)], received_[std::size_t(side)]);
+            }
+        }
+        ++exchanges_;
+        seconds_ += MPI_Wtime() - start;
+    }
+
+    /// The local lattice's site of a global site this rank owns.
+    [[nodiscard]] std::size_t local_site(long long x, long long y, long long z) const {
+        const Block& b = block();
+        return lattice_.site(x - b.origin(0), y - b.origin(1), z - b.origin(2));
+    }
+    /// Each value summed over the ranks, in place.
+    void sum_over_ranks(std::span<double> values) const {
+        require_success(
+            MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_SUM, grid_.comm()),
+            "MPI_Allreduce");
+    }
+    /// Bytes this rank sent per exchange, on average; seconds spent exchanging in all.
+    [[nodiscard]] double halo_bytes_per_step() const { return exchanges_ ? bytes_ / double(exchanges_) : 0.0; }
+    [[nodiscard]] double communication_seconds() const { return seconds_; }
+
+private:
+    static int tag(int axis, int side) { return 2 * axis + side; }
+    static std::size_t plane_sites(const Extents& e, int a) { return e.sites() / std::size_t(e[a]); }
+
+    template <class F>
+    void for_plane(int a, long long plane, F&& f) const {
+        const Extents e = lattice_.extents();
+        std::array<long long, 3> lo{0, 0, 0}, hi{e.nx, e.ny, e.nz};
+        lo[std::size_t(a)] = plane;
+        hi[std::size_t(a)] = plane + 1;
+        for (long long z = lo[2]; z < hi[2]; ++z)
+            for (long long y = lo[1]; y < hi[1]; ++y)
+                for (long long x = lo[0]; x < hi[0]; ++x) f(lattice_.site(x, y, z));
+    }
+    void pack(int a, long long plane, const std::vector<int>& directions, std::vector<T>& out) const {
+        out.clear();
+        out.reserve(directions.size() * plane_sites(lattice_.extents(), a));
+        for (const int i : directions) for_plane(a, plane, [&](std::size_t s) { out.push_back(lattice_(s, i)); });
+    }
+    void unpack(int a, long long plane, const std::vector<int>& directions, const std::vector<T>& in) {
+        std::size_t k = 0;
+        for (const int i : directions) for_plane(a, plane, [&](std::size_t s) { lattice_(s, i) = in[k++]; });
+    }
+
+    CartesianGrid grid_;
+    Lat lattice_;
+    std::array<std::array<std::vector<int>, 2>, 3> crossing_;  // [axis][towards low, high]: directions
+    std::array<std::vector<T>, 2> sent_, received_;
+    double bytes_ = 0.0, seconds_ = 0.0;
+    long long exchanges_ = 0;
+};
+
+/// Time stepping over the ranks, as scene::iterate_to_steady_state drives it: the densities of
+/// the sites this rank owns, its sums taken over all ranks (scene::DistributedStepper).
+template <class Lat, class C, class Density = UniformDensity, class Exec = cpu::simd>
+class Stepper {
+public:
+    /// `lattice` and `density` (the rank's part, halos included) must outlive the stepper.
+    Stepper(DistributedLattice<Lat>& lattice, const C& collision, const Density& density = {})
+        : lattice_(lattice), collision_(collision), density_(density) {}
+
+    void advance(long long steps) {
+        for (long long t = 0; t < steps; ++t) lattice_.template step<Exec>(collision_, density_);
+    }
+    void density(std::vector<float>& rho) const {
+        lattice_.lattice().site_densities(local_);
+        const Block& b = lattice_.block();
+        const Extents o = b.owned_extents();
+        rho.resize(o.sites());
+        for (long long z = 0; z < o.nz; ++z)
+            for (long long y = 0; y < o.ny; ++y) {
+                const std::size_t from = lattice_.local_site(b.begin[0], b.begin[1] + y, b.begin[2] + z);
+                std::copy_n(local_.begin() + std::ptrdiff_t(from), o.nx, rho.begin() + std::ptrdiff_t(o.site(0, y, z)));
+            }
+    }
+    [[nodiscard]] std::size_t sites() const { return lattice_.block().owned_extents().sites(); }
+    [[nodiscard]] Extents extents() const { return lattice_.block().owned_extents(); }
+    [[nodiscard]] std::array<long long, 3> origin() const { return lattice_.block().begin; }
+    void sum_over_ranks(std::span<double> values) const { lattice_.sum_over_ranks(values); }
+
+private:
+    DistributedLattice<Lat>& lattice_;
+    C collision_;
+    const Density& density_;
+    mutable std::vector<float> local_;
+};
+
+/// Runs `part` on every rank of `comm`. Where it throws on any rank, every rank throws, with the
+/// message of the lowest rank that failed: no rank is left waiting in a collective call for one
+/// that has given up (a rank that cannot read its part of the input, say).
+template <class F>
+void agree(MPI_Comm comm, F&& part) {
+    std::string message;
+    bool failed = false;
+    try {
+        part();
+    } catch (const std::exception& e) {
+        failed = true;
+        message = e.what();
+    }
+    int rank = 0;
+    MPI_Comm_rank(comm, &rank);
+    const int mine = failed ? rank : std::numeric_limits<int>::max();
+    int first = 0;
+    require_success(MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm), "MPI_Allreduce");
+    if (first == std::numeric_limits<int>::max()) return;
+    int length = int(message.size());
+    require_success(MPI_Bcast(&length, 1, MPI_INT, first, comm), "MPI_Bcast");
+    message.resize(std::size_t(length));
+    require_success(MPI_Bcast(message.data(), length, MPI_CHAR, first, comm), "MPI_Bcast");
+    throw std::runtime_error("rank " + std::to_string(first) + ": " + message);
+}
+
+}  // namespace lbl::mpi
