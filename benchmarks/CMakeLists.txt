@@ -69,3 +69,13 @@ add_test(NAME benchmarks.equal_time_smoke COMMAND ${CMAKE_COMMAND} -DSTATUS=0 -D
     "-DCHECK_2=lbl physical-d3q19 single\\+multiple +tolerance [0-9.e+-]+ +[0-9]+ steps +[0-9.]+ s: relative MSE ${LBL_NUMBER}|0|0.05"
     "-DCOMMAND=$<TARGET_FILE:lbl-equal-time>;--quick;--threads;1;--output;${CMAKE_CURRENT_BINARY_DIR}/equal-time-smoke.csv"
     -P ${LBL_EXPECT_VALUES})
+
+# Time stepping over MPI ranks, the scaling study of docs/scaling.md; smoke: 2 ranks, a tiny lattice.
+if(TARGET lbl::mpi)
+    lbl_add_tool(lbl-mpi-scaling SOURCES lbl_mpi_scaling.cpp LIBS lbl::mpi)
+    add_test(NAME benchmarks.mpi_scaling_smoke COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe
+        ${MPIEXEC_PREFLAGS} $<TARGET_FILE:lbl-mpi-scaling> --size 12 --steps 2 --threads 1 ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(benchmarks.mpi_scaling_smoke PROPERTIES PROCESSORS 2
+        PASS_REGULAR_EXPRESSION "ranks=2 .* dims=1x1x2 block=12x12x6 .* halo_bytes_per_step=5760 "
+        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;ASAN_OPTIONS=detect_leaks=0")
+endif()
