@@ -76,9 +76,9 @@ long long differing(const mpi::DistributedLattice<Lat>& distributed, const Lat& 
 }
 
 /// `steps` steps of a cumulus in extents e, on one rank and over all, with blocks `dims` (0: chosen).
-template <Descriptor D>
+template <Descriptor D, class T = float>
 void compare(const Extents& e, const Boundaries& boundaries, std::array<int, 3> dims, bool with_source, int steps) {
-    using Lat = Lattice<D, layout::SoA, float, streaming::two_buffer>;
+    using Lat = Lattice<D, layout::SoA, T, streaming::two_buffer>;
     const collision::Physical<phase::HenyeyGreenstein, D> collision({0.9, 0.01, 1.0}, phase::HenyeyGreenstein(0.7));
     const DensityField<float> field = scene::generate_cloud(scene::cumulus(e, 5));
     Source source;
@@ -107,8 +107,8 @@ void compare(const Extents& e, const Boundaries& boundaries, std::array<int, 3> 
         cpu::stream_collide(reference, collision, whole);
         distributed.step(collision, part);
     }
-    INFO(D::name << " " << e.nx << " x " << e.ny << " x " << e.nz << " over " << b.dims[0] << " x " << b.dims[1]
-                 << " x " << b.dims[2] << " blocks, " << steps << " steps");
+    INFO(D::name << (sizeof(T) == 8 ? " double " : " float ") << e.nx << " x " << e.ny << " x " << e.nz << " over "
+                 << b.dims[0] << " x " << b.dims[1] << " x " << b.dims[2] << " blocks, " << steps << " steps");
     CHECK(differing(distributed, reference) == 0);
     CHECK(reference.total() > 0.0);
 }
@@ -150,6 +150,7 @@ TEST_CASE("mpi: stepped over ranks, the populations equal one rank's bit for bit
         compare<D3Q27>(e, open, dims, a == 2, 12);
     }
     compare<D3Q19>(e, open, {0, 0, 0}, true, 12);
+    compare<D3Q19, double>(e, open, {0, 0, 0}, true, 12);  // double populations
     // Periodic along x, which stays whole: split along y.
     const Boundaries periodic_x{{BoundaryKind::periodic, BoundaryKind::open, BoundaryKind::open}};
     compare<D3Q19>(e, periodic_x, {1, ranks, 1}, false, 12);
