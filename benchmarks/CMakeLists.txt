@@ -77,5 +77,5 @@ if(TARGET lbl::mpi)
         ${MPIEXEC_PREFLAGS} $<TARGET_FILE:lbl-mpi-scaling> --size 12 --steps 2 --threads 1 ${MPIEXEC_POSTFLAGS})
     set_tests_properties(benchmarks.mpi_scaling_smoke PROPERTIES PROCESSORS 2
         PASS_REGULAR_EXPRESSION "ranks=2 .* dims=1x1x2 block=12x12x6 .* halo_bytes_per_step=5760 "
-        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;ASAN_OPTIONS=detect_leaks=0")
+        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none;ASAN_OPTIONS=detect_leaks=0")
 endif()

@@ -58,9 +58,11 @@ if(TARGET lbl::mpi)
     foreach(ranks IN ITEMS 1 2 3 4 8)
         add_test(NAME mpi.ranks_${ranks} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
             --oversubscribe ${MPIEXEC_PREFLAGS} $<TARGET_FILE:lbl-mpi-tests> ${MPIEXEC_POSTFLAGS})
-        # Open MPI refuses root unless told; LeakSanitizer would report Open MPI's own allocations.
+        # Open MPI refuses root unless told; its shared-memory copy between processes (CMA) is
+        # refused in containers without ptrace rights; LeakSanitizer would report Open MPI's own
+        # allocations.
         set_tests_properties(mpi.ranks_${ranks} PROPERTIES PROCESSORS 2 ENVIRONMENT
-            "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;ASAN_OPTIONS=detect_leaks=0")
+            "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none;ASAN_OPTIONS=detect_leaks=0")
     endforeach()
 endif()
 
