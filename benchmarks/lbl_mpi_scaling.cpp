@@ -6,6 +6,7 @@
 // rank's), the share of it spent exchanging halos, the halo bytes per step and
 // the memory per rank.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -35,11 +36,6 @@ struct Options {
 double max_over_ranks(double v) {
     double out = 0.0;
     MPI_Allreduce(&v, &out, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-    return out;
-}
-double sum_over_ranks(double v) {
-    double out = 0.0;
-    MPI_Allreduce(&v, &out, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
     return out;
 }
 
@@ -80,8 +76,9 @@ void run(const Options& o, int ranks, int rank) {
     const double communication = split->communication_seconds() - communication_before;
 
     const double slowest = max_over_ranks(seconds), most_communication = max_over_ranks(communication);
-    const double mean_communication = sum_over_ranks(communication) / ranks;
-    const double halo = sum_over_ranks(split->halo_bytes_per_step());
+    std::array<double, 2> sums{communication, split->halo_bytes_per_step()};  // over the ranks
+    split->sum_over_ranks(sums);
+    const double mean_communication = sums[0] / ranks, halo = sums[1];
     const lbl::mpi::Block& b = split->block();
     const double memory = max_over_ranks(Lat::bytes(b.local()) + double(b.local().sites()) * sizeof(float));
     if (rank != 0) return;

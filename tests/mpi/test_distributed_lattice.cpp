@@ -15,6 +15,7 @@
 #include <type_traits>
 #include <vector>
 
+#include <lbl/backend/cpu/stepper.hpp>
 #include <lbl/collision/physical.hpp>
 #include <lbl/core/block_mask.hpp>
 #include <lbl/core/source.hpp>
@@ -164,20 +165,6 @@ TEST_CASE("mpi: stepped over ranks, the populations equal one rank's bit for bit
 
 namespace {
 
-/// One rank's whole lattice as iterate_to_steady_state drives it.
-template <class Lat, class C, class Density>
-struct WholeStepper {
-    Lat& lattice;
-    C collision;
-    const Density& medium;
-    void advance(long long steps) {
-        for (long long t = 0; t < steps; ++t) cpu::stream_collide(lattice, collision, medium);
-    }
-    void density(std::vector<float>& rho) const { lattice.site_densities(rho); }
-    [[nodiscard]] std::size_t sites() const { return lattice.sites(); }
-    [[nodiscard]] Extents extents() const { return lattice.extents(); }
-};
-
 int world_rank() {
     int r = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &r);
@@ -201,7 +188,8 @@ TEST_CASE("mpi: the steady state over ranks is one rank's, with the residual sum
 
     Lat whole(e, open);
     for (int i = 0; i < D3Q19::q; ++i) whole.set_inflow(i, in[std::size_t(i)]);
-    WholeStepper<Lat, std::remove_const_t<decltype(collision)>, SparseDensity<float>> one{whole, collision, sparse};
+    cpu::Stepper<cpu::simd, Lat, std::remove_const_t<decltype(collision)>, SparseDensity<float>> one(whole, collision,
+                                                                                                     sparse);
     const auto alone = scene::iterate_to_steady_state(one, settings);
 
     mpi::DistributedLattice<Lat> split(MPI_COMM_WORLD, e, open);

@@ -111,9 +111,6 @@ struct Block {
             if (dims[a] > 1) b.axis[std::size_t(a)] = BoundaryKind::open;
         return b;
     }
-    [[nodiscard]] bool owns(long long x, long long y, long long z) const {
-        return x >= begin[0] && x < end[0] && y >= begin[1] && y < end[1] && z >= begin[2] && z < end[2];
-    }
 };
 
 }  // namespace lbl::mpi

@@ -84,7 +84,6 @@ struct SteadyStateReport {
     std::string stopped_because;
 };
 
-/// Relative L1 change per step between two density fields `steps` apart.
 /// The sums of the relative change: sum |now - before| and sum |now|.
 inline std::array<double, 2> change_sums(const std::vector<float>& now, const std::vector<float>& before) {
     double diff = 0.0, total = 0.0;
@@ -96,6 +95,7 @@ inline std::array<double, 2> change_sums(const std::vector<float>& now, const st
     }
     return {diff, total};
 }
+/// Relative L1 change per step, from those sums over fields `steps` apart.
 inline double relative_change(const std::array<double, 2>& sums, long long steps) {
     const auto [diff, total] = sums;
     if (total == 0.0) return diff == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();

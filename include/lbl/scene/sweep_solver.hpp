@@ -113,11 +113,11 @@ inline std::vector<char> balanced_cells(const SceneSweeper& sweeper) {
     for (long long z = 0; z < c.nz; ++z)
         for (long long y = 0; y < c.ny; ++y)
             for (long long x = 0; x < c.nx; ++x) {
-                if (empty[std::size_t((z * c.ny + y) * c.nx + x)]) continue;
+                if (empty[c.site(x, y, z)]) continue;
                 for (long long bz = std::max(0LL, z - 1); bz <= std::min(c.nz - 1, z + 1); ++bz)
                     for (long long by = std::max(0LL, y - 1); by <= std::min(c.ny - 1, y + 1); ++by)
                         for (long long bx = std::max(0LL, x - 1); bx <= std::min(c.nx - 1, x + 1); ++bx)
-                            balanced[std::size_t((bz * c.ny + by) * c.nx + bx)] = 1;
+                            balanced[c.site(bx, by, bz)] = 1;
             }
     return balanced;
 }
@@ -276,7 +276,7 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
         }
         // Where the corrections overshoot (the residual rises after one), they are weighted down, and
         // back up while the residual falls fast, or after three sweeps of slow fall: a weight kept
-        // low while the residual crawls held a 72^3 ball at 0.98 a sweep for 600 sweeps.
+        // low while the residual crawls held a 72^3 ball at 0.98 a sweep for 673 sweeps.
         if (solved && previous > 0.0) {
             if (report.residual > previous) {
                 weight = std::max(weight / 2, 1.0 / 16);
