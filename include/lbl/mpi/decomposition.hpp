@@ -14,6 +14,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <cstddef>
 #include <tuple>
 
 #include "lbl/core/extents.hpp"
@@ -69,6 +70,20 @@ inline std::array<int, 3> choose_dims(int ranks, const Extents& e, const Boundar
     return best;
 }
 
+/// A box of sites [begin, end) in the whole lattice's coordinates, and its own site order.
+struct Region {
+    std::array<long long, 3> begin{0, 0, 0}, end{0, 0, 0};
+
+    [[nodiscard]] Extents extents() const { return {end[0] - begin[0], end[1] - begin[1], end[2] - begin[2]}; }
+    [[nodiscard]] bool contains(long long x, long long y, long long z) const {
+        return x >= begin[0] && x < end[0] && y >= begin[1] && y < end[1] && z >= begin[2] && z < end[2];
+    }
+    /// The region's site of a global site it contains.
+    [[nodiscard]] std::size_t site(long long x, long long y, long long z) const {
+        return extents().site(x - begin[0], y - begin[1], z - begin[2]);
+    }
+};
+
 /// One rank's part of the lattice.
 struct Block {
     Extents global;         ///< the whole lattice
@@ -100,6 +115,16 @@ struct Block {
     [[nodiscard]] Extents local() const {
         return {owned(0) + halo[0][0] + halo[0][1], owned(1) + halo[1][0] + halo[1][1],
                 owned(2) + halo[2][0] + halo[2][1]};
+    }
+    /// The owned sites grown by `width` on every side that has a neighbour (width 1: the local
+    /// lattice), cut at the whole lattice's faces.
+    [[nodiscard]] Region grown(long long width) const {
+        Region r{begin, end};
+        for (int a = 0; a < 3; ++a) {
+            if (halo[a][0]) r.begin[a] = std::max(0LL, begin[a] - width);
+            if (halo[a][1]) r.end[a] = std::min(global[a], end[a] + width);
+        }
+        return r;
     }
     /// The global coordinate of the local lattice's site 0 along an axis.
     [[nodiscard]] long long origin(int a) const { return begin[a] - (halo[a][0] ? 1 : 0); }

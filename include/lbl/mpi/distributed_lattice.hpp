@@ -50,9 +50,8 @@ class CartesianGrid {
 public:
     CartesianGrid(MPI_Comm comm, const Extents& global, const Boundaries& boundaries,
                   std::array<int, 3> fixed_dims = {0, 0, 0}) {
-        int ranks = 0;
-        require_success(MPI_Comm_size(comm, &ranks), "MPI_Comm_size");
-        const auto dims = choose_dims(ranks, global, boundaries, fixed_dims);
+        require_success(MPI_Comm_size(comm, &ranks_), "MPI_Comm_size");
+        const auto dims = choose_dims(ranks_, global, boundaries, fixed_dims);
         // The communicator's dimensions are (z, y, x), so that consecutive ranks share x-rows' planes.
         const int cart_dims[3] = {dims[2], dims[1], dims[0]};
         const int periods[3] = {0, 0, 0};
@@ -76,15 +75,104 @@ public:
     [[nodiscard]] MPI_Comm comm() const { return comm_; }
     [[nodiscard]] int rank() const { return rank_; }
     [[nodiscard]] const Block& block() const { return block_; }
+    [[nodiscard]] int ranks() const { return ranks_; }
+    /// Another rank's block.
+    [[nodiscard]] Block block_of(int rank) const {
+        int at[3] = {0, 0, 0};
+        require_success(MPI_Cart_coords(comm_, rank, 3, at), "MPI_Cart_coords");
+        return Block(block_.global, block_.boundaries, block_.dims, {at[2], at[1], at[0]});
+    }
     /// The rank across the low (0) or high (1) face along an axis, or MPI_PROC_NULL.
     [[nodiscard]] int neighbour(int axis, int side) const { return neighbour_[std::size_t(axis)][std::size_t(side)]; }
 
 private:
     MPI_Comm comm_ = MPI_COMM_NULL;
-    int rank_ = 0;
+    int rank_ = 0, ranks_ = 1;
     Block block_;
     std::array<std::array<int, 2>, 3> neighbour_{};
 };
+
+/// Sites of a local lattice in a plane normal to axis a, and each of them in turn.
+inline std::size_t plane_sites(const Extents& e, int a) { return e.sites() / std::size_t(e[a]); }
+template <class F>
+void for_plane(const Extents& e, int a, long long plane, F&& f) {
+    std::array<long long, 3> lo{0, 0, 0}, hi{e.nx, e.ny, e.nz};
+    lo[std::size_t(a)] = plane;
+    hi[std::size_t(a)] = plane + 1;
+    for (long long z = lo[2]; z < hi[2]; ++z)
+        for (long long y = lo[1]; y < hi[1]; ++y)
+            for (long long x = lo[0]; x < hi[0]; ++x) f(e.site(x, y, z));
+}
+
+/// The messages of one exchange, towards the low and the high face.
+template <class T>
+struct FaceBuffers {
+    std::array<std::vector<T>, 2> sent, received;
+};
+
+/// One exchange over the faces of a rank's block, axis by axis (x, y, z): `pack(a, side, out)`
+/// fills what goes to the neighbour across the face (side 0 low, 1 high), `unpack(a, side, in)`
+/// takes what came from it. Each axis's planes span the halos of the axes before it, so values
+/// reach edge and corner neighbours in two or three hops. Returns the bytes this rank sent.
+template <class T, class Pack, class Unpack>
+double exchange_faces(const CartesianGrid& grid, FaceBuffers<T>& buffers, Pack&& pack, Unpack&& unpack) {
+    double bytes = 0.0;
+    for (int a = 0; a < 3; ++a) {
+        if (grid.block().dims[a] == 1) continue;
+        MPI_Request requests[4];
+        int count = 0;
+        auto tag = [](int axis, int side) { return 2 * axis + side; };
+        for (int side = 0; side < 2; ++side) {
+            const int other = grid.neighbour(a, side);
+            if (other == MPI_PROC_NULL) continue;
+            auto& out = buffers.sent[std::size_t(side)];
+            pack(a, side, out);
+            auto& in = buffers.received[std::size_t(side)];
+            in.resize(out.size());  // the neighbour's face has the same sites and directions
+            require_success(MPI_Irecv(in.data(), int(in.size()), datatype<T>(), other, tag(a, 1 - side), grid.comm(),
+                                      &requests[count++]),
+                            "MPI_Irecv");
+        }
+        for (int side = 0; side < 2; ++side) {
+            const int other = grid.neighbour(a, side);
+            if (other == MPI_PROC_NULL) continue;
+            auto& out = buffers.sent[std::size_t(side)];
+            bytes += double(out.size() * sizeof(T));
+            require_success(MPI_Isend(out.data(), int(out.size()), datatype<T>(), other, tag(a, side), grid.comm(),
+                                      &requests[count++]),
+                            "MPI_Isend");
+        }
+        require_success(MPI_Waitall(count, requests, MPI_STATUSES_IGNORE), "MPI_Waitall");
+        for (int side = 0; side < 2; ++side)
+            if (grid.neighbour(a, side) != MPI_PROC_NULL) unpack(a, side, buffers.received[std::size_t(side)]);
+    }
+    return bytes;
+}
+
+/// Fills the halos of a field on a rank's local lattice (Block::local(); `components` values per
+/// site, site-major) with the values its neighbours own there.
+template <class T>
+double exchange_halo(const CartesianGrid& grid, const Extents& e, std::span<T> field, int components,
+                     FaceBuffers<T>& buffers) {
+    const auto k = std::size_t(components);
+    if (field.size() != e.sites() * k) throw std::invalid_argument("a halo exchange of a field of another size");
+    return exchange_faces<T>(
+        grid, buffers,
+        [&](int a, int side, std::vector<T>& out) {
+            out.clear();
+            out.reserve(plane_sites(e, a) * k);
+            for_plane(e, a, side == 0 ? 1 : e[a] - 2,
+                      [&](std::size_t s) { out.insert(out.end(), field.begin() + std::ptrdiff_t(s * k),
+                                                      field.begin() + std::ptrdiff_t((s + 1) * k)); });
+        },
+        [&](int a, int side, const std::vector<T>& in) {
+            std::size_t n = 0;
+            for_plane(e, a, side == 0 ? 0 : e[a] - 1, [&](std::size_t s) {
+                std::copy_n(in.begin() + std::ptrdiff_t(n), k, field.begin() + std::ptrdiff_t(s * k));
+                n += k;
+            });
+        });
+}
 
 /// A two-buffer lattice of type Lat over the ranks of a CartesianGrid, its halos kept current.
 template <class Lat>
@@ -128,42 +216,27 @@ public:
     /// Copies into each neighbour's halo the populations that cross into it.
     void exchange() {
         const double start = MPI_Wtime();
-        const Block& b = block();
         const Extents e = lattice_.extents();
-        for (int a = 0; a < 3; ++a) {
-            if (b.dims[a] == 1) continue;
-            MPI_Request requests[4];
-            int count = 0;
-            for (int side = 0; side < 2; ++side) {
-                const int other = grid_.neighbour(a, side);
-                if (other == MPI_PROC_NULL) continue;
-                // What arrives from the neighbour at `side` crosses towards the opposite side.
-                const auto& incoming = crossing_[std::size_t(a)][std::size_t(1 - side)];
-                auto& in = received_[std::size_t(side)];
-                in.resize(incoming.size() * plane_sites(e, a));
-                require_success(MPI_Irecv(in.data(), int(in.size()), datatype<T>(), other, tag(a, 1 - side),
-                                          grid_.comm(), &requests[count++]),
-                                "MPI_Irecv");
-            }
-            for (int side = 0; side < 2; ++side) {
-                const int other = grid_.neighbour(a, side);
-                if (other == MPI_PROC_NULL) continue;
+        bytes_ += exchange_faces<T>(
+            grid_, buffers_,
+            [&](int a, int side, std::vector<T>& out) {
                 const long long plane = side == 0 ? 1 : e[a] - 2;  // the owned sites next to the halo
-                auto& out = sent_[std::size_t(side)];
                 pack(a, plane, crossing_[std::size_t(a)][std::size_t(side)], out);
-                bytes_ += double(out.size() * sizeof(T));
-                require_success(MPI_Isend(out.data(), int(out.size()), datatype<T>(), other, tag(a, side), grid_.comm(),
-                                          &requests[count++]),
-                                "MPI_Isend");
-            }
-            require_success(MPI_Waitall(count, requests, MPI_STATUSES_IGNORE), "MPI_Waitall");
-            for (int side = 0; side < 2; ++side) {
-                if (grid_.neighbour(a, side) == MPI_PROC_NULL) continue;
+            },
+            [&](int a, int side, const std::vector<T>& in) {
+                // What arrives from the neighbour at `side` crosses towards the opposite side.
                 const long long plane = side == 0 ? 0 : e[a] - 1;
-                unpack(a, plane, crossing_[std::size_t(a)][std::size_t(1 - side)], received_[std::size_t(side)]);
-            }
-        }
+                unpack(a, plane, crossing_[std::size_t(a)][std::size_t(1 - side)], in);
+            });
         ++exchanges_;
+        seconds_ += MPI_Wtime() - start;
+    }
+
+    /// A field of `components` values per site of the local lattice (site-major) given the
+    /// neighbours' values in its halos: after it, every site reads as on one rank.
+    void exchange_field(std::span<float> field, int components) {
+        const double start = MPI_Wtime();
+        exchange_halo(grid_, lattice_.extents(), field, components, field_buffers_);
         seconds_ += MPI_Wtime() - start;
     }
 
@@ -183,33 +256,23 @@ public:
     [[nodiscard]] double communication_seconds() const { return seconds_; }
 
 private:
-    static int tag(int axis, int side) { return 2 * axis + side; }
-    static std::size_t plane_sites(const Extents& e, int a) { return e.sites() / std::size_t(e[a]); }
-
-    template <class F>
-    void for_plane(int a, long long plane, F&& f) const {
-        const Extents e = lattice_.extents();
-        std::array<long long, 3> lo{0, 0, 0}, hi{e.nx, e.ny, e.nz};
-        lo[std::size_t(a)] = plane;
-        hi[std::size_t(a)] = plane + 1;
-        for (long long z = lo[2]; z < hi[2]; ++z)
-            for (long long y = lo[1]; y < hi[1]; ++y)
-                for (long long x = lo[0]; x < hi[0]; ++x) f(lattice_.site(x, y, z));
-    }
     void pack(int a, long long plane, const std::vector<int>& directions, std::vector<T>& out) const {
         out.clear();
         out.reserve(directions.size() * plane_sites(lattice_.extents(), a));
-        for (const int i : directions) for_plane(a, plane, [&](std::size_t s) { out.push_back(lattice_(s, i)); });
+        for (const int i : directions)
+            for_plane(lattice_.extents(), a, plane, [&](std::size_t s) { out.push_back(lattice_(s, i)); });
     }
     void unpack(int a, long long plane, const std::vector<int>& directions, const std::vector<T>& in) {
         std::size_t k = 0;
-        for (const int i : directions) for_plane(a, plane, [&](std::size_t s) { lattice_(s, i) = in[k++]; });
+        for (const int i : directions)
+            for_plane(lattice_.extents(), a, plane, [&](std::size_t s) { lattice_(s, i) = in[k++]; });
     }
 
     CartesianGrid grid_;
     Lat lattice_;
     std::array<std::array<std::vector<int>, 2>, 3> crossing_;  // [axis][towards low, high]: directions
-    std::array<std::vector<T>, 2> sent_, received_;
+    FaceBuffers<T> buffers_;
+    FaceBuffers<float> field_buffers_;
     double bytes_ = 0.0, seconds_ = 0.0;
     long long exchanges_ = 0;
 };
