@@ -60,6 +60,26 @@ struct AngularLight {
     const float* values = nullptr;               ///< site-major: q values per site, summing to its light density
 };
 
+/// Where a volume's fields are one part of a larger lattice's (sort-last rendering over ranks,
+/// mpi/render.hpp): they cover the sites from `region_begin` on of the lattice `whole`, and the
+/// part's samples are those over the sites [owned_begin, owned_end).
+struct VolumePart {
+    Extents whole;
+    std::array<long long, 3> region_begin{0, 0, 0}, owned_begin{0, 0, 0}, owned_end{0, 0, 0};
+
+    /// Whether the sample at p (the whole lattice's units) is this part's: the site under it is.
+    [[nodiscard]] bool owns(const Eigen::Vector3d& p) const {
+        for (int a = 0; a < 3; ++a) {
+            const long long i = std::clamp(static_cast<long long>(std::floor(p[a])), 0LL, whole[a] - 1);
+            if (i < owned_begin[std::size_t(a)] || i >= owned_end[std::size_t(a)]) return false;
+        }
+        return true;
+    }
+    [[nodiscard]] Eigen::Vector3d origin() const {
+        return {double(region_begin[0]), double(region_begin[1]), double(region_begin[2])};
+    }
+};
+
 struct Volume {
     Extents extents;
     double voxel_size = 1;                     ///< world length of one lattice unit
@@ -67,6 +87,7 @@ struct Volume {
     const float* lattice_light = nullptr;      ///< per site light density from the lattice solver; nullptr: none
     const float* sun_transmittance = nullptr;  ///< optional precomputed sun_transmittance_grid
     const AngularLight* angular = nullptr;     ///< the same light by direction, for an anisotropic lattice phase
+    const VolumePart* part = nullptr;          ///< set: the fields are this part of a larger lattice
 
     void validate() const {
         extents.validate();
@@ -385,26 +406,44 @@ inline std::vector<double> directional_weights(const AngularLight& light, const 
     return false;
 }
 
-/// The image the camera sees: one ray per pixel centre, marched through the volume. The medium's
-/// coefficients are taken per voxel length of the volume (Medium::per_voxel).
-[[nodiscard]] inline Image render(const Camera& camera, const Volume& volume, const scene::Medium& medium,
-                                  const scene::Sun& sun, const Sky& sky, const RenderSettings& settings) {
+/// Per pixel (row-major) what its ray's march gave: the in-scattered radiance (times the sky's
+/// light_color in the image), the view transmittance left, and whether the march ended as opaque.
+struct RayResults {
+    std::vector<double> scattered, transmittance;
+    std::vector<unsigned char> opaque;
+};
+
+/// What a march computes: the light, or the view transmittance alone.
+enum class March { light, transmittance };
+
+/// The view transmittance below which a march ends: what lies behind no longer shows.
+inline constexpr double opaque_transmittance = 1e-4;
+
+/// The march of every pixel's ray (render's), each starting at a transmittance (nullptr: 1). A
+/// volume that is a part (Volume::part) takes only its own samples, of the whole box's sequence,
+/// and needs its sun transmittance given.
+[[nodiscard]] inline RayResults march_rays(const Camera& camera, const Volume& volume, const scene::Medium& medium,
+                                           const scene::Sun& sun, const RenderSettings& settings,
+                                           const double* start_transmittance = nullptr, March what = March::light) {
     camera.validate();
     settings.validate();
     // The lattice's medium attenuates and scatters the lattice's light; the scene's scatters the sun once.
     const scene::Medium& lattice_medium = settings.lattice_medium ? *settings.lattice_medium : medium;
     medium.validate();
     const detail::MarchInput input = detail::checked_input(volume, lattice_medium, sun);
-    sky.validate();
-    const bool single = settings.mode == InScattering::single_plus_multiple;
-    const bool directional = volume.angular && volume.angular->values && !lattice_medium.isotropic();
+    const bool light_too = what == March::light;
+    const bool single = light_too && settings.mode == InScattering::single_plus_multiple;
+    const bool directional = light_too && volume.angular && volume.angular->values && !lattice_medium.isotropic();
     if (volume.angular) {
         const AngularLight& a = *volume.angular;
         if (a.velocities.empty() || a.weights.size() != a.velocities.size())
             throw std::invalid_argument("the volume's light by direction needs a weight per direction");
     }
-    if (!directional && !volume.lattice_light && !single)
+    if (light_too && !directional && !volume.lattice_light && !single)
         throw std::invalid_argument("InScattering::lattice needs the volume's lattice_light field");
+    const VolumePart* part = volume.part;
+    if (part && single && !volume.sun_transmittance)
+        throw std::invalid_argument("a volume that is a part of the lattice needs its sun transmittance given");
 
     const detail::EmptySpace empty(volume);
     // The sun's optical depth, not its transmittance, is interpolated between the sites: across
@@ -424,14 +463,25 @@ inline std::vector<double> directional_weights(const AngularLight& light, const 
     const double single_scale = per_voxel.sigma_s == scene_sigma_s ? 1.0 : scene_sigma_s / per_voxel.sigma_s;
     const phase::PhaseFunction phase = medium.phase_function();
     const double isotropic = 1.0 / (4.0 * std::numbers::pi);
-    const Eigen::Vector3d size = detail::box_size(volume.extents);
+    // A part's samples are placed in the whole box and looked up in its own fields.
+    const Eigen::Vector3d size = detail::box_size(part ? part->whole : volume.extents);
+    const Eigen::Vector3d shift = part ? part->origin() : Eigen::Vector3d::Zero();
     const double h = settings.step;
     const std::size_t q = directional ? volume.angular->velocities.size() : 0;
 
-    Image image = Image::blank(camera.width, camera.height);
+    const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
+    RayResults out{std::vector<double>(pixels, 0.0), std::vector<double>(pixels, 1.0),
+                   std::vector<unsigned char>(pixels, 0)};
 #pragma omp parallel for schedule(dynamic, 1)
     for (int row = 0; row < camera.height; ++row)
         for (int column = 0; column < camera.width; ++column) {
+            const std::size_t pixel = std::size_t(row) * std::size_t(camera.width) + std::size_t(column);
+            double transmittance = start_transmittance ? start_transmittance[pixel] : 1.0;
+            if (transmittance < opaque_transmittance) {  // ended in front of this part
+                out.transmittance[pixel] = 0.0;
+                out.opaque[pixel] = 1;
+                continue;
+            }
             const Ray ray = camera.ray(column + 0.5, row + 0.5);
             const Eigen::Vector3d origin = ray.origin / volume.voxel_size;  // lattice units from here on
             const Eigen::Vector3d& d = ray.direction;
@@ -442,54 +492,94 @@ inline std::vector<double> directional_weights(const AngularLight& light, const 
             const std::vector<double> towards_camera = directional ? detail::directional_weights(*volume.angular, -d,
                                                                                                  lattice_medium.g)
                                                                    : std::vector<double>{};
-            double transmittance = 1.0, scattered = 0.0;
+            double scattered = 0.0;
             auto [t0, t1] = detail::box_span(origin, d, Eigen::Vector3d::Zero(), size);
             t0 = std::max(t0, 0.0);
             if (t0 < t1) {
                 const auto steps = static_cast<long long>(std::ceil((t1 - t0) / h));
-                for (long long i = 0; i < steps; ++i) {
+                long long first = 0, end = steps;
+                if (part) {  // only samples in the part's box can be its own
+                    auto corner = [](const std::array<long long, 3>& c) {
+                        return Eigen::Vector3d(double(c[0]), double(c[1]), double(c[2]));
+                    };
+                    const auto [b0, b1] = detail::box_span(origin, d, corner(part->owned_begin), corner(part->owned_end));
+                    first = b0 > b1 ? steps : std::max(0LL, static_cast<long long>(std::floor((b0 - t0) / h)) - 1);
+                    end = b0 > b1 ? steps : std::min(steps, static_cast<long long>(std::ceil((b1 - t0) / h)) + 1);
+                }
+                const Eigen::Vector3d local_origin = origin - shift;
+                for (long long i = first; i < end; ++i) {
                     const double ta = t0 + double(i) * h, tb = std::min(ta + h, t1), dt = tb - ta;
                     const double tm = 0.5 * (ta + tb);
                     const Eigen::Vector3d p = origin + tm * d;
-                    const double skip_to = empty.empty_block_exit(origin, d, tm, p);
+                    if (part && !part->owns(p)) continue;
+                    const Eigen::Vector3d local = p - shift;
+                    const double skip_to = empty.empty_block_exit(local_origin, d, tm, local);
                     if (skip_to >= 0) {
                         // The next sample past the empty block; those skipped would read density 0.
                         const auto next = static_cast<long long>(std::ceil((skip_to - t0) / h - 0.5));
                         i = std::max(i, next - 1);
                         continue;
                     }
-                    const detail::Stencil at(volume.extents, p);
+                    const detail::Stencil at(volume.extents, local);
                     const double rho = volume.density ? at(volume.density) : 1.0;
                     if (!(rho > 0)) continue;
-                    double light = 0.0;
-                    if (directional) {
-                        const float* a = volume.angular->values;
-                        for (int k = 0; k < 8; ++k) {
-                            const float* site = a + at.site[std::size_t(k)] * q;
-                            double j = 0.0;
-                            for (std::size_t i = 0; i < q; ++i) j += towards_camera[i] * double(site[i]);
-                            light += at.weight[std::size_t(k)] * j;
-                        }
-                    } else if (volume.lattice_light) {
-                        light = at(volume.lattice_light) * isotropic;
-                    }
-                    const double source = per_voxel.sigma_s * rho *
-                                          (single ? sun_phase * std::exp(-at(sun_depth.data())) + light : light);
                     const double extinction = per_voxel.sigma_t * rho;
                     // The source is taken as constant over the step; the step's own attenuation is exact.
                     const double segment_loss = -std::expm1(-extinction * dt);
-                    scattered += transmittance * (extinction > 0 ? source / extinction * segment_loss : source * dt);
+                    if (light_too) {
+                        double light = 0.0;
+                        if (directional) {
+                            const float* a = volume.angular->values;
+                            for (int k = 0; k < 8; ++k) {
+                                const float* site = a + at.site[std::size_t(k)] * q;
+                                double j = 0.0;
+                                for (std::size_t n = 0; n < q; ++n) j += towards_camera[n] * double(site[n]);
+                                light += at.weight[std::size_t(k)] * j;
+                            }
+                        } else if (volume.lattice_light) {
+                            light = at(volume.lattice_light) * isotropic;
+                        }
+                        const double source = per_voxel.sigma_s * rho *
+                                              (single ? sun_phase * std::exp(-at(sun_depth.data())) + light : light);
+                        scattered += transmittance * (extinction > 0 ? source / extinction * segment_loss : source * dt);
+                    }
                     transmittance *= 1.0 - segment_loss;
-                    if (transmittance < 1e-4) {
+                    if (transmittance < opaque_transmittance) {
                         transmittance = 0;  // opaque from here: what lies behind no longer shows
+                        out.opaque[pixel] = 1;
                         break;
                     }
                 }
             }
-            const Eigen::Vector3d radiance = scattered * sky.light_color + transmittance * sky.background(d);
+            out.scattered[pixel] = scattered;
+            out.transmittance[pixel] = transmittance;
+        }
+    return out;
+}
+
+/// The image of marched rays: the in-scattered light in the sky's light colour, and the sky
+/// behind through what transmittance is left.
+[[nodiscard]] inline Image compose(const Camera& camera, const Sky& sky, const RayResults& rays) {
+    sky.validate();
+    Image image = Image::blank(camera.width, camera.height);
+    for (int row = 0; row < camera.height; ++row)
+        for (int column = 0; column < camera.width; ++column) {
+            const std::size_t pixel = std::size_t(row) * std::size_t(camera.width) + std::size_t(column);
+            const Eigen::Vector3d d = camera.ray(column + 0.5, row + 0.5).direction;
+            const Eigen::Vector3d radiance = rays.scattered[pixel] * sky.light_color +
+                                             rays.transmittance[pixel] * sky.background(d);
             for (int ch = 0; ch < 3; ++ch) image.at(row, column, ch) = static_cast<float>(radiance[ch]);
         }
     return image;
+}
+
+/// The image the camera sees: one ray per pixel centre, marched through the volume. The medium's
+/// coefficients are taken per voxel length of the volume (Medium::per_voxel).
+[[nodiscard]] inline Image render(const Camera& camera, const Volume& volume, const scene::Medium& medium,
+                                  const scene::Sun& sun, const Sky& sky, const RenderSettings& settings) {
+    sky.validate();
+    if (volume.part) throw std::invalid_argument("a volume that is a part of the lattice is rendered over its ranks");
+    return compose(camera, sky, march_rays(camera, volume, medium, sun, settings));
 }
 
 }  // namespace lbl::render

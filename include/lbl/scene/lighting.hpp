@@ -23,11 +23,13 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <memory>
 #include <optional>
 #include <cmath>
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "lbl/analysis/guard.hpp"
@@ -167,21 +169,19 @@ struct MarchedSun {
     Source source;
 };
 
-inline MarchedSun march_sun(const Scene& scene, const Medium& medium, const LatticeInfo& lattice) {
-    render::Volume volume;
-    volume.extents = scene.extents;
-    volume.voxel_size = scene.voxel_size;
-    volume.density = scene.density ? scene.density->data() : nullptr;
-    const std::vector<float> transmittance = render::sun_transmittance_grid(volume, medium, scene.sun);
+/// The sun's fluence E T at sites of transmittance T and density `density` (nullptr: 1), and
+/// its first collisions there as a Source over the lattice's directions.
+inline MarchedSun sun_first_collisions(const Scene& scene, const Medium& medium, const LatticeInfo& lattice,
+                                       std::span<const float> transmittance, const float* density) {
     const VoxelCoefficients c = medium.per_voxel(scene.voxel_size);
     const double albedo = c.sigma_t > 0.0 ? c.sigma_s / c.sigma_t : 0.0;
     MarchedSun m;
-    const std::size_t sites = scene.extents.sites();
+    const std::size_t sites = transmittance.size();
     m.fluence.resize(sites);
     m.source.strength.resize(sites);
     for (std::size_t s = 0; s < sites; ++s) {
         const double fluence = scene.sun.intensity * double(transmittance[s]);
-        const double tau = (scene.density ? double((*scene.density)[s]) : 1.0) * c.sigma_t;
+        const double tau = (density ? double(density[s]) : 1.0) * c.sigma_t;
         m.fluence[s] = static_cast<float>(fluence);
         m.source.strength[s] = static_cast<float>(albedo * fluence * 2.0 * std::sinh(0.5 * tau));
     }
@@ -194,6 +194,89 @@ inline MarchedSun march_sun(const Scene& scene, const Medium& medium, const Latt
     }
     m.source.share = phase::discrete_shares(lattice.weights, mu, medium.g);  // the lattice's medium: HG (g 0 isotropic)
     return m;
+}
+
+inline MarchedSun march_sun(const Scene& scene, const Medium& medium, const LatticeInfo& lattice) {
+    render::Volume volume;
+    volume.extents = scene.extents;
+    volume.voxel_size = scene.voxel_size;
+    volume.density = scene.density ? scene.density->data() : nullptr;
+    const std::vector<float> transmittance = render::sun_transmittance_grid(volume, medium, scene.sun);
+    return sun_first_collisions(scene, medium, lattice, transmittance, volume.density);
+}
+
+/// The marched beam as the uncollided light; by direction it is given the directions the sun's
+/// inflow would have used, by their share of its fluence (what lattice-only rendering scatters,
+/// as it would scatter the inflow's beam).
+inline void add_marched_sun(Illumination& result, MarchedSun& marched, const std::vector<double>& sun_inflow,
+                            const std::vector<int>& sun_directions) {
+    result.uncollided = std::move(marched.fluence);
+    for (std::size_t s = 0; s < result.total.size(); ++s) result.total[s] += result.uncollided[s];
+    if (result.directional.empty()) return;
+    const std::size_t q = result.directions.velocities.size(), sites = result.extents.sites();
+    result.uncollided_directions = sun_directions;
+    std::vector<double> share;
+    double sum = 0.0;
+    for (const int i : sun_directions) {
+        share.push_back(sun_inflow[std::size_t(i)] * result.directions.speed(std::size_t(i)));
+        sum += share.back();
+    }
+    const std::size_t n = share.size();
+    result.uncollided_directional.resize(n * sites);
+    for (std::size_t s = 0; s < sites; ++s)
+        for (std::size_t k = 0; k < n; ++k) {
+            const float a = static_cast<float>(double(result.uncollided[s]) * share[k] / sum);
+            result.uncollided_directional[s * n + k] = a;
+            result.directional[s * q + std::size_t(result.uncollided_directions[k])] += a;
+        }
+}
+
+}  // namespace detail
+
+namespace detail {
+
+/// What a lighting settles before it iterates: the kernel, the inflows, whether the sun is a
+/// source, the steady state's settings and guard, the stability verdict.
+struct LightingPlan {
+    Illumination result;
+    SteadyStateSettings steady;
+    std::unique_ptr<SceneKernel> kernel;
+    std::vector<double> sun_inflow, inflow;  ///< the sun's alone, and what enters the lattice
+    std::vector<int> sun_directions;         ///< those the sun enters on: the uncollided light's, by direction
+    bool source = false;                     ///< the sun marched, a first-collision source
+};
+
+/// The plan of a lighting of `scene` (its kernel is made for it) in a lattice of `whole`
+/// extents of largest density `max_density` (the scene's own, or the whole of which it is a part).
+inline LightingPlan plan_lighting(const Scene& scene, const LightingSettings& settings, const KernelTable& kernels,
+                                  const Device& device, const Extents& whole, double max_density) {
+    LightingPlan plan;
+    Illumination& result = plan.result;
+    result.extents = scene.extents;
+    plan.steady = settings.steady;
+    // Light needs about one crossing to reach the far side; no residual before that means much.
+    plan.steady.min_steps = std::max(plan.steady.min_steps, std::min(plan.steady.max_steps, uncollided_steps(whole)));
+    result.lattice_medium = lattice_medium(scene);
+    const Medium& medium = result.lattice_medium.medium;
+    plan.kernel = kernels.make(choose_kernel(scene, device.backend), scene, medium, device);
+    result.kernel = plan.kernel->name();
+    result.directions = plan.kernel->lattice();
+    plan.sun_inflow = plan.kernel->inflow(scene.sun, 0.0);
+    for (std::size_t i = 0; i < plan.sun_inflow.size(); ++i)
+        if (plan.sun_inflow[i] != 0.0) plan.sun_directions.push_back(int(i));
+    plan.source = sun_as_source(scene, plan.sun_inflow);
+    plan.inflow = plan.kernel->inflow(Sun{scene.sun.direction, plan.source ? 0.0 : scene.sun.intensity}, scene.sky);
+    // Light enters only through the faces and the source (its strength added by the caller): the
+    // run-time guard refuses any faster growth of the total.
+    plan.steady.guard.inflow_per_step = kernel_inflow_per_step(*plan.kernel, whole, plan.inflow);
+    const std::string parameters = medium.describe();
+    result.stability = analysis::require_stable(kernels.stability(*plan.kernel, max_density), parameters);
+    result.warning = analysis::stability_warning(result.stability, parameters);
+    if (scene.medium.model == Model::physical) {
+        const std::string coarse = resolution_warning(medium.per_length(scene.voxel_size));
+        if (!coarse.empty()) result.warning += (result.warning.empty() ? "" : "; ") + coarse;
+    }
+    return plan;
 }
 
 }  // namespace detail
@@ -217,40 +300,20 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
             throw std::invalid_argument("the sweep solver stores float; half storage is for time stepping");
     }
     require_lighting_memory(scene, settings.parts(), device.backend);
-    Illumination result;
-    result.extents = scene.extents;
-    SteadyStateSettings steady = settings.steady;
-    // Light needs about one crossing to reach the far side; no residual before that means much.
-    steady.min_steps = std::max(steady.min_steps, std::min(steady.max_steps, uncollided_steps(scene.extents)));
-
-    result.lattice_medium = lattice_medium(scene);
+    detail::LightingPlan plan = detail::plan_lighting(scene, settings, kernels, device, scene.extents, scene.max_density());
+    Illumination& result = plan.result;
+    SteadyStateSettings& steady = plan.steady;
     const Medium& medium = result.lattice_medium.medium;
-    const auto kernel = kernels.make(choose_kernel(scene, device.backend), scene, medium, device);
-    result.kernel = kernel->name();
-    result.directions = kernel->lattice();
-    const std::vector<double> sun_inflow = kernel->inflow(scene.sun, 0.0);
-    std::vector<int> sun_directions;  // those the sun enters on: the uncollided light's, by direction
-    for (std::size_t i = 0; i < sun_inflow.size(); ++i)
-        if (sun_inflow[i] != 0.0) sun_directions.push_back(int(i));
-    const bool source = sun_as_source(scene, sun_inflow);
-    const std::vector<double> inflow = kernel->inflow(Sun{scene.sun.direction, source ? 0.0 : scene.sun.intensity},
-                                                      scene.sky);
-    // Light enters only through the faces and the source: the run-time guard refuses any faster
-    // growth of the total.
-    steady.guard.inflow_per_step = kernel_inflow_per_step(*kernel, scene.extents, inflow);
+    const auto& kernel = plan.kernel;
+    const std::vector<double>& sun_inflow = plan.sun_inflow;
+    const std::vector<double>& inflow = plan.inflow;
+    const std::vector<int>& sun_directions = plan.sun_directions;
     std::optional<detail::MarchedSun> marched;
-    if (source) {
+    if (plan.source) {
         const auto start = std::chrono::steady_clock::now();
         marched = detail::march_sun(scene, medium, result.directions);
         for (float s : marched->source.strength) steady.guard.inflow_per_step += double(s);
         result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-    const std::string parameters = medium.describe();
-    result.stability = analysis::require_stable(kernels.stability(*kernel, scene.max_density()), parameters);
-    result.warning = analysis::stability_warning(result.stability, parameters);
-    if (scene.medium.model == Model::physical) {
-        const std::string coarse = resolution_warning(medium.per_length(scene.voxel_size));
-        if (!coarse.empty()) result.warning += (result.warning.empty() ? "" : "; ") + coarse;
     }
     // The renderer scatters the light by direction only for an anisotropic lattice phase.
     const bool by_direction = settings.directional && !medium.isotropic();
@@ -268,35 +331,13 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
         if (by_direction) stepper->directional_fluence(result.directional, {});
     }
     if (marched) {
-        // The marched beam is the uncollided light; by direction it is given the directions the
-        // sun's inflow would have used, by their share of its fluence (what lattice-only
-        // rendering scatters, as it would scatter the inflow's beam).
-        result.uncollided = std::move(marched->fluence);
-        for (std::size_t s = 0; s < result.total.size(); ++s) result.total[s] += result.uncollided[s];
-        if (!result.directional.empty()) {
-            const std::size_t q = result.directions.velocities.size(), sites = scene.extents.sites();
-            result.uncollided_directions = sun_directions;
-            std::vector<double> share;
-            double sum = 0.0;
-            for (const int i : sun_directions) {
-                share.push_back(sun_inflow[std::size_t(i)] * result.directions.speed(std::size_t(i)));
-                sum += share.back();
-            }
-            const std::size_t n = share.size();
-            result.uncollided_directional.resize(n * sites);
-            for (std::size_t s = 0; s < sites; ++s)
-                for (std::size_t k = 0; k < n; ++k) {
-                    const float a = static_cast<float>(double(result.uncollided[s]) * share[k] / sum);
-                    result.uncollided_directional[s * n + k] = a;
-                    result.directional[s * q + std::size_t(result.uncollided_directions[k])] += a;
-                }
-        }
+        detail::add_marched_sun(result, *marched, sun_inflow, sun_directions);
         result.seconds = since_start();
-        return result;
+        return std::move(result);  // plan.result
     }
     if (!settings.uncollided) {
         result.seconds = since_start();
-        return result;
+        return std::move(result);  // plan.result
     }
 
     const auto start = std::chrono::steady_clock::now();
@@ -321,7 +362,7 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
     }
     result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     result.seconds = since_start();
-    return result;
+    return std::move(result);  // plan.result
 }
 
 }  // namespace lbl::scene
