@@ -18,10 +18,10 @@ namespace {
 
 Eigen::Vector3d vec3(const std::array<double, 3>& v) { return {v[0], v[1], v[2]}; }
 
-/// A camera in front of the cloud (looking along +y, up from below and from the left), far enough
-/// for the cloud's bounding sphere to fill the view.
-render::Camera camera_for(const ImageOptions& o, const scene::Scene& scene) {
-    render::Camera c = render::framing_camera(*scene.density, scene.voxel_size, o.width, o.height, o.fov);
+}  // namespace
+
+render::Camera camera_for(const ImageOptions& o, const render::SiteBox& dense, const Extents& e, double voxel_size) {
+    render::Camera c = render::framing_camera(dense, e, voxel_size, o.width, o.height, o.fov);
     if (o.target) c.target = vec3(*o.target);
     if (o.camera) c.position = vec3(*o.camera);
     c.up = o.camera_up ? vec3(*o.camera_up) : render::default_up(c.target - c.position);
@@ -38,7 +38,11 @@ render::RenderSettings render_settings(const ImageOptions& o) {
     return s;
 }
 
-}  // namespace
+void write_image_files(const ImageOptions& o, const render::Image& image, io::OutputSet& outputs) {
+    if (!o.output.empty())
+        outputs.write(o.output, [&](const std::string& file) { render::write_png(file, image, tone_map(o)); });
+    if (!o.pfm.empty()) outputs.write(o.pfm, [&](const std::string& file) { render::write_pfm(file, image); });
+}
 
 void check_image_options(const ImageOptions& o) {
     require_in_range("--fov", o.fov, render::Camera::fov_range);
@@ -57,9 +61,9 @@ void require_extension(const std::string& flag, const std::string& path, const s
                                     "; give a name ending in " + extension);
 }
 
-bool camera_sees_volume(const ImageOptions& o, const scene::Scene& scene) {
-    const render::Volume volume{scene.extents, scene.voxel_size, scene.density->data(), nullptr, nullptr};
-    return render::view_sees_volume(camera_for(o, scene), volume);
+bool camera_sees_volume(const render::Camera& camera, const Extents& e, double voxel_size) {
+    const render::Volume volume{e, voxel_size, nullptr, nullptr, nullptr};
+    return render::view_sees_volume(camera, volume);
 }
 
 void write_images(const ImageOptions& o, const scene::Scene& scene, const scene::Illumination& light,
@@ -67,10 +71,8 @@ void write_images(const ImageOptions& o, const scene::Scene& scene, const scene:
     if (o.output.empty() && o.pfm.empty()) return;
     const render::RenderSettings settings = render_settings(o);
     const render::LitScene lit(scene, light, settings.mode);
-    const render::Image image = lit.render(camera_for(o, scene), render::Sky{}, settings.step);
-    if (!o.output.empty())
-        outputs.write(o.output, [&](const std::string& file) { render::write_png(file, image, tone_map(o)); });
-    if (!o.pfm.empty()) outputs.write(o.pfm, [&](const std::string& file) { render::write_pfm(file, image); });
+    const render::Camera camera = camera_for(o, render::dense_box(*scene.density), scene.extents, scene.voxel_size);
+    write_image_files(o, lit.render(camera, render::Sky{}, settings.step), outputs);
 }
 
 }  // namespace lbl::cloud

@@ -15,10 +15,18 @@
 #include <lbl/core/density_field.hpp>
 #include <lbl/io/atomic_file.hpp>
 #include <lbl/io/mitsuba_vol.hpp>
+#include <lbl/render/camera.hpp>
+#include <lbl/render/image.hpp>
+#include <lbl/render/renderer.hpp>
 #include <lbl/scene/lighting.hpp>
 #include <lbl/scene/scene.hpp>
 
 namespace lbl::cloud {
+
+/// "nx x ny x nz", as the messages and the summary give extents.
+inline std::string dims(const Extents& e) {
+    return std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz);
+}
 
 struct VolumeOptions {
     std::string input, grid, up = "z";
@@ -35,9 +43,17 @@ DensityField<float> load_density(const VolumeOptions& o, std::string& source,
 bool has_openvdb();
 /// One float or double grid of a .vdb file, dense (io::read_vdb).
 io::GridVolume read_vdb_volume(const std::string& path, const std::string& grid);
+/// The sites of a rank's block within its local lattice: `owned` sites from `begin` on, at `origin`
+/// in the whole lattice.
+struct LatticePart {
+    std::array<long long, 3> begin{0, 0, 0}, origin{0, 0, 0};
+    Extents owned;
+};
 /// The light field as OpenVDB float grids: density, light, light_scattered and, where the
-/// lighting kept the light by direction, light_scattered_flux_x, _y, _z (Illumination::scattered_flux).
-void write_light_vdb(const std::string& path, const scene::Scene& scene, const scene::Illumination& light);
+/// lighting kept the light by direction, light_scattered_flux_x, _y, _z (Illumination::scattered_flux);
+/// of a part of the lattice only where `part` is given, placed where it lies in the whole.
+void write_light_vdb(const std::string& path, const scene::Scene& scene, const scene::Illumination& light,
+                     const LatticePart* part = nullptr);
 
 struct ImageOptions {
     std::optional<std::array<double, 3>> camera, target, camera_up;  ///< camera_up unset: default_up
@@ -52,8 +68,14 @@ struct ImageOptions {
 void check_image_options(const ImageOptions& o);
 /// Refuses a non-empty output path not ending in `extension` (any case), naming the flag.
 void require_extension(const std::string& flag, const std::string& path, const std::string& extension);
-/// Whether the camera (default: framing the volume) sees the scene's volume.
-bool camera_sees_volume(const ImageOptions& o, const scene::Scene& scene);
+/// The camera the options ask for, framing by default the box of the dense sites of a lattice
+/// of extents e.
+render::Camera camera_for(const ImageOptions& o, const render::SiteBox& dense, const Extents& e, double voxel_size);
+/// Whether a camera sees a lattice's box.
+bool camera_sees_volume(const render::Camera& camera, const Extents& e, double voxel_size);
+render::RenderSettings render_settings(const ImageOptions& o);
+/// Writes an image as the PNG and PFM asked for, into `outputs` (added before).
+void write_image_files(const ImageOptions& o, const render::Image& image, io::OutputSet& outputs);
 /// Renders the lit scene and writes the PNG and PFM asked for into `outputs` (added before).
 void write_images(const ImageOptions& o, const scene::Scene& scene, const scene::Illumination& light,
                   io::OutputSet& outputs);
@@ -90,7 +112,28 @@ struct Options {
     std::string history;
 };
 
+/// The scene (its density not yet made) and the lighting settings the options give, every flag
+/// checked: what lbl-cloud runs on one rank or over several.
+struct RunPlan {
+    scene::Scene scene;
+    scene::LightingSettings settings;
+    scene::BackendKind backend = scene::BackendKind::cpu;
+    bool auto_solver = true;  ///< --solver auto
+    bool rendered = false;    ///< an image is asked for
+};
+RunPlan plan_run(Options& o);
+
+/// The summary's lines on the medium: the scene's, the lattice's after truncation, its stability.
+void print_medium(const scene::Scene& scene, const scene::Illumination& light);
+
+/// The residual's history as --history writes it (a CSV line per residual check or sweep).
+void write_history(const std::string& file, const scene::SteadyStateReport& report);
+
 /// Lights the scene the options describe, writes the files and the summary; the exit status.
 int run(Options o);
+
+/// The same over the ranks of MPI_COMM_WORLD (cloud_mpi.cpp, built with MPI): each rank lights
+/// its block of the lattice, rank 0 writes the image and the summary.
+int run_over_ranks(Options o);
 
 }  // namespace lbl::cloud

@@ -24,10 +24,17 @@
 
 namespace lbl::cloud {
 
-namespace {
-
-std::string dims(const lbl::Extents& e) {
-    return std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz);
+void print_medium(const scene::Scene& scene, const scene::Illumination& light) {
+    std::printf("  %-15s %s\n", "medium", scene.medium.describe().c_str());
+    if (light.lattice_medium.fraction > 0)
+        std::printf(
+            "  %-15s delta-M: %.3g of the scattering stays in the beam; the lattice runs sigma_s %.4g, "
+            "HG g %.3g\n",
+            "truncation", light.lattice_medium.fraction, light.lattice_medium.medium.sigma_s,
+            light.lattice_medium.medium.g);
+    std::printf("  %-15s %s (spectral radius %.6g, oscillation %.3g per step)\n", "stability",
+                lbl::analysis::to_string(light.stability.verdict), light.stability.spectral_radius,
+                light.stability.oscillation);
 }
 
 /// The residual as the report holds it: a line per residual check of the steps (every few steps, per
@@ -41,6 +48,8 @@ void write_history(const std::string& file, const lbl::scene::SteadyStateReport&
     ok = std::fclose(f) == 0 && ok;
     if (!ok) throw std::runtime_error("--history: writing " + file + " failed");
 }
+
+namespace {
 
 void check_options(const Options& o) {
     lbl::require_positive("--size", o.volume.size);
@@ -64,17 +73,17 @@ void check_options(const Options& o) {
 
 }  // namespace
 
-int run(Options o) {
+RunPlan plan_run(Options& o) {
     if (o.camera) o.image.camera = std::array<double, 3>{(*o.camera)[0], (*o.camera)[1], (*o.camera)[2]};
     if (o.target) o.image.target = std::array<double, 3>{(*o.target)[0], (*o.target)[1], (*o.target)[2]};
     if (o.camera_up) o.image.camera_up = std::array<double, 3>{(*o.camera_up)[0], (*o.camera_up)[1], (*o.camera_up)[2]};
     check_options(o);
-    const auto start = std::chrono::steady_clock::now();
-    auto since = [](auto t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); };
     if (o.threads > 0) omp_set_num_threads(o.threads);
 
     // Everything the flags can get wrong is checked before the long part.
-    lbl::scene::Scene scene;
+    RunPlan plan;
+    lbl::scene::Scene& scene = plan.scene;
+    lbl::scene::LightingSettings& settings = plan.settings;
     scene.voxel_size = o.voxel_size;
     // The model's own defaults: a water cloud (albedo 0.999, the droplet phase) for the physical
     // model, the paper's medium for the seed's; --g asks for Henyey-Greenstein.
@@ -90,7 +99,6 @@ int run(Options o) {
     scene.medium.validate();
     lbl::scene::require_model_lattice(scene);
     scene.sun.validate();
-    lbl::scene::LightingSettings settings;
     settings.steady.tolerance = o.tolerance;
     settings.steady.max_steps = o.max_steps;
     settings.steady.progress = o.progress == "auto" ? -1 : o.progress == "on" ? 1 : 0;
@@ -104,8 +112,9 @@ int run(Options o) {
     if (settings.storage == lbl::scene::Storage::float16 && (o.backend != "cpu" || seed))
         throw std::invalid_argument("--storage half: the physical model on the CPU backend stores half (this run: " +
                                     std::string(seed ? "the seed's model" : "the GL backend") + ")");
-    const auto backend_kind = o.backend == "gl" ? lbl::scene::BackendKind::gl : lbl::scene::BackendKind::cpu;
-    const bool auto_solver = o.solver == "auto";
+    const auto backend_kind = plan.backend = o.backend == "gl" ? lbl::scene::BackendKind::gl
+                                                               : lbl::scene::BackendKind::cpu;
+    const bool auto_solver = plan.auto_solver = o.solver == "auto";
     settings.solver = auto_solver        ? lbl::scene::fastest_solver(backend_kind, settings.storage)
                       : o.solver == "sweep" ? lbl::scene::Solver::sweep
                                             : lbl::scene::Solver::step;
@@ -114,7 +123,19 @@ int run(Options o) {
     if (settings.solver == lbl::scene::Solver::sweep && settings.storage != lbl::scene::Storage::float32)
         throw std::invalid_argument("--solver sweep stores float; --storage half is for time stepping (--solver step)");
     check_image_options(o.image);
-    const bool rendered = !o.image.output.empty() || !o.image.pfm.empty();
+    plan.rendered = !o.image.output.empty() || !o.image.pfm.empty();
+    return plan;
+}
+
+int run(Options o) {
+    const auto start = std::chrono::steady_clock::now();
+    auto since = [](auto t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); };
+    RunPlan plan = plan_run(o);
+    lbl::scene::Scene& scene = plan.scene;
+    lbl::scene::LightingSettings& settings = plan.settings;
+    const auto backend_kind = plan.backend;
+    const bool auto_solver = plan.auto_solver;
+    const bool rendered = plan.rendered;
     const lbl::scene::KernelTable kernels = lbl::kernels::lbl_kernels();
     // The CPU kernels' instruction set (LBL_ISA may ask for one this CPU or build lacks).
     const std::string cpu_code = o.backend == "cpu" ? lbl::cpu::describe(kernels.cpu_isa()) : "";
@@ -157,7 +178,9 @@ int run(Options o) {
     scene.extents = scene.density->extents();
     const double load_seconds = since(load_start);
     if (rendered)
-        if (!camera_sees_volume(o.image, scene))
+        if (!camera_sees_volume(
+                camera_for(o.image, lbl::render::dense_box(*scene.density), scene.extents, scene.voxel_size),
+                scene.extents, scene.voxel_size))
             std::fprintf(stderr,
                          "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
     // Every output checked before the lighting, and written as one set: a run that fails leaves
@@ -205,16 +228,7 @@ int run(Options o) {
     std::printf("  %-15s %s = %zu sites, %s\n", "lattice", dims(scene.extents).c_str(), scene.extents.sites(),
                 light.kernel.c_str());
     std::printf("  %-15s %s\n", "backend", backend_name.c_str());
-    std::printf("  %-15s %s\n", "medium", scene.medium.describe().c_str());
-    if (light.lattice_medium.fraction > 0)
-        std::printf(
-            "  %-15s delta-M: %.3g of the scattering stays in the beam; the lattice runs sigma_s %.4g, "
-            "HG g %.3g\n",
-            "truncation", light.lattice_medium.fraction, light.lattice_medium.medium.sigma_s,
-            light.lattice_medium.medium.g);
-    std::printf("  %-15s %s (spectral radius %.6g, oscillation %.3g per step)\n", "stability",
-                lbl::analysis::to_string(light.stability.verdict), light.stability.spectral_radius,
-                light.stability.oscillation);
+    print_medium(scene, light);
     if (r.sweeps > 0)
         std::printf("  %-15s %lld to steady state (each a step and a sweep; coarse cells of %d sites, %.2f s of "
                     "their balance) + %lld uncollided\n",

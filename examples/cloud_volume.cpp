@@ -12,14 +12,6 @@
 
 namespace lbl::cloud {
 
-namespace {
-
-std::string dims(const Extents& e) {
-    return std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz);
-}
-
-}  // namespace
-
 DensityField<float> load_density(const VolumeOptions& o, std::string& source,
                                  const std::function<void(const Extents&)>& before) {
     if (o.input.empty()) {

@@ -329,6 +329,9 @@ if(TARGET lbl::openvdb AND TARGET lbl-cloud)
     target_link_libraries(lbl-cloud-tool-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2 lbl_eigenvalues)
     target_compile_definitions(lbl-cloud-tool-tests PRIVATE LBL_CLOUD_TOOL="$<TARGET_FILE:lbl-cloud>"
         LBL_SHARED_DATA="${LBL_SHARED_DATA}")
+    if(TARGET lbl::mpi)  # lbl-cloud runs under mpirun too
+        target_compile_definitions(lbl-cloud-tool-tests PRIVATE LBL_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+    endif()
     add_dependencies(lbl-cloud-tool-tests lbl-cloud)
     catch_discover_tests(lbl-cloud-tool-tests)
 endif()

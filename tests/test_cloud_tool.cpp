@@ -681,3 +681,89 @@ TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run hol
         }
     }
 }
+
+#ifdef LBL_MPIEXEC
+namespace {
+
+/// Runs lbl-cloud on `ranks` MPI ranks of one thread each.
+Result run_over_ranks(int ranks, const std::string& args) {
+    return run_tool(args,
+                    "OMP_NUM_THREADS=1 OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+                    "OMPI_MCA_btl_vader_single_copy_mechanism=none " LBL_MPIEXEC " -np " +
+                        std::to_string(ranks) + " --oversubscribe ");
+}
+
+/// A grid's values by their index coordinates (voxel size 1: a grid's box starts at its first index).
+double value_at(const lbl::io::GridVolume& g, long long x, long long y, long long z) {
+    const long long i = x - std::lround(g.bounds[0]), j = y - std::lround(g.bounds[1]),
+                    k = z - std::lround(g.bounds[2]);
+    if (i < 0 || j < 0 || k < 0 || i >= g.extents.nx || j >= g.extents.ny || k >= g.extents.nz) return 0.0;
+    return g.values[g.extents.site(i, j, k)];
+}
+
+}  // namespace
+
+TEST_CASE("lbl-cloud over MPI ranks gives one rank's image and light field", "[tool][mpi]") {
+    const fs::path d = work_dir() / "ranks";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    // Time stepping on one rank (what the ranks run), the sun between the lattice's directions (marched).
+    const std::string scene = "--size 22 --width 40 --height 30 --sun 0.5 0.3 -1 ";
+    const Result alone = run_tool(scene + "--solver step --output '' --pfm " + (d / "one.pfm").string() + " --vdb " +
+                                  (d / "one.vdb").string());
+    REQUIRE(alone.status == 0);
+    const auto expected = lbl::render::read_pfm(d / "one.pfm");
+    const auto expected_light = lbl::io::read_vdb((d / "one.vdb").string(), "light");
+    for (const int ranks : {2, 3}) {
+        const std::string n = std::to_string(ranks);
+        const Result r = run_over_ranks(ranks, scene + "--output '' --pfm " + (d / (n + ".pfm")).string() + " --vdb " +
+                                                   (d / (n + ".vdb")).string());
+        INFO(r.out << r.err);
+        REQUIRE(r.status == 0);
+        CHECK_THAT(r.out, Catch::Matchers::Contains(n + " MPI ranks, blocks 1 x 1 x " + n));
+        CHECK_THAT(r.out, Catch::Matchers::Contains("halo"));
+        const auto image = lbl::render::read_pfm(d / (n + ".pfm"));
+        REQUIRE(image.rgb.size() == expected.rgb.size());
+        double worst = 0.0, largest = 0.0;
+        for (std::size_t i = 0; i < image.rgb.size(); ++i) {
+            worst = std::max(worst, double(std::abs(image.rgb[i] - expected.rgb[i])));
+            largest = std::max(largest, double(std::abs(expected.rgb[i])));
+        }
+        CHECK(worst <= 1e-6 * largest);
+        // Each rank wrote its block; together they are one rank's light field.
+        long long voxels = 0;
+        worst = 0.0;
+        for (int rank = 0; rank < ranks; ++rank) {
+            const auto part = lbl::io::read_vdb((d / (n + ".rank" + std::to_string(rank) + ".vdb")).string(), "light");
+            for (long long z = 0; z < part.extents.nz; ++z)
+                for (long long y = 0; y < part.extents.ny; ++y)
+                    for (long long x = 0; x < part.extents.nx; ++x) {
+                        const long long gx = x + std::lround(part.bounds[0]), gy = y + std::lround(part.bounds[1]),
+                                        gz = z + std::lround(part.bounds[2]);
+                        worst = std::max(worst, std::abs(double(part.values[part.extents.site(x, y, z)]) -
+                                                         value_at(expected_light, gx, gy, gz)));
+                        ++voxels;
+                    }
+        }
+        CHECK(voxels == 22LL * 22 * 22);
+        CHECK(worst <= 1e-6 * *std::max_element(expected_light.values.begin(), expected_light.values.end()));
+    }
+}
+
+TEST_CASE("lbl-cloud over MPI ranks: bad input ends every rank with the message", "[tool][mpi][validation]") {
+    const fs::path d = work_dir() / "ranks-bad";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    // A file that is there but no volume: the rank reading it fails, and every rank ends with its message.
+    std::ofstream(d / "broken.vol", std::ios::binary) << "VOL\x03 not a volume";
+    const Result broken = run_over_ranks(
+        3, "--input " + (d / "broken.vol").string() + " --output " + (d / "never.png").string());
+    CHECK(broken.status == 2);
+    CHECK_THAT(broken.err, Catch::Matchers::Contains("rank 0: "));
+    CHECK_THAT(broken.err, Catch::Matchers::Contains("broken.vol"));
+    const Result sweeps = run_over_ranks(2, "--size 12 --solver sweep --output " + (d / "never.png").string());
+    CHECK(sweeps.status == 2);
+    CHECK_THAT(sweeps.err, Catch::Matchers::Contains("--solver sweep runs on one rank"));
+    CHECK(!fs::exists(d / "never.png"));
+}
+#endif

@@ -216,6 +216,12 @@ TEST_CASE("mpi: a rank that fails ends every rank, with its message", "[mpi]") {
                                      if (world_rank() == last) throw std::runtime_error("cannot read its part");
                                  }),
                       "rank " + std::to_string(last) + ": cannot read its part");
+    // Bad input stays bad input (a tool's exit status 2) on every rank.
+    CHECK_THROWS_AS(mpi::agree(MPI_COMM_WORLD,
+                               [&] {
+                                   if (world_rank() == last) throw std::invalid_argument("no such grid");
+                               }),
+                    std::invalid_argument);
     // A non-finite population in the last rank's part: the guard stops every rank.
     using Lat = Lattice<D3Q19, layout::SoA, float, streaming::two_buffer>;
     const Extents e{10, 9, 8};

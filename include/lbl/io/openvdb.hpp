@@ -40,6 +40,9 @@ struct VdbGrid {
     Extents extents;
     double voxel_size = 1.0;
     std::span<const float> values;
+    /// The index coordinates of its first voxel: a part of a larger lattice is placed where it lies
+    /// in it (each rank's block, mpi/).
+    std::array<long long, 3> origin{0, 0, 0};
 };
 
 namespace detail {
@@ -333,7 +336,8 @@ inline void write_vdb(const std::string& path, const std::vector<VdbGrid>& grids
         } catch (const std::invalid_argument& e) {
             throw invalid(which + ": " + e.what());
         }
-        if (std::max({g.extents.nx, g.extents.ny, g.extents.nz}) > INT_MAX)
+        if (std::max({g.extents.nx + g.origin[0], g.extents.ny + g.origin[1], g.extents.nz + g.origin[2]}) > INT_MAX ||
+            std::min({g.origin[0], g.origin[1], g.origin[2]}) < 0)
             throw invalid(which + " is wider than OpenVDB's 32-bit voxel coordinates reach");
         if (!(g.voxel_size > 0.0) || !std::isfinite(g.voxel_size))
             throw invalid(which + ": voxel size " + format_value(g.voxel_size) + " is not a positive number");
@@ -360,7 +364,10 @@ inline void write_vdb(const std::string& path, const std::vector<VdbGrid>& grids
                 for (long long x = 0; x < g.extents.nx; ++x) {
                     const float v = g.values[g.extents.site(x, y, z)];
                     if (v == 0.0f) continue;
-                    voxels.setValueOn(openvdb::Coord(static_cast<int>(x), static_cast<int>(y), static_cast<int>(z)), v);
+                    voxels.setValueOn(
+                        openvdb::Coord(static_cast<int>(x + g.origin[0]), static_cast<int>(y + g.origin[1]),
+                                       static_cast<int>(z + g.origin[2])),
+                        v);
                 }
         out.push_back(grid);
     }

@@ -314,28 +314,34 @@ private:
 
 /// Runs `part` on every rank of `comm`. Where it throws on any rank, every rank throws, with the
 /// message of the lowest rank that failed: no rank is left waiting in a collective call for one
-/// that has given up (a rank that cannot read its part of the input, say).
+/// that has given up (a rank that cannot read its part of the input, say). Bad input
+/// (std::invalid_argument) stays bad input on every rank.
 template <class F>
 void agree(MPI_Comm comm, F&& part) {
     std::string message;
-    bool failed = false;
+    int kind = 0;  // 0: none, 1: failed, 2: bad input
     try {
         part();
+    } catch (const std::invalid_argument& e) {
+        kind = 2;
+        message = e.what();
     } catch (const std::exception& e) {
-        failed = true;
+        kind = 1;
         message = e.what();
     }
     int rank = 0;
     MPI_Comm_rank(comm, &rank);
-    const int mine = failed ? rank : std::numeric_limits<int>::max();
+    const int mine = kind ? rank : std::numeric_limits<int>::max();
     int first = 0;
     require_success(MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm), "MPI_Allreduce");
     if (first == std::numeric_limits<int>::max()) return;
-    int length = int(message.size());
-    require_success(MPI_Bcast(&length, 1, MPI_INT, first, comm), "MPI_Bcast");
-    message.resize(std::size_t(length));
-    require_success(MPI_Bcast(message.data(), length, MPI_CHAR, first, comm), "MPI_Bcast");
-    throw std::runtime_error("rank " + std::to_string(first) + ": " + message);
+    int header[2] = {int(message.size()), kind};
+    require_success(MPI_Bcast(header, 2, MPI_INT, first, comm), "MPI_Bcast");
+    message.resize(std::size_t(header[0]));
+    require_success(MPI_Bcast(message.data(), header[0], MPI_CHAR, first, comm), "MPI_Bcast");
+    const std::string text = "rank " + std::to_string(first) + ": " + message;
+    if (header[1] == 2) throw std::invalid_argument(text);
+    throw std::runtime_error(text);
 }
 
 }  // namespace lbl::mpi

@@ -2,6 +2,7 @@
 // A pinhole camera: a ray through any point of the image plane.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -95,31 +96,44 @@ inline Eigen::Vector3d default_up(const Eigen::Vector3d& view) {
     return detail::parallel_or_zero(z_up, view.normalized()) ? Eigen::Vector3d(0, 1, 0) : z_up;
 }
 
-/// A camera framing the dense part (density > 0.05) of a field in world units (one site =
-/// voxel_size), from the front left and a little below, looking at its centre; the whole box
-/// when nothing is dense.
-inline Camera framing_camera(const DensityField<float>& density, double voxel_size, int width, int height,
+/// The box [lo, hi) of the sites of a field denser than 0.05 (a framing camera's); lo > hi where none is.
+struct SiteBox {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+
+    void add(long long x, long long y, long long z) {
+        lo = lo.cwiseMin(Eigen::Vector3d(double(x), double(y), double(z)));
+        hi = hi.cwiseMax(Eigen::Vector3d(double(x + 1), double(y + 1), double(z + 1)));
+    }
+    [[nodiscard]] bool empty() const { return (hi.array() < lo.array()).any(); }
+    static constexpr float dense = 0.05f;
+};
+
+inline SiteBox dense_box(const DensityField<float>& density) {
+    const Extents& e = density.extents();
+    SiteBox box;
+    for (long long z = 0; z < e.nz; ++z)
+        for (long long y = 0; y < e.ny; ++y)
+            for (long long x = 0; x < e.nx; ++x)
+                if (density[e.site(x, y, z)] > SiteBox::dense) box.add(x, y, z);
+    return box;
+}
+
+/// A camera framing a box of sites of a lattice of extents e, in world units (one site =
+/// voxel_size), from the front left and a little below, looking at its centre; the whole
+/// lattice's box when the box is empty.
+inline Camera framing_camera(SiteBox box, const Extents& e, double voxel_size, int width, int height,
                              double fov_y_degrees = 35.0) {
     // Checked before they are used: a fov of 1e-320 would put the camera at infinity.
     require_positive("camera width", width);
     require_positive("camera height", height);
     require_in_range("fov_y_degrees", fov_y_degrees, Camera::fov_range);
     require_in_range("voxel size", voxel_size, voxel_size_range);
-    const Extents& e = density.extents();
-    Eigen::Vector3d lo(double(e.nx), double(e.ny), double(e.nz)), hi = Eigen::Vector3d::Zero();
-    for (long long z = 0; z < e.nz; ++z)
-        for (long long y = 0; y < e.ny; ++y)
-            for (long long x = 0; x < e.nx; ++x)
-                if (density[e.site(x, y, z)] > 0.05f) {
-                    lo = lo.cwiseMin(Eigen::Vector3d(double(x), double(y), double(z)));
-                    hi = hi.cwiseMax(Eigen::Vector3d(double(x + 1), double(y + 1), double(z + 1)));
-                }
-    if ((hi.array() < lo.array()).any()) {
-        lo.setZero();
-        hi = Eigen::Vector3d(double(e.nx), double(e.ny), double(e.nz));
+    if (box.empty()) {
+        box.lo.setZero();
+        box.hi = Eigen::Vector3d(double(e.nx), double(e.ny), double(e.nz));
     }
-    lo *= voxel_size;
-    hi *= voxel_size;
+    const Eigen::Vector3d lo = box.lo * voxel_size, hi = box.hi * voxel_size;
     const Eigen::Vector3d centre = 0.5 * (lo + hi);
     const double radius = 0.5 * (hi - lo).norm();
     const double aspect = std::min(1.0, double(width) / double(height));
@@ -132,6 +146,12 @@ inline Camera framing_camera(const DensityField<float>& density, double voxel_si
     c.height = height;
     c.validate();
     return c;
+}
+
+/// A camera framing the dense part (density > 0.05) of a field (framing_camera of its dense_box).
+inline Camera framing_camera(const DensityField<float>& density, double voxel_size, int width, int height,
+                             double fov_y_degrees = 35.0) {
+    return framing_camera(dense_box(density), density.extents(), voxel_size, width, height, fov_y_degrees);
 }
 
 }  // namespace lbl::render

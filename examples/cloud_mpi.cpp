@@ -1,0 +1,265 @@
+// lbl-cloud over MPI ranks (mpirun -np N lbl-cloud ...): the flags and the
+// scene of one rank's run, the lattice split in blocks, one a rank
+// (lbl/mpi/). Rank 0 makes the density and sends each rank its block and the
+// two sites around it; each rank lights its block (time stepping) and renders
+// its part of every pixel's ray; rank 0 composites the image and writes it and
+// the summary; every rank writes its block of the light field as a .vdb file of
+// its own. A rank that fails ends every rank with its message.
+#include <mpi.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <omp.h>
+
+#include <lbl/core/system_memory.hpp>
+#include <lbl/io/atomic_file.hpp>
+#include <lbl/kernels/lbl_kernels.hpp>
+#include <lbl/mpi/lighting.hpp>
+#include <lbl/mpi/render.hpp>
+#include <lbl/render/lit_scene.hpp>
+
+#include "cloud_parts.hpp"
+
+namespace lbl::cloud {
+
+namespace {
+
+/// The file a rank writes its block of the light field to: light.vdb as light.rank3.vdb.
+std::string rank_file(const std::string& path, int rank) {
+    std::filesystem::path p(path);
+    const std::string stem = p.stem().string() + ".rank" + std::to_string(rank);
+    return (p.parent_path() / (stem + p.extension().string())).string();
+}
+
+/// Each rank its region of the density, from rank 0, which holds the whole field.
+std::vector<float> scatter_density(const mpi::CartesianGrid& grid, const DensityField<float>* whole) {
+    const Extents& e = grid.block().global;
+    std::vector<float> mine;
+    if (grid.rank() == 0) {
+        std::vector<float> part;
+        for (int r = grid.ranks() - 1; r >= 0; --r) {  // its own last, kept
+            const mpi::Region region = grid.block_of(r).grown(2);
+            const Extents re = region.extents();
+            part.resize(re.sites());
+            for (long long z = 0; z < re.nz; ++z)
+                for (long long y = 0; y < re.ny; ++y)
+                    for (long long x = 0; x < re.nx; ++x)
+                        part[re.site(x, y, z)] =
+                            (*whole)[e.site(x + region.begin[0], y + region.begin[1], z + region.begin[2])];
+            if (r == 0) mine = std::move(part);
+            else
+                mpi::require_success(MPI_Send(part.data(), int(part.size()), MPI_FLOAT, r, 0, grid.comm()), "MPI_Send");
+        }
+    } else {
+        mine.resize(grid.block().grown(2).extents().sites());
+        mpi::require_success(MPI_Recv(mine.data(), int(mine.size()), MPI_FLOAT, 0, 0, grid.comm(), MPI_STATUS_IGNORE),
+                             "MPI_Recv");
+    }
+    return mine;
+}
+
+/// Bytes a rank holds per site of its local lattice while it lights and renders: the two
+/// buffers of populations, the density (its region, the local copy and the lattice's), the
+/// fields handed out, the sun's source, and the renderer's copies.
+double bytes_per_local_site(const RunPlan& plan, bool directional) {
+    const double q = plan.scene.lattice == scene::LatticeKind::d3q27 ? 27.0 : 19.0;
+    const double fields = (2.0 + (directional ? q : 0.0)) * sizeof(float);
+    return 2.0 * q * sizeof(float) + 3.0 * sizeof(float) + fields + 2.0 * sizeof(float) +
+           (plan.rendered ? fields : 0.0);
+}
+
+}  // namespace
+
+int run_over_ranks(Options o) {
+    const auto start = std::chrono::steady_clock::now();
+    auto since = [](auto t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); };
+    MPI_Comm world = MPI_COMM_WORLD;
+    int rank = 0, ranks = 1;
+    MPI_Comm_rank(world, &rank);
+    MPI_Comm_size(world, &ranks);
+    RunPlan plan = plan_run(o);
+    scene::Scene& scene = plan.scene;
+    scene::LightingSettings& settings = plan.settings;
+    if (plan.backend != scene::BackendKind::cpu)
+        throw std::invalid_argument("--backend gl runs on one rank; over MPI ranks lbl lights on the CPU");
+    if (scene.medium.model != scene::Model::physical)
+        throw std::invalid_argument("--model seed runs on one rank; over MPI ranks lbl lights the physical model");
+    if (settings.solver == scene::Solver::sweep && !plan.auto_solver)
+        throw std::invalid_argument(
+            "--solver sweep runs on one rank: over MPI ranks the lighting steps in time "
+            "(--solver step)");
+    if (settings.storage != scene::Storage::float32)
+        throw std::invalid_argument("--storage half runs on one rank: over MPI ranks populations are float");
+    settings.solver = scene::Solver::step;
+    if (rank != 0) settings.steady.progress = 0;  // rank 0 reports for all
+    const scene::KernelTable kernels = kernels::lbl_kernels();
+
+    // Rank 0 makes the density; every rank learns the lattice's extents.
+    const auto load_start = std::chrono::steady_clock::now();
+    std::optional<DensityField<float>> whole;
+    std::string source;
+    mpi::agree(world, [&] {
+        if (rank == 0) whole = load_density(o.volume, source, [](const Extents&) {});
+    });
+    long long extents[3] = {0, 0, 0};
+    if (rank == 0) extents[0] = whole->extents().nx, extents[1] = whole->extents().ny, extents[2] = whole->extents().nz;
+    mpi::require_success(MPI_Bcast(extents, 3, MPI_LONG_LONG, 0, world), "MPI_Bcast");
+    scene.extents = Extents{extents[0], extents[1], extents[2]};
+    const mpi::CartesianGrid grid(world, scene.extents, Boundaries::open());
+    const mpi::Block& block = grid.block();
+
+    // Every rank's part fits beside those of the ranks on its machine.
+    const bool directional = settings.directional && !scene::lattice_medium(scene).medium.isotropic();
+    MPI_Comm node = MPI_COMM_NULL;
+    mpi::require_success(MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node),
+                         "MPI_Comm_split_type");
+    double need = bytes_per_local_site(plan, directional) * double(block.local().sites());
+    if (rank == 0) need += sizeof(float) * double(scene.extents.sites());  // the whole density, until sent
+    double on_node = 0.0;
+    mpi::require_success(MPI_Allreduce(&need, &on_node, 1, MPI_DOUBLE, MPI_SUM, node), "MPI_Allreduce");
+    int node_ranks = 1;
+    MPI_Comm_size(node, &node_ranks);
+    MPI_Comm_free(&node);
+    mpi::agree(world, [&] {
+        require_memory("lighting a " + dims(scene.extents) + " lattice over " + std::to_string(ranks) + " ranks (" +
+                           std::to_string(node_ranks) + " on this machine)",
+                       on_node, "more machines, fewer ranks a machine, or a smaller --size");
+    });
+    const std::vector<float> region_values = scatter_density(grid, whole ? &*whole : nullptr);
+    whole.reset();
+    const mpi::DensityPart density{block.grown(2), region_values.data()};
+    const double load_seconds = since(load_start);
+
+    // The camera frames the dense sites of every block.
+    render::SiteBox dense;
+    const Extents owned = block.owned_extents();
+    for (long long z = 0; z < owned.nz; ++z)
+        for (long long y = 0; y < owned.ny; ++y)
+            for (long long x = 0; x < owned.nx; ++x)
+                if (density(x + block.begin[0], y + block.begin[1], z + block.begin[2]) > render::SiteBox::dense)
+                    dense.add(x + block.begin[0], y + block.begin[1], z + block.begin[2]);
+    Eigen::Vector3d hi = dense.hi;
+    mpi::require_success(MPI_Allreduce(MPI_IN_PLACE, dense.lo.data(), 3, MPI_DOUBLE, MPI_MIN, world), "MPI_Allreduce");
+    mpi::require_success(MPI_Allreduce(MPI_IN_PLACE, hi.data(), 3, MPI_DOUBLE, MPI_MAX, world), "MPI_Allreduce");
+    dense.hi = hi;
+    std::optional<render::Camera> camera;
+    if (plan.rendered) {
+        camera = camera_for(o.image, dense, scene.extents, scene.voxel_size);
+        if (rank == 0 && !camera_sees_volume(*camera, scene.extents, scene.voxel_size))
+            std::fprintf(stderr,
+                         "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
+    }
+    // Every output checked before the lighting; written as one set on every rank, or none.
+    io::OutputSet outputs(io::OutputSet::Folders::create);
+    const std::string vdb = o.vdb.empty() ? "" : rank_file(o.vdb, rank);
+    mpi::agree(world, [&] {
+        if (rank == 0)
+            for (const std::string* path : {&o.image.output, &o.image.pfm, &o.history})
+                if (!path->empty()) outputs.add(*path);
+        if (!vdb.empty()) outputs.add(vdb);
+    });
+
+    // Lighting.
+    mpi::Communication exchanged;
+    scene::Illumination light;
+    mpi::agree(world, [&] { light = mpi::light_scene(grid, scene, &density, settings, kernels, &exchanged); });
+    if (rank == 0 && !light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());
+    if (rank == 0 && !light.report.converged)
+        std::fprintf(stderr, "lbl-cloud: warning: not converged: residual %.3g after %lld steps (tolerance %.3g)\n",
+                     light.report.residual, light.report.steps, o.tolerance);
+
+    // The image, sort-last; the light field, a block a rank.
+    scene::Scene local = scene;
+    local.extents = block.local();
+    local.density = mpi::cut(density, block.grown(1));
+    const auto render_start = std::chrono::steady_clock::now();
+    if (plan.rendered) {
+        const render::RenderSettings look = render_settings(o.image);
+        const render::LitScene lit(local, light, look.mode);
+        render::Volume volume = lit.volume();
+        const render::VolumePart part = mpi::volume_part(block);
+        volume.part = &part;
+        std::vector<float> sun_transmittance;
+        if (look.mode == render::InScattering::single_plus_multiple) {
+            sun_transmittance = mpi::on_local_lattice(
+                grid, mpi::sun_transmittance(grid, &density, light.lattice_medium.medium, scene.sun, scene.voxel_size));
+            volume.sun_transmittance = sun_transmittance.data();
+        }
+        const render::Image image = mpi::render(grid, *camera, volume, scene.medium, scene.sun, render::Sky{},
+                                                lit.settings(look.step));
+        mpi::agree(world, [&] {
+            if (rank == 0) write_image_files(o.image, image, outputs);
+        });
+    }
+    const double render_seconds = since(render_start);
+    mpi::agree(world, [&] {
+        if (!vdb.empty()) {
+            const LatticePart part{
+                {block.begin[0] - block.origin(0), block.begin[1] - block.origin(1), block.begin[2] - block.origin(2)},
+                block.begin,
+                owned};
+            outputs.write(vdb, [&](const std::string& file) { write_light_vdb(file, local, light, &part); });
+        }
+        if (rank == 0 && !o.history.empty())
+            outputs.write(o.history, [&](const std::string& file) { write_history(file, light.report); });
+    });
+    const std::vector<std::string> written = outputs.paths();
+    mpi::agree(world, [&] { outputs.commit(); });
+
+    // What the ranks did, summed or at their largest.
+    double per_rank[4] = {exchanged.seconds, exchanged.halo_bytes_per_step, peak_resident_bytes(),
+                          double(block.local().sites())};
+    double largest[4] = {0, 0, 0, 0};
+    mpi::require_success(MPI_Reduce(per_rank, largest, 4, MPI_DOUBLE, MPI_MAX, 0, world), "MPI_Reduce");
+    double halo_total = 0.0;
+    mpi::require_success(MPI_Reduce(&exchanged.halo_bytes_per_step, &halo_total, 1, MPI_DOUBLE, MPI_SUM, 0, world),
+                         "MPI_Reduce");
+    double total_seconds = since(start);
+    if (rank == 0) {
+        const auto& r = light.report;
+        const double sites = double(scene.extents.sites());
+        const double iterating = r.seconds + light.uncollided_seconds;
+        std::printf("lbl-cloud summary\n");
+        std::printf("  %-15s %s\n", "volume", source.c_str());
+        std::printf("  %-15s %s = %zu sites, %s\n", "lattice", dims(scene.extents).c_str(), scene.extents.sites(),
+                    light.kernel.c_str());
+        std::printf("  %-15s %d MPI ranks, blocks %d x %d x %d (the largest %s with its halo), %d threads each\n",
+                    "ranks", ranks, block.dims[0], block.dims[1], block.dims[2], dims(Extents{block.local()}).c_str(),
+                    omp_get_max_threads());
+        std::printf(
+            "  %-15s %s per step over all ranks (the most a rank sends: %s); %.2f s exchanging at most, "
+            "%.1f%% of the lighting\n",
+            "halo", format_bytes(halo_total).c_str(), format_bytes(largest[1]).c_str(), largest[0],
+            light.seconds > 0 ? 100.0 * largest[0] / light.seconds : 0.0);
+        std::printf("  %-15s cpu %s, two-buffer float populations\n", "backend",
+                    lbl::cpu::describe(lbl::cpu::this_file_isa).c_str());
+        print_medium(scene, light);
+        std::printf("  %-15s %lld to steady state + %lld uncollided (time stepping: the sweeps run on one rank)\n",
+                    "steps", r.steps, light.uncollided_steps);
+        std::printf("  %-15s %.3g (tolerance %.3g, %s); estimated error %.2g\n", "residual", r.residual, o.tolerance,
+                    r.converged ? "converged" : "NOT converged", r.estimated_error);
+        std::printf(
+            "  %-15s %.2f s volume, %.2f s lighting (%.2f s of it iterating, %.0f MLUPS over the ranks), "
+            "%.2f s image\n",
+            "time", load_seconds, light.seconds, iterating,
+            iterating > 0 ? sites * double(r.steps + light.uncollided_steps) / iterating / 1e6 : 0.0, render_seconds);
+        std::printf("  %-15s %.2f s\n", "total", total_seconds);
+        std::printf("  %-15s %s peak resident on the largest rank, %s estimated a rank\n", "memory",
+                    format_bytes(largest[2]).c_str(),
+                    format_bytes(bytes_per_local_site(plan, directional) * largest[3]).c_str());
+        std::string files;
+        for (const auto& f : written) files += (files.empty() ? "" : ", ") + f;
+        if (!vdb.empty()) files += (files.empty() ? "" : ", ") + std::string("one .vdb a rank");
+        std::printf("  %-15s %s\n", "files", files.empty() ? "none" : files.c_str());
+    }
+    return light.report.converged ? 0 : 3;
+}
+
+}  // namespace lbl::cloud
