@@ -89,8 +89,6 @@ int run_over_ranks(Options o) {
     scene::LightingSettings& settings = plan.settings;
     if (plan.backend != scene::BackendKind::cpu)
         throw std::invalid_argument("--backend gl runs on one rank; over MPI ranks lbl lights on the CPU");
-    if (scene.medium.model != scene::Model::physical)
-        throw std::invalid_argument("--model seed runs on one rank; over MPI ranks lbl lights the physical model");
     if (settings.solver == scene::Solver::sweep && !plan.auto_solver)
         throw std::invalid_argument(
             "--solver sweep runs on one rank: over MPI ranks the lighting steps in time "
@@ -238,8 +236,8 @@ int run_over_ranks(Options o) {
             "%.1f%% of the lighting\n",
             "halo", format_bytes(halo_total).c_str(), format_bytes(largest[1]).c_str(), largest[0],
             light.seconds > 0 ? 100.0 * largest[0] / light.seconds : 0.0);
-        std::printf("  %-15s cpu %s, two-buffer float populations\n", "backend",
-                    lbl::cpu::describe(lbl::cpu::this_file_isa).c_str());
+        std::printf("  %-15s cpu %s, %d threads a rank, float populations\n", "backend",
+                    lbl::cpu::describe(kernels.cpu_isa()).c_str(), omp_get_max_threads());
         print_medium(scene, light);
         std::printf("  %-15s %lld to steady state + %lld uncollided (time stepping: the sweeps run on one rank)\n",
                     "steps", r.steps, light.uncollided_steps);

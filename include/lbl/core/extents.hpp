@@ -42,4 +42,16 @@ struct Boundaries {
     [[nodiscard]] bool is_periodic(int a) const { return axis[a] == BoundaryKind::periodic; }
 };
 
+/// Calls f(site) for the sites of the plane at index `plane` normal to `axis`, in site order
+/// (what a halo exchange over ranks copies).
+template <class F>
+void for_each_in_plane(const Extents& e, int axis, long long plane, F&& f) {
+    std::array<long long, 3> lo{0, 0, 0}, hi{e.nx, e.ny, e.nz};
+    lo[std::size_t(axis)] = plane;
+    hi[std::size_t(axis)] = plane + 1;
+    for (long long z = lo[2]; z < hi[2]; ++z)
+        for (long long y = lo[1]; y < hi[1]; ++y)
+            for (long long x = lo[0]; x < hi[0]; ++x) f(e.site(x, y, z));
+}
+
 }  // namespace lbl

@@ -86,6 +86,10 @@ public:
     }
     [[nodiscard]] T& operator()(std::size_t site, int i) { return current_[index(site, i)]; }
     [[nodiscard]] T operator()(std::size_t site, int i) const { return current_[index(site, i)]; }
+    /// Slot k of a site as stored, whichever population the pattern keeps there after the steps
+    /// taken (streaming.hpp): what a halo exchange over ranks copies (mpi/).
+    [[nodiscard]] T& slot(std::size_t site, int k) { return current_[mapping_(site, k)]; }
+    [[nodiscard]] T slot(std::size_t site, int k) const { return current_[mapping_(site, k)]; }
 
     /// Photon density of a site, u = sum_i f_i (accumulated in double). In place after an odd
     /// number t of steps it is the density streamed in for step t + 1 (see streaming.hpp).

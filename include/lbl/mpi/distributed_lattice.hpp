@@ -92,17 +92,8 @@ private:
     std::array<std::array<int, 2>, 3> neighbour_{};
 };
 
-/// Sites of a local lattice in a plane normal to axis a, and each of them in turn.
+/// Sites of a local lattice in a plane normal to axis a.
 inline std::size_t plane_sites(const Extents& e, int a) { return e.sites() / std::size_t(e[a]); }
-template <class F>
-void for_plane(const Extents& e, int a, long long plane, F&& f) {
-    std::array<long long, 3> lo{0, 0, 0}, hi{e.nx, e.ny, e.nz};
-    lo[std::size_t(a)] = plane;
-    hi[std::size_t(a)] = plane + 1;
-    for (long long z = lo[2]; z < hi[2]; ++z)
-        for (long long y = lo[1]; y < hi[1]; ++y)
-            for (long long x = lo[0]; x < hi[0]; ++x) f(e.site(x, y, z));
-}
 
 /// The messages of one exchange, towards the low and the high face.
 template <class T>
@@ -161,13 +152,14 @@ double exchange_halo(const CartesianGrid& grid, const Extents& e, std::span<T> f
         [&](int a, int side, std::vector<T>& out) {
             out.clear();
             out.reserve(plane_sites(e, a) * k);
-            for_plane(e, a, side == 0 ? 1 : e[a] - 2,
-                      [&](std::size_t s) { out.insert(out.end(), field.begin() + std::ptrdiff_t(s * k),
-                                                      field.begin() + std::ptrdiff_t((s + 1) * k)); });
+            for_each_in_plane(e, a, side == 0 ? 1 : e[a] - 2, [&](std::size_t s) {
+                out.insert(out.end(), field.begin() + std::ptrdiff_t(s * k),
+                           field.begin() + std::ptrdiff_t((s + 1) * k));
+            });
         },
         [&](int a, int side, const std::vector<T>& in) {
             std::size_t n = 0;
-            for_plane(e, a, side == 0 ? 0 : e[a] - 1, [&](std::size_t s) {
+            for_each_in_plane(e, a, side == 0 ? 0 : e[a] - 1, [&](std::size_t s) {
                 std::copy_n(in.begin() + std::ptrdiff_t(n), k, field.begin() + std::ptrdiff_t(s * k));
                 n += k;
             });
@@ -260,12 +252,12 @@ private:
         out.clear();
         out.reserve(directions.size() * plane_sites(lattice_.extents(), a));
         for (const int i : directions)
-            for_plane(lattice_.extents(), a, plane, [&](std::size_t s) { out.push_back(lattice_(s, i)); });
+            for_each_in_plane(lattice_.extents(), a, plane, [&](std::size_t s) { out.push_back(lattice_(s, i)); });
     }
     void unpack(int a, long long plane, const std::vector<int>& directions, const std::vector<T>& in) {
         std::size_t k = 0;
         for (const int i : directions)
-            for_plane(lattice_.extents(), a, plane, [&](std::size_t s) { lattice_(s, i) = in[k++]; });
+            for_each_in_plane(lattice_.extents(), a, plane, [&](std::size_t s) { lattice_(s, i) = in[k++]; });
     }
 
     CartesianGrid grid_;

@@ -5,30 +5,31 @@
 //
 // The plan is one rank's (scene::detail::plan_lighting, with the whole
 // lattice's extents and largest density); the sun is marched over the ranks
-// (sun_march.hpp); the lattice is stepped to steady state over them
-// (distributed_lattice.hpp), with the residual and the run-time guard summed
-// over the ranks. Each rank's fields come on its local lattice, halos filled, as
-// the renderer's part reads them (render.hpp). Time stepping only: the sweeps
-// run along whole rows and planes of the lattice in order, so over ranks they
-// would be a pipeline of one block at a time per direction; that is not built.
-// The physical model only: the seed's runs on one rank.
+// (sun_march.hpp); each rank steps its local lattice with the scene kernel's
+// own stepper (its instruction set, in place), the halos exchanged after every
+// step (SceneStepperOverRanks), the residual and the run-time guard summed over
+// the ranks. Each rank's fields come on its local lattice, halos filled, as the
+// renderer's part reads them (render.hpp). Time stepping only: the sweeps run
+// along whole rows and planes in order, so over ranks they would be a pipeline
+// of one block at a time per direction; that is not built.
 #include <mpi.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "lbl/core/block_mask.hpp"
-#include "lbl/core/lattice.hpp"
+#include "lbl/core/buffer.hpp"
 #include "lbl/core/source.hpp"
-#include "lbl/layout/soa.hpp"
 #include "lbl/mpi/distributed_lattice.hpp"
 #include "lbl/mpi/sun_march.hpp"
-#include "lbl/scene/compiled_kernel.hpp"
+#include "lbl/scene/kernel.hpp"
 #include "lbl/scene/lighting.hpp"
 
 namespace lbl::mpi {
@@ -66,71 +67,126 @@ inline std::vector<float> on_local_lattice(const CartesianGrid& grid, const std:
     return field;
 }
 
-namespace detail {
+/// A scene kernel's stepper on a rank's local lattice (Block::local()), its halos exchanged after
+/// every step, as scene::iterate_to_steady_state drives it over the ranks (scene::DistributedStepper).
+///
+/// Two-buffer lattices get, after each step, the populations crossing into the block copied into
+/// their halos (as DistributedLattice). In place (the AA pattern, streaming.hpp) the steps
+/// alternate. After a local step (even count) the next step reads f_i of a halo site from its
+/// slot opp(i): the owned sites along each face send those slots of the directions crossing to the
+/// neighbour. After a neighbour step (odd count) each site has written f_i into slot i of the site
+/// at r + c_i, some of them in the halo: those go back to the neighbour that owns the site, into
+/// its owned sites' slots (the halo sites' own writes there, from halo values, are overwritten).
+/// Axes go x, y, z in turn both ways, so edges and corners travel through the halos.
+class SceneStepperOverRanks {
+public:
+    SceneStepperOverRanks(const CartesianGrid& grid, std::unique_ptr<scene::SceneStepper> stepper,
+                          const scene::LatticeInfo& lattice)
+        : grid_(grid), stepper_(std::move(stepper)) {
+        const Extents l = grid.block().local(), e = stepper_->extents();
+        if (e.nx != l.nx || e.ny != l.ny || e.nz != l.nz)
+            throw std::invalid_argument("a stepper over ranks steps the rank's local lattice");
+        const auto& c = lattice.velocities;
+        opposite_.resize(c.size());
+        for (std::size_t i = 0; i < c.size(); ++i)
+            for (std::size_t j = 0; j < c.size(); ++j)
+                if (c[j][0] == -c[i][0] && c[j][1] == -c[i][1] && c[j][2] == -c[i][2]) opposite_[i] = int(j);
+        for (int a = 0; a < 3; ++a)
+            for (int side = 0; side < 2; ++side)
+                for (std::size_t i = 0; i < c.size(); ++i)
+                    if (side == 0 ? c[i][std::size_t(a)] < 0 : c[i][std::size_t(a)] > 0)
+                        crossing_[std::size_t(a)][std::size_t(side)].push_back(int(i));
+    }
 
-/// Calls f with the collision of a kernel key, for the keys stepped over ranks (the physical model's).
-template <class F>
-void with_collision(const scene::KernelKey& key, const scene::Scene& scene, const scene::Medium& medium, F&& f) {
-    using scene::BackendKind, scene::CollisionKind, scene::DensityKind, scene::LatticeKind, scene::RestKind;
-    constexpr scene::KernelKey iso19{BackendKind::cpu, LatticeKind::d3q19, CollisionKind::physical_isotropic,
-                                     RestKind::norest, DensityKind::masked};
-    constexpr scene::KernelKey hg19{BackendKind::cpu, LatticeKind::d3q19, CollisionKind::physical_henyey_greenstein,
-                                    RestKind::norest, DensityKind::masked};
-    constexpr scene::KernelKey iso27{BackendKind::cpu, LatticeKind::d3q27, CollisionKind::physical_isotropic,
-                                     RestKind::norest, DensityKind::masked};
-    constexpr scene::KernelKey hg27{BackendKind::cpu, LatticeKind::d3q27, CollisionKind::physical_henyey_greenstein,
-                                    RestKind::norest, DensityKind::masked};
-    if (key == iso19) return f(scene::make_collision<iso19>(scene, medium));
-    if (key == hg19) return f(scene::make_collision<hg19>(scene, medium));
-    if (key == iso27) return f(scene::make_collision<iso27>(scene, medium));
-    if (key == hg27) return f(scene::make_collision<hg27>(scene, medium));
-    throw std::invalid_argument("over MPI ranks lbl lights the physical model on the CPU; " +
-                                scene::kernel_name(key) + " runs on one rank");
-}
+    void advance(long long steps) {
+        for (long long t = 0; t < steps; ++t) {
+            stepper_->advance(1);
+            exchange();
+        }
+    }
+    /// The population count of the sites this rank owns (the residual's and the guard's field).
+    void density(std::vector<float>& rho) const {
+        stepper_->density(local_);
+        owned_part(local_, rho);
+    }
+    /// The fluence on the local lattice, halos filled.
+    void fluence(std::vector<float>& out) {
+        stepper_->fluence(out);
+        fill_halo(std::span<float>(out), 1);
+    }
+    /// The fluence by direction on the local lattice (of `directions` only, where not empty), halos filled.
+    void directional_fluence(Buffer<float>& out, std::span<const int> directions) {
+        stepper_->directional_fluence(out, directions);
+        const int n = directions.empty() ? int(opposite_.size()) : int(directions.size());
+        fill_halo(std::span<float>(out.data(), out.size()), n);
+    }
+    [[nodiscard]] std::size_t sites() const { return grid_.block().owned_extents().sites(); }
+    [[nodiscard]] Extents extents() const { return grid_.block().owned_extents(); }
+    [[nodiscard]] std::array<long long, 3> origin() const { return grid_.block().begin; }
+    void sum_over_ranks(std::span<double> values) const {
+        require_success(
+            MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_SUM, grid_.comm()),
+            "MPI_Allreduce");
+    }
+    /// Bytes this rank sent per step, on average; seconds spent exchanging in all.
+    [[nodiscard]] double halo_bytes_per_step() const { return steps_ ? bytes_ / double(steps_) : 0.0; }
+    [[nodiscard]] double communication_seconds() const { return seconds_; }
 
-/// A lattice of collision C stepped over the ranks: to steady state, or `fixed_steps` steps.
-struct SteppedLight {
-    scene::SteadyStateReport report;
-    std::vector<float> fluence;
-    Buffer<float> directional;
-    double halo_bytes_per_step = 0.0, seconds = 0.0;
+private:
+    void exchange() {
+        const double start = MPI_Wtime();
+        const Extents e = stepper_->extents();
+        const bool in_place = stepper_->stored_in_place();
+        const bool odd = stepper_->steps_taken() % 2 != 0;
+        const bool back = in_place && odd;      // a neighbour step: halo slots back to their owners
+        const bool swapped = in_place && !odd;  // a local step: f_i in slot opp(i)
+        auto slots = [&](int a, int side) {
+            slots_ = crossing_[std::size_t(a)][std::size_t(side)];
+            if (swapped)
+                for (int& k : slots_) k = opposite_[std::size_t(k)];
+            return std::span<const int>(slots_);
+        };
+        auto halo_plane = [&](int a, int side) { return side == 0 ? 0LL : e[a] - 1; };
+        auto owned_plane = [&](int a, int side) { return side == 0 ? 1LL : e[a] - 2; };
+        bytes_ += exchange_faces<float>(
+            grid_, buffers_,
+            [&](int a, int side, std::vector<float>& out) {
+                stepper_->read_plane(a, back ? halo_plane(a, side) : owned_plane(a, side), slots(a, side), out);
+            },
+            [&](int a, int side, const std::vector<float>& in) {
+                // What comes from the neighbour at `side` crosses towards the other side.
+                stepper_->write_plane(a, back ? owned_plane(a, side) : halo_plane(a, side), slots(a, 1 - side), in);
+            });
+        ++steps_;
+        seconds_ += MPI_Wtime() - start;
+    }
+    void fill_halo(std::span<float> field, int components) {
+        const double start = MPI_Wtime();
+        exchange_halo(grid_, stepper_->extents(), field, components, buffers_);
+        seconds_ += MPI_Wtime() - start;
+    }
+    void owned_part(const std::vector<float>& local, std::vector<float>& out) const {
+        const Block& b = grid_.block();
+        const Extents o = b.owned_extents(), l = b.local();
+        out.resize(o.sites());
+        for (long long z = 0; z < o.nz; ++z)
+            for (long long y = 0; y < o.ny; ++y) {
+                const std::size_t from = l.site(b.begin[0] - b.origin(0), y + b.begin[1] - b.origin(1),
+                                                z + b.begin[2] - b.origin(2));
+                std::copy_n(local.begin() + std::ptrdiff_t(from), o.nx, out.begin() + std::ptrdiff_t(o.site(0, y, z)));
+            }
+    }
+
+    const CartesianGrid& grid_;
+    std::unique_ptr<scene::SceneStepper> stepper_;
+    std::vector<int> opposite_;
+    std::array<std::array<std::vector<int>, 2>, 3> crossing_;  // [axis][towards low, high]: directions
+    std::vector<int> slots_;
+    FaceBuffers<float> buffers_;
+    mutable std::vector<float> local_;
+    double bytes_ = 0.0, seconds_ = 0.0;
+    long long steps_ = 0;
 };
-
-template <class C>
-SteppedLight step_over_ranks(const CartesianGrid& grid, const C& collision, const DensityField<float>& density,
-                             std::span<const double> inflow, const Source* source,
-                             const scene::SteadyStateSettings* steady, long long fixed_steps, bool by_direction,
-                             std::span<const int> directions) {
-    using D = typename C::descriptor;
-    using Lat = Lattice<D, layout::SoA, float, streaming::two_buffer>;
-    const Block& b = grid.block();
-    DistributedLattice<Lat> lattice(grid.comm(), b.global, b.boundaries, b.dims);
-    for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[std::size_t(i)]);
-    const SparseDensity<float> sparse(density);
-    const SourcedDensity<SparseDensity<float>> sourced(sparse, source, D::q);
-    Stepper<Lat, C, SourcedDensity<SparseDensity<float>>> stepper(lattice, collision, sourced);
-    SteppedLight out;
-    if (steady) {
-        out.report = scene::iterate_to_steady_state(stepper, *steady, "lighting");
-    } else {
-        const auto start = std::chrono::steady_clock::now();
-        stepper.advance(fixed_steps);
-        out.report.steps = fixed_steps;
-        out.report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-    lattice.lattice().site_densities(out.fluence, fluence_weights<C>);
-    lattice.exchange_field(out.fluence, 1);
-    if (by_direction) {
-        lattice.lattice().site_directions(out.directional, fluence_weights<C>, directions);
-        const int n = directions.empty() ? D::q : int(directions.size());
-        lattice.exchange_field(std::span<float>(out.directional.data(), out.directional.size()), n);
-    }
-    out.halo_bytes_per_step = lattice.halo_bytes_per_step();
-    out.seconds = lattice.communication_seconds();
-    return out;
-}
-
-}  // namespace detail
 
 /// Lights `whole` over the ranks of `grid`: `whole` describes the scene (its extents the whole
 /// lattice's, its density unset); `density` holds this rank's part, two sites around its block
@@ -170,8 +226,6 @@ inline scene::Illumination light_scene(const CartesianGrid& grid, const scene::S
         scene::detail::plan_lighting(local, settings, kernels, cpu, whole.extents, density ? largest : 1.0);
     scene::Illumination& result = plan.result;
     const scene::Medium& medium = result.lattice_medium.medium;
-    const DensityField<float> ones(local.extents, std::vector<float>(local.extents.sites(), 1.0f));
-    const DensityField<float>& field = local.density ? *local.density : ones;
 
     std::optional<scene::detail::MarchedSun> marched;
     if (plan.source) {
@@ -179,7 +233,7 @@ inline scene::Illumination light_scene(const CartesianGrid& grid, const scene::S
         const std::vector<float> transmittance =
             on_local_lattice(grid, sun_transmittance(grid, density, medium, whole.sun, whole.voxel_size));
         marched = scene::detail::sun_first_collisions(local, medium, result.directions, transmittance,
-                                                      density ? field.data() : nullptr);
+                                                      local.density ? local.density->data() : nullptr);
         // The guard's inflow: the source's strength over the sites each rank owns.
         double strength = 0.0;
         const Extents o = b.owned_extents();
@@ -195,16 +249,16 @@ inline scene::Illumination light_scene(const CartesianGrid& grid, const scene::S
     const bool by_direction = settings.directional && !medium.isotropic();
     Communication exchanged;
     exchanged.dims = b.dims;
-    detail::with_collision(plan.kernel->key(), local, medium, [&](const auto& collision) {
-        detail::SteppedLight light =
-            detail::step_over_ranks(grid, collision, field, plan.inflow, marched ? &marched->source : nullptr,
-                                    &plan.steady, 0, by_direction, {});
-        result.report = light.report;
-        result.total = std::move(light.fluence);
-        result.directional = std::move(light.directional);
-        exchanged.halo_bytes_per_step = light.halo_bytes_per_step;
-        exchanged.seconds += light.seconds;
-    });
+    {
+        SceneStepperOverRanks stepper(
+            grid, plan.kernel->stepper(plan.inflow, marched ? &marched->source : nullptr, settings.storage),
+            result.directions);
+        result.report = scene::iterate_to_steady_state(stepper, plan.steady, "lighting");
+        stepper.fluence(result.total);
+        if (by_direction) stepper.directional_fluence(result.directional, {});
+        exchanged.halo_bytes_per_step = stepper.halo_bytes_per_step();
+        exchanged.seconds += stepper.communication_seconds();
+    }
     if (marched) {
         scene::detail::add_marched_sun(result, *marched, plan.sun_inflow, plan.sun_directions);
     } else if (settings.uncollided) {
@@ -214,14 +268,13 @@ inline scene::Illumination light_scene(const CartesianGrid& grid, const scene::S
         const auto uncollided = kernels.make(scene::choose_uncollided_kernel(local, cpu.backend), local, none, cpu);
         if (!result.directional.empty()) result.uncollided_directions = plan.sun_directions;
         result.uncollided_steps = scene::uncollided_steps(whole.extents);
-        detail::with_collision(uncollided->key(), local, none, [&](const auto& collision) {
-            detail::SteppedLight light = detail::step_over_ranks(
-                grid, collision, field, uncollided->inflow(whole.sun, 0.0), nullptr, nullptr, result.uncollided_steps,
-                !result.uncollided_directions.empty(), result.uncollided_directions);
-            result.uncollided = std::move(light.fluence);
-            result.uncollided_directional = std::move(light.directional);
-            exchanged.seconds += light.seconds;
-        });
+        SceneStepperOverRanks stepper(grid, uncollided->stepper(uncollided->inflow(whole.sun, 0.0)),
+                                      uncollided->lattice());
+        stepper.advance(result.uncollided_steps);
+        stepper.fluence(result.uncollided);
+        if (!result.uncollided_directions.empty())
+            stepper.directional_fluence(result.uncollided_directional, result.uncollided_directions);
+        exchanged.seconds += stepper.communication_seconds();
         result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     if (communication) *communication = exchanged;
