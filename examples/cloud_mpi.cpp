@@ -187,7 +187,8 @@ int run_over_ranks(Options o) {
         std::vector<float> sun_transmittance;
         if (look.mode == render::InScattering::single_plus_multiple) {
             sun_transmittance = mpi::on_local_lattice(
-                grid, mpi::sun_transmittance(grid, &density, light.lattice_medium.medium, scene.sun, scene.voxel_size));
+                grid,
+                mpi::sun_transmittance(grid, &density, light.lattice_medium.medium, scene.sun, scene.voxel_size, true));
             volume.sun_transmittance = sun_transmittance.data();
         }
         const render::Image image = mpi::render(grid, *camera, volume, scene.medium, scene.sun, render::Sky{},
@@ -228,9 +229,8 @@ int run_over_ranks(Options o) {
         std::printf("  %-15s %s\n", "volume", source.c_str());
         std::printf("  %-15s %s = %zu sites, %s\n", "lattice", dims(scene.extents).c_str(), scene.extents.sites(),
                     light.kernel.c_str());
-        std::printf("  %-15s %d MPI ranks, blocks %d x %d x %d (the largest %s with its halo), %d threads each\n",
-                    "ranks", ranks, block.dims[0], block.dims[1], block.dims[2], dims(Extents{block.local()}).c_str(),
-                    omp_get_max_threads());
+        std::printf("  %-15s %d MPI ranks, blocks %d x %d x %d (rank 0's %s with its halo)\n", "ranks", ranks,
+                    block.dims[0], block.dims[1], block.dims[2], dims(block.local()).c_str());
         std::printf(
             "  %-15s %s per step over all ranks (the most a rank sends: %s); %.2f s exchanging at most, "
             "%.1f%% of the lighting\n",

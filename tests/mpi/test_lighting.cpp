@@ -145,7 +145,7 @@ TEST_CASE("mpi: the default cloud lit and rendered over ranks is one rank's", "[
         const render::VolumePart volume_part = mpi::volume_part(grid.block());
         volume.part = &volume_part;
         const std::vector<float> sun_t = mpi::on_local_lattice(
-            grid, mpi::sun_transmittance(grid, &part, light.lattice_medium.medium, whole.sun, 1.0));
+            grid, mpi::sun_transmittance(grid, &part, light.lattice_medium.medium, whole.sun, 1.0, true));
         volume.sun_transmittance = sun_t.data();
         const render::Image image =
             mpi::render(grid, camera, volume, whole.medium, whole.sun, render::Sky{}, lit.settings(0.5));

@@ -180,12 +180,38 @@ private:
 
 }  // namespace detail
 
+/// Per site this rank owns, whether a lookup at a point of positive density can read it: a site
+/// with density lies within one site.
+inline std::vector<unsigned char> near_density(const Block& b, const DensityPart& density) {
+    const Extents o = b.owned_extents();
+    std::vector<unsigned char> near(o.sites(), 0);
+#pragma omp parallel for collapse(2) schedule(static)
+    for (long long z = 0; z < o.nz; ++z)
+        for (long long y = 0; y < o.ny; ++y)
+            for (long long x = 0; x < o.nx; ++x) {
+                const std::array<long long, 3> at{x + b.begin[0], y + b.begin[1], z + b.begin[2]};
+                std::array<long long, 3> lo{}, hi{};
+                for (std::size_t a = 0; a < 3; ++a) {
+                    lo[a] = std::max(0LL, at[a] - 1);
+                    hi[a] = std::min(b.global[int(a)] - 1, at[a] + 1);
+                }
+                bool found = false;
+                for (long long k = lo[2]; k <= hi[2] && !found; ++k)
+                    for (long long j = lo[1]; j <= hi[1] && !found; ++j)
+                        for (long long i = lo[0]; i <= hi[0] && !found; ++i) found = density(i, j, k) > 0.0;
+                near[o.site(x, y, z)] = found;
+            }
+    return near;
+}
+
 /// exp(-optical depth) from each site this rank owns (its owned extents' order) to the box towards
 /// the sun, as render::sun_transmittance_grid gives it on one rank. `density` covers the block and
-/// two sites around it (Block::grown(2)); no density: a homogeneous medium.
+/// two sites around it (Block::grown(2)); no density: a homogeneous medium. With
+/// `only_near_density` (what the renderer reads) the sites no lookup of positive density reads
+/// are left at 1 and cost nothing.
 [[nodiscard]] inline std::vector<float> sun_transmittance(const CartesianGrid& grid, const DensityPart* density,
                                                           const scene::Medium& medium, const scene::Sun& sun,
-                                                          double voxel_size) {
+                                                          double voxel_size, bool only_near_density = false) {
     const Block& mine = grid.block();
     render::Volume whole;
     whole.extents = mine.global;
@@ -216,16 +242,28 @@ private:
     }
     const detail::SunMarch march(mine, *density, sigma_t, to_sun);
     std::vector<double> part, depth;
+    const std::vector<unsigned char> mine_near = only_near_density ? near_density(mine, *density)
+                                                                   : std::vector<unsigned char>{};
+    std::vector<unsigned char> needed;
     for (int rank = 0; rank < grid.ranks(); ++rank) {
         const Block theirs = grid.block_of(rank);
-        part.assign(theirs.owned_extents().sites(), 0.0);
-        for_sites(theirs, [&](std::size_t s, long long x, long long y, long long z) { part[s] = march.part(x, y, z); });
+        const std::size_t sites = theirs.owned_extents().sites();
+        if (only_near_density) {  // the rank whose sites they are says which are read
+            needed = rank == grid.rank() ? mine_near : std::vector<unsigned char>(sites);
+            require_success(MPI_Bcast(needed.data(), int(sites), MPI_UNSIGNED_CHAR, rank, grid.comm()), "MPI_Bcast");
+        }
+        part.assign(sites, 0.0);
+        for_sites(theirs, [&](std::size_t s, long long x, long long y, long long z) {
+            if (!only_near_density || needed[s]) part[s] = march.part(x, y, z);
+        });
         if (rank == grid.rank()) depth.assign(part.size(), 0.0);
         require_success(MPI_Reduce(part.data(), rank == grid.rank() ? depth.data() : nullptr, int(part.size()),
                                    MPI_DOUBLE, MPI_SUM, rank, grid.comm()),
                         "MPI_Reduce");
     }
-    for (std::size_t s = 0; s < depth.size(); ++s) transmittance[s] = static_cast<float>(std::exp(-sigma_t * depth[s]));
+    for (std::size_t s = 0; s < depth.size(); ++s)
+        transmittance[s] = only_near_density && !mine_near[s] ? 1.0f
+                                                              : static_cast<float>(std::exp(-sigma_t * depth[s]));
     return transmittance;
 }
 

@@ -485,27 +485,28 @@ inline constexpr double opaque_transmittance = 1e-4;
             const Ray ray = camera.ray(column + 0.5, row + 0.5);
             const Eigen::Vector3d origin = ray.origin / volume.voxel_size;  // lattice units from here on
             const Eigen::Vector3d& d = ray.direction;
-            // The direction towards the camera is -d: the sun's phase value is one per ray, and so
-            // are the weights of the lattice's directions.
-            const double sun_phase = single ? sun.intensity * phase(-sun_direction.dot(d)) * isotropic * single_scale
-                                            : 0.0;
-            const std::vector<double> towards_camera = directional ? detail::directional_weights(*volume.angular, -d,
-                                                                                                 lattice_medium.g)
-                                                                   : std::vector<double>{};
             double scattered = 0.0;
             auto [t0, t1] = detail::box_span(origin, d, Eigen::Vector3d::Zero(), size);
             t0 = std::max(t0, 0.0);
-            if (t0 < t1) {
-                const auto steps = static_cast<long long>(std::ceil((t1 - t0) / h));
-                long long first = 0, end = steps;
-                if (part) {  // only samples in the part's box can be its own
-                    auto corner = [](const std::array<long long, 3>& c) {
-                        return Eigen::Vector3d(double(c[0]), double(c[1]), double(c[2]));
-                    };
-                    const auto [b0, b1] = detail::box_span(origin, d, corner(part->owned_begin), corner(part->owned_end));
-                    first = b0 > b1 ? steps : std::max(0LL, static_cast<long long>(std::floor((b0 - t0) / h)) - 1);
-                    end = b0 > b1 ? steps : std::min(steps, static_cast<long long>(std::ceil((b1 - t0) / h)) + 1);
-                }
+            const auto steps = t0 < t1 ? static_cast<long long>(std::ceil((t1 - t0) / h)) : 0LL;
+            long long first = 0, end = steps;
+            if (part && steps > 0) {  // only samples in the part's box can be its own
+                auto corner = [](const std::array<long long, 3>& c) {
+                    return Eigen::Vector3d(double(c[0]), double(c[1]), double(c[2]));
+                };
+                const auto [b0, b1] = detail::box_span(origin, d, corner(part->owned_begin), corner(part->owned_end));
+                first = b0 > b1 ? steps : std::max(0LL, static_cast<long long>(std::floor((b0 - t0) / h)) - 1);
+                end = b0 > b1 ? steps : std::min(steps, static_cast<long long>(std::ceil((b1 - t0) / h)) + 1);
+            }
+            if (first < end) {
+                // The direction towards the camera is -d: the sun's phase value is one per ray, and
+                // so are the weights of the lattice's directions.
+                const double sun_phase = single
+                                             ? sun.intensity * phase(-sun_direction.dot(d)) * isotropic * single_scale
+                                             : 0.0;
+                const std::vector<double> towards_camera = directional ? detail::directional_weights(
+                                                                             *volume.angular, -d, lattice_medium.g)
+                                                                       : std::vector<double>{};
                 const Eigen::Vector3d local_origin = origin - shift;
                 for (long long i = first; i < end; ++i) {
                     const double ta = t0 + double(i) * h, tb = std::min(ta + h, t1), dt = tb - ta;
