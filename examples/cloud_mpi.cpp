@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
@@ -24,6 +26,7 @@
 #include <lbl/mpi/lighting.hpp>
 #include <lbl/mpi/render.hpp>
 #include <lbl/render/lit_scene.hpp>
+#include <lbl/scene/cloud_generator.hpp>
 
 #include "cloud_parts.hpp"
 
@@ -65,14 +68,17 @@ std::vector<float> scatter_density(const mpi::CartesianGrid& grid, const Density
     return mine;
 }
 
-/// Bytes a rank holds per site of its local lattice while it lights and renders: the two
-/// buffers of populations, the density (its region, the local copy and the lattice's), the
-/// fields handed out, the sun's source, and the renderer's copies.
+/// Bytes a rank holds per site of its local lattice, the most of its two phases. Lighting: the
+/// populations (in place), the density (its region and the local copy), the sun's source and
+/// uncollided light, the fields handed out. Rendering: the density, those fields, the renderer's
+/// copies of the scattered light and its sun transmittance.
 double bytes_per_local_site(const RunPlan& plan, bool directional) {
     const double q = plan.scene.lattice == scene::LatticeKind::d3q27 ? 27.0 : 19.0;
-    const double fields = (2.0 + (directional ? q : 0.0)) * sizeof(float);
-    return 2.0 * q * sizeof(float) + 3.0 * sizeof(float) + fields + 2.0 * sizeof(float) +
-           (plan.rendered ? fields : 0.0);
+    const double by_direction = directional ? q * sizeof(float) : 0.0;
+    const double fields = 2.0 * sizeof(float) + by_direction;  // total and uncollided, and by direction
+    const double lighting = q * sizeof(float) + 2.0 * sizeof(float) + sizeof(float) + fields;
+    const double rendering = 2.0 * sizeof(float) + fields + (plan.rendered ? 2.0 * sizeof(float) + by_direction : 0.0);
+    return std::max(lighting, rendering);
 }
 
 }  // namespace
@@ -99,37 +105,56 @@ int run_over_ranks(Options o) {
     if (rank != 0) settings.steady.progress = 0;  // rank 0 reports for all
     const scene::KernelTable kernels = kernels::lbl_kernels();
 
-    // Rank 0 makes the density; every rank learns the lattice's extents.
+    // Rank 0 makes the density; every rank learns the lattice's extents (a generated cloud's
+    // before it is made, so that the memory is checked first).
     const auto load_start = std::chrono::steady_clock::now();
     std::optional<DensityField<float>> whole;
     std::string source;
-    mpi::agree(world, [&] {
-        if (rank == 0) whole = load_density(o.volume, source, [](const Extents&) {});
-    });
-    long long extents[3] = {0, 0, 0};
-    if (rank == 0) extents[0] = whole->extents().nx, extents[1] = whole->extents().ny, extents[2] = whole->extents().nz;
-    mpi::require_success(MPI_Bcast(extents, 3, MPI_LONG_LONG, 0, world), "MPI_Bcast");
+    const bool generated = o.volume.input.empty();
+    auto make_density = [&] {
+        mpi::agree(world, [&] {
+            if (rank == 0) whole = load_density(o.volume, source, [](const Extents&) {});
+        });
+    };
+    long long extents[3] = {o.volume.size, o.volume.size, o.volume.size};
+    if (!generated) {
+        make_density();
+        if (rank == 0)
+            extents[0] = whole->extents().nx, extents[1] = whole->extents().ny, extents[2] = whole->extents().nz;
+        mpi::require_success(MPI_Bcast(extents, 3, MPI_LONG_LONG, 0, world), "MPI_Bcast");
+    }
     scene.extents = Extents{extents[0], extents[1], extents[2]};
     const mpi::CartesianGrid grid(world, scene.extents, Boundaries::open());
     const mpi::Block& block = grid.block();
 
-    // Every rank's part fits beside those of the ranks on its machine.
+    // Every rank's part fits in what the rank may hold (LBL_MEMORY_LIMIT, its cgroup, RLIMIT_AS),
+    // and beside those of the ranks on its machine in the machine's memory.
     const bool directional = settings.directional && !scene::lattice_medium(scene).medium.isotropic();
     MPI_Comm node = MPI_COMM_NULL;
     mpi::require_success(MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node),
                          "MPI_Comm_split_type");
     double need = bytes_per_local_site(plan, directional) * double(block.local().sites());
-    if (rank == 0) need += sizeof(float) * double(scene.extents.sites());  // the whole density, until sent
+    // Rank 0 holds the whole density until it is sent, and a generated cloud's automaton before.
+    if (rank == 0)
+        need = std::max(need,
+                        (generated ? scene::generator_bytes_per_site : sizeof(float)) * double(scene.extents.sites()));
     double on_node = 0.0;
     mpi::require_success(MPI_Allreduce(&need, &on_node, 1, MPI_DOUBLE, MPI_SUM, node), "MPI_Allreduce");
     int node_ranks = 1;
     MPI_Comm_size(node, &node_ranks);
     MPI_Comm_free(&node);
     mpi::agree(world, [&] {
-        require_memory("lighting a " + dims(scene.extents) + " lattice over " + std::to_string(ranks) + " ranks (" +
-                           std::to_string(node_ranks) + " on this machine)",
-                       on_node, "more machines, fewer ranks a machine, or a smaller --size");
+        const std::string what = "lighting a " + dims(scene.extents) + " lattice over " + std::to_string(ranks) +
+                                 " ranks";
+        const std::string hint = "more machines, fewer ranks a machine, or a smaller --size";
+        require_memory(what + " (a rank's part)", need, hint);
+        const double machine = std::min(lbl::detail::proc_kilobytes("/proc/meminfo", "MemAvailable"),
+                                        lbl::detail::cgroup_memory_left());
+        if (node_ranks > 1 && std::isfinite(machine))
+            require_memory(what + " (the " + std::to_string(node_ranks) + " ranks on this machine)", on_node, hint,
+                           machine);
     });
+    if (generated) make_density();
     const std::vector<float> region_values = scatter_density(grid, whole ? &*whole : nullptr);
     whole.reset();
     const mpi::DensityPart density{block.grown(2), region_values.data()};

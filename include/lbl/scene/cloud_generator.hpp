@@ -113,13 +113,16 @@ inline double ellipsoid_weight(const CloudParameters& p, long long x, long long 
     return w;
 }
 
+/// What generate_cloud holds per site while it runs: the automaton's three states and the next
+/// one, the weights, the average and the result.
+inline constexpr double generator_bytes_per_site = 4 * sizeof(std::uint8_t) + sizeof(double) + 2 * sizeof(float);
+
 inline DensityField<float> generate_cloud(const CloudParameters& p) {
     p.validate();
     const Extents e = p.extents;
-    // The automaton's three states and the next one, the weights, the average and the result.
-    require_memory("generating a " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz) +
-                       " cloud",
-                   double(e.sites()) * (4 * sizeof(std::uint8_t) + sizeof(double) + 2 * sizeof(float)));
+    require_memory(
+        "generating a " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz) + " cloud",
+        double(e.sites()) * generator_bytes_per_site);
     CloudAutomaton automaton(e);
     std::vector<double> weight(e.sites());
     for (long long z = 0; z < e.nz; ++z)
