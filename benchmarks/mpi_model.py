@@ -10,7 +10,7 @@ Per step and node: t = sites / P + (halo bytes / link bandwidth + messages * lat
 step. The blocks are chosen as lbl::mpi::choose_dims chooses them (least cut area)."""
 import argparse
 
-BYTES_PER_SITE = {"d3q19": 19 * 4 * 2 + 4, "d3q27": 27 * 4 * 2 + 4}  # two float buffers, a density
+BYTES_PER_SITE = {"d3q19": 19 * 4 + 4, "d3q27": 27 * 4 + 4}  # float populations in place (lbl-cloud), a density
 CROSSING = {"d3q19": 5, "d3q27": 9}  # directions that cross a face
 
 
