@@ -687,9 +687,11 @@ namespace {
 
 /// Runs lbl-cloud on `ranks` MPI ranks of one thread each.
 Result run_over_ranks(int ranks, const std::string& args) {
+    // As the mpi.ranks_* tests: root allowed, no single-copy transport, and no LeakSanitizer
+    // reports of Open MPI's own allocations (sanitized builds).
     return run_tool(args,
                     "OMP_NUM_THREADS=1 OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
-                    "OMPI_MCA_btl_vader_single_copy_mechanism=none " LBL_MPIEXEC " -np " +
+                    "OMPI_MCA_btl_vader_single_copy_mechanism=none ASAN_OPTIONS=detect_leaks=0 " LBL_MPIEXEC " -np " +
                         std::to_string(ranks) + " --oversubscribe ");
 }
 

@@ -166,6 +166,18 @@ double exchange_halo(const CartesianGrid& grid, const Extents& e, std::span<T> f
         });
 }
 
+/// The values of the sites a rank owns, in its owned extents' order, of a field on its local lattice.
+inline void owned_part(const Block& b, const std::vector<float>& local, std::vector<float>& out) {
+    const Extents o = b.owned_extents(), l = b.local();
+    out.resize(o.sites());
+    for (long long z = 0; z < o.nz; ++z)
+        for (long long y = 0; y < o.ny; ++y) {
+            const std::size_t from = l.site(b.begin[0] - b.origin(0), y + b.begin[1] - b.origin(1),
+                                            z + b.begin[2] - b.origin(2));
+            std::copy_n(local.begin() + std::ptrdiff_t(from), o.nx, out.begin() + std::ptrdiff_t(o.site(0, y, z)));
+        }
+}
+
 /// A two-buffer lattice of type Lat over the ranks of a CartesianGrid, its halos kept current.
 template <class Lat>
 class DistributedLattice {
@@ -283,14 +295,7 @@ public:
     }
     void density(std::vector<float>& rho) const {
         lattice_.lattice().site_densities(local_);
-        const Block& b = lattice_.block();
-        const Extents o = b.owned_extents();
-        rho.resize(o.sites());
-        for (long long z = 0; z < o.nz; ++z)
-            for (long long y = 0; y < o.ny; ++y) {
-                const std::size_t from = lattice_.local_site(b.begin[0], b.begin[1] + y, b.begin[2] + z);
-                std::copy_n(local_.begin() + std::ptrdiff_t(from), o.nx, rho.begin() + std::ptrdiff_t(o.site(0, y, z)));
-            }
+        owned_part(lattice_.block(), local_, rho);
     }
     [[nodiscard]] std::size_t sites() const { return lattice_.block().owned_extents().sites(); }
     [[nodiscard]] Extents extents() const { return lattice_.block().owned_extents(); }

@@ -107,7 +107,7 @@ public:
     /// The population count of the sites this rank owns (the residual's and the guard's field).
     void density(std::vector<float>& rho) const {
         stepper_->density(local_);
-        owned_part(local_, rho);
+        owned_part(grid_.block(), local_, rho);
     }
     /// The fluence on the local lattice, halos filled.
     void fluence(std::vector<float>& out) {
@@ -165,18 +165,6 @@ private:
         exchange_halo(grid_, stepper_->extents(), field, components, buffers_);
         seconds_ += MPI_Wtime() - start;
     }
-    void owned_part(const std::vector<float>& local, std::vector<float>& out) const {
-        const Block& b = grid_.block();
-        const Extents o = b.owned_extents(), l = b.local();
-        out.resize(o.sites());
-        for (long long z = 0; z < o.nz; ++z)
-            for (long long y = 0; y < o.ny; ++y) {
-                const std::size_t from = l.site(b.begin[0] - b.origin(0), y + b.begin[1] - b.origin(1),
-                                                z + b.begin[2] - b.origin(2));
-                std::copy_n(local.begin() + std::ptrdiff_t(from), o.nx, out.begin() + std::ptrdiff_t(o.site(0, y, z)));
-            }
-    }
-
     const CartesianGrid& grid_;
     std::unique_ptr<scene::SceneStepper> stepper_;
     std::vector<int> opposite_;
