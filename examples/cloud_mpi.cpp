@@ -201,9 +201,7 @@ int run_over_ranks(Options o) {
                      light.report.residual, light.report.steps, o.tolerance);
 
     // The image, sort-last; the light field, a block a rank.
-    scene::Scene local = scene;
-    local.extents = block.local();
-    local.density = mpi::cut(density, block.grown(1));
+    const scene::Scene local = mpi::local_scene(block, scene, &density);
     const auto render_start = std::chrono::steady_clock::now();
     if (plan.rendered) {
         const render::RenderSettings look = render_settings(o.image);

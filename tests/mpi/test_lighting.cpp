@@ -137,9 +137,7 @@ TEST_CASE("mpi: the default cloud lit and rendered over ranks is one rank's", "[
         const render::Camera camera = render::framing_camera(*alone.density, 1.0, 48, 36);
         const render::LitScene lit_alone(alone, reference, render::InScattering::single_plus_multiple);
         const render::Image expected = lit_alone.render(camera, render::Sky{}, 0.5);
-        scene::Scene local = whole;
-        local.extents = grid.block().local();
-        local.density = mpi::cut(part, grid.block().grown(1));
+        const scene::Scene local = mpi::local_scene(grid.block(), whole, &part);
         const render::LitScene lit(local, light, render::InScattering::single_plus_multiple);
         render::Volume volume = lit.volume();
         const render::VolumePart volume_part = mpi::volume_part(grid.block());

@@ -128,6 +128,10 @@ struct Block {
     }
     /// The global coordinate of the local lattice's site 0 along an axis.
     [[nodiscard]] long long origin(int a) const { return begin[a] - (halo[a][0] ? 1 : 0); }
+    /// The local lattice's site of a global site in it.
+    [[nodiscard]] std::size_t local_site(long long x, long long y, long long z) const {
+        return local().site(x - origin(0), y - origin(1), z - origin(2));
+    }
     /// The local lattice's boundaries: open where a halo is (its outer face only ever feeds the
     /// halo, which the exchange overwrites), else the whole lattice's.
     [[nodiscard]] Boundaries local_boundaries() const {

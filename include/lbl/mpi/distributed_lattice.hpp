@@ -95,6 +95,24 @@ private:
 /// Sites of a local lattice in a plane normal to axis a.
 inline std::size_t plane_sites(const Extents& e, int a) { return e.sites() / std::size_t(e[a]); }
 
+/// Per axis and face (0 low, 1 high), the directions whose velocity crosses it out of a block.
+using CrossingDirections = std::array<std::array<std::vector<int>, 2>, 3>;
+inline CrossingDirections crossing_directions(std::span<const std::array<int, 3>> velocities) {
+    CrossingDirections crossing;
+    for (std::size_t a = 0; a < 3; ++a)
+        for (std::size_t i = 0; i < velocities.size(); ++i) {
+            if (velocities[i][a] < 0) crossing[a][0].push_back(int(i));
+            if (velocities[i][a] > 0) crossing[a][1].push_back(int(i));
+        }
+    return crossing;
+}
+
+/// Each value summed over the ranks of `comm`, in place.
+inline void sum_over_ranks(MPI_Comm comm, std::span<double> values) {
+    require_success(MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_SUM, comm),
+                    "MPI_Allreduce");
+}
+
 /// The messages of one exchange, towards the low and the high face.
 template <class T>
 struct FaceBuffers {
@@ -168,12 +186,11 @@ double exchange_halo(const CartesianGrid& grid, const Extents& e, std::span<T> f
 
 /// The values of the sites a rank owns, in its owned extents' order, of a field on its local lattice.
 inline void owned_part(const Block& b, const std::vector<float>& local, std::vector<float>& out) {
-    const Extents o = b.owned_extents(), l = b.local();
+    const Extents o = b.owned_extents();
     out.resize(o.sites());
     for (long long z = 0; z < o.nz; ++z)
         for (long long y = 0; y < o.ny; ++y) {
-            const std::size_t from = l.site(b.begin[0] - b.origin(0), y + b.begin[1] - b.origin(1),
-                                            z + b.begin[2] - b.origin(2));
+            const std::size_t from = b.local_site(b.begin[0], y + b.begin[1], z + b.begin[2]);
             std::copy_n(local.begin() + std::ptrdiff_t(from), o.nx, out.begin() + std::ptrdiff_t(o.site(0, y, z)));
         }
 }
@@ -192,16 +209,8 @@ public:
     DistributedLattice(MPI_Comm comm, const Extents& global, const Boundaries& boundaries,
                        std::array<int, 3> fixed_dims = {0, 0, 0})
         : grid_(comm, global, boundaries, fixed_dims),
-          lattice_(grid_.block().local(), grid_.block().local_boundaries()) {
-        for (int a = 0; a < 3; ++a)
-            for (int side = 0; side < 2; ++side) {
-                auto& crossing = crossing_[std::size_t(a)][std::size_t(side)];
-                for (int i = 0; i < q; ++i) {
-                    const int c = detail::velocity<D>(i, a);
-                    if (side == 0 ? c < 0 : c > 0) crossing.push_back(i);
-                }
-            }
-    }
+          lattice_(grid_.block().local(), grid_.block().local_boundaries()),
+          crossing_(crossing_directions(velocities3<D>)) {}
 
     [[nodiscard]] const CartesianGrid& grid() const { return grid_; }
     [[nodiscard]] const Block& block() const { return grid_.block(); }
@@ -246,15 +255,10 @@ public:
 
     /// The local lattice's site of a global site this rank owns.
     [[nodiscard]] std::size_t local_site(long long x, long long y, long long z) const {
-        const Block& b = block();
-        return lattice_.site(x - b.origin(0), y - b.origin(1), z - b.origin(2));
+        return block().local_site(x, y, z);
     }
     /// Each value summed over the ranks, in place.
-    void sum_over_ranks(std::span<double> values) const {
-        require_success(
-            MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_SUM, grid_.comm()),
-            "MPI_Allreduce");
-    }
+    void sum_over_ranks(std::span<double> values) const { mpi::sum_over_ranks(grid_.comm(), values); }
     /// Bytes this rank sent per exchange, on average; seconds spent exchanging in all.
     [[nodiscard]] double halo_bytes_per_step() const { return exchanges_ ? bytes_ / double(exchanges_) : 0.0; }
     [[nodiscard]] double communication_seconds() const { return seconds_; }
@@ -274,7 +278,7 @@ private:
 
     CartesianGrid grid_;
     Lat lattice_;
-    std::array<std::array<std::vector<int>, 2>, 3> crossing_;  // [axis][towards low, high]: directions
+    CrossingDirections crossing_;
     FaceBuffers<T> buffers_;
     FaceBuffers<float> field_buffers_;
     double bytes_ = 0.0, seconds_ = 0.0;

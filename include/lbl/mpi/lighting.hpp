@@ -52,6 +52,15 @@ inline DensityField<float> cut(const DensityPart& from, const Region& to) {
     return DensityField<float>(e, std::move(values));
 }
 
+/// The scene of a rank's local lattice: the whole scene's settings, its extents and density the
+/// block's with its halo (no density: homogeneous).
+inline scene::Scene local_scene(const Block& b, const scene::Scene& whole, const DensityPart* density) {
+    scene::Scene local = whole;
+    local.extents = b.local();
+    if (density) local.density = cut(*density, b.grown(1));
+    return local;
+}
+
 /// One rank's owned values of a field on its local lattice, into a field on it with halos filled.
 inline std::vector<float> on_local_lattice(const CartesianGrid& grid, const std::vector<float>& owned) {
     const Block& b = grid.block();
@@ -60,8 +69,7 @@ inline std::vector<float> on_local_lattice(const CartesianGrid& grid, const std:
     for (long long z = 0; z < o.nz; ++z)
         for (long long y = 0; y < o.ny; ++y)
             for (long long x = 0; x < o.nx; ++x)
-                field[l.site(x + b.begin[0] - b.origin(0), y + b.begin[1] - b.origin(1), z + b.begin[2] - b.origin(2))] =
-                    owned[o.site(x, y, z)];
+                field[b.local_site(x + b.begin[0], y + b.begin[1], z + b.begin[2])] = owned[o.site(x, y, z)];
     FaceBuffers<float> buffers;
     exchange_halo(grid, l, std::span<float>(field), 1, buffers);
     return field;
@@ -82,7 +90,7 @@ class SceneStepperOverRanks {
 public:
     SceneStepperOverRanks(const CartesianGrid& grid, std::unique_ptr<scene::SceneStepper> stepper,
                           const scene::LatticeInfo& lattice)
-        : grid_(grid), stepper_(std::move(stepper)) {
+        : grid_(grid), stepper_(std::move(stepper)), crossing_(crossing_directions(lattice.velocities)) {
         const Extents l = grid.block().local(), e = stepper_->extents();
         if (e.nx != l.nx || e.ny != l.ny || e.nz != l.nz)
             throw std::invalid_argument("a stepper over ranks steps the rank's local lattice");
@@ -91,11 +99,6 @@ public:
         for (std::size_t i = 0; i < c.size(); ++i)
             for (std::size_t j = 0; j < c.size(); ++j)
                 if (c[j][0] == -c[i][0] && c[j][1] == -c[i][1] && c[j][2] == -c[i][2]) opposite_[i] = int(j);
-        for (int a = 0; a < 3; ++a)
-            for (int side = 0; side < 2; ++side)
-                for (std::size_t i = 0; i < c.size(); ++i)
-                    if (side == 0 ? c[i][std::size_t(a)] < 0 : c[i][std::size_t(a)] > 0)
-                        crossing_[std::size_t(a)][std::size_t(side)].push_back(int(i));
     }
 
     void advance(long long steps) {
@@ -123,11 +126,7 @@ public:
     [[nodiscard]] std::size_t sites() const { return grid_.block().owned_extents().sites(); }
     [[nodiscard]] Extents extents() const { return grid_.block().owned_extents(); }
     [[nodiscard]] std::array<long long, 3> origin() const { return grid_.block().begin; }
-    void sum_over_ranks(std::span<double> values) const {
-        require_success(
-            MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_SUM, grid_.comm()),
-            "MPI_Allreduce");
-    }
+    void sum_over_ranks(std::span<double> values) const { mpi::sum_over_ranks(grid_.comm(), values); }
     /// Bytes this rank sent per step, on average; seconds spent exchanging in all.
     [[nodiscard]] double halo_bytes_per_step() const { return steps_ ? bytes_ / double(steps_) : 0.0; }
     [[nodiscard]] double communication_seconds() const { return seconds_; }
@@ -168,7 +167,7 @@ private:
     const CartesianGrid& grid_;
     std::unique_ptr<scene::SceneStepper> stepper_;
     std::vector<int> opposite_;
-    std::array<std::array<std::vector<int>, 2>, 3> crossing_;  // [axis][towards low, high]: directions
+    CrossingDirections crossing_;
     std::vector<int> slots_;
     FaceBuffers<float> buffers_;
     mutable std::vector<float> local_;
@@ -197,9 +196,7 @@ inline scene::Illumination light_scene(const CartesianGrid& grid, const scene::S
         throw std::invalid_argument("the ranks' grid is of another lattice than the scene's");
 
     // The rank's scene: its local lattice and density there; the plan from the whole lattice.
-    scene::Scene local = whole;
-    local.extents = b.local();
-    if (density) local.density = cut(*density, b.grown(1));
+    const scene::Scene local = local_scene(b, whole, density);
     double largest = 0.0;
     if (density) {
         const Extents o = b.owned_extents();
@@ -228,8 +225,8 @@ inline scene::Illumination light_scene(const CartesianGrid& grid, const scene::S
         for (long long z = 0; z < o.nz; ++z)
             for (long long y = 0; y < o.ny; ++y)
                 for (long long x = 0; x < o.nx; ++x)
-                    strength += double(marched->source.strength[local.extents.site(
-                        x + b.begin[0] - b.origin(0), y + b.begin[1] - b.origin(1), z + b.begin[2] - b.origin(2))]);
+                    strength += double(
+                        marched->source.strength[b.local_site(x + b.begin[0], y + b.begin[1], z + b.begin[2])]);
         require_success(MPI_Allreduce(MPI_IN_PLACE, &strength, 1, MPI_DOUBLE, MPI_SUM, grid.comm()), "MPI_Allreduce");
         plan.steady.guard.inflow_per_step += strength;
         result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
