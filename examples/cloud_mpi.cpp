@@ -1,7 +1,8 @@
 // lbl-cloud over MPI ranks (mpirun -np N lbl-cloud ...): the flags and the
 // scene of one rank's run, the lattice split in blocks, one a rank
-// (lbl/mpi/). Rank 0 makes the density and sends each rank its block and the
-// two sites around it; each rank lights its block (time stepping) and renders
+// (lbl/mpi/). Each rank makes its block of the density and the two sites
+// around it, generating it or reading only the voxels of a file that it reads;
+// each rank lights its block (time stepping) and renders
 // its part of every pixel's ray; rank 0 composites the image and writes it and
 // the summary; every rank writes its block of the light field as a .vdb file of
 // its own. A rank that fails ends every rank with its message.
@@ -23,6 +24,7 @@
 #include <lbl/core/system_memory.hpp>
 #include <lbl/io/atomic_file.hpp>
 #include <lbl/kernels/lbl_kernels.hpp>
+#include <lbl/mpi/cloud.hpp>
 #include <lbl/mpi/lighting.hpp>
 #include <lbl/mpi/render.hpp>
 #include <lbl/render/lit_scene.hpp>
@@ -39,33 +41,6 @@ std::string rank_file(const std::string& path, int rank) {
     std::filesystem::path p(path);
     const std::string stem = p.stem().string() + ".rank" + std::to_string(rank);
     return (p.parent_path() / (stem + p.extension().string())).string();
-}
-
-/// Each rank its region of the density, from rank 0, which holds the whole field.
-std::vector<float> scatter_density(const mpi::CartesianGrid& grid, const DensityField<float>* whole) {
-    const Extents& e = grid.block().global;
-    std::vector<float> mine;
-    if (grid.rank() == 0) {
-        std::vector<float> part;
-        for (int r = grid.ranks() - 1; r >= 0; --r) {  // its own last, kept
-            const mpi::Region region = grid.block_of(r).grown(2);
-            const Extents re = region.extents();
-            part.resize(re.sites());
-            for (long long z = 0; z < re.nz; ++z)
-                for (long long y = 0; y < re.ny; ++y)
-                    for (long long x = 0; x < re.nx; ++x)
-                        part[re.site(x, y, z)] =
-                            (*whole)[e.site(x + region.begin[0], y + region.begin[1], z + region.begin[2])];
-            if (r == 0) mine = std::move(part);
-            else
-                mpi::require_success(MPI_Send(part.data(), int(part.size()), MPI_FLOAT, r, 0, grid.comm()), "MPI_Send");
-        }
-    } else {
-        mine.resize(grid.block().grown(2).extents().sites());
-        mpi::require_success(MPI_Recv(mine.data(), int(mine.size()), MPI_FLOAT, 0, 0, grid.comm(), MPI_STATUS_IGNORE),
-                             "MPI_Recv");
-    }
-    return mine;
 }
 
 /// Bytes a rank holds per site of its local lattice, the most of its two phases. Lighting: the
@@ -107,23 +82,29 @@ int run_over_ranks(Options o) {
     if (rank != 0) settings.steady.progress = 0;  // rank 0 reports for all
     const scene::KernelTable kernels = kernels::lbl_kernels();
 
-    // Rank 0 makes the density; every rank learns the lattice's extents (a generated cloud's
-    // before it is made, so that the memory is checked first).
+    // No rank holds the whole density: a generated cloud is made block by block, each rank its own
+    // (mpi::generate_cloud), and each rank reads the voxels of a file that its block reads. Every
+    // rank learns the lattice's extents first (from rank 0's read of the file's header), so that
+    // the memory is checked before the density is made.
     const auto load_start = std::chrono::steady_clock::now();
-    std::optional<DensityField<float>> whole;
     std::string source;
     const bool generated = o.volume.input.empty();
-    auto make_density = [&] {
-        mpi::agree(world, [&] {
-            if (rank == 0) whole = load_density(o.volume, source, [](const Extents&) {});
-        });
-    };
+    VolumeFile file;
     long long extents[3] = {o.volume.size, o.volume.size, o.volume.size};
-    if (!generated) {
-        make_density();
-        if (rank == 0)
-            extents[0] = whole->extents().nx, extents[1] = whole->extents().ny, extents[2] = whole->extents().nz;
-        mpi::require_success(MPI_Bcast(extents, 3, MPI_LONG_LONG, 0, world), "MPI_Bcast");
+    if (generated) {
+        source = generated_cloud_name(o.volume.seed);
+    } else {
+        mpi::agree(world, [&] {
+            if (rank == 0) file = read_volume_file(o.volume);
+        });
+        long long header[9] = {file.extents.nx, file.extents.ny, file.extents.nz};
+        for (int k = 0; k < 6; ++k) header[3 + k] = file.vdb_box[std::size_t(k)];
+        mpi::require_success(MPI_Bcast(header, 9, MPI_LONG_LONG, 0, world), "MPI_Bcast");
+        file.extents = Extents{header[0], header[1], header[2]};
+        for (int k = 0; k < 6; ++k) file.vdb_box[std::size_t(k)] = std::int32_t(header[3 + k]);
+        const Extents lattice = lattice_extents(o.volume, file);
+        extents[0] = lattice.nx, extents[1] = lattice.ny, extents[2] = lattice.nz;
+        source = file_source(o.volume, file);
     }
     scene.extents = Extents{extents[0], extents[1], extents[2]};
     const mpi::CartesianGrid grid(world, scene.extents, Boundaries::open());
@@ -136,10 +117,11 @@ int run_over_ranks(Options o) {
     mpi::require_success(MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node),
                          "MPI_Comm_split_type");
     double need = bytes_per_local_site(plan, directional) * double(block.local().sites());
-    // Rank 0 holds the whole density until it is sent, and a generated cloud's automaton before.
-    if (rank == 0)
-        need = std::max(need,
-                        (generated ? scene::generator_bytes_per_site : sizeof(float)) * double(scene.extents.sites()));
+    // Before the lighting, a generated cloud's automaton on the rank's block and its halo, or the
+    // rank's part of a file.
+    const scene::CloudParameters cloud = scene::cumulus(scene.extents, o.volume.seed);
+    need = std::max(need, generated ? scene::generator_bytes(cloud, Region{block.begin, block.end}, 2)
+                                    : density_part_bytes(o.volume, file, block.grown(2)));
     double on_node = 0.0;
     mpi::require_success(MPI_Allreduce(&need, &on_node, 1, MPI_DOUBLE, MPI_SUM, node), "MPI_Allreduce");
     int node_ranks = 1;
@@ -156,9 +138,18 @@ int run_over_ranks(Options o) {
             require_memory(what + " (the " + std::to_string(node_ranks) + " ranks on this machine)", on_node, hint,
                            machine);
     });
-    if (generated) make_density();
-    const std::vector<float> region_values = scatter_density(grid, whole ? &*whole : nullptr);
-    whole.reset();
+    std::vector<float> region_values;
+    if (generated) {
+        mpi::agree(world, [&] { region_values = mpi::generate_cloud(grid, cloud); });
+    } else {
+        DensityFilePart part;
+        mpi::agree(world, [&] { part = read_density_part(o.volume, file, block.grown(2)); });
+        float largest = part.largest;  // --normalize divides by the whole volume's
+        mpi::require_success(MPI_Allreduce(MPI_IN_PLACE, &largest, 1, MPI_FLOAT, MPI_MAX, world), "MPI_Allreduce");
+        mpi::agree(world, [&] {
+            region_values = density_from_part(o.volume, file, block.grown(2), std::move(part), largest);
+        });
+    }
     const mpi::DensityPart density{block.grown(2), region_values.data()};
     const double load_seconds = since(load_start);
 

@@ -35,14 +35,51 @@ struct VolumeOptions {
     std::uint64_t seed = 1;
 };
 
+/// How the summary names the generated cloud.
+inline std::string generated_cloud_name(std::uint64_t seed) {
+    return "generated cumulus, seed " + std::to_string(seed);
+}
 /// The density field: read and resampled, or generated; `source` says which. `before` is called
 /// with the lattice's extents before the field is made (the memory check).
 DensityField<float> load_density(const VolumeOptions& o, std::string& source,
                                  const std::function<void(const Extents&)>& before);
-/// Whether this build reads and writes .vdb files (cloud_vdb.cpp, as the two below).
+/// A volume file as each MPI rank reads its part of it: the volume's extents as the file holds
+/// them (before --up y turns it) and, for a .vdb file, its grid's active index box.
+struct VolumeFile {
+    Extents extents;
+    std::array<std::int32_t, 6> vdb_box{};
+};
+/// The file's header (a .vdb grid's active box), checked as load_density checks the file.
+VolumeFile read_volume_file(const VolumeOptions& o);
+/// The lattice for the file's volume (turned where --up y), as load_density makes it.
+Extents lattice_extents(const VolumeOptions& o, const VolumeFile& f);
+/// How the summary names a volume file of lattice `lattice`.
+std::string file_source(const VolumeOptions& o, const VolumeFile& f);
+/// One part of the density read from a file: the voxels (as the file holds them) that resampling
+/// onto some lattice sites reads, checked (io::density_maximum), and their largest value.
+struct DensityFilePart {
+    Region box;
+    std::vector<float> values;
+    float largest = 0.0f;
+};
+/// Reads the voxels the density over the lattice sites `sites` reads, and nothing else.
+DensityFilePart read_density_part(const VolumeOptions& o, const VolumeFile& f, const Region& sites);
+/// The density over the lattice sites `sites` from their part of the file, given the largest value
+/// of every part's (the whole volume's, which --normalize divides by): load_density's values there,
+/// bit for bit.
+std::vector<float> density_from_part(const VolumeOptions& o, const VolumeFile& f, const Region& sites,
+                                     DensityFilePart part, float largest);
+/// The bytes read_density_part and density_from_part hold at the most.
+double density_part_bytes(const VolumeOptions& o, const VolumeFile& f, const Region& sites);
+/// Whether this build reads and writes .vdb files (cloud_vdb.cpp, as the three below).
 bool has_openvdb();
 /// One float or double grid of a .vdb file, dense (io::read_vdb).
 io::GridVolume read_vdb_volume(const std::string& path, const std::string& grid);
+/// A .vdb grid's active index box (io::read_vdb_box).
+std::array<std::int32_t, 6> read_vdb_box(const std::string& path, const std::string& grid);
+/// The values over a part of a .vdb grid's volume (io::read_vdb_part).
+std::vector<float> read_vdb_part(const std::string& path, const std::string& grid,
+                                 const std::array<std::int32_t, 6>& box, const Region& part);
 /// The sites of a rank's block within its local lattice: `owned` sites from `begin` on, at `origin`
 /// in the whole lattice.
 struct LatticePart {

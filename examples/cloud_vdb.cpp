@@ -23,11 +23,37 @@ bool has_openvdb() {
 #endif
 }
 
+#if !LBL_WITH_OPENVDB
+[[noreturn]] static void no_openvdb(const std::string& path) {
+    throw std::invalid_argument("--input " + path + ": this build reads no .vdb files (OpenVDB was not found)");
+}
+#endif
+
 io::GridVolume read_vdb_volume([[maybe_unused]] const std::string& path, [[maybe_unused]] const std::string& grid) {
 #if LBL_WITH_OPENVDB
     return io::read_vdb(path, grid);
 #else
-    throw std::invalid_argument("--input " + path + ": this build reads no .vdb files (OpenVDB was not found)");
+    no_openvdb(path);
+#endif
+}
+
+std::array<std::int32_t, 6> read_vdb_box([[maybe_unused]] const std::string& path,
+                                         [[maybe_unused]] const std::string& grid) {
+#if LBL_WITH_OPENVDB
+    return io::read_vdb_box(path, grid).index;
+#else
+    no_openvdb(path);
+#endif
+}
+
+std::vector<float> read_vdb_part([[maybe_unused]] const std::string& path, [[maybe_unused]] const std::string& grid,
+                                 [[maybe_unused]] const std::array<std::int32_t, 6>& box,
+                                 [[maybe_unused]] const Region& part) {
+#if LBL_WITH_OPENVDB
+    io::VdbActiveBox active{box, Extents{1LL + box[3] - box[0], 1LL + box[4] - box[1], 1LL + box[5] - box[2]}};
+    return io::read_vdb_part(path, grid, active, part);
+#else
+    no_openvdb(path);
 #endif
 }
 

@@ -53,7 +53,7 @@ endforeach()
 # Lattices stepped over MPI ranks, where MPI is installed: 1 to 4 ranks (3: uneven blocks; 4: two
 # axes split, edges crossed) and 8 (three axes, corners), one thread each, oversubscribed.
 if(TARGET lbl::mpi)
-    add_executable(lbl-mpi-tests mpi/main.cpp mpi/test_distributed_lattice.cpp mpi/test_lighting.cpp)
+    add_executable(lbl-mpi-tests mpi/main.cpp mpi/test_cloud.cpp mpi/test_distributed_lattice.cpp mpi/test_lighting.cpp)
     target_link_libraries(lbl-mpi-tests PRIVATE lbl::mpi lbl_project_options Catch2::Catch2 lbl_kernels lbl_eigenvalues)
     foreach(ranks IN ITEMS 1 2 3 4 8)
         add_test(NAME mpi.ranks_${ranks} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}

@@ -1,5 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <array>
+#include <cmath>
+
 #include <lbl/scene/cloud_generator.hpp>
 
 using namespace lbl;
@@ -80,4 +83,36 @@ TEST_CASE("a generated cloud never grows below its seeded base", "[cloud]") {
         // The same seed gives the same cloud, bit for bit.
         CHECK(scene::generate_cloud(p).values() == cloud.values());
     }
+}
+
+TEST_CASE("the generator's counter-based random numbers are uniform and independent", "[cloud]") {
+    const scene::CloudRandom a(1, 0, 0), b(1, 0, 1), c(2, 0, 0), d(1, 1, 0);
+    constexpr int n = 200000, bins = 16;
+    std::array<int, bins> count{};
+    double mean = 0.0, ab = 0.0, ac = 0.0, ad = 0.0, next = 0.0;
+    int outside = 0;
+    for (std::size_t s = 0; s < n; ++s) {
+        const double u = a(s);
+        if (u < 0.0 || u >= 1.0) {
+            ++outside;
+            continue;
+        }
+        ++count[std::size_t(u * bins)];
+        mean += u / n;
+        // Correlations, of centred values, with the other streams and with the neighbouring site.
+        ab += (u - 0.5) * (b(s) - 0.5) / n;
+        ac += (u - 0.5) * (c(s) - 0.5) / n;
+        ad += (u - 0.5) * (d(s) - 0.5) / n;
+        next += (u - 0.5) * (a(s + 1) - 0.5) / n;
+    }
+    double chi2 = 0.0;
+    for (int k : count) chi2 += std::pow(k - double(n) / bins, 2) / (double(n) / bins);
+    REQUIRE(outside == 0);
+    INFO("mean " << mean << ", chi^2 " << chi2 << " over " << bins - 1 << " degrees of freedom");
+    CHECK(std::abs(mean - 0.5) < 0.003);  // 4.6 standard deviations of the mean
+    CHECK(chi2 < 45.0);                   // p < 1e-4 for 15 degrees of freedom
+    // A correlation's standard deviation over n draws is 1 / (12 sqrt(n)) = 1.9e-4.
+    for (double r : {ab, ac, ad, next}) CHECK(std::abs(r) < 1e-3);
+    // The same counter, the same number: what makes a block of the lattice draw as the whole.
+    CHECK(a(12345) == scene::CloudRandom(1, 0, 0)(12345));
 }

@@ -752,6 +752,81 @@ TEST_CASE("lbl-cloud over MPI ranks gives one rank's image and light field", "[t
     }
 }
 
+TEST_CASE("lbl-cloud over MPI ranks reads each rank's part of a file: one rank's density and image", "[tool][mpi]") {
+    const fs::path d = work_dir() / "ranks-files";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    // A volume smaller than the lattice (enlarged), with values above 1 (normalised by the whole's largest).
+    const fs::path ramp = d / "ramp.vol";
+    {
+        std::ofstream out(ramp, std::ios::binary);
+        out.write("VOL\x03", 4);
+        auto i32 = [&](std::int32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+        auto f32 = [&](float v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+        for (std::int32_t v : {1, 9, 7, 8, 1}) i32(v);
+        for (float b : {0.f, 0.f, 0.f, 1.f, 1.f, 1.f}) f32(b);
+        for (int z = 0; z < 8; ++z)
+            for (int y = 0; y < 7; ++y)
+                for (int x = 0; x < 9; ++x) f32(x > 1 && x < 7 && y > 0 && z > 1 ? 0.3f * float(x + y + z) : 0.0f);
+    }
+    std::vector<std::string> inputs{"--input " + ramp.string() + " --normalize --size 20"};
+    // Real volumes: a .vol shrunk, a .vdb turned y-up and shrunk.
+    for (const auto& [file, flags] :
+         {std::pair{"volume.vol", " --normalize --size 18"}, std::pair{"smoke.vdb", " --up y --size 22"}}) {
+        const std::string path = std::string(LBL_SHARED_DATA) + "/" + file;
+        if (fs::exists(path)) inputs.push_back("--input " + path + flags);
+        else if (lbl::test::sample_required(path))
+            FAIL("sample volume not found at " << path << " (LBL_TESTS_REQUIRE=all)");
+    }
+    for (std::size_t c = 0; c < inputs.size(); ++c) {
+        const std::string scene = inputs[c] + " --width 32 --height 24 --output '' ";
+        const std::string one = (d / ("one" + std::to_string(c))).string();
+        const Result alone = run_tool(scene + "--solver step --pfm " + one + ".pfm --vdb " + one + ".vdb");
+        INFO(inputs[c] << "\n" << alone.out << alone.err);
+        REQUIRE(alone.status == 0);
+        const auto expected = lbl::render::read_pfm(one + ".pfm");
+        const auto density = lbl::io::read_vdb(one + ".vdb", "density");
+        for (const int ranks : {2, 3}) {
+            const std::string n = (d / (std::to_string(c) + "-" + std::to_string(ranks))).string();
+            const Result r = run_over_ranks(ranks, scene + "--pfm " + n + ".pfm --vdb " + n + ".vdb");
+            INFO(ranks << " ranks: " << r.out << r.err);
+            REQUIRE(r.status == 0);
+            const auto image = lbl::render::read_pfm(n + ".pfm");
+            REQUIRE(image.rgb.size() == expected.rgb.size());
+            double worst = 0.0, largest = 0.0;
+            for (std::size_t i = 0; i < image.rgb.size(); ++i) {
+                worst = std::max(worst, double(std::abs(image.rgb[i] - expected.rgb[i])));
+                largest = std::max(largest, double(std::abs(expected.rgb[i])));
+            }
+            CHECK(largest > 0.0);
+            CHECK(worst <= 1e-6 * largest);
+            // Each rank's block of the density is one rank's, bit for bit.
+            long long differing = 0, dense = 0;
+            for (int rank = 0; rank < ranks; ++rank) {
+                // A block without density writes an empty grid, which reads as an error.
+                lbl::io::GridVolume part;
+                try {
+                    part = lbl::io::read_vdb(n + ".rank" + std::to_string(rank) + ".vdb", "density");
+                } catch (const std::runtime_error& e) {
+                    CHECK_THAT(e.what(), Catch::Matchers::Contains("has no active voxels"));
+                    continue;
+                }
+                for (long long z = 0; z < part.extents.nz; ++z)
+                    for (long long y = 0; y < part.extents.ny; ++y)
+                        for (long long x = 0; x < part.extents.nx; ++x) {
+                            const float v = part.values[part.extents.site(x, y, z)];
+                            differing += v != float(value_at(density, x + std::lround(part.bounds[0]),
+                                                             y + std::lround(part.bounds[1]),
+                                                             z + std::lround(part.bounds[2])));
+                            dense += v > 0.0f;
+                        }
+            }
+            CHECK(differing == 0);
+            CHECK(dense > 0);
+        }
+    }
+}
+
 TEST_CASE("lbl-cloud over MPI ranks: bad input ends every rank with the message", "[tool][mpi][validation]") {
     const fs::path d = work_dir() / "ranks-bad";
     fs::remove_all(d);

@@ -581,3 +581,60 @@ TEST_CASE("reads in a process that already runs TBB and OpenMP threads, from sev
     for (auto& r : readers) r.join();
     CHECK(same == 20);
 }
+
+namespace {
+/// Voxels of a part that differ from the whole volume's.
+long long differing_voxels(const std::vector<float>& part_values, const lbl::Region& part,
+                           const lbl::io::GridVolume& whole) {
+    long long differing = 0;
+    for (long long z = part.begin[2]; z < part.end[2]; ++z)
+        for (long long y = part.begin[1]; y < part.end[1]; ++y)
+            for (long long x = part.begin[0]; x < part.end[0]; ++x)
+                differing += part_values[part.site(x, y, z)] != whole.values[whole.extents.site(x, y, z)];
+    return differing;
+}
+}  // namespace
+
+TEST_CASE("a part of a grid reads the whole grid's values there, bit for bit, whatever its axes", "[io][vdb]") {
+    const TempDir dir("parts");
+    const auto path = dir.path / "p.vdb";
+    const lbl::Extents e{11, 8, 9};
+    const std::vector<float> values = sparse_random(e, 5);
+    // Offset index boxes, scale 0.5, with none, one and all axes reversed.
+    const std::vector<openvdb::Vec3d> scales{{0.5, 0.5, 0.5}, {0.5, -0.5, 0.5}, {-0.5, -0.5, -0.5}};
+    for (const auto& scale : scales) {
+        openvdb::Mat4d m(openvdb::Mat4d::identity());
+        m.setToScale(scale);
+        m.setTranslation(openvdb::Vec3d(3, -1, 2));
+        auto grid = openvdb::FloatGrid::create(0.0f);
+        grid->setName("density");
+        grid->setTransform(openvdb::math::Transform::createLinearTransform(m));
+        auto voxels = grid->getAccessor();
+        for (long long z = 0; z < e.nz; ++z)
+            for (long long y = 0; y < e.ny; ++y)
+                for (long long x = 0; x < e.nx; ++x)
+                    if (const float v = values[e.site(x, y, z)]; v != 0.0f)
+                        voxels.setValueOn(openvdb::Coord(int(x) - 4, int(y) + 7, int(z) - 2), v);
+        write_with_openvdb(path, {grid});
+        const auto whole = lbl::io::read_vdb(path.string());
+        const lbl::io::VdbActiveBox box = lbl::io::read_vdb_box(path.string());
+        REQUIRE((box.extents.nx == whole.extents.nx && box.extents.ny == whole.extents.ny &&
+                 box.extents.nz == whole.extents.nz));
+        CHECK(box.index == std::array<std::int32_t, 6>{-4, 7, -2, 6, 14, 6});
+        for (const lbl::Region part : {lbl::Region{{0, 0, 0}, {11, 8, 9}}, lbl::Region{{3, 1, 4}, {9, 8, 6}},
+                                       lbl::Region{{10, 0, 0}, {11, 1, 9}}}) {
+            const std::vector<float> read = lbl::io::read_vdb_part(path.string(), "", box, part);
+            INFO("scale " << scale << ", part from " << part.begin[0] << ", " << part.begin[1] << ", "
+                          << part.begin[2]);
+            CHECK(differing_voxels(read, part, whole) == 0);
+        }
+        CHECK_THROWS_WITH(lbl::io::read_vdb_part(path.string(), "", box, lbl::Region{{0, 0, 0}, {12, 1, 1}}),
+                          Catch::Contains("a part from 0 to 12 along x of a volume of 11"));
+    }
+    const fs::path smoke = data_dir / "smoke.vdb";
+    if (!fs::exists(smoke)) return;
+    const auto whole = lbl::io::read_vdb(smoke.string());
+    const lbl::io::VdbActiveBox box = lbl::io::read_vdb_box(smoke.string());
+    const lbl::Region part{{40, 10, 20}, {90, 50, 41}};
+    CHECK(differing_voxels(lbl::io::read_vdb_part(smoke.string(), "density", box, part), part, whole) == 0);
+}

@@ -390,3 +390,103 @@ TEST_CASE("an output set writes through a symbolic link and keeps it; it removes
     }
     CHECK(read_all(deep) == "b");
 }
+
+TEST_CASE("a part of a volume resamples to the whole's values there, bit for bit", "[resample]") {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    using lbl::Extents;
+    using lbl::Region;
+    // Shrinking, enlarging and keeping, mixed over the axes; odd sizes.
+    const std::vector<std::pair<Extents, Extents>> cases{{{23, 17, 29}, {9, 13, 29}},
+                                                         {{7, 9, 5}, {19, 9, 12}},
+                                                         {{40, 3, 11}, {13, 7, 11}},
+                                                         {{12, 12, 12}, {12, 12, 12}}};
+    for (const auto& [source, target] : cases) {
+        std::vector<float> values(source.sites());
+        for (float& v : values) v = u(rng);
+        const std::vector<float> whole = lbl::io::resample(volume(source, values), target);
+        for (int trial = 0; trial < 20; ++trial) {
+            Region sites;
+            for (std::size_t a = 0; a < 3; ++a) {
+                std::uniform_int_distribution<long long> at(0, target[int(a)] - 1);
+                long long lo = at(rng), hi = at(rng);
+                if (lo > hi) std::swap(lo, hi);
+                sites.begin[a] = lo;
+                sites.end[a] = hi + 1;
+            }
+            const Region box = lbl::io::source_box(source, target, sites);
+            std::vector<float> part(box.extents().sites());
+            for (long long z = box.begin[2]; z < box.end[2]; ++z)
+                for (long long y = box.begin[1]; y < box.end[1]; ++y)
+                    for (long long x = box.begin[0]; x < box.end[0]; ++x)
+                        part[box.site(x, y, z)] = values[source.site(x, y, z)];
+            const std::vector<float> resampled = lbl::io::resample_part(part, source, box, target, sites);
+            long long differing = 0;
+            for (long long z = sites.begin[2]; z < sites.end[2]; ++z)
+                for (long long y = sites.begin[1]; y < sites.end[1]; ++y)
+                    for (long long x = sites.begin[0]; x < sites.end[0]; ++x)
+                        differing += resampled[sites.site(x, y, z)] != whole[target.site(x, y, z)];
+            CHECK(differing == 0);
+            // The box is what the part needs: a voxel less is refused.
+            Region less = box;
+            if (less.extents().nx > 1) {
+                ++less.begin[0];
+                std::vector<float> short_part(less.extents().sites());
+                CHECK_THROWS_WITH(lbl::io::resample_part(short_part, source, less, target, sites),
+                                  Contains("lacks voxels"));
+            }
+        }
+    }
+}
+
+TEST_CASE("a part of a y-up volume turns as the whole does", "[resample]") {
+    using lbl::Region;
+    const lbl::Extents e{4, 5, 6};
+    lbl::io::GridVolume in = volume(e, std::vector<float>(e.sites()));
+    std::iota(in.values.begin(), in.values.end(), 0.0f);
+    const lbl::io::GridVolume whole = lbl::io::y_up_to_z_up(in);
+    const Region z_up{{1, 2, 0}, {3, 6, 4}};  // a box of the turned volume (4 x 6 x 5)
+    const Region box = lbl::io::y_up_box(z_up, e);
+    std::vector<float> part(box.extents().sites());
+    for (long long z = box.begin[2]; z < box.end[2]; ++z)
+        for (long long y = box.begin[1]; y < box.end[1]; ++y)
+            for (long long x = box.begin[0]; x < box.end[0]; ++x) part[box.site(x, y, z)] = in.values[e.site(x, y, z)];
+    Region turned;
+    const std::vector<float> out = lbl::io::y_up_to_z_up(part, e, box, turned);
+    CHECK(turned.begin == z_up.begin);
+    CHECK(turned.end == z_up.end);
+    for (long long z = turned.begin[2]; z < turned.end[2]; ++z)
+        for (long long y = turned.begin[1]; y < turned.end[1]; ++y)
+            for (long long x = turned.begin[0]; x < turned.end[0]; ++x)
+                CHECK(out[turned.site(x, y, z)] == whole.values[whole.extents.site(x, y, z)]);
+}
+
+TEST_CASE("a part of a .vol file reads the whole file's values there", "[resample][io]") {
+    const TempDir dir("vol-part");
+    const fs::path path = dir.path / "part.vol";
+    const lbl::Extents e{7, 5, 6};
+    {
+        std::ofstream out(path, std::ios::binary);
+        out.write("VOL\x03", 4);
+        auto i32 = [&](std::int32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+        auto f32 = [&](float v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+        for (std::int32_t v : {1, int(e.nx), int(e.ny), int(e.nz), 1}) i32(v);
+        for (float b : {0.f, 0.f, 0.f, 1.f, 1.f, 1.f}) f32(b);
+        for (std::size_t i = 0; i < e.sites(); ++i) f32(0.25f * float(i));
+    }
+    const lbl::io::GridVolume whole = lbl::io::read_mitsuba_vol(path.string());
+    const lbl::Region box{{2, 1, 3}, {7, 4, 5}};
+    const std::vector<float> part = lbl::io::read_mitsuba_vol_part(path.string(), box);
+    REQUIRE(part.size() == box.extents().sites());
+    for (long long z = box.begin[2]; z < box.end[2]; ++z)
+        for (long long y = box.begin[1]; y < box.end[1]; ++y)
+            for (long long x = box.begin[0]; x < box.end[0]; ++x)
+                CHECK(part[box.site(x, y, z)] == whole.values[e.site(x, y, z)]);
+    CHECK(lbl::io::read_mitsuba_vol_header(path.string()).extents.nx == 7);
+    CHECK_THROWS_WITH(lbl::io::read_mitsuba_vol_part(path.string(), lbl::Region{{0, 0, 0}, {8, 1, 1}}),
+                      Contains("a part from 0 to 8 along x of a volume of 7"));
+    // A part's bad voxel is named in the whole volume's coordinates.
+    std::vector<float> bad(part);
+    bad[box.extents().site(1, 2, 0)] = -1.0f;
+    CHECK_THROWS_WITH(lbl::io::density_maximum(bad, box, true, "cloud"), Contains("voxel (3, 3, 3) = -1"));
+}

@@ -1,5 +1,6 @@
 #pragma once
 // Lattice size and per-axis boundary kind.
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <stdexcept>
@@ -40,6 +41,30 @@ struct Boundaries {
     static Boundaries periodic() { return {}; }
     static Boundaries open() { return {{BoundaryKind::open, BoundaryKind::open, BoundaryKind::open}}; }
     [[nodiscard]] bool is_periodic(int a) const { return axis[a] == BoundaryKind::periodic; }
+};
+
+/// A box of sites [begin, end) in a lattice's coordinates, and its own site order (x fastest).
+struct Region {
+    std::array<long long, 3> begin{0, 0, 0}, end{0, 0, 0};
+
+    [[nodiscard]] static Region whole(const Extents& e) { return {{0, 0, 0}, {e.nx, e.ny, e.nz}}; }
+    [[nodiscard]] Extents extents() const { return {end[0] - begin[0], end[1] - begin[1], end[2] - begin[2]}; }
+    [[nodiscard]] bool contains(long long x, long long y, long long z) const {
+        return x >= begin[0] && x < end[0] && y >= begin[1] && y < end[1] && z >= begin[2] && z < end[2];
+    }
+    /// The region's site of a lattice site it contains.
+    [[nodiscard]] std::size_t site(long long x, long long y, long long z) const {
+        return extents().site(x - begin[0], y - begin[1], z - begin[2]);
+    }
+    /// Grown by `width` on every side, cut at the faces of a lattice of extents e.
+    [[nodiscard]] Region grown(long long width, const Extents& e) const {
+        Region r = *this;
+        for (int a = 0; a < 3; ++a) {
+            r.begin[std::size_t(a)] = std::max(0LL, begin[std::size_t(a)] - width);
+            r.end[std::size_t(a)] = std::min(e[a], end[std::size_t(a)] + width);
+        }
+        return r;
+    }
 };
 
 /// Calls f(site) for the sites of the plane at index `plane` normal to `axis`, in site order

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <istream>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -25,12 +26,24 @@ struct GridVolume {
     std::vector<float> values;      ///< x fastest, then y, z; channels innermost
 };
 
-/// Reads a Mitsuba .vol grid of `file_bytes` bytes from `in`; throws std::runtime_error starting
-/// with `path` (the name the messages give it) and saying what is wrong. Nothing is allocated before
-/// the header's sizes are checked against `file_bytes`: the data must be exactly resolution x
-/// channels float32 values, and the bounding box finite with min < max.
-inline GridVolume read_mitsuba_vol(std::istream& in, std::uintmax_t file_bytes, const std::string& path) {
-    constexpr std::uintmax_t header_bytes = 48;
+namespace detail {
+
+inline float float_of_bits(std::uint32_t bits) {
+    float v;
+    std::memcpy(&v, &bits, 4);
+    return v;
+}
+/// Little-endian float32 values, as many as `out` holds.
+inline void decode_float32(const unsigned char* b, std::span<float> out) {
+    for (std::size_t i = 0; i < out.size(); ++i, b += 4)
+        out[i] = float_of_bits(std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 |
+                               std::uint32_t(b[3]) << 24);
+}
+inline constexpr std::uintmax_t vol_header_bytes = 48;
+
+/// The header of a Mitsuba .vol grid of `file_bytes` bytes from `in` (the volume without values),
+/// checked against the file's size.
+inline GridVolume read_mitsuba_vol_header(std::istream& in, std::uintmax_t file_bytes, const std::string& path) {
     auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
     char magic[4] = {};
     if (!in.read(magic, 4) || std::memcmp(magic, "VOL", 3) != 0) throw fail("not a Mitsuba volume (no 'VOL' header)");
@@ -41,11 +54,6 @@ inline GridVolume read_mitsuba_vol(std::istream& in, std::uintmax_t file_bytes, 
         if (!in.read(reinterpret_cast<char*>(b), 4)) throw fail(std::string("the ") + part + " is truncated");
         return std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 | std::uint32_t(b[3]) << 24;
     };
-    auto as_float = [](std::uint32_t bits) {
-        float v;
-        std::memcpy(&v, &bits, 4);
-        return v;
-    };
     auto read_i32 = [&] { return static_cast<std::int32_t>(read_u32("header")); };
     const std::int32_t encoding = read_i32();
     if (encoding != 1) throw fail("data encoding " + std::to_string(encoding) + "; only 1 (float32) is read");
@@ -55,7 +63,7 @@ inline GridVolume read_mitsuba_vol(std::istream& in, std::uintmax_t file_bytes, 
     const std::string resolution = std::to_string(nx) + " x " + std::to_string(ny) + " x " + std::to_string(nz) +
                                    " with " + std::to_string(volume.channels) + " channel(s)";
     if (nx <= 0 || ny <= 0 || nz <= 0 || volume.channels <= 0) throw fail("resolution " + resolution + " is not positive");
-    for (float& b : volume.bounds) b = as_float(read_u32("header"));
+    for (float& b : volume.bounds) b = float_of_bits(read_u32("header"));
     for (int a = 0; a < 3; ++a) {
         const float lo = volume.bounds[std::size_t(a)], hi = volume.bounds[std::size_t(a + 3)];
         if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi))
@@ -71,21 +79,28 @@ inline GridVolume read_mitsuba_vol(std::istream& in, std::uintmax_t file_bytes, 
     const std::uint64_t values = times(times(times(std::uint64_t(nx), std::uint64_t(ny)), std::uint64_t(nz)),
                                        std::uint64_t(volume.channels));
     const std::uint64_t needed = times(values, 4);
-    const std::uintmax_t data_bytes = file_bytes >= header_bytes ? file_bytes - header_bytes : 0;
+    const std::uintmax_t data_bytes = file_bytes >= vol_header_bytes ? file_bytes - vol_header_bytes : 0;
     if (too_large || needed != data_bytes)
         throw fail("resolution " + resolution + " needs " + (too_large ? std::string("more than 2^64") : std::to_string(needed)) +
                    " bytes of data; the file has " + std::to_string(data_bytes) +
                    (too_large || needed > data_bytes ? " (truncated)" : " (trailing bytes)"));
     volume.extents = Extents{nx, ny, nz};
-    volume.values.resize(static_cast<std::size_t>(values));
-    std::vector<unsigned char> bytes(static_cast<std::size_t>(data_bytes));
+    return volume;
+}
+
+}  // namespace detail
+
+/// Reads a Mitsuba .vol grid of `file_bytes` bytes from `in`; throws std::runtime_error starting
+/// with `path` (the name the messages give it) and saying what is wrong. Nothing is allocated before
+/// the header's sizes are checked against `file_bytes`: the data must be exactly resolution x
+/// channels float32 values, and the bounding box finite with min < max.
+inline GridVolume read_mitsuba_vol(std::istream& in, std::uintmax_t file_bytes, const std::string& path) {
+    GridVolume volume = detail::read_mitsuba_vol_header(in, file_bytes, path);
+    volume.values.resize(volume.extents.sites() * std::size_t(volume.channels));
+    std::vector<unsigned char> bytes(volume.values.size() * 4);
     if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size())))
-        throw fail("the data is truncated");
-    for (std::size_t i = 0; i < volume.values.size(); ++i) {
-        const unsigned char* b = bytes.data() + 4 * i;
-        volume.values[i] =
-            as_float(std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 | std::uint32_t(b[3]) << 24);
-    }
+        throw std::runtime_error(path + ": the data is truncated");
+    detail::decode_float32(bytes.data(), volume.values);
     return volume;
 }
 
@@ -95,6 +110,45 @@ inline GridVolume read_mitsuba_vol(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error(path + ": cannot open the file");
     return read_mitsuba_vol(in, file_bytes, path);
+}
+
+/// The header of the Mitsuba .vol file at `path`: its extents, channels and bounds, no values.
+inline GridVolume read_mitsuba_vol_header(const std::string& path) {
+    const std::uintmax_t file_bytes = regular_file_size(path);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error(path + ": cannot open the file");
+    return detail::read_mitsuba_vol_header(in, file_bytes, path);
+}
+
+/// The values over the voxels `box` of the Mitsuba .vol file at `path` (every channel, x fastest
+/// over the box), read row by row and nothing else: a rank's part of a volume (lbl/mpi/). The
+/// header is checked as the whole file's read checks it; a box outside the volume is refused.
+inline std::vector<float> read_mitsuba_vol_part(const std::string& path, const Region& box) {
+    const std::uintmax_t file_bytes = regular_file_size(path);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error(path + ": cannot open the file");
+    const GridVolume header = detail::read_mitsuba_vol_header(in, file_bytes, path);
+    const Extents& e = header.extents;
+    for (int a = 0; a < 3; ++a)
+        if (box.begin[std::size_t(a)] < 0 || box.end[std::size_t(a)] > e[a] ||
+            box.begin[std::size_t(a)] >= box.end[std::size_t(a)])
+            throw std::invalid_argument(path + ": a part from " + std::to_string(box.begin[std::size_t(a)]) + " to " +
+                                        std::to_string(box.end[std::size_t(a)]) + " along " + std::string(1, "xyz"[a]) +
+                                        " of a volume of " + std::to_string(e[a]));
+    const auto channels = std::size_t(header.channels);
+    const Extents be = box.extents();
+    std::vector<float> values(be.sites() * channels);
+    std::vector<unsigned char> row(std::size_t(be.nx) * channels * 4);
+    for (long long z = box.begin[2]; z < box.end[2]; ++z)
+        for (long long y = box.begin[1]; y < box.end[1]; ++y) {
+            const std::uintmax_t at = detail::vol_header_bytes + 4 * e.site(box.begin[0], y, z) * channels;
+            if (!in.seekg(static_cast<std::streamoff>(at)) ||
+                !in.read(reinterpret_cast<char*>(row.data()), static_cast<std::streamsize>(row.size())))
+                throw std::runtime_error(path + ": the data is truncated");
+            detail::decode_float32(
+                row.data(), std::span<float>(values).subspan(box.site(box.begin[0], y, z) * channels, row.size() / 4));
+        }
+    return values;
 }
 
 }  // namespace lbl::io

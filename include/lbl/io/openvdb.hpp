@@ -18,6 +18,7 @@
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <openvdb/openvdb.h>
@@ -117,30 +118,34 @@ inline void send_message(ChildWriter& out, VdbAnswer tag, const std::string& tex
     (void)(out.write_value(tag) && out.write_value(length) && out.write(text.data(), length));
 }
 
-/// In the reading process: the grid's values over its active voxel box,
-/// index order x fastest, inactive voxels as the background, as OpenVDB's own
-/// tools take them. Serial throughout: no TBB work in a forked process.
+/// What the reading process is asked for: the active voxel box and the values over it (a whole
+/// volume), the box alone, or the values over a given index box (a part of the volume).
+enum class VdbRequest { box_and_values, box, values };
+
+/// The grid's active voxel box (a voxel, or an active tile's block, each); false where none is active.
 template <class GridT>
-void send_active_box(const GridT& grid, ChildWriter& out) {
-    openvdb::CoordBBox box;
+bool active_box(const GridT& grid, openvdb::CoordBBox& box) {
     bool any = false;
     for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
         openvdb::CoordBBox item;
-        it.getBoundingBox(item);  // a voxel, or an active tile's block
+        it.getBoundingBox(item);
         box.expand(item);
         any = true;
     }
-    if (!any) return send_message(out, VdbAnswer::grid_problem, "has no active voxels");
-    const std::array<std::int32_t, 6> header{box.min().x(), box.min().y(), box.min().z(),
-                                             box.max().x(), box.max().y(), box.max().z()};
-    if (!out.write_value(VdbAnswer::volume) || !out.write_value(header)) return;
+    return any;
+}
+
+/// The values over an index box, x fastest, inactive voxels as the background, as OpenVDB's own
+/// tools take them.
+template <class GridT>
+void send_values(const GridT& grid, const std::array<std::int32_t, 6>& box, ChildWriter& out) {
     const float background = static_cast<float>(grid.background());
     const auto voxels = grid.getConstAccessor();
     std::array<float, 4096> chunk;
     std::size_t filled = 0;
-    for (int z = box.min().z(); z <= box.max().z(); ++z)
-        for (int y = box.min().y(); y <= box.max().y(); ++y)
-            for (int x = box.min().x(); x <= box.max().x(); ++x) {
+    for (int z = box[2]; z <= box[5]; ++z)
+        for (int y = box[1]; y <= box[4]; ++y)
+            for (int x = box[0]; x <= box[3]; ++x) {
                 typename GridT::ValueType v;
                 chunk[filled++] = voxels.probeValue(openvdb::Coord(x, y, z), v) ? static_cast<float>(v) : background;
                 if (filled == chunk.size()) {
@@ -151,23 +156,72 @@ void send_active_box(const GridT& grid, ChildWriter& out) {
     (void)out.write(chunk.data(), sizeof(float) * filled);
 }
 
-/// In the reading process: OpenVDB reads the grid, and its values or its failure go to the parent.
-inline void read_grid_in_child(const std::string& path, const VdbGridLayout& entry, ChildWriter& out) {
+/// In the reading process: the answer to a request of a read grid. Serial throughout: no TBB work
+/// in a forked process.
+template <class GridT>
+void answer(const GridT& grid, VdbRequest request, const std::array<std::int32_t, 6>& part, ChildWriter& out) {
+    if (request == VdbRequest::values) {
+        if (out.write_value(VdbAnswer::volume)) send_values(grid, part, out);
+        return;
+    }
+    openvdb::CoordBBox box;
+    if (!active_box(grid, box)) return send_message(out, VdbAnswer::grid_problem, "has no active voxels");
+    const std::array<std::int32_t, 6> header{box.min().x(), box.min().y(), box.min().z(),
+                                             box.max().x(), box.max().y(), box.max().z()};
+    if (!out.write_value(VdbAnswer::volume) || !out.write_value(header)) return;
+    if (request == VdbRequest::box_and_values) send_values(grid, header, out);
+}
+
+/// The world box over an index box's voxels, `pad` voxels wider on every side: OpenVDB puts voxel
+/// centres on integer index coordinates, so the box's faces lie half a voxel out; the world box
+/// bounds its eight transformed corners.
+inline std::pair<std::array<double, 3>, std::array<double, 3>> world_box(const VdbTransform& transform,
+                                                                         const std::array<std::int32_t, 6>& box,
+                                                                         double pad = 0.0) {
+    std::array<double, 3> lo, hi;
+    lo.fill(std::numeric_limits<double>::infinity());
+    hi.fill(-std::numeric_limits<double>::infinity());
+    for (int corner = 0; corner < 8; ++corner) {
+        const std::array<double, 3> index{(corner & 1 ? box[3] + 0.5 + pad : box[0] - 0.5 - pad),
+                                          (corner & 2 ? box[4] + 0.5 + pad : box[1] - 0.5 - pad),
+                                          (corner & 4 ? box[5] + 0.5 + pad : box[2] - 0.5 - pad)};
+        for (std::size_t a = 0; a < 3; ++a) {
+            double world = transform.matrix[12 + a];
+            for (std::size_t i = 0; i < 3; ++i) world += index[i] * transform.matrix[i * 4 + a];
+            lo[a] = std::min(lo[a], world);
+            hi[a] = std::max(hi[a], world);
+        }
+    }
+    return {lo, hi};
+}
+
+/// In the reading process: OpenVDB reads the grid (for a part, only the leaves near its box), and
+/// the answer or its failure goes to the parent.
+inline void read_grid_in_child(const std::string& path, const VdbGridLayout& entry, const VdbTransform& transform,
+                               VdbRequest request, const std::array<std::int32_t, 6>& part, ChildWriter& out) {
     openvdb::GridBase::Ptr grid;
     try {
         openvdb::io::File file(path);
         // Read whole rather than mapped, so that a damaged file is an
         // exception here and not a fault when a voxel is touched.
         file.open(false);
-        grid = file.readGrid(openvdb::io::GridDescriptor::nameAsString(entry.unique_name));
+        const std::string name = openvdb::io::GridDescriptor::nameAsString(entry.unique_name);
+        if (request == VdbRequest::values) {
+            // A voxel wider than the part, so that the clip keeps every voxel of it as it is.
+            const auto [lo, hi] = world_box(transform, part, 1.0);
+            grid = file.readGrid(
+                name, openvdb::BBoxd(openvdb::Vec3d(lo[0], lo[1], lo[2]), openvdb::Vec3d(hi[0], hi[1], hi[2])));
+        } else {
+            grid = file.readGrid(name);
+        }
         file.close();
     } catch (const std::bad_alloc&) {
         return send_message(out, VdbAnswer::corrupt, "it asks for more memory than the file's size allows");
     } catch (const std::exception& e) {
         return send_message(out, VdbAnswer::corrupt, e.what());
     }
-    if (const auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) return send_active_box(*g, out);
-    if (const auto g = openvdb::gridPtrCast<openvdb::DoubleGrid>(grid)) return send_active_box(*g, out);
+    if (const auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) return answer(*g, request, part, out);
+    if (const auto g = openvdb::gridPtrCast<openvdb::DoubleGrid>(grid)) return answer(*g, request, part, out);
     send_message(out, VdbAnswer::grid_problem, "changed type between its metadata and its data");
 }
 
@@ -180,6 +234,126 @@ inline ChildLimits vdb_read_limits(std::int64_t file_bytes) {
     limits.seconds = 60.0 + bytes / 4e6;
     limits.memory_bytes = (std::uint64_t{2} << 30) + 128 * static_cast<std::uint64_t>(std::max<std::int64_t>(0, file_bytes));
     return limits;
+}
+
+}  // namespace detail
+
+namespace detail {
+
+/// The grid read_vdb reads from a file, checked: its entry, transform and axes.
+struct VdbChoice {
+    VdbLayout layout;
+    VdbGridLayout entry;
+    VdbTransform transform;
+    VdbAxes axes;
+    std::string which;  ///< "grid 'density'"
+};
+
+inline VdbChoice choose_vdb_grid(const std::string& path, const std::string& grid_name) {
+    auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
+    VdbChoice choice;
+    choice.layout = read_vdb_layout(path);
+    const std::vector<VdbGridLayout>& listed = choice.layout.grids;
+    initialize_openvdb();
+    const VdbGridLayout* chosen = nullptr;
+    if (!grid_name.empty()) {
+        for (const auto& entry : listed)
+            if (!chosen && entry.name == grid_name) chosen = &entry;
+        if (!chosen) throw fail("no grid named '" + grid_name + "'; the file has " + describe_grids(listed));
+        if (!is_scalar_entry(*chosen))
+            throw fail("grid '" + grid_name + "' holds " + vdb_value_type(*chosen) +
+                       " values; only float and double grids are read");
+    } else {
+        for (const auto& entry : listed) {
+            if (!is_scalar_entry(entry)) continue;
+            if (!chosen) chosen = &entry;
+            if (entry.name == "density") {
+                chosen = &entry;
+                break;
+            }
+        }
+        if (!chosen) throw fail("no scalar (float or double) grid; the file has " + describe_grids(listed));
+    }
+    choice.entry = *chosen;
+    choice.which = "grid '" + chosen->name + "'";
+    choice.transform = check_vdb_grid(path, choice.layout, choice.entry);
+    choice.axes = check_vdb_axes(choice.transform, path, choice.which);
+    return choice;
+}
+
+/// OpenVDB reads the chosen grid in a child process, under limits; `parent` reads its answer
+/// after the tag, which carries a message where the grid could not be read.
+template <class Parent>
+void read_in_child(const std::string& path, const VdbChoice& choice, VdbRequest request,
+                   const std::array<std::int32_t, 6>& part, Parent&& parent) {
+    auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
+    const std::string corrupt = "the VDB file is corrupt: " + choice.which + " does not read (";
+    const std::int64_t file_bytes = static_cast<std::int64_t>(regular_file_size(path));
+    try {
+        run_in_child(
+            vdb_read_limits(file_bytes),
+            [&](ChildWriter& out) { read_grid_in_child(path, choice.entry, choice.transform, request, part, out); },
+            [&](ChildReader& in) {
+                const auto tag = in.read_value<VdbAnswer>();
+                if (tag != VdbAnswer::volume) {
+                    const auto length = in.read_value<std::uint32_t>();
+                    std::string text(std::min<std::uint32_t>(length, 4096), '\0');
+                    in.read(text.data(), text.size());
+                    if (tag == VdbAnswer::grid_problem) throw fail(choice.which + " " + text);
+                    throw fail(corrupt + text + ")");
+                }
+                parent(in);
+                in.finish();
+                return 0;
+            });
+    } catch (const ChildFailure& e) {
+        throw fail(corrupt + "OpenVDB's reading process failed: " + e.what() + ")");
+    }
+}
+
+/// The volume's extents of an active index box, refused where it cannot be held densely.
+inline Extents active_extents(const std::string& path, const std::string& which,
+                              const std::array<std::int32_t, 6>& box) {
+    auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
+    const long long nx = 1LL + box[3] - box[0], ny = 1LL + box[4] - box[1], nz = 1LL + box[5] - box[2];
+    const Extents extents{nx, ny, nz};
+    try {
+        extents.validate();
+    } catch (const std::invalid_argument& e) {
+        throw fail(which + " spans too many voxels to hold densely: " + std::string(e.what()));
+    }
+    return extents;
+}
+
+/// Reads the values over the volume's voxels `part` (x fastest, world order) from the index box
+/// they come from, rows in index order; an axis of negative scale lands reversed.
+inline void receive_part(ChildReader& in, const VdbAxes& axes, const Extents& part, std::vector<float>& values) {
+    std::vector<float> row(static_cast<std::size_t>(part.nx));
+    for (long long z = 0; z < part.nz; ++z)
+        for (long long y = 0; y < part.ny; ++y) {
+            in.read(row.data(), row.size() * sizeof(float));
+            const long long wy = axes.flipped[1] ? part.ny - 1 - y : y, wz = axes.flipped[2] ? part.nz - 1 - z : z;
+            float* out = values.data() + part.site(0, wy, wz);
+            if (axes.flipped[0]) std::reverse_copy(row.begin(), row.end(), out);
+            else std::copy(row.begin(), row.end(), out);
+        }
+}
+
+/// The world box of the grid's active voxels, as a volume's bounds (xmin ymin zmin xmax ymax zmax).
+inline std::array<float, 6> volume_bounds(const std::string& path, const VdbChoice& choice,
+                                          const std::array<std::int32_t, 6>& box) {
+    const auto [world_lo, world_hi] = world_box(choice.transform, box);
+    std::array<float, 6> bounds{};
+    for (std::size_t a = 0; a < 3; ++a) {
+        bounds[a] = static_cast<float>(world_lo[a]);
+        bounds[a + 3] = static_cast<float>(world_hi[a]);
+        if (!std::isfinite(bounds[a]) || !std::isfinite(bounds[a + 3]) || !(bounds[a] < bounds[a + 3]))
+            throw std::runtime_error(path + ": " + choice.which + " has a transform (" + choice.transform.map_type +
+                                     ") that puts its box at world " + format_value(world_lo[a]) + " to " +
+                                     format_value(world_hi[a]) + " along " + std::string(1, "xyz"[a]) +
+                                     ", beyond what a float holds apart");
+    }
+    return bounds;
 }
 
 }  // namespace detail
@@ -204,115 +378,76 @@ inline ChildLimits vdb_read_limits(std::int64_t file_bytes) {
 /// as corrupt instead of ending the caller (POSIX only).
 inline GridVolume read_vdb(const std::string& path, const std::string& grid_name = "") {
     auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
-    const detail::VdbLayout layout = detail::read_vdb_layout(path);
-    const std::vector<detail::VdbGridLayout>& listed = layout.grids;
-    detail::initialize_openvdb();
-
-    const detail::VdbGridLayout* chosen = nullptr;
-    if (!grid_name.empty()) {
-        for (const auto& entry : listed)
-            if (!chosen && entry.name == grid_name) chosen = &entry;
-        if (!chosen) throw fail("no grid named '" + grid_name + "'; the file has " + detail::describe_grids(listed));
-        if (!detail::is_scalar_entry(*chosen))
-            throw fail("grid '" + grid_name + "' holds " + detail::vdb_value_type(*chosen) +
-                       " values; only float and double grids are read");
-    } else {
-        for (const auto& entry : listed) {
-            if (!detail::is_scalar_entry(entry)) continue;
-            if (!chosen) chosen = &entry;
-            if (entry.name == "density") {
-                chosen = &entry;
-                break;
-            }
-        }
-        if (!chosen) throw fail("no scalar (float or double) grid; the file has " + detail::describe_grids(listed));
-    }
-    const std::string which = "grid '" + chosen->name + "'";
-    const detail::VdbTransform transform = detail::check_vdb_grid(path, layout, *chosen);
-    const detail::VdbAxes axes = detail::check_vdb_axes(transform, path, which);
-    const std::string corrupt = "the VDB file is corrupt: " + which + " does not read (";
-
-    const std::int64_t file_bytes = static_cast<std::int64_t>(regular_file_size(path));
+    const detail::VdbChoice choice = detail::choose_vdb_grid(path, grid_name);
     GridVolume volume;
     std::array<std::int32_t, 6> box{};
-    try {
-        detail::run_in_child(
-            detail::vdb_read_limits(file_bytes),
-            [&](detail::ChildWriter& out) { detail::read_grid_in_child(path, *chosen, out); },
-            [&](detail::ChildReader& in) {
-                const auto tag = in.read_value<detail::VdbAnswer>();
-                if (tag != detail::VdbAnswer::volume) {
-                    const auto length = in.read_value<std::uint32_t>();
-                    std::string text(std::min<std::uint32_t>(length, 4096), '\0');
-                    in.read(text.data(), text.size());
-                    if (tag == detail::VdbAnswer::grid_problem) throw fail(which + " " + text);
-                    throw fail(corrupt + text + ")");
-                }
-                box = in.read_value<std::array<std::int32_t, 6>>();
-                const long long nx = 1LL + box[3] - box[0], ny = 1LL + box[4] - box[1], nz = 1LL + box[5] - box[2];
-                volume.extents = Extents{nx, ny, nz};
-                try {
-                    volume.extents.validate();
-                    // A few bytes of file can claim a box of terabytes: refused before allocating.
-                    const double bytes = static_cast<double>(volume.extents.sites()) * sizeof(float);
-                    if (const double memory = physical_memory_bytes(); memory > 0 && bytes > memory) {
-                        char text[160];
-                        std::snprintf(text, sizeof text, "%lld x %lld x %lld voxels, %.1f GiB densely, more than the %.1f GiB",
-                                      nx, ny, nz, bytes / 1073741824.0, memory / 1073741824.0);
-                        throw fail(which + " spans " + text + " of memory this machine has");
-                    }
-                    volume.values.assign(volume.extents.sites(), 0.0f);
-                } catch (const std::invalid_argument& e) {
-                    throw fail(which + " spans too many voxels to hold densely: " + std::string(e.what()));
-                } catch (const std::bad_alloc&) {
-                    throw fail(which + " spans " + std::to_string(nx) + " x " + std::to_string(ny) + " x " +
-                               std::to_string(nz) + " voxels, too many to hold densely");
-                }
-                // Index order x fastest; an axis of negative scale lands reversed.
-                std::vector<float> row(static_cast<std::size_t>(nx));
-                for (long long z = 0; z < nz; ++z)
-                    for (long long y = 0; y < ny; ++y) {
-                        in.read(row.data(), row.size() * sizeof(float));
-                        const long long wy = axes.flipped[1] ? ny - 1 - y : y, wz = axes.flipped[2] ? nz - 1 - z : z;
-                        float* out = volume.values.data() + volume.extents.site(0, wy, wz);
-                        if (axes.flipped[0])
-                            std::reverse_copy(row.begin(), row.end(), out);
-                        else
-                            std::copy(row.begin(), row.end(), out);
-                    }
-                in.finish();
-                return 0;
-            });
-    } catch (const detail::ChildFailure& e) {
-        throw fail(corrupt + "OpenVDB's reading process failed: " + e.what() + ")");
-    }
-
-    // OpenVDB puts voxel centres on integer index coordinates, so the box's
-    // faces lie half a voxel out; the world box bounds its eight transformed corners.
-    std::array<double, 3> world_lo, world_hi;
-    world_lo.fill(std::numeric_limits<double>::infinity());
-    world_hi.fill(-std::numeric_limits<double>::infinity());
-    for (int corner = 0; corner < 8; ++corner) {
-        const std::array<double, 3> index{(corner & 1 ? box[3] + 0.5 : box[0] - 0.5),
-                                          (corner & 2 ? box[4] + 0.5 : box[1] - 0.5),
-                                          (corner & 4 ? box[5] + 0.5 : box[2] - 0.5)};
-        for (std::size_t a = 0; a < 3; ++a) {
-            double world = transform.matrix[12 + a];
-            for (std::size_t i = 0; i < 3; ++i) world += index[i] * transform.matrix[i * 4 + a];
-            world_lo[a] = std::min(world_lo[a], world);
-            world_hi[a] = std::max(world_hi[a], world);
+    detail::read_in_child(path, choice, detail::VdbRequest::box_and_values, box, [&](detail::ChildReader& in) {
+        box = in.read_value<std::array<std::int32_t, 6>>();
+        volume.extents = detail::active_extents(path, choice.which, box);
+        const Extents& e = volume.extents;
+        try {
+            // A few bytes of file can claim a box of terabytes: refused before allocating.
+            const double bytes = static_cast<double>(e.sites()) * sizeof(float);
+            if (const double memory = physical_memory_bytes(); memory > 0 && bytes > memory) {
+                char text[160];
+                std::snprintf(text, sizeof text, "%lld x %lld x %lld voxels, %.1f GiB densely, more than the %.1f GiB",
+                              e.nx, e.ny, e.nz, bytes / 1073741824.0, memory / 1073741824.0);
+                throw fail(choice.which + " spans " + text + " of memory this machine has");
+            }
+            volume.values.assign(e.sites(), 0.0f);
+        } catch (const std::bad_alloc&) {
+            throw fail(choice.which + " spans " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " +
+                       std::to_string(e.nz) + " voxels, too many to hold densely");
         }
-    }
-    for (std::size_t a = 0; a < 3; ++a) {
-        volume.bounds[a] = static_cast<float>(world_lo[a]);
-        volume.bounds[a + 3] = static_cast<float>(world_hi[a]);
-        if (!std::isfinite(volume.bounds[a]) || !std::isfinite(volume.bounds[a + 3]) ||
-            !(volume.bounds[a] < volume.bounds[a + 3]))
-            throw fail(which + " has a transform (" + transform.map_type + ") that puts its box at world " +
-                       format_value(world_lo[a]) + " to " + format_value(world_hi[a]) + " along " +
-                       std::string(1, "xyz"[a]) + ", beyond what a float holds apart");
-    }
+        detail::receive_part(in, choice.axes, e, volume.values);
+    });
+    volume.bounds = detail::volume_bounds(path, choice, box);
     return volume;
+}
+
+/// The active voxel box of the grid read_vdb reads (index coordinates, min and max inclusive) and
+/// the volume's extents over it; what read_vdb_part needs to read a part of that volume.
+struct VdbActiveBox {
+    std::array<std::int32_t, 6> index{};
+    Extents extents;
+};
+
+/// The grid's active voxel box alone (OpenVDB reads the grid in a child process, as read_vdb).
+inline VdbActiveBox read_vdb_box(const std::string& path, const std::string& grid_name = "") {
+    const detail::VdbChoice choice = detail::choose_vdb_grid(path, grid_name);
+    VdbActiveBox box;
+    detail::read_in_child(path, choice, detail::VdbRequest::box, box.index, [&](detail::ChildReader& in) {
+        box.index = in.read_value<std::array<std::int32_t, 6>>();
+        box.extents = detail::active_extents(path, choice.which, box.index);
+    });
+    (void)detail::volume_bounds(path, choice, box.index);
+    return box;
+}
+
+/// The values over the voxels `part` of the volume read_vdb gives (its coordinates: world order
+/// from the box's lowest world corner, x fastest), bit for bit; OpenVDB reads only the leaves near
+/// the part (File::readGrid clipped to its world box). `box` is the grid's read_vdb_box.
+inline std::vector<float> read_vdb_part(const std::string& path, const std::string& grid_name, const VdbActiveBox& box,
+                                        const Region& part) {
+    const detail::VdbChoice choice = detail::choose_vdb_grid(path, grid_name);
+    for (int a = 0; a < 3; ++a)
+        if (part.begin[std::size_t(a)] < 0 || part.end[std::size_t(a)] > box.extents[a] ||
+            part.begin[std::size_t(a)] >= part.end[std::size_t(a)])
+            throw std::invalid_argument(path + ": a part from " + std::to_string(part.begin[std::size_t(a)]) + " to " +
+                                        std::to_string(part.end[std::size_t(a)]) + " along " +
+                                        std::string(1, "xyz"[a]) + " of a volume of " + std::to_string(box.extents[a]));
+    // The index box the part comes from: an axis of negative scale runs from the box's high end.
+    std::array<std::int32_t, 6> index{};
+    for (std::size_t a = 0; a < 3; ++a) {
+        const auto lo = std::int32_t(part.begin[a]), hi = std::int32_t(part.end[a] - 1);
+        index[a] = choice.axes.flipped[a] ? box.index[a + 3] - hi : box.index[a] + lo;
+        index[a + 3] = choice.axes.flipped[a] ? box.index[a + 3] - lo : box.index[a] + hi;
+    }
+    std::vector<float> values(part.extents().sites());
+    detail::read_in_child(path, choice, detail::VdbRequest::values, index, [&](detail::ChildReader& in) {
+        detail::receive_part(in, choice.axes, part.extents(), values);
+    });
+    return values;
 }
 
 /// Writes grids to one .vdb file as float fog volumes, background 0, the

@@ -70,19 +70,7 @@ inline std::array<int, 3> choose_dims(int ranks, const Extents& e, const Boundar
     return best;
 }
 
-/// A box of sites [begin, end) in the whole lattice's coordinates, and its own site order.
-struct Region {
-    std::array<long long, 3> begin{0, 0, 0}, end{0, 0, 0};
-
-    [[nodiscard]] Extents extents() const { return {end[0] - begin[0], end[1] - begin[1], end[2] - begin[2]}; }
-    [[nodiscard]] bool contains(long long x, long long y, long long z) const {
-        return x >= begin[0] && x < end[0] && y >= begin[1] && y < end[1] && z >= begin[2] && z < end[2];
-    }
-    /// The region's site of a global site it contains.
-    [[nodiscard]] std::size_t site(long long x, long long y, long long z) const {
-        return extents().site(x - begin[0], y - begin[1], z - begin[2]);
-    }
-};
+using lbl::Region;
 
 /// One rank's part of the lattice.
 struct Block {

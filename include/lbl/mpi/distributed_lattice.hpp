@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <span>
 #include <stdexcept>
@@ -32,8 +33,9 @@ namespace lbl::mpi {
 template <class T>
 MPI_Datatype datatype() {
     if constexpr (std::is_same_v<T, float>) return MPI_FLOAT;
+    else if constexpr (std::is_same_v<T, std::uint8_t>) return MPI_UINT8_T;
     else if constexpr (std::is_same_v<T, double>) return MPI_DOUBLE;
-    else static_assert(sizeof(T) == 0, "populations exchanged as float or double");
+    else static_assert(sizeof(T) == 0, "fields exchanged as float, double or bytes");
 }
 
 /// Throws with the call's name where an MPI call failed (MPI_ERRORS_RETURN set on the communicator).
@@ -158,26 +160,40 @@ double exchange_faces(const CartesianGrid& grid, FaceBuffers<T>& buffers, Pack&&
     return bytes;
 }
 
-/// Fills the halos of a field on a rank's local lattice (Block::local(); `components` values per
-/// site, site-major) with the values its neighbours own there.
+/// Fills the halos of a field over a rank's block grown by `width` (Block::grown; width 1: the
+/// local lattice; `components` values per site, site-major) with the values its neighbours own
+/// there. Each neighbour owns every site of the halo beside it, so blocks split along an axis must
+/// be `width` sites thick at least.
 template <class T>
-double exchange_halo(const CartesianGrid& grid, const Extents& e, std::span<T> field, int components,
-                     FaceBuffers<T>& buffers) {
+double exchange_halo(const CartesianGrid& grid, std::span<T> field, int components, FaceBuffers<T>& buffers,
+                     long long width = 1) {
+    const Block& b = grid.block();
+    const Extents e = b.grown(width).extents();
     const auto k = std::size_t(components);
     if (field.size() != e.sites() * k) throw std::invalid_argument("a halo exchange of a field of another size");
+    for (int a = 0; a < 3; ++a)
+        if (b.dims[a] > 1 && b.global[a] / b.dims[a] < width)
+            throw std::invalid_argument("blocks of " + std::to_string(b.global[a] / b.dims[a]) + " site" +
+                                        (b.global[a] / b.dims[a] == 1 ? "" : "s") + " along axis " +
+                                        std::string(1, "xyz"[a]) + " are thinner than a halo of " +
+                                        std::to_string(width) + ": fewer ranks, or a larger lattice");
+    // Along a split axis the halo is `width` planes; the neighbour's are the owned planes beside it.
+    auto for_each_in_slab = [&](int a, long long first, auto&& f) {
+        for (long long plane = first; plane < first + width; ++plane) for_each_in_plane(e, a, plane, f);
+    };
     return exchange_faces<T>(
         grid, buffers,
         [&](int a, int side, std::vector<T>& out) {
             out.clear();
-            out.reserve(plane_sites(e, a) * k);
-            for_each_in_plane(e, a, side == 0 ? 1 : e[a] - 2, [&](std::size_t s) {
+            out.reserve(plane_sites(e, a) * std::size_t(width) * k);
+            for_each_in_slab(a, side == 0 ? width : e[a] - 2 * width, [&](std::size_t s) {
                 out.insert(out.end(), field.begin() + std::ptrdiff_t(s * k),
                            field.begin() + std::ptrdiff_t((s + 1) * k));
             });
         },
         [&](int a, int side, const std::vector<T>& in) {
             std::size_t n = 0;
-            for_each_in_plane(e, a, side == 0 ? 0 : e[a] - 1, [&](std::size_t s) {
+            for_each_in_slab(a, side == 0 ? 0 : e[a] - width, [&](std::size_t s) {
                 std::copy_n(in.begin() + std::ptrdiff_t(n), k, field.begin() + std::ptrdiff_t(s * k));
                 n += k;
             });
@@ -249,7 +265,7 @@ public:
     /// neighbours' values in its halos: after it, every site reads as on one rank.
     void exchange_field(std::span<float> field, int components) {
         const double start = MPI_Wtime();
-        exchange_halo(grid_, lattice_.extents(), field, components, field_buffers_);
+        exchange_halo(grid_, field, components, field_buffers_);
         seconds_ += MPI_Wtime() - start;
     }
 

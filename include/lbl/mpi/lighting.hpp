@@ -71,7 +71,7 @@ inline std::vector<float> on_local_lattice(const CartesianGrid& grid, const std:
             for (long long x = 0; x < o.nx; ++x)
                 field[b.local_site(x + b.begin[0], y + b.begin[1], z + b.begin[2])] = owned[o.site(x, y, z)];
     FaceBuffers<float> buffers;
-    exchange_halo(grid, l, std::span<float>(field), 1, buffers);
+    exchange_halo(grid, std::span<float>(field), 1, buffers);
     return field;
 }
 
@@ -161,7 +161,7 @@ private:
     }
     void fill_halo(std::span<float> field, int components) {
         const double start = MPI_Wtime();
-        exchange_halo(grid_, stepper_->extents(), field, components, buffers_);
+        exchange_halo(grid_, field, components, buffers_);
         seconds_ += MPI_Wtime() - start;
     }
     const CartesianGrid& grid_;

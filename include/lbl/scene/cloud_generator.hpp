@@ -13,12 +13,14 @@
 // ellipsoid's centre, and with which cloud dies out (p_ext), highest outside.
 // The binary cld is averaged over the last `time_window` steps and a box of
 // radius `smoothing_radius`, and scaled to a maximum of 1: a continuous
-// density in [0, 1]. The random stream is seeded: one seed, one cloud.
+// density in [0, 1]. The random numbers are counter-based (CloudRandom): one seed,
+// one cloud, however the lattice is cut in parts (generate_cloud_part).
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <random>
+#include <functional>
+#include <span>
 #include <vector>
 
 #include "lbl/core/density_field.hpp"
@@ -69,35 +71,52 @@ inline CloudParameters cumulus(Extents extents, std::uint64_t seed = 1) {
     return p;
 }
 
-/// The automaton's state, exposed so that its rules can be tested on their own.
+/// The automaton's state over a part of the lattice, exposed so that its rules can be tested on
+/// their own: hum and cld over the `owned` sites, act over them and the two sites around them that
+/// the rules read (`reach`), outside the lattice never active.
 struct CloudAutomaton {
-    Extents extents;
+    static constexpr long long reach_width = 2;
+    Extents extents;  ///< the whole lattice
+    Region owned, reach;
     std::vector<std::uint8_t> hum, act, cld;
 
-    explicit CloudAutomaton(Extents e) : extents(e), hum(e.sites()), act(e.sites()), cld(e.sites()) {}
+    explicit CloudAutomaton(Extents e) : CloudAutomaton(e, Region::whole(e)) {}
+    CloudAutomaton(Extents e, Region part)
+        : extents(e),
+          owned(part),
+          reach(part.grown(reach_width, e)),
+          hum(part.extents().sites()),
+          act(reach.extents().sites()),
+          cld(part.extents().sites()) {}
 
-    /// One application of the Nagel-Raschke rules (no randomness).
+    /// One application of the Nagel-Raschke rules (no randomness) to the owned sites; act around
+    /// them is read as it stands.
     void step() {
-        const Extents e = extents;
-        std::vector<std::uint8_t> next_act(act.size());
+        const Extents o = owned.extents();
+        std::vector<std::uint8_t> next_act(o.sites());
         auto at = [&](long long x, long long y, long long z) -> std::uint8_t {
-            if (x < 0 || y < 0 || z < 0 || x >= e.nx || y >= e.ny || z >= e.nz) return 0;
-            return act[e.site(x, y, z)];
+            if (!reach.contains(x, y, z)) return 0;  // reach is cut only at the lattice's faces
+            return act[reach.site(x, y, z)];
         };
-        for (long long z = 0; z < e.nz; ++z)
-            for (long long y = 0; y < e.ny; ++y)
-                for (long long x = 0; x < e.nx; ++x) {
+#pragma omp parallel for schedule(static)
+        for (long long z = owned.begin[2]; z < owned.end[2]; ++z)
+            for (long long y = owned.begin[1]; y < owned.end[1]; ++y)
+                for (long long x = owned.begin[0]; x < owned.end[0]; ++x) {
                     const bool f_act = at(x - 1, y, z) || at(x + 1, y, z) || at(x - 2, y, z) || at(x + 2, y, z) ||
                                        at(x, y - 1, z) || at(x, y + 1, z) || at(x, y - 2, z) || at(x, y + 2, z) ||
                                        at(x, y, z - 1) || at(x, y, z - 2);
-                    const std::size_t s = e.site(x, y, z);
-                    next_act[s] = !act[s] && hum[s] && f_act;
+                    const std::size_t s = owned.site(x, y, z);
+                    next_act[s] = !at(x, y, z) && hum[s] && f_act;
                 }
-        for (std::size_t s = 0; s < act.size(); ++s) {
-            hum[s] = hum[s] && !act[s];
-            cld[s] = cld[s] || act[s];
-        }
-        act.swap(next_act);
+#pragma omp parallel for schedule(static)
+        for (long long z = owned.begin[2]; z < owned.end[2]; ++z)
+            for (long long y = owned.begin[1]; y < owned.end[1]; ++y)
+                for (long long x = owned.begin[0]; x < owned.end[0]; ++x) {
+                    const std::size_t s = owned.site(x, y, z), r = reach.site(x, y, z);
+                    hum[s] = hum[s] && !act[r];
+                    cld[s] = cld[s] || act[r];
+                    act[r] = next_act[s];
+                }
     }
 };
 
@@ -113,61 +132,124 @@ inline double ellipsoid_weight(const CloudParameters& p, long long x, long long 
     return w;
 }
 
-/// What generate_cloud holds per site while it runs: the automaton's three states and the next
-/// one, the weights, the average and the result.
-inline constexpr double generator_bytes_per_site = 4 * sizeof(std::uint8_t) + sizeof(double) + 2 * sizeof(float);
+namespace detail {
+inline constexpr std::uint64_t golden_gamma = 0x9e3779b97f4a7c15ULL;
+/// SplitMix64's output function: a bijection of 64-bit words that mixes every bit into every other.
+inline std::uint64_t mix64(std::uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+}  // namespace detail
 
-inline DensityField<float> generate_cloud(const CloudParameters& p) {
-    p.validate();
-    const Extents e = p.extents;
-    require_memory(
-        "generating a " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz) + " cloud",
-        double(e.sites()) * generator_bytes_per_site);
-    CloudAutomaton automaton(e);
-    std::vector<double> weight(e.sites());
-    for (long long z = 0; z < e.nz; ++z)
-        for (long long y = 0; y < e.ny; ++y)
-            for (long long x = 0; x < e.nx; ++x) weight[e.site(x, y, z)] = ellipsoid_weight(p, x, y, z);
-
-    std::mt19937_64 rng(p.seed);
-    std::uniform_real_distribution<double> uniform(0.0, 1.0);
-    std::vector<float> average(e.sites(), 0.0f);
-    for (int t = 0; t < p.steps; ++t) {
-        automaton.step();
-        for (std::size_t s = 0; s < e.sites(); ++s) {
-            const double w = weight[s];
-            if (automaton.cld[s] && uniform(rng) < p.p_ext * (1.0 - w)) automaton.cld[s] = 0;
-            if (uniform(rng) < p.p_hum * w) automaton.hum[s] = 1;
-            if (uniform(rng) < p.p_act * w) automaton.act[s] = 1;
-        }
-        if (t >= p.steps - p.time_window)
-            for (std::size_t s = 0; s < e.sites(); ++s) average[s] += automaton.cld[s] ? 1.0f / p.time_window : 0.0f;
+/// The generator's random numbers, counter-based: the number a site draws is a function of the
+/// seed, the step, the draw (0 extinction, 1 vapour, 2 activation) and the site's index in the
+/// whole lattice, so that any part of the lattice draws what the whole would, in any order and on
+/// any number of threads or ranks. Each (seed, step, draw) has a SplitMix64 stream of its own,
+/// read at the site's position; uniform in [0, 1) with 53 bits.
+class CloudRandom {
+public:
+    CloudRandom(std::uint64_t seed, int step, int draw)
+        : stream_(detail::mix64(detail::mix64(seed) +
+                                (std::uint64_t(step) * 3 + std::uint64_t(draw) + 1) * detail::golden_gamma)) {}
+    [[nodiscard]] double operator()(std::size_t site) const {
+        return double(detail::mix64(stream_ + (std::uint64_t(site) + 1) * detail::golden_gamma) >> 11) * 0x1p-53;
     }
 
-    // Box filter, then scaled to a maximum of 1.
-    std::vector<float> density(e.sites(), 0.0f);
+private:
+    std::uint64_t stream_;
+};
+
+/// How the parts of a cloud generated on several ranks meet (lbl/mpi/cloud.hpp). Each fills a
+/// field over the part grown by `width` (Region::grown) with the values the other parts own
+/// there; `largest` is the largest of every part's value. Left empty, the part is the whole lattice.
+struct CloudExchange {
+    std::function<void(long long width, std::span<std::uint8_t> values)> bytes;
+    std::function<void(long long width, std::span<float> values)> floats;
+    std::function<float(float)> largest;
+};
+
+/// What generate_cloud_part holds while it runs, at the most: per site of the owned sites and the
+/// halos around them, the automaton's three states and the next one, the weights, the average and
+/// the result.
+inline double generator_bytes(const CloudParameters& p, const Region& owned, long long width) {
+    constexpr double per_site = 4 * sizeof(std::uint8_t) + sizeof(double) + 2 * sizeof(float);
+    const long long widest = std::max({CloudAutomaton::reach_width, (long long)p.smoothing_radius, width});
+    return per_site * double(owned.grown(widest, p.extents).extents().sites());
+}
+
+/// The generated cloud's density over the sites of `owned` grown by `width` (Region::grown): the
+/// values the whole lattice's cloud has there, bit for bit, whichever parts the lattice is cut in.
+inline std::vector<float> generate_cloud_part(const CloudParameters& p, const Region& owned, long long width,
+                                              const CloudExchange& exchange = {}) {
+    p.validate();
+    const Extents e = p.extents;
+    const Region out = owned.grown(width, e);
     const long long r = p.smoothing_radius;
+    const Region smoothed = owned.grown(r, e);
+    require_memory(
+        "generating a " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz) + " cloud",
+        generator_bytes(p, owned, width));
+    const Extents o = owned.extents();
+    auto for_owned = [&](auto&& f) {
+#pragma omp parallel for schedule(static)
+        for (long long z = owned.begin[2]; z < owned.end[2]; ++z)
+            for (long long y = owned.begin[1]; y < owned.end[1]; ++y)
+                for (long long x = owned.begin[0]; x < owned.end[0]; ++x) f(x, y, z);
+    };
+    // The average over the last time_window steps, over the owned sites and those the box filter reads.
+    std::vector<float> average(smoothed.extents().sites(), 0.0f);
+    {
+        CloudAutomaton automaton(e, owned);
+        std::vector<double> weight(o.sites());
+        for_owned(
+            [&](long long x, long long y, long long z) { weight[owned.site(x, y, z)] = ellipsoid_weight(p, x, y, z); });
+        for (int t = 0; t < p.steps; ++t) {
+            automaton.step();
+            const CloudRandom extinction(p.seed, t, 0), vapour(p.seed, t, 1), activation(p.seed, t, 2);
+            const bool averaged = t >= p.steps - p.time_window;
+            for_owned([&](long long x, long long y, long long z) {
+                const std::size_t s = owned.site(x, y, z), g = e.site(x, y, z);
+                const double w = weight[s];
+                if (automaton.cld[s] && extinction(g) < p.p_ext * (1.0 - w)) automaton.cld[s] = 0;
+                if (vapour(g) < p.p_hum * w) automaton.hum[s] = 1;
+                if (activation(g) < p.p_act * w) automaton.act[automaton.reach.site(x, y, z)] = 1;
+                if (averaged && automaton.cld[s]) average[smoothed.site(x, y, z)] += 1.0f / float(p.time_window);
+            });
+            if (exchange.bytes) exchange.bytes(CloudAutomaton::reach_width, automaton.act);
+        }
+    }
+    if (exchange.floats) exchange.floats(r, average);
+
+    // Box filter, then scaled to a maximum of 1.
+    std::vector<float> density(out.extents().sites(), 0.0f);
     float peak = 0.0f;
-    for (long long z = 0; z < e.nz; ++z)
-        for (long long y = 0; y < e.ny; ++y)
-            for (long long x = 0; x < e.nx; ++x) {
+#pragma omp parallel for schedule(static) reduction(max : peak)
+    for (long long z = owned.begin[2]; z < owned.end[2]; ++z)
+        for (long long y = owned.begin[1]; y < owned.end[1]; ++y)
+            for (long long x = owned.begin[0]; x < owned.end[0]; ++x) {
                 double sum = 0.0;
-                int count = 0;
                 for (long long dz = -r; dz <= r; ++dz)
                     for (long long dy = -r; dy <= r; ++dy)
                         for (long long dx = -r; dx <= r; ++dx) {
                             const long long sx = x + dx, sy = y + dy, sz = z + dz;
-                            ++count;
                             if (sx < 0 || sy < 0 || sz < 0 || sx >= e.nx || sy >= e.ny || sz >= e.nz) continue;
-                            sum += average[e.site(sx, sy, sz)];
+                            sum += average[smoothed.site(sx, sy, sz)];
                         }
-                const float v = static_cast<float>(sum / count);
-                density[e.site(x, y, z)] = v;
+                const float v = static_cast<float>(sum / double((2 * r + 1) * (2 * r + 1) * (2 * r + 1)));
+                density[out.site(x, y, z)] = v;
                 peak = std::max(peak, v);
             }
+    average = {};
+    if (exchange.largest) peak = exchange.largest(peak);
     if (peak > 0.0f)
         for (float& v : density) v = std::min(1.0f, v / peak);
-    return DensityField<float>(e, std::move(density));
+    if (exchange.floats) exchange.floats(width, density);
+    return density;
+}
+
+inline DensityField<float> generate_cloud(const CloudParameters& p) {
+    return DensityField<float>(p.extents, generate_cloud_part(p, Region::whole(p.extents), 0));
 }
 
 }  // namespace lbl::scene
