@@ -116,6 +116,7 @@ int run_over_ranks(Options o) {
     MPI_Comm node = MPI_COMM_NULL;
     mpi::require_success(MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node),
                          "MPI_Comm_split_type");
+    const double held = resident_bytes();  // the libraries and MPI's buffers, before the run
     double need = bytes_per_local_site(plan, directional) * double(block.local().sites());
     // Before the lighting, a generated cloud's automaton on the rank's block and its halo, or the
     // rank's part of a file.
@@ -229,10 +230,9 @@ int run_over_ranks(Options o) {
     mpi::agree(world, [&] { outputs.commit(); });
 
     // What the ranks did, summed or at their largest.
-    double per_rank[4] = {exchanged.seconds, exchanged.halo_bytes_per_step, peak_resident_bytes(),
-                          double(block.local().sites())};
-    double largest[4] = {0, 0, 0, 0};
-    mpi::require_success(MPI_Reduce(per_rank, largest, 4, MPI_DOUBLE, MPI_MAX, 0, world), "MPI_Reduce");
+    double per_rank[5] = {exchanged.seconds, exchanged.halo_bytes_per_step, peak_resident_bytes(), need, held};
+    double largest[5] = {0, 0, 0, 0, 0};
+    mpi::require_success(MPI_Reduce(per_rank, largest, 5, MPI_DOUBLE, MPI_MAX, 0, world), "MPI_Reduce");
     double halo_total = 0.0;
     mpi::require_success(MPI_Reduce(&exchanged.halo_bytes_per_step, &halo_total, 1, MPI_DOUBLE, MPI_SUM, 0, world),
                          "MPI_Reduce");
@@ -265,9 +265,11 @@ int run_over_ranks(Options o) {
             "time", load_seconds, light.seconds, iterating,
             iterating > 0 ? sites * double(r.steps + light.uncollided_steps) / iterating / 1e6 : 0.0, render_seconds);
         std::printf("  %-15s %.2f s\n", "total", total_seconds);
-        std::printf("  %-15s %s peak resident on the largest rank, %s estimated a rank\n", "memory",
-                    format_bytes(largest[2]).c_str(),
-                    format_bytes(bytes_per_local_site(plan, directional) * largest[3]).c_str());
+        std::printf(
+            "  %-15s %s peak resident on the largest rank, %s estimated a rank before the run (%s for the run "
+            "beside the %s held then)\n",
+            "memory", format_bytes(largest[2]).c_str(), format_bytes(largest[3] + largest[4]).c_str(),
+            format_bytes(largest[3]).c_str(), format_bytes(largest[4]).c_str());
         std::string files;
         for (const auto& f : written) files += (files.empty() ? "" : ", ") + f;
         if (!vdb.empty()) files += (files.empty() ? "" : ", ") + std::string("one .vdb a rank");

@@ -92,31 +92,41 @@ struct CloudAutomaton {
     /// One application of the Nagel-Raschke rules (no randomness) to the owned sites; act around
     /// them is read as it stands.
     void step() {
-        const Extents o = owned.extents();
+        const Extents o = owned.extents(), re = reach.extents();
+        const std::ptrdiff_t sy = re.nx, sz = re.nx * re.ny;
         std::vector<std::uint8_t> next_act(o.sites());
-        auto at = [&](long long x, long long y, long long z) -> std::uint8_t {
-            if (!reach.contains(x, y, z)) return 0;  // reach is cut only at the lattice's faces
-            return act[reach.site(x, y, z)];
-        };
+        // reach is cut only at the lattice's faces: beyond them nothing is active.
+        auto inside = [&](long long c, std::size_t a) { return c >= reach.begin[a] && c < reach.end[a]; };
 #pragma omp parallel for schedule(static)
         for (long long z = owned.begin[2]; z < owned.end[2]; ++z)
-            for (long long y = owned.begin[1]; y < owned.end[1]; ++y)
-                for (long long x = owned.begin[0]; x < owned.end[0]; ++x) {
-                    const bool f_act = at(x - 1, y, z) || at(x + 1, y, z) || at(x - 2, y, z) || at(x + 2, y, z) ||
-                                       at(x, y - 1, z) || at(x, y + 1, z) || at(x, y - 2, z) || at(x, y + 2, z) ||
-                                       at(x, y, z - 1) || at(x, y, z - 2);
-                    const std::size_t s = owned.site(x, y, z);
-                    next_act[s] = !at(x, y, z) && hum[s] && f_act;
+            for (long long y = owned.begin[1]; y < owned.end[1]; ++y) {
+                const bool ym1 = inside(y - 1, 1), ym2 = inside(y - 2, 1), yp1 = inside(y + 1, 1),
+                           yp2 = inside(y + 2, 1), zm1 = inside(z - 1, 2), zm2 = inside(z - 2, 2);
+                const std::uint8_t* row = act.data() + reach.site(owned.begin[0], y, z);
+                const std::size_t s0 = owned.site(owned.begin[0], y, z);
+                for (long long i = 0; i < o.nx; ++i) {
+                    const long long x = owned.begin[0] + i;
+                    const std::uint8_t* a = row + i;
+                    const bool f_act = (inside(x - 1, 0) && a[-1]) || (inside(x + 1, 0) && a[1]) ||
+                                       (inside(x - 2, 0) && a[-2]) || (inside(x + 2, 0) && a[2]) || (ym1 && a[-sy]) ||
+                                       (yp1 && a[sy]) || (ym2 && a[-2 * sy]) || (yp2 && a[2 * sy]) || (zm1 && a[-sz]) ||
+                                       (zm2 && a[-2 * sz]);
+                    const std::size_t s = s0 + std::size_t(i);
+                    next_act[s] = !a[0] && hum[s] && f_act;
                 }
+            }
 #pragma omp parallel for schedule(static)
         for (long long z = owned.begin[2]; z < owned.end[2]; ++z)
-            for (long long y = owned.begin[1]; y < owned.end[1]; ++y)
-                for (long long x = owned.begin[0]; x < owned.end[0]; ++x) {
-                    const std::size_t s = owned.site(x, y, z), r = reach.site(x, y, z);
-                    hum[s] = hum[s] && !act[r];
-                    cld[s] = cld[s] || act[r];
-                    act[r] = next_act[s];
+            for (long long y = owned.begin[1]; y < owned.end[1]; ++y) {
+                std::uint8_t* a = act.data() + reach.site(owned.begin[0], y, z);
+                const std::size_t s0 = owned.site(owned.begin[0], y, z);
+                for (std::size_t i = 0; i < std::size_t(o.nx); ++i) {
+                    const std::size_t s = s0 + i;
+                    hum[s] = hum[s] && !a[i];
+                    cld[s] = cld[s] || a[i];
+                    a[i] = next_act[s];
                 }
+            }
     }
 };
 
@@ -191,29 +201,36 @@ inline std::vector<float> generate_cloud_part(const CloudParameters& p, const Re
         "generating a " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz) + " cloud",
         generator_bytes(p, owned, width));
     const Extents o = owned.extents();
+    // Calls f(x, y, z, s, g) over the owned sites, rows in parallel: s the site in `owned`, g in the lattice.
     auto for_owned = [&](auto&& f) {
 #pragma omp parallel for schedule(static)
         for (long long z = owned.begin[2]; z < owned.end[2]; ++z)
-            for (long long y = owned.begin[1]; y < owned.end[1]; ++y)
-                for (long long x = owned.begin[0]; x < owned.end[0]; ++x) f(x, y, z);
+            for (long long y = owned.begin[1]; y < owned.end[1]; ++y) {
+                const std::size_t s0 = owned.site(owned.begin[0], y, z), g0 = e.site(owned.begin[0], y, z);
+                for (long long i = 0; i < o.nx; ++i)
+                    f(owned.begin[0] + i, y, z, s0 + std::size_t(i), g0 + std::size_t(i));
+            }
     };
     // The average over the last time_window steps, over the owned sites and those the box filter reads.
     std::vector<float> average(smoothed.extents().sites(), 0.0f);
     {
         CloudAutomaton automaton(e, owned);
         std::vector<double> weight(o.sites());
-        for_owned(
-            [&](long long x, long long y, long long z) { weight[owned.site(x, y, z)] = ellipsoid_weight(p, x, y, z); });
+        for_owned([&](long long x, long long y, long long z, std::size_t s, std::size_t) {
+            weight[s] = ellipsoid_weight(p, x, y, z);
+        });
         for (int t = 0; t < p.steps; ++t) {
             automaton.step();
             const CloudRandom extinction(p.seed, t, 0), vapour(p.seed, t, 1), activation(p.seed, t, 2);
             const bool averaged = t >= p.steps - p.time_window;
-            for_owned([&](long long x, long long y, long long z) {
-                const std::size_t s = owned.site(x, y, z), g = e.site(x, y, z);
+            // A draw that cannot succeed (weight 0) is not made: the others do not depend on it.
+            for_owned([&](long long x, long long y, long long z, std::size_t s, std::size_t g) {
                 const double w = weight[s];
-                if (automaton.cld[s] && extinction(g) < p.p_ext * (1.0 - w)) automaton.cld[s] = 0;
-                if (vapour(g) < p.p_hum * w) automaton.hum[s] = 1;
-                if (activation(g) < p.p_act * w) automaton.act[automaton.reach.site(x, y, z)] = 1;
+                if (automaton.cld[s] && w < 1.0 && extinction(g) < p.p_ext * (1.0 - w)) automaton.cld[s] = 0;
+                if (w > 0.0) {
+                    if (!automaton.hum[s] && vapour(g) < p.p_hum * w) automaton.hum[s] = 1;
+                    if (activation(g) < p.p_act * w) automaton.act[automaton.reach.site(x, y, z)] = 1;
+                }
                 if (averaged && automaton.cld[s]) average[smoothed.site(x, y, z)] += 1.0f / float(p.time_window);
             });
             if (exchange.bytes) exchange.bytes(CloudAutomaton::reach_width, automaton.act);
