@@ -47,14 +47,18 @@ std::string rank_file(const std::string& path, int rank) {
 /// populations (in place), the density (its region and the local copy), the steady state's two
 /// fields of the residual and the stepper's own, the sun's source and uncollided light, and the
 /// fields handed out, taken while the populations are held. Rendering: the density, those fields,
-/// the renderer's copies of the scattered light and its sun transmittance. (The default cloud at
-/// 512^3 on 2 ranks: 188 bytes a site, 12.7 GB a rank; it was killed for memory at 12.2 GB.)
+/// the renderer's copies of the scattered light and its sun transmittance, and the sun's march over
+/// the ranks (mpi::sun_transmittance: two doubles, the owned transmittance and two masks a site;
+/// without them the estimate was 8% under the peak at 256^3). (The default cloud at 512^3 on 2
+/// ranks: 188 bytes a site, 12.7 GB a rank; it was killed for memory at 12.2 GB.)
 double bytes_per_local_site(const RunPlan& plan, bool directional) {
     const double q = plan.scene.lattice == scene::LatticeKind::d3q27 ? 27.0 : 19.0;
     const double by_direction = directional ? q * sizeof(float) : 0.0;
     const double fields = 2.0 * sizeof(float) + by_direction;  // total and uncollided, and by direction
     const double lighting = q * sizeof(float) + 2.0 * sizeof(float) + 3.0 * sizeof(float) + sizeof(float) + fields;
-    const double rendering = 2.0 * sizeof(float) + fields + (plan.rendered ? 2.0 * sizeof(float) + by_direction : 0.0);
+    const double march = 2.0 * sizeof(double) + sizeof(float) + 2.0;
+    const double rendering =
+        2.0 * sizeof(float) + fields + (plan.rendered ? 2.0 * sizeof(float) + by_direction + march : 0.0);
     return std::max(lighting, rendering);
 }
 
