@@ -15,6 +15,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <lbl/io/openvdb.hpp>
@@ -653,6 +654,19 @@ TEST_CASE("lbl-cloud refuses a lattice or an image larger than the memory it may
     CHECK_THAT(bad.err, Catch::Matchers::Contains("LBL_MEMORY_LIMIT=lots: expected a positive number of bytes"));
 }
 
+namespace {
+/// The summary's peak resident and estimated bytes ("memory  1.2 GB peak resident<between>, 1.3 GB estimated").
+std::pair<double, double> peak_and_estimate(const std::string& out, const std::string& between) {
+    const std::regex line("memory +([0-9.]+) (kB|MB|GB) peak resident" + between + ", ([0-9.]+) (kB|MB|GB) estimated");
+    std::smatch m;
+    if (!std::regex_search(out, m, line)) return {0.0, 0.0};
+    auto bytes = [](const std::string& number, const std::string& unit) {
+        return std::stod(number) * (unit == "kB" ? 1e3 : unit == "MB" ? 1e6 : 1e9);
+    };
+    return {bytes(m[1], m[2]), bytes(m[3], m[4])};
+}
+}  // namespace
+
 TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run holds at its peak", "[tool][memory]") {
     const fs::path d = work_dir();
     // Anisotropic (the droplet phase) and isotropic: with and without the light by direction; time
@@ -663,13 +677,7 @@ TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run hol
         const Result r = run_tool("--size " + size + " --width 64 --height 48 --output " + (d / "memory.png").string() +
                                   phase);
         REQUIRE(r.status == 0);
-        const std::regex line("memory +([0-9.]+) (kB|MB|GB) peak resident, ([0-9.]+) (kB|MB|GB) estimated");
-        std::smatch m;
-        REQUIRE(std::regex_search(r.out, m, line));
-        auto bytes = [](const std::string& number, const std::string& unit) {
-            return std::stod(number) * (unit == "kB" ? 1e3 : unit == "MB" ? 1e6 : 1e9);
-        };
-        const double peak = bytes(m[1], m[2]), estimate = bytes(m[3], m[4]);
+        const auto [peak, estimate] = peak_and_estimate(r.out, "");
         INFO(r.out);
         // With what the program held at the check (its libraries: tens of MB); where the estimate
         // errs it errs high. Under AddressSanitizer the resident memory also holds its shadow and
@@ -823,6 +831,28 @@ TEST_CASE("lbl-cloud over MPI ranks reads each rank's part of a file: one rank's
             }
             CHECK(differing == 0);
             CHECK(dense > 0);
+        }
+    }
+}
+
+TEST_CASE("lbl-cloud over MPI ranks: the memory estimate a rank makes is what it holds at its peak",
+          "[tool][mpi][memory]") {
+    const fs::path d = work_dir();
+    // With and without the light by direction (the droplet phase, isotropic): the image's phase
+    // and the lighting's are each the peak of one of them.
+    for (const std::string phase : {"", " --phase hg --g 0"}) {
+        const std::string size = sanitized ? "24" : "128";
+        const Result r = run_over_ranks(
+            2, "--size " + size + " --width 64 --height 48 --output " + (d / "ranks-memory.png").string() + phase);
+        INFO(r.out << r.err);
+        REQUIRE(r.status == 0);
+        const auto [peak, estimate] = peak_and_estimate(r.out, " on the largest rank");
+        CHECK(estimate > 0.0);
+        // Measured at 128^3: 0.95 and 0.90 of the peak; what it misses is about 25 MB a rank that
+        // Open MPI's shared-memory transport touches after the check.
+        if (!sanitized) {
+            CHECK(estimate > 0.85 * peak);
+            CHECK(estimate < 1.2 * peak);
         }
     }
 }
