@@ -125,7 +125,7 @@ int run_over_ranks(Options o) {
     // Before the lighting, a generated cloud's automaton on the rank's block and its halo, or the
     // rank's part of a file.
     const scene::CloudParameters cloud = scene::cumulus(scene.extents, o.volume.seed);
-    need = std::max(need, generated ? scene::generator_bytes(cloud, Region{block.begin, block.end}, 2)
+    need = std::max(need, generated ? scene::generator_bytes(cloud, block.owned_region(), 2)
                                     : density_part_bytes(o.volume, file, block.grown(2)));
     double on_node = 0.0;
     mpi::require_success(MPI_Allreduce(&need, &on_node, 1, MPI_DOUBLE, MPI_SUM, node), "MPI_Allreduce");
@@ -149,8 +149,7 @@ int run_over_ranks(Options o) {
     } else {
         DensityFilePart part;
         mpi::agree(world, [&] { part = read_density_part(o.volume, file, block.grown(2)); });
-        float largest = part.largest;  // --normalize divides by the whole volume's
-        mpi::require_success(MPI_Allreduce(MPI_IN_PLACE, &largest, 1, MPI_FLOAT, MPI_MAX, world), "MPI_Allreduce");
+        const float largest = mpi::largest_over_ranks(world, part.largest);  // --normalize divides by the whole's
         mpi::agree(world, [&] {
             region_values = density_from_part(o.volume, file, block.grown(2), std::move(part), largest);
         });

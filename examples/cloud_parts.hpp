@@ -75,11 +75,11 @@ double density_part_bytes(const VolumeOptions& o, const VolumeFile& f, const Reg
 bool has_openvdb();
 /// One float or double grid of a .vdb file, dense (io::read_vdb).
 io::GridVolume read_vdb_volume(const std::string& path, const std::string& grid);
-/// A .vdb grid's active index box (io::read_vdb_box).
-std::array<std::int32_t, 6> read_vdb_box(const std::string& path, const std::string& grid);
+/// A .vdb grid's active index box and the volume's extents over it (io::read_vdb_box).
+VolumeFile read_vdb_file(const std::string& path, const std::string& grid);
 /// The values over a part of a .vdb grid's volume (io::read_vdb_part).
-std::vector<float> read_vdb_part(const std::string& path, const std::string& grid,
-                                 const std::array<std::int32_t, 6>& box, const Region& part);
+std::vector<float> read_vdb_part(const std::string& path, const std::string& grid, const VolumeFile& f,
+                                 const Region& part);
 /// The sites of a rank's block within its local lattice: `owned` sites from `begin` on, at `origin`
 /// in the whole lattice.
 struct LatticePart {

@@ -37,21 +37,19 @@ io::GridVolume read_vdb_volume([[maybe_unused]] const std::string& path, [[maybe
 #endif
 }
 
-std::array<std::int32_t, 6> read_vdb_box([[maybe_unused]] const std::string& path,
-                                         [[maybe_unused]] const std::string& grid) {
+VolumeFile read_vdb_file([[maybe_unused]] const std::string& path, [[maybe_unused]] const std::string& grid) {
 #if LBL_WITH_OPENVDB
-    return io::read_vdb_box(path, grid).index;
+    const io::VdbActiveBox box = io::read_vdb_box(path, grid);
+    return {box.extents, box.index};
 #else
     no_openvdb(path);
 #endif
 }
 
 std::vector<float> read_vdb_part([[maybe_unused]] const std::string& path, [[maybe_unused]] const std::string& grid,
-                                 [[maybe_unused]] const std::array<std::int32_t, 6>& box,
-                                 [[maybe_unused]] const Region& part) {
+                                 [[maybe_unused]] const VolumeFile& f, [[maybe_unused]] const Region& part) {
 #if LBL_WITH_OPENVDB
-    io::VdbActiveBox active{box, Extents{1LL + box[3] - box[0], 1LL + box[4] - box[1], 1LL + box[5] - box[2]}};
-    return io::read_vdb_part(path, grid, active, part);
+    return io::read_vdb_part(path, grid, io::VdbActiveBox{f.vdb_box, f.extents}, part);
 #else
     no_openvdb(path);
 #endif

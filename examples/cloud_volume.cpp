@@ -78,9 +78,7 @@ VolumeFile read_volume_file(const VolumeOptions& o) {
     VolumeFile f;
     reading([&] {
         if (format == FileFormat::vdb) {
-            f.vdb_box = read_vdb_box(o.input, o.grid);
-            f.extents = Extents{1LL + f.vdb_box[3] - f.vdb_box[0], 1LL + f.vdb_box[4] - f.vdb_box[1],
-                                1LL + f.vdb_box[5] - f.vdb_box[2]};
+            f = read_vdb_file(o.input, o.grid);
         } else {
             const io::GridVolume header = io::read_mitsuba_vol_header(o.input);
             require_one_channel(o, header.channels);
@@ -103,7 +101,7 @@ DensityFilePart read_density_part(const VolumeOptions& o, const VolumeFile& f, c
     DensityFilePart part;
     part.box = file_box(o, f, sites);
     part.values = reading([&] {
-        return file_format(o) == FileFormat::vdb ? read_vdb_part(o.input, o.grid, f.vdb_box, part.box)
+        return file_format(o) == FileFormat::vdb ? read_vdb_part(o.input, o.grid, f, part.box)
                                                  : io::read_mitsuba_vol_part(o.input, part.box);
     });
     part.largest = io::density_maximum(part.values, part.box, o.normalize, o.input);

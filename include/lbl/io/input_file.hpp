@@ -9,6 +9,8 @@
 #include <string>
 #include <system_error>
 
+#include "lbl/core/extents.hpp"
+
 namespace lbl::io {
 
 /// The size in bytes of the regular file at `path`; throws std::runtime_error starting with the
@@ -24,6 +26,18 @@ inline std::uintmax_t regular_file_size(const std::string& path) {
     const std::uintmax_t size = fs::file_size(path, ec);
     if (ec) throw std::runtime_error(path + ": cannot read its size: " + ec.message());
     return size;
+}
+
+/// Refuses a part of a volume of extents `e` that is empty or reaches outside it, naming the file
+/// and the axis (the readers of parts of a volume, lbl/mpi/).
+inline void require_part_of(const std::string& path, const Region& part, const Extents& e) {
+    for (int a = 0; a < 3; ++a) {
+        const long long begin = part.begin[std::size_t(a)], end = part.end[std::size_t(a)];
+        if (begin < 0 || end > e[a] || begin >= end)
+            throw std::invalid_argument(path + ": a part from " + std::to_string(begin) + " to " + std::to_string(end) +
+                                        " along " + std::string(1, "xyz"[a]) + " of a volume of " +
+                                        std::to_string(e[a]));
+    }
 }
 
 }  // namespace lbl::io

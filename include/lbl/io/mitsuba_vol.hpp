@@ -129,12 +129,7 @@ inline std::vector<float> read_mitsuba_vol_part(const std::string& path, const R
     if (!in) throw std::runtime_error(path + ": cannot open the file");
     const GridVolume header = detail::read_mitsuba_vol_header(in, file_bytes, path);
     const Extents& e = header.extents;
-    for (int a = 0; a < 3; ++a)
-        if (box.begin[std::size_t(a)] < 0 || box.end[std::size_t(a)] > e[a] ||
-            box.begin[std::size_t(a)] >= box.end[std::size_t(a)])
-            throw std::invalid_argument(path + ": a part from " + std::to_string(box.begin[std::size_t(a)]) + " to " +
-                                        std::to_string(box.end[std::size_t(a)]) + " along " + std::string(1, "xyz"[a]) +
-                                        " of a volume of " + std::to_string(e[a]));
+    require_part_of(path, box, e);
     const auto channels = std::size_t(header.channels);
     const Extents be = box.extents();
     std::vector<float> values(be.sites() * channels);

@@ -420,7 +420,7 @@ inline VdbActiveBox read_vdb_box(const std::string& path, const std::string& gri
         box.index = in.read_value<std::array<std::int32_t, 6>>();
         box.extents = detail::active_extents(path, choice.which, box.index);
     });
-    (void)detail::volume_bounds(path, choice, box.index);
+    (void)detail::volume_bounds(path, choice, box.index);  // refused as read_vdb refuses it
     return box;
 }
 
@@ -430,12 +430,7 @@ inline VdbActiveBox read_vdb_box(const std::string& path, const std::string& gri
 inline std::vector<float> read_vdb_part(const std::string& path, const std::string& grid_name, const VdbActiveBox& box,
                                         const Region& part) {
     const detail::VdbChoice choice = detail::choose_vdb_grid(path, grid_name);
-    for (int a = 0; a < 3; ++a)
-        if (part.begin[std::size_t(a)] < 0 || part.end[std::size_t(a)] > box.extents[a] ||
-            part.begin[std::size_t(a)] >= part.end[std::size_t(a)])
-            throw std::invalid_argument(path + ": a part from " + std::to_string(part.begin[std::size_t(a)]) + " to " +
-                                        std::to_string(part.end[std::size_t(a)]) + " along " +
-                                        std::string(1, "xyz"[a]) + " of a volume of " + std::to_string(box.extents[a]));
+    require_part_of(path, part, box.extents);
     // The index box the part comes from: an axis of negative scale runs from the box's high end.
     std::array<std::int32_t, 6> index{};
     for (std::size_t a = 0; a < 3; ++a) {

@@ -30,11 +30,8 @@ inline std::vector<float> generate_cloud(const CartesianGrid& grid, const scene:
     scene::CloudExchange exchange;
     exchange.bytes = [&](long long w, std::span<std::uint8_t> v) { exchange_halo(grid, v, 1, bytes, w); };
     exchange.floats = [&](long long w, std::span<float> v) { exchange_halo(grid, v, 1, floats, w); };
-    exchange.largest = [&](float v) {
-        require_success(MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_FLOAT, MPI_MAX, grid.comm()), "MPI_Allreduce");
-        return v;
-    };
-    return scene::generate_cloud_part(p, Region{b.begin, b.end}, width, exchange);
+    exchange.largest = [&](float v) { return largest_over_ranks(grid.comm(), v); };
+    return scene::generate_cloud_part(p, b.owned_region(), width, exchange);
 }
 
 }  // namespace lbl::mpi

@@ -104,16 +104,12 @@ struct Block {
         return {owned(0) + halo[0][0] + halo[0][1], owned(1) + halo[1][0] + halo[1][1],
                 owned(2) + halo[2][0] + halo[2][1]};
     }
+    /// The owned sites.
+    [[nodiscard]] Region owned_region() const { return {begin, end}; }
     /// The owned sites grown by `width` on every side that has a neighbour (width 1: the local
-    /// lattice), cut at the whole lattice's faces.
-    [[nodiscard]] Region grown(long long width) const {
-        Region r{begin, end};
-        for (int a = 0; a < 3; ++a) {
-            if (halo[a][0]) r.begin[a] = std::max(0LL, begin[a] - width);
-            if (halo[a][1]) r.end[a] = std::min(global[a], end[a] + width);
-        }
-        return r;
-    }
+    /// lattice), cut at the whole lattice's faces: a side without a neighbour is a face of the
+    /// whole lattice (or of a periodic axis that is not split), where Region::grown stops.
+    [[nodiscard]] Region grown(long long width) const { return owned_region().grown(width, global); }
     /// The global coordinate of the local lattice's site 0 along an axis.
     [[nodiscard]] long long origin(int a) const { return begin[a] - (halo[a][0] ? 1 : 0); }
     /// The local lattice's site of a global site in it.

@@ -115,6 +115,13 @@ inline void sum_over_ranks(MPI_Comm comm, std::span<double> values) {
                     "MPI_Allreduce");
 }
 
+/// The largest of every rank's value.
+template <class T>
+T largest_over_ranks(MPI_Comm comm, T value) {
+    require_success(MPI_Allreduce(MPI_IN_PLACE, &value, 1, datatype<T>(), MPI_MAX, comm), "MPI_Allreduce");
+    return value;
+}
+
 /// The messages of one exchange, towards the low and the high face.
 template <class T>
 struct FaceBuffers {

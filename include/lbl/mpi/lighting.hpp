@@ -204,7 +204,7 @@ inline scene::Illumination light_scene(const CartesianGrid& grid, const scene::S
             for (long long y = 0; y < o.ny; ++y)
                 for (long long x = 0; x < o.nx; ++x)
                     largest = std::max(largest, (*density)(x + b.begin[0], y + b.begin[1], z + b.begin[2]));
-        require_success(MPI_Allreduce(MPI_IN_PLACE, &largest, 1, MPI_DOUBLE, MPI_MAX, grid.comm()), "MPI_Allreduce");
+        largest = largest_over_ranks(grid.comm(), largest);
     }
     const scene::Device cpu = scene::Device::cpu();
     scene::detail::LightingPlan plan =
