@@ -23,8 +23,8 @@ target_link_libraries(lbl INTERFACE Eigen3::Eigen xsimd OpenMP::OpenMP_CXX)
 # implicit contraction of a*b+c into FMA, so that the scalar and SIMD
 # instantiations of a kernel round alike (the kernels call fma explicitly where
 # it pays); and the instruction set. The default, "dispatch", builds every
-# CPU kernel's stepper for SSE2, AVX2 + FMA and AVX-512 and picks the widest the
-# CPU runs (LBL_ISA=sse2|avx2|avx512 picks another), the rest for baseline
+# CPU kernel's stepper for the instruction sets of LBL_ISAS and picks the widest
+# the CPU runs (LBL_ISA=sse2|avx2|avx512 picks another), the rest for baseline
 # x86-64; "avx2" builds everything for AVX2 + FMA (any x86-64 CPU from 2013
 # on); "native" for the build machine (the binary then needs such a CPU);
 # "generic" baseline x86-64 (SSE2) alone. Users of the installed headers choose
@@ -130,6 +130,7 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/lblConfigVersion.cmake CO
 file(GLOB LBL_CMAKE_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cmake/lbl*.cmake)
 list(REMOVE_ITEM LBL_CMAKE_FILES ${PROJECT_SOURCE_DIR}/cmake/lblTools.cmake)
 install(FILES ${PROJECT_BINARY_DIR}/lblConfig.cmake ${PROJECT_BINARY_DIR}/lblConfigVersion.cmake ${LBL_CMAKE_FILES}
+    ${PROJECT_SOURCE_DIR}/cmake/lblHostIsa.cpp
     DESTINATION ${LBL_CMAKE_DIR} COMPONENT development)
 
 # The tools' helper, lbl_add_tool, and the one CLI11 they share.
@@ -140,6 +141,17 @@ endif()
 # lbl_add_kernels; the scene kernels our tools and tests light scenes with, and
 # Eigen's eigensolvers, are built in kernels/ (added last).
 include(cmake/lblKernels.cmake)
+
+# The instruction sets a dispatching build compiles the CPU kernels for: by default this
+# machine's widest and the SSE2 baseline (a third of the kernels' build on an AVX-512 machine
+# against all three); "all" for binaries that run any x86-64 CPU at its best (packages, the
+# tests that run lbl-cloud as older CPUs); or a list, e.g. avx2,sse2.
+set(LBL_ISAS "host" CACHE STRING "Instruction sets of the CPU kernels: host (this machine's widest and sse2), all, or a list such as avx2,sse2")
+if(LBL_KERNEL_DISPATCH)
+    lbl_kernel_isas(LBL_KERNEL_ISAS "${LBL_ISAS}")
+    string(REPLACE ";" ", " isas "${LBL_KERNEL_ISAS}")
+    message(STATUS "CPU kernels for ${isas} (LBL_ISAS=${LBL_ISAS})")
+endif()
 
 if(LBL_BUILD_EXAMPLES)
     add_subdirectory(examples)

@@ -1,18 +1,30 @@
 find_package(benchmark REQUIRED)
 
 lbl_add_tool(lbl-bench SOURCES lbl_bench.cpp GL OPENVDB NO_CLI11 LIBS benchmark::benchmark)
-# The CPU kernel benchmarks, once per instruction set where the build dispatches (only the
-# registration functions global: lbl_isa_object), else once with the build's flags. Their one
+# The CPU kernel benchmarks, once per instruction set of LBL_BENCH_ISAS where the build dispatches
+# (only the registration functions global: lbl_isa_object), else once with the build's flags. Each
+# set costs the build 80-100 s of a core, so by default the benchmarks are built for the widest set
+# this machine runs alone, the one they run; "all" or a list (avx2,sse2) compares sets. Their one
 # start-up code is Google Benchmark's stream anchor, a call into the library; the collisions
 # are made when first used.
+set(LBL_BENCH_ISAS "host" CACHE STRING "Instruction sets of lbl-bench's kernel benchmarks: host (this machine's widest), all, or a list such as avx2,sse2")
 if(LBL_KERNEL_DISPATCH)
-    foreach(isa IN LISTS LBL_ISAS)
+    lbl_kernel_isas(bench_isas "${LBL_BENCH_ISAS}")
+    if(LBL_BENCH_ISAS STREQUAL "host")
+        list(GET bench_isas 0 bench_isas)
+    endif()
+    set(built_sse2 0)
+    set(built_avx2 0)
+    set(built_avx512 0)
+    foreach(isa IN LISTS bench_isas)
         lbl_isa_object(object NAME lbl_bench_${isa} ISA ${isa} KEEP "^lbl_bench_register_" ALLOW_STARTUP
             SOURCES lbl_bench_kernels.cpp LINK lbl_project_options benchmark::benchmark)
         target_compile_definitions(lbl_bench_${isa} PRIVATE LBL_BENCH_ISA=${isa})
         target_sources(lbl-bench PRIVATE ${object})
+        set(built_${isa} 1)
     endforeach()
-    target_compile_definitions(lbl-bench PRIVATE LBL_BENCH_DISPATCH=1)
+    target_compile_definitions(lbl-bench PRIVATE LBL_BENCH_DISPATCH=1 LBL_BENCH_SSE2=${built_sse2}
+        LBL_BENCH_AVX2=${built_avx2} LBL_BENCH_AVX512=${built_avx512})
 else()
     target_sources(lbl-bench PRIVATE lbl_bench_kernels.cpp)
 endif()

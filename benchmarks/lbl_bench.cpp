@@ -66,9 +66,18 @@ struct IsaBenchmarks {
     RegisterKernels add;
 };
 #if LBL_BENCH_DISPATCH
-constexpr std::array<IsaBenchmarks, 3> isa_benchmarks{{{cpu::Isa::avx512, &lbl_bench_register_avx512},
-                                                       {cpu::Isa::avx2, &lbl_bench_register_avx2},
-                                                       {cpu::Isa::sse2, &lbl_bench_register_sse2}}};
+// The sets this build compiled them for (LBL_BENCH_ISAS), widest first.
+constexpr IsaBenchmarks isa_benchmarks[] = {
+#if LBL_BENCH_AVX512
+    {cpu::Isa::avx512, &lbl_bench_register_avx512},
+#endif
+#if LBL_BENCH_AVX2
+    {cpu::Isa::avx2, &lbl_bench_register_avx2},
+#endif
+#if LBL_BENCH_SSE2
+    {cpu::Isa::sse2, &lbl_bench_register_sse2},
+#endif
+};
 #else
 constexpr std::array<IsaBenchmarks, 1> isa_benchmarks{{{cpu::this_file_isa, &lbl_bench_register}}};
 #endif

@@ -12,9 +12,10 @@
 # options of the calling project).
 #
 # DISPATCH (the default where LBL_KERNEL_DISPATCH is true, x86-64 only) builds
-# each CPU kernel's stepper once per instruction set, SSE2, AVX2 + FMA and
-# AVX-512 (lbl_isa_object), and the kernels run the widest the CPU has
-# (backend/cpu/isa.hpp); without it the steppers take the library's own flags.
+# each CPU kernel's stepper once per instruction set of LBL_KERNEL_ISAS (default:
+# all of SSE2, AVX2 + FMA and AVX-512; lbl_kernel_isas resolves "host" or "all"),
+# in files of their own (lbl_isa_object), and the kernels run the widest the CPU
+# has (backend/cpu/isa.hpp); without it the steppers take the library's own flags.
 set(LBL_KERNEL_LIST "${CMAKE_CURRENT_LIST_DIR}/../include/lbl/scene/kernel_list.inc"
     CACHE FILEPATH "The list of lbl's scene kernels (kernel_list.inc)")
 
@@ -25,12 +26,53 @@ set(LBL_ISA_FLAGS_avx2 -march=x86-64-v3)
 # -W(maybe-)uninitialized reports in every file that inlines xsimd's AVX-512 exp (the code itself is
 # built with the warning for the other two sets).
 set(LBL_ISA_FLAGS_avx512 -march=x86-64-v4 $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
-set(LBL_ISAS avx512 avx2 sse2)  # widest first, as lbl::cpu::x86_isas
-# The sets with sweepers of their own beside SSE2's (the kernel file's): the sweeps stream several
-# fields per direction and are bound by memory, and AVX-512 ran them no faster than AVX2 (Zen 5,
-# docs/solvers.md), so an AVX-512 CPU sweeps with AVX2's and the build compiles a third fewer.
-set(LBL_SWEEPER_ISAS avx2)
+set(LBL_ALL_ISAS avx512 avx2 sse2)  # widest first, as lbl::cpu::x86_isas
 set(_LBL_LOCALIZE_SCRIPT "${CMAKE_CURRENT_LIST_DIR}/lblLocalizeObject.cmake")
+set(_LBL_HOST_ISA_SOURCE "${CMAKE_CURRENT_LIST_DIR}/lblHostIsa.cpp")
+
+# lbl_kernel_isas(<out> <spec>): the instruction sets a dispatching build compiles its CPU kernels
+# for, widest first. <spec> is "host" (the widest this machine runs, and SSE2, the baseline every
+# x86-64 CPU runs), "all" (every set: a binary for any x86-64 CPU at its best) or a list of sets
+# ("avx2,sse2"); SSE2 is always among them. Cross-compiling, "host" means "all".
+function(lbl_kernel_isas out spec)
+    string(REPLACE "," ";" wanted "${spec}")
+    if(wanted STREQUAL "all")
+        set(wanted ${LBL_ALL_ISAS})
+    elseif(wanted STREQUAL "host")
+        if(CMAKE_CROSSCOMPILING)
+            set(wanted ${LBL_ALL_ISAS})
+        else()
+            if(NOT DEFINED LBL_HOST_ISA)
+                # The headers beside this file: the source tree's, or an installed package's.
+                find_path(LBL_ISA_HEADER_DIR lbl/backend/cpu/isa.hpp NO_DEFAULT_PATH
+                    PATHS "${CMAKE_CURRENT_FUNCTION_LIST_DIR}/../include" "${CMAKE_CURRENT_FUNCTION_LIST_DIR}/../../../include")
+                try_run(run_status compile_ok "${CMAKE_BINARY_DIR}/lbl_host_isa" "${_LBL_HOST_ISA_SOURCE}"
+                    CMAKE_FLAGS "-DINCLUDE_DIRECTORIES=${LBL_ISA_HEADER_DIR}" CXX_STANDARD 20
+                    COMPILE_OUTPUT_VARIABLE compile_output RUN_OUTPUT_VARIABLE widest)
+                string(STRIP "${widest}" widest)
+                if(NOT compile_ok OR NOT run_status EQUAL 0 OR NOT widest IN_LIST LBL_ALL_ISAS)
+                    message(FATAL_ERROR "lbl_kernel_isas: could not tell this machine's instruction sets "
+                        "(set LBL_ISAS=all or a list such as avx2,sse2): ${compile_output}")
+                endif()
+                set(LBL_HOST_ISA "${widest}" CACHE INTERNAL "The widest instruction set this machine runs")
+            endif()
+            set(wanted ${LBL_HOST_ISA})
+        endif()
+    endif()
+    foreach(isa IN LISTS wanted)
+        if(NOT isa IN_LIST LBL_ALL_ISAS)
+            message(FATAL_ERROR "LBL_ISAS=${spec}: '${isa}' is no instruction set; expected host, all, "
+                "or a list of ${LBL_ALL_ISAS}")
+        endif()
+    endforeach()
+    set(isas "")
+    foreach(isa IN LISTS LBL_ALL_ISAS)
+        if(isa IN_LIST wanted OR isa STREQUAL "sse2")
+            list(APPEND isas ${isa})
+        endif()
+    endforeach()
+    set(${out} "${isas}" PARENT_SCOPE)
+endfunction()
 
 # lbl_isa_object(<out> NAME <name> ISA <sse2|avx2|avx512> KEEP <regex> SOURCES file... [LINK target...]
 #                [PRECOMPILE header...] [ALLOW_STARTUP])
@@ -45,7 +87,7 @@ set(_LBL_LOCALIZE_SCRIPT "${CMAKE_CURRENT_LIST_DIR}/lblLocalizeObject.cmake")
 function(lbl_isa_object out)
     cmake_parse_arguments(PARSE_ARGV 1 arg "ALLOW_STARTUP" "NAME;ISA;KEEP" "SOURCES;LINK;PRECOMPILE")
     if(NOT DEFINED LBL_ISA_FLAGS_${arg_ISA})
-        message(FATAL_ERROR "lbl_isa_object(${arg_NAME}): ISA ${arg_ISA}: expected one of ${LBL_ISAS}")
+        message(FATAL_ERROR "lbl_isa_object(${arg_NAME}): ISA ${arg_ISA}: expected one of ${LBL_ALL_ISAS}")
     endif()
     # GNU ld for the relocatable link (lld has no --force-group-allocation), whichever linker
     # the compiler uses.
@@ -156,7 +198,22 @@ function(lbl_add_kernels name)
     set(lattices "")
     set(gl_lattices "")
     set(groups "")
-    foreach(isa IN LISTS LBL_ISAS)
+    # The instruction sets of a dispatching build: LBL_KERNEL_ISAS where the project resolved
+    # LBL_ISAS (lbl_kernel_isas), else every set. The sweeps stream several fields per direction
+    # and are bound by memory: AVX-512 ran them no faster than AVX2 (Zen 5, docs/solvers.md), so
+    # where both are built an AVX-512 CPU sweeps with AVX2's sweeper, and the build compiles a third
+    # fewer; the widest set built has the sweepers otherwise.
+    if(DEFINED LBL_KERNEL_ISAS)
+        set(isas ${LBL_KERNEL_ISAS})
+    else()
+        set(isas ${LBL_ALL_ISAS})
+    endif()
+    if("avx2" IN_LIST isas)
+        set(sweeper_isa avx2)
+    else()
+        list(GET isas 0 sweeper_isa)
+    endif()
+    foreach(isa IN LISTS isas)
         set(isa_sources_${isa} "")
     endforeach()
     foreach(id IN LISTS arg_KERNELS)
@@ -208,8 +265,7 @@ function(lbl_add_kernels name)
             foreach(storage IN LISTS storages)
                 string(APPEND group_${g}_steppers "template lbl::scene::SceneStepper* lbl::cpu::new_scene_stepper<lbl::cpu::Isa::@isa@, ${types}, ${storage}>(const lbl::cpu::StepperRequest<${types}>&);\n")
             endforeach()
-            # And the lattice the sweep solver iterates (backend/cpu/sweep.hpp), for the sets of
-            # LBL_SWEEPER_ISAS only.
+            # And the lattice the sweep solver iterates (backend/cpu/sweep.hpp), for sweeper_isa only.
             string(APPEND group_${g}_sweepers "template lbl::scene::SceneSweeper* lbl::cpu::new_scene_sweeper<lbl::cpu::Isa::@isa@, ${types}>(const lbl::cpu::StepperRequest<${types}>&, int);\n")
         endif()
         string(APPEND declarations "extern template ${signature};\n")
@@ -235,12 +291,12 @@ ${group_${g}_preamble}${group_${g}_body}" @ONLY)
         # Dispatching, the SSE2 steppers are the kernel file's own (it is built for baseline x86-64,
         # scene_backend.hpp); the wider sets get files of their own.
         if(dispatch AND group_${g}_steppers)
-            foreach(isa IN LISTS LBL_ISAS)
+            foreach(isa IN LISTS isas)
                 if(isa STREQUAL "sse2")
                     continue()
                 endif()
                 set(steppers "${group_${g}_steppers}")
-                if(isa IN_LIST LBL_SWEEPER_ISAS)
+                if(isa STREQUAL sweeper_isa)
                     string(APPEND steppers "${group_${g}_sweepers}")
                 endif()
                 string(REPLACE "@isa@" "${isa}" steppers "${steppers}")
@@ -308,7 +364,7 @@ ${runtime}" @ONLY)
         if(NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
             message(FATAL_ERROR "lbl_add_kernels(${name}): DISPATCH is for x86-64 (this is ${CMAKE_SYSTEM_PROCESSOR})")
         endif()
-        foreach(isa IN LISTS LBL_ISAS)
+        foreach(isa IN LISTS isas)
             if(isa_sources_${isa})
                 lbl_isa_object(object NAME ${name}_${isa} ISA ${isa} KEEP "^_ZN3lbl3cpu17new_scene_s(tepper|weeper)"
                     SOURCES ${isa_sources_${isa}} LINK ${arg_LINK}
@@ -320,7 +376,16 @@ ${runtime}" @ONLY)
     # The table and the GL runtime first: they would otherwise finish alone after the kernels.
     add_library(${name} STATIC "${dir}/table.cpp" ${sources} ${isa_objects})
     if(isa_objects)
-        target_compile_definitions(${name} PRIVATE LBL_CPU_DISPATCH=1)
+        set(built_avx2 0)
+        set(built_avx512 0)
+        if("avx2" IN_LIST isas)
+            set(built_avx2 1)
+        endif()
+        if("avx512" IN_LIST isas)
+            set(built_avx512 1)
+        endif()
+        target_compile_definitions(${name} PRIVATE LBL_CPU_DISPATCH=1 LBL_CPU_DISPATCH_AVX2=${built_avx2}
+            LBL_CPU_DISPATCH_AVX512=${built_avx512})
     endif()
     target_link_libraries(${name} PUBLIC lbl_eigenvalues)
     # The kernels share their headers: parsed once.

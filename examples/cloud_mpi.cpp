@@ -256,7 +256,7 @@ int run_over_ranks(Options o) {
             "halo", format_bytes(halo_total).c_str(), format_bytes(largest[1]).c_str(), largest[0],
             light.seconds > 0 ? 100.0 * largest[0] / light.seconds : 0.0);
         std::printf("  %-15s cpu %s, %d threads a rank, float populations\n", "backend",
-                    lbl::cpu::describe(kernels.cpu_isa()).c_str(), omp_get_max_threads());
+                    lbl::cpu::describe(kernels.cpu_isa(), kernels.cpu_isas()).c_str(), omp_get_max_threads());
         print_medium(scene, light);
         std::printf("  %-15s %lld to steady state + %lld uncollided (time stepping: the sweeps run on one rank)\n",
                     "steps", r.steps, light.uncollided_steps);

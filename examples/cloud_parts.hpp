@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,12 @@ std::vector<float> density_from_part(const VolumeOptions& o, const VolumeFile& f
 double density_part_bytes(const VolumeOptions& o, const VolumeFile& f, const Region& sites);
 /// Whether this build reads and writes .vdb files (cloud_vdb.cpp, as the three below).
 bool has_openvdb();
+/// What this binary was built with: the CPU kernels' instruction sets and the optional parts
+/// (GL, OpenVDB, MPI), each missing one with the packages that bring it (cloud_run.cpp).
+std::string build_description();
+/// The error for a flag that needs an optional part this build lacks: `what` (e.g. "--vdb: this
+/// build writes no .vdb files"), the part that was not found and the Debian packages to install.
+std::invalid_argument missing_part(const std::string& what, const std::string& part, const std::string& packages);
 /// One float or double grid of a .vdb file, dense (io::read_vdb).
 io::GridVolume read_vdb_volume(const std::string& path, const std::string& grid);
 /// A .vdb grid's active index box and the volume's extents over it (io::read_vdb_box).

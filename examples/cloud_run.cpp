@@ -24,6 +24,33 @@
 
 namespace lbl::cloud {
 
+std::invalid_argument missing_part(const std::string& what, const std::string& part, const std::string& packages) {
+    return std::invalid_argument(what + " (" + part + " was not found when it was configured: install " + packages +
+                                 ", e.g. with scripts/install-deps, then configure and build again)");
+}
+
+std::string build_description() {
+    const auto parts = kernels::lbl_kernels();
+    std::string s = "This build: CPU kernels for " + cpu::isa_list(parts.cpu_isas()) +
+                    " (LBL_ISA picks one; by default the widest this CPU runs); ";
+#if LBL_WITH_GL
+    s += "--backend gl (OSMesa";
+#if LBL_GL_WITH_EGL
+    s += ", EGL";
+#endif
+    s += "); ";
+#else
+    s += "no --backend gl (OSMesa not found: libosmesa6-dev); ";
+#endif
+    s += has_openvdb() ? ".vdb files; " : "no .vdb files (OpenVDB not found: libopenvdb-dev); ";
+#if LBL_WITH_MPI
+    s += "MPI ranks under mpirun.";
+#else
+    s += "no MPI ranks (MPI not found: libopenmpi-dev, openmpi-bin).";
+#endif
+    return s;
+}
+
 void print_medium(const scene::Scene& scene, const scene::Illumination& light) {
     std::printf("  %-15s %s\n", "medium", scene.medium.describe().c_str());
     if (light.lattice_medium.fraction > 0)
@@ -65,9 +92,11 @@ void check_options(const Options& o) {
     require_extension("--vdb", o.vdb, ".vdb");
     require_extension("--history", o.history, ".csv");
     if (!o.vdb.empty() && !has_openvdb())
-        throw std::invalid_argument("--vdb: this build writes no .vdb files (OpenVDB was not found)");
+        throw missing_part("--vdb: this build writes no .vdb files", "OpenVDB",
+                           "libopenvdb-dev and libboost-iostreams-dev");
 #if !LBL_WITH_GL
-    if (o.backend == "gl") throw std::invalid_argument("--backend gl: this build has no GL runtime (OSMesa)");
+    if (o.backend == "gl")
+        throw missing_part("--backend gl: this build has no GL runtime", "OSMesa", "libosmesa6-dev and pkg-config");
 #endif
 }
 
@@ -138,7 +167,8 @@ int run(Options o) {
     const bool rendered = plan.rendered;
     const lbl::scene::KernelTable kernels = lbl::kernels::lbl_kernels();
     // The CPU kernels' instruction set (LBL_ISA may ask for one this CPU or build lacks).
-    const std::string cpu_code = o.backend == "cpu" ? lbl::cpu::describe(kernels.cpu_isa()) : "";
+    const std::string cpu_code =
+        o.backend == "cpu" ? lbl::cpu::describe(kernels.cpu_isa(), kernels.cpu_isas()) : "";
 
     // Before the volume is made: the lighting, the density, the renderer's copies of the light
     // and the image must fit in memory together.

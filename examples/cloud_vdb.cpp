@@ -25,7 +25,8 @@ bool has_openvdb() {
 
 #if !LBL_WITH_OPENVDB
 [[noreturn]] static void no_openvdb(const std::string& path) {
-    throw std::invalid_argument("--input " + path + ": this build reads no .vdb files (OpenVDB was not found)");
+    throw missing_part("--input " + path + ": this build reads no .vdb files", "OpenVDB",
+                       "libopenvdb-dev and libboost-iostreams-dev");
 }
 #endif
 
@@ -85,7 +86,7 @@ void write_light_vdb([[maybe_unused]] const std::string& path, [[maybe_unused]] 
                              values(flux[std::size_t(k)], kept[std::size_t(3 + k)]), origin});
     io::write_vdb(path, grids);
 #else
-    throw std::invalid_argument("--vdb: this build writes no .vdb files (OpenVDB was not found)");
+    throw missing_part("--vdb: this build writes no .vdb files", "OpenVDB", "libopenvdb-dev and libboost-iostreams-dev");
 #endif
 }
 

@@ -126,8 +126,9 @@ int dispatch(Options o) {
     if (o.backend == "gl") {
 #if !LBL_WITH_GL
         throw std::invalid_argument(
-            "this build has no GL backend (OSMesa was not found when it was configured); "
-            "use --backend cpu");
+            "--backend gl: this build has no GL backend (OSMesa was not found when it was configured: install "
+            "libosmesa6-dev and pkg-config, e.g. with scripts/install-deps, then configure and build again); "
+            "or use --backend cpu");
 #endif
         if (o.precision != "float")
             throw std::invalid_argument("--backend gl computes in float; --precision double needs --backend cpu");

@@ -1,8 +1,15 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
+# Catch's main, and with it Catch's implementation, compiled once for every test program (at -O1:
+# it runs the tests, it does not compute them).
+add_library(lbl_catch_main STATIC main.cpp)
+target_link_libraries(lbl_catch_main PUBLIC Catch2::Catch2 PRIVATE lbl_project_options)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(lbl_catch_main PRIVATE "$<$<CONFIG:Release,RelWithDebInfo>:-O1>")
+endif()
+
 add_executable(lbl-tests
-    main.cpp
     test_descriptor.cpp
     test_third_descriptor.cpp
     test_collision.cpp
@@ -31,13 +38,11 @@ add_executable(lbl-tests
     test_isa.cpp
     test_half.cpp
     test_sweep.cpp)
-target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_kernels)
+target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options lbl_catch_main lbl_kernels)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
 target_compile_definitions(lbl-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
-# Catch2 and the library's headers are parsed once for all test files (main.cpp defines
-# Catch's main, so it compiles on its own).
-set_source_files_properties(main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+# Catch2 and the library's headers are parsed once for all test files.
 target_precompile_headers(lbl-tests PRIVATE <catch2/catch.hpp> <lbl/lattice.hpp>)
 catch_discover_tests(lbl-tests)
 
@@ -68,8 +73,8 @@ endif()
 
 # The OpenVDB reader and writer, where OpenVDB is installed.
 if(TARGET lbl::openvdb)
-    add_executable(lbl-vdb-tests main.cpp test_openvdb.cpp study_sweeps.cpp)
-    target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2 lbl_kernels)
+    add_executable(lbl-vdb-tests test_openvdb.cpp study_sweeps.cpp)
+    target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options lbl_catch_main lbl_kernels)
     target_compile_definitions(lbl-vdb-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
     catch_discover_tests(lbl-vdb-tests TEST_PREFIX "vdb: ")
 endif()
@@ -234,13 +239,24 @@ endif()
 # set anywhere but in its own stepper would end the run (SIGILL). QEMU cannot run AVX-512, so the
 # widest set is checked on a CPU that has it by test_isa.cpp alone. Not in sanitized builds:
 # QEMU cannot give AddressSanitizer its shadow memory.
+# Each set is checked where the build has it (LBL_ISAS=all: every one); a build without every set
+# (LBL_ISAS=host) has a failing required.isas where the test preset requires every part.
 if(TARGET lbl-cloud AND LBL_KERNEL_DISPATCH AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+    if(NOT LBL_KERNEL_ISAS STREQUAL LBL_ALL_ISAS)
+        string(REPLACE ";" ", " isas "${LBL_KERNEL_ISAS}")
+        add_test(NAME required.isas COMMAND ${CMAKE_COMMAND} -DPART=LBL_ISAS=all
+            "-DWHY=the CPU kernels are built for ${isas} alone (LBL_ISAS=${LBL_ISAS}; configure with -DLBL_ISAS=all)"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/require_part.cmake)
+    endif()
     find_program(LBL_QEMU_X86_64 qemu-x86_64)
     if(LBL_QEMU_X86_64)
         foreach(cpu_isa IN ITEMS "Haswell|avx2" "Nehalem|sse2")
             string(REPLACE "|" ";" cpu_isa "${cpu_isa}")
             list(GET cpu_isa 0 cpu)
             list(GET cpu_isa 1 isa)
+            if(NOT isa IN_LIST LBL_KERNEL_ISAS)
+                continue()
+            endif()
             add_test(NAME cli.isa_${isa} COMMAND ${CMAKE_COMMAND} -DSTATUS=0
                 "-DREGEX=backend +cpu ${isa} .*files +.*isa-${isa}\\.png"
                 "-DCOMMAND=${LBL_QEMU_X86_64};-cpu;${cpu};$<TARGET_FILE:lbl-cloud>;--size;16;--width;32;--height;24;--output;${CMAKE_CURRENT_BINARY_DIR}/isa-${isa}.png"
@@ -308,16 +324,16 @@ set(LBL_GLSLANG_OPTIONS)
 if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined")
     set(LBL_GLSLANG_OPTIONS -fno-sanitize=vptr)
 endif()
-add_executable(lbl-glsl-tests main.cpp test_glsl.cpp)
-target_link_libraries(lbl-glsl-tests PRIVATE lbl::lbl lbl_project_options Catch2::Catch2 lbl_eigenvalues
+add_executable(lbl-glsl-tests test_glsl.cpp)
+target_link_libraries(lbl-glsl-tests PRIVATE lbl::lbl lbl_project_options lbl_catch_main lbl_eigenvalues
     glslang::glslang glslang::glslang-default-resource-limits)
 target_compile_options(lbl-glsl-tests PRIVATE ${LBL_GLSLANG_OPTIONS})
 catch_discover_tests(lbl-glsl-tests TEST_PREFIX "glsl: ")
 
 # The GL runtime on OSMesa: generated shaders run and match the CPU.
 if(TARGET lbl::gl)
-    add_executable(lbl-gl-tests main.cpp test_gl.cpp test_gl_pruning.cpp test_gl_physical.cpp test_gl_index.cpp)
-    target_link_libraries(lbl-gl-tests PRIVATE lbl::gl lbl_project_options Catch2::Catch2
+    add_executable(lbl-gl-tests test_gl.cpp test_gl_pruning.cpp test_gl_physical.cpp test_gl_index.cpp)
+    target_link_libraries(lbl-gl-tests PRIVATE lbl::gl lbl_project_options lbl_catch_main
         glslang::glslang glslang::glslang-default-resource-limits lbl_kernels)
     target_compile_options(lbl-gl-tests PRIVATE ${LBL_GLSLANG_OPTIONS})
     catch_discover_tests(lbl-gl-tests TEST_PREFIX "gl: ")
@@ -325,8 +341,8 @@ endif()
 
 # lbl-cloud end to end, and its refusals of bad input.
 if(TARGET lbl::openvdb AND TARGET lbl-cloud)
-    add_executable(lbl-cloud-tool-tests main.cpp test_cloud_tool.cpp)
-    target_link_libraries(lbl-cloud-tool-tests PRIVATE lbl::openvdb lbl_project_options Catch2::Catch2 lbl_eigenvalues)
+    add_executable(lbl-cloud-tool-tests test_cloud_tool.cpp)
+    target_link_libraries(lbl-cloud-tool-tests PRIVATE lbl::openvdb lbl_project_options lbl_catch_main lbl_eigenvalues)
     target_compile_definitions(lbl-cloud-tool-tests PRIVATE LBL_CLOUD_TOOL="$<TARGET_FILE:lbl-cloud>"
         LBL_SHARED_DATA="${LBL_SHARED_DATA}")
     if(TARGET lbl::mpi)  # lbl-cloud runs under mpirun too

@@ -1,17 +1,20 @@
 #pragma once
 // The instruction sets the CPU kernels are built for, and the choice among
 // them at run time. A kernel library built with LBL_SIMD_ARCH=dispatch holds
-// every CPU stepper once per instruction set (sse2, avx2 with FMA, avx512);
+// every CPU stepper once per instruction set it was built for (LBL_ISAS: the
+// build machine's widest and sse2, or all of sse2, avx2 with FMA and avx512);
 // the widest one the CPU runs is taken, unless LBL_ISA (or scene::Device::isa)
 // names another. A program built for one target has that one alone.
 #include <algorithm>
 #include <array>
+#include <cstddef>
 #include <cstdlib>
 #include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace lbl::cpu {
 
@@ -75,10 +78,44 @@ constexpr Isa this_file_isa = Isa::other;
 #ifndef LBL_CPU_DISPATCH
 #define LBL_CPU_DISPATCH 0
 #endif
-/// The instruction sets of the CPU steppers of this file's kernels: every x86 one in the files of
-/// a kernel library built with LBL_SIMD_ARCH=dispatch (LBL_CPU_DISPATCH=1), else this file's.
+// The wide sets a dispatching kernel library holds beside sse2 (lbl_add_kernels defines both).
+#ifndef LBL_CPU_DISPATCH_AVX2
+#define LBL_CPU_DISPATCH_AVX2 1
+#endif
+#ifndef LBL_CPU_DISPATCH_AVX512
+#define LBL_CPU_DISPATCH_AVX512 1
+#endif
+inline constexpr bool dispatch_has_avx2 = LBL_CPU_DISPATCH_AVX2 != 0;
+inline constexpr bool dispatch_has_avx512 = LBL_CPU_DISPATCH_AVX512 != 0;
+
+/// The instruction sets of a dispatching kernel library's steppers, widest first.
+inline constexpr auto dispatch_isas = [] {
+    std::array<Isa, 1 + int(dispatch_has_avx2) + int(dispatch_has_avx512)> isas{};
+    std::size_t n = 0;
+    if (dispatch_has_avx512) isas[n++] = Isa::avx512;
+    if (dispatch_has_avx2) isas[n++] = Isa::avx2;
+    isas[n] = Isa::sse2;
+    return isas;
+}();
+
+/// The instruction sets of the CPU steppers of this file's kernels: those of a kernel library built
+/// with LBL_SIMD_ARCH=dispatch (LBL_CPU_DISPATCH=1) in its files, else this file's.
 constexpr std::span<const Isa> kernel_isas =
-    LBL_CPU_DISPATCH ? std::span<const Isa>(x86_isas) : std::span<const Isa>(&this_file_isa, 1);
+    LBL_CPU_DISPATCH ? std::span<const Isa>(dispatch_isas) : std::span<const Isa>(&this_file_isa, 1);
+
+/// "avx512, sse2": a list of instruction sets as the messages and summaries give it.
+inline std::string isa_list(std::span<const Isa> isas) {
+    std::string s;
+    for (Isa isa : isas) s += (s.empty() ? "" : ", ") + std::string(token(isa));
+    return s.empty() ? std::string("none") : s;
+}
+
+/// "avx2 (AVX2 + FMA, 8 floats a batch; built: avx512, avx2, sse2)": the set chosen among those built.
+inline std::string describe(Isa isa, std::span<const Isa> built) {
+    std::string s = describe(isa);
+    s.pop_back();
+    return s + "; built: " + isa_list(built) + ")";
+}
 
 /// Whether this CPU (and its operating system, which must save the wide registers) runs isa.
 inline bool cpu_supports(Isa isa) {
@@ -103,10 +140,10 @@ inline bool cpu_supports(Isa isa) {
 /// this CPU cannot run is an error that says which it has.
 inline Isa choose_isa(std::span<const Isa> built, std::optional<Isa> requested = std::nullopt) {
     auto list = [&](auto&& keep) {
-        std::string s;
+        std::vector<Isa> kept;
         for (Isa isa : built)
-            if (keep(isa)) s += (s.empty() ? "" : ", ") + std::string(token(isa));
-        return s.empty() ? std::string("none") : s;
+            if (keep(isa)) kept.push_back(isa);
+        return isa_list(kept);
     };
     const auto runs = [](Isa isa) { return cpu_supports(isa); };
     const auto any = [](Isa) { return true; };

@@ -6,8 +6,8 @@
 // The SIMD width is the scene::Device's instruction set. A kernel library
 // built with LBL_SIMD_ARCH=dispatch (LBL_CPU_DISPATCH=1 in its files, built
 // for baseline x86-64) has the SSE2 stepper of each kernel in its own file and
-// the AVX2 and AVX-512 ones each in a file built for them (isa_stepper.hpp);
-// elsewhere the stepper is the including file's own.
+// the AVX2 and AVX-512 ones it was built for each in a file built for them
+// (isa_stepper.hpp); elsewhere the stepper is the including file's own.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -198,7 +198,7 @@ struct BasicSceneBackend {
 
     /// The instruction sets the steppers of this file's kernels run.
     static constexpr std::span<const Isa> built() {
-        if constexpr (dispatch) return x86_isas;
+        if constexpr (dispatch) return dispatch_isas;
         else return std::span<const Isa>(&this_file_isa, 1);
     }
 
@@ -223,9 +223,15 @@ struct BasicSceneBackend {
         if constexpr (dispatch) {
             const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
             switch (isa_) {
-                // AVX-512 CPUs sweep with AVX2 (LBL_SWEEPER_ISAS, cmake/lblKernels.cmake).
+                // AVX-512 CPUs sweep with AVX2 where it is built (lbl_add_kernels, cmake/lblKernels.cmake).
                 case Isa::avx512:
-                case Isa::avx2: return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx2, C, Density>(request, block));
+                    if constexpr (dispatch_has_avx512 && !dispatch_has_avx2)
+                        return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx512, C, Density>(request, block));
+                    [[fallthrough]];
+                case Isa::avx2:
+                    if constexpr (dispatch_has_avx2)
+                        return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx2, C, Density>(request, block));
+                    break;
                 case Isa::sse2:
                     return std::make_unique<Sweeper<D, C, Density, simd_on<xsimd::sse2>>>(
                         scene.extents, Boundaries::open(), collision, density, inflow, source, block);
@@ -248,8 +254,14 @@ private:
         if constexpr (dispatch) {
             const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
             switch (isa_) {
-                case Isa::avx512: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx512, C, Density, T>(request));
-                case Isa::avx2: return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx2, C, Density, T>(request));
+                case Isa::avx512:
+                    if constexpr (dispatch_has_avx512)
+                        return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx512, C, Density, T>(request));
+                    break;
+                case Isa::avx2:
+                    if constexpr (dispatch_has_avx2)
+                        return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx2, C, Density, T>(request));
+                    break;
                 case Isa::sse2:  // the baseline this file is built for: its own
                     return std::make_unique<SceneStepper<typename C::descriptor, C, Density, simd_on<xsimd::sse2>, T>>(
                         scene.extents, collision, density, inflow, source);
