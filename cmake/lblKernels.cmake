@@ -1,8 +1,11 @@
-# lbl_add_kernels(<name> [BACKENDS cpu gl] [KERNELS id...] [LINK target...] [DISPATCH | NO_DISPATCH])
+# lbl_add_kernels(<name> [BACKENDS cpu gl] [KERNELS id...] [LINK target...] [DISPATCH | NO_DISPATCH]
+#                 [FILES n])
 #
-# A static library <name> of scene kernels, one translation unit per collision
-# on a lattice holding its kernels of every backend given (so they compile in
-# parallel, each only once, sharing the collision's own code), and the function
+# A static library <name> of scene kernels, spread over FILES translation units
+# of each kind (default LBL_KERNEL_FILES: this machine's cores, at least 2), each
+# collision on a lattice in one of them with its kernels of every backend given
+# (so they compile in parallel, each only once, sharing the collision's own
+# code), and the function
 #   lbl::scene::KernelTable lbl::kernels::<name>()      (<name> as a C identifier)
 # declared in the generated header <lbl/kernels/<name>.hpp>, which lists them
 # for scene::light_scene. A kernel id is the kernel_id() of its key, e.g.
@@ -18,6 +21,11 @@
 # has (backend/cpu/isa.hpp); without it the steppers take the library's own flags.
 set(LBL_KERNEL_LIST "${CMAKE_CURRENT_LIST_DIR}/../include/lbl/scene/kernel_list.inc"
     CACHE FILEPATH "The list of lbl's scene kernels (kernel_list.inc)")
+cmake_host_system_information(RESULT _lbl_cores QUERY NUMBER_OF_LOGICAL_CORES)
+if(_lbl_cores LESS 2)
+    set(_lbl_cores 2)
+endif()
+set(LBL_KERNEL_FILES ${_lbl_cores} CACHE STRING "Translation units of each kind that lbl_add_kernels spreads the kernels over")
 
 # The compile flags of each instruction set of a dispatching build.
 set(LBL_ISA_FLAGS_sse2 -march=x86-64)
@@ -164,7 +172,7 @@ function(_lbl_gl_runtime out lattice)
 endfunction()
 
 function(lbl_add_kernels name)
-    cmake_parse_arguments(PARSE_ARGV 1 arg "DISPATCH;NO_DISPATCH" "" "BACKENDS;KERNELS;LINK")
+    cmake_parse_arguments(PARSE_ARGV 1 arg "DISPATCH;NO_DISPATCH" "FILES" "BACKENDS;KERNELS;LINK")
     if(arg_UNPARSED_ARGUMENTS)
         message(FATAL_ERROR "lbl_add_kernels(${name}): unknown arguments ${arg_UNPARSED_ARGUMENTS}")
     endif()
@@ -228,27 +236,21 @@ function(lbl_add_kernels name)
         list(GET t 4 density)
         list(APPEND backends "${backend}")
         list(APPEND lattices "${lattice}")
-        # One file per collision on a lattice, with its kernels of every backend: they share the
-        # collision's own code (phase matrix, update matrix) and one load of the precompiled header.
+        # A collision on a lattice, with its kernels of every backend, goes in one file: they share
+        # the collision's own code (phase matrix, update matrix).
         set(group "${lattice}-${collision}-${rest}")
         string(MAKE_C_IDENTIFIER "${group}" g)
         if(NOT group IN_LIST groups)
             list(APPEND groups "${group}")
-            _lbl_sun_split(split_signature ${lattice})
-            set(group_${g}_preamble "extern template ${split_signature};\n")
-            set(group_${g}_includes "")
+            set(group_${g}_lattice ${lattice})
+            set(group_${g}_backends "")
             set(group_${g}_kernels "")
             set(group_${g}_steppers "")
             set(group_${g}_sweepers "")
-            set(group_${g}_gl OFF)
         endif()
-        string(APPEND group_${g}_includes "#include <lbl/backend/${backend}/scene_backend.hpp>\n")
-        if(backend STREQUAL "gl" AND NOT group_${g}_gl)
+        list(APPEND group_${g}_backends ${backend})
+        if(backend STREQUAL "gl")
             list(APPEND gl_lattices "${lattice}")
-            # The GL runtime of the descriptor is compiled once, in gl_runtime.cpp.
-            _lbl_gl_runtime(runtime_signature ${lattice})
-            string(APPEND group_${g}_preamble "extern template ${runtime_signature};\n")
-            set(group_${g}_gl ON)
         endif()
         set(key "lbl::scene::KernelKey{lbl::scene::BackendKind::${backend}, lbl::scene::LatticeKind::${lattice}, lbl::scene::CollisionKind::${collision}, lbl::scene::RestKind::${rest}, lbl::scene::DensityKind::${density}}")
         set(signature "std::unique_ptr<lbl::scene::SceneKernel> lbl::scene::make_kernel<${key}>(const lbl::scene::Scene&, const lbl::scene::Medium&, const lbl::scene::Device&)")
@@ -271,23 +273,57 @@ function(lbl_add_kernels name)
         string(APPEND declarations "extern template ${signature};\n")
         string(APPEND entries "    lbl::scene::KernelEntry{${key}, &lbl::scene::make_kernel<${key}>},\n")
     endforeach()
-    # The longest first (the dense product of an anisotropic phase, the largest lattice first), so
-    # that none of them is left to finish alone.
+    # The groups spread over a few files of each kind, the longest first into the least loaded (the
+    # dense product of an anisotropic phase and the larger lattice cost most): each file parses the
+    # headers once and compiles once what its kernels share (the sweeps' and steps' own code, the
+    # GL generator's), which a file per group paid again for each, and there are still files
+    # enough for every core.
     list(SORT groups ORDER DESCENDING)
     set(anisotropic "${groups}")
     list(FILTER anisotropic INCLUDE REGEX "henyey_greenstein")
     list(FILTER groups EXCLUDE REGEX "henyey_greenstein")
     list(PREPEND groups ${anisotropic})
+    set(files ${arg_FILES})
+    if(NOT files)
+        set(files ${LBL_KERNEL_FILES})
+    endif()
+    list(LENGTH groups group_count)
+    if(files GREATER group_count)
+        set(files ${group_count})
+    endif()
+    math(EXPR last_file "${files} - 1")
+    foreach(b RANGE ${last_file})
+        set(file_${b}_load 0)
+        foreach(part backends lattices gl_lattices body kernels)
+            set(file_${b}_${part} "")
+        endforeach()
+        foreach(isa IN LISTS isas)
+            set(file_${b}_${isa} "")
+        endforeach()
+    endforeach()
     foreach(group IN LISTS groups)
         string(MAKE_C_IDENTIFIER "${group}" g)
-        list(JOIN group_${g}_kernels ", " kernel_names)
-        set(source "${dir}/${group}.cpp")
-        file(CONFIGURE OUTPUT "${source}" CONTENT
-"// Generated by lbl_add_kernels: the scene kernels ${kernel_names}.
-${group_${g}_includes}#include <lbl/scene/compiled_kernel.hpp>
-
-${group_${g}_preamble}${group_${g}_body}" @ONLY)
-        list(APPEND sources "${source}")
+        set(weight 4)
+        if(group MATCHES "henyey_greenstein")
+            math(EXPR weight "${weight} + 2")
+        endif()
+        if(group MATCHES "^d3q27")
+            math(EXPR weight "${weight} + 1")
+        endif()
+        set(b 0)
+        foreach(other RANGE ${last_file})
+            if(file_${other}_load LESS file_${b}_load)
+                set(b ${other})
+            endif()
+        endforeach()
+        math(EXPR file_${b}_load "${file_${b}_load} + ${weight}")
+        list(APPEND file_${b}_kernels ${group_${g}_kernels})
+        list(APPEND file_${b}_backends ${group_${g}_backends})
+        list(APPEND file_${b}_lattices ${group_${g}_lattice})
+        if("gl" IN_LIST group_${g}_backends)
+            list(APPEND file_${b}_gl_lattices ${group_${g}_lattice})
+        endif()
+        string(APPEND file_${b}_body "${group_${g}_body}")
         # Dispatching, the SSE2 steppers are the kernel file's own (it is built for baseline x86-64,
         # scene_backend.hpp); the wider sets get files of their own.
         if(dispatch AND group_${g}_steppers)
@@ -300,16 +336,50 @@ ${group_${g}_preamble}${group_${g}_body}" @ONLY)
                     string(APPEND steppers "${group_${g}_sweepers}")
                 endif()
                 string(REPLACE "@isa@" "${isa}" steppers "${steppers}")
-                set(isa_source "${dir}/${isa}/${group}.cpp")
-                file(CONFIGURE OUTPUT "${isa_source}" CONTENT
+                string(APPEND file_${b}_${isa} "${steppers}")
+            endforeach()
+        endif()
+    endforeach()
+    foreach(b RANGE ${last_file})
+        list(JOIN file_${b}_kernels ", " kernel_names)
+        # The backends' headers; what the table file compiles once (the sun's split of each lattice)
+        # and gl_runtime.cpp (the GL runtime of each), declared.
+        set(includes "")
+        set(preamble "")
+        foreach(part backends lattices gl_lattices)
+            list(REMOVE_DUPLICATES file_${b}_${part})
+        endforeach()
+        foreach(backend IN LISTS file_${b}_backends)
+            string(APPEND includes "#include <lbl/backend/${backend}/scene_backend.hpp>\n")
+        endforeach()
+        foreach(lattice IN LISTS file_${b}_lattices)
+            _lbl_sun_split(split_signature ${lattice})
+            string(APPEND preamble "extern template ${split_signature};\n")
+        endforeach()
+        foreach(lattice IN LISTS file_${b}_gl_lattices)
+            _lbl_gl_runtime(runtime_signature ${lattice})
+            string(APPEND preamble "extern template ${runtime_signature};\n")
+        endforeach()
+        set(source "${dir}/kernels-${b}.cpp")
+        file(CONFIGURE OUTPUT "${source}" CONTENT
+"// Generated by lbl_add_kernels: the scene kernels ${kernel_names}.
+${includes}#include <lbl/scene/compiled_kernel.hpp>
+
+${preamble}${file_${b}_body}" @ONLY)
+        list(APPEND sources "${source}")
+        foreach(isa IN LISTS isas)
+            if(NOT file_${b}_${isa})
+                continue()
+            endif()
+            set(isa_source "${dir}/${isa}/kernels-${b}.cpp")
+            file(CONFIGURE OUTPUT "${isa_source}" CONTENT
 "// Generated by lbl_add_kernels: the CPU steppers of ${kernel_names} for ${isa}.
 #include <lbl/backend/cpu/isa_stepper.hpp>
 #include <lbl/scene/compiled_kernel.hpp>
 
-${steppers}" @ONLY)
-                list(APPEND isa_sources_${isa} "${isa_source}")
-            endforeach()
-        endif()
+${file_${b}_${isa}}" @ONLY)
+            list(APPEND isa_sources_${isa} "${isa_source}")
+        endforeach()
     endforeach()
     file(CONFIGURE OUTPUT "${dir}/include/lbl/kernels/${name}.hpp" CONTENT
 "#pragma once
@@ -366,9 +436,12 @@ ${runtime}" @ONLY)
         endif()
         foreach(isa IN LISTS isas)
             if(isa_sources_${isa})
+                set(precompile "")
+                if(files GREATER 3)
+                    set(precompile PRECOMPILE "<lbl/backend/cpu/isa_stepper.hpp>" "<lbl/scene/compiled_kernel.hpp>")
+                endif()
                 lbl_isa_object(object NAME ${name}_${isa} ISA ${isa} KEEP "^_ZN3lbl3cpu17new_scene_s(tepper|weeper)"
-                    SOURCES ${isa_sources_${isa}} LINK ${arg_LINK}
-                    PRECOMPILE "<lbl/backend/cpu/isa_stepper.hpp>" "<lbl/scene/compiled_kernel.hpp>")
+                    SOURCES ${isa_sources_${isa}} LINK ${arg_LINK} ${precompile})
                 list(APPEND isa_objects "${object}")
             endif()
         endforeach()
@@ -388,12 +461,15 @@ ${runtime}" @ONLY)
             LBL_CPU_DISPATCH_AVX512=${built_avx512})
     endif()
     target_link_libraries(${name} PUBLIC lbl_eigenvalues)
-    # The kernels share their headers: parsed once.
-    set(headers "<lbl/scene/compiled_kernel.hpp>")
-    foreach(backend IN LISTS backends)
-        list(APPEND headers "<lbl/backend/${backend}/scene_backend.hpp>")
-    endforeach()
-    target_precompile_headers(${name} PRIVATE ${headers})
+    # The kernels share their headers: parsed once, where there are files enough that a
+    # precompiled header (as long to make as two files' parse) pays.
+    if(files GREATER 3)
+        set(headers "<lbl/scene/compiled_kernel.hpp>")
+        foreach(backend IN LISTS backends)
+            list(APPEND headers "<lbl/backend/${backend}/scene_backend.hpp>")
+        endforeach()
+        target_precompile_headers(${name} PRIVATE ${headers})
+    endif()
     target_include_directories(${name} PUBLIC "$<BUILD_INTERFACE:${dir}/include>")
     target_link_libraries(${name} PUBLIC lbl::lbl)
     if("gl" IN_LIST backends)

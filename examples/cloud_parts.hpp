@@ -13,6 +13,8 @@
 
 #include <lbl/core/extents.hpp>
 
+#include "cloud_options.hpp"
+
 #include <lbl/core/density_field.hpp>
 #include <lbl/io/atomic_file.hpp>
 #include <lbl/io/mitsuba_vol.hpp>
@@ -29,12 +31,6 @@ inline std::string dims(const Extents& e) {
     return std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " + std::to_string(e.nz);
 }
 
-struct VolumeOptions {
-    std::string input, grid, up = "z";
-    bool normalize = false;
-    long long size = 128;
-    std::uint64_t seed = 1;
-};
 
 /// How the summary names the generated cloud.
 inline std::string generated_cloud_name(std::uint64_t seed) {
@@ -74,9 +70,6 @@ std::vector<float> density_from_part(const VolumeOptions& o, const VolumeFile& f
 double density_part_bytes(const VolumeOptions& o, const VolumeFile& f, const Region& sites);
 /// Whether this build reads and writes .vdb files (cloud_vdb.cpp, as the three below).
 bool has_openvdb();
-/// What this binary was built with: the CPU kernels' instruction sets and the optional parts
-/// (GL, OpenVDB, MPI), each missing one with the packages that bring it (cloud_run.cpp).
-std::string build_description();
 /// The error for a flag that needs an optional part this build lacks: `what` (e.g. "--vdb: this
 /// build writes no .vdb files"), the part that was not found and the Debian packages to install.
 std::invalid_argument missing_part(const std::string& what, const std::string& part, const std::string& packages);
@@ -99,13 +92,6 @@ struct LatticePart {
 void write_light_vdb(const std::string& path, const scene::Scene& scene, const scene::Illumination& light,
                      const LatticePart* part = nullptr);
 
-struct ImageOptions {
-    std::optional<std::array<double, 3>> camera, target, camera_up;  ///< camera_up unset: default_up
-    double fov = 35.0, exposure = 0.5, march_step = 0.5;
-    int width = 640, height = 480;
-    std::string light = "single+multiple";
-    std::string output = "out/cloud.png", pfm;
-};
 
 /// Refuses image settings the renderer cannot use, and image names of another format (before the
 /// long part).
@@ -124,37 +110,6 @@ void write_image_files(const ImageOptions& o, const render::Image& image, io::Ou
 void write_images(const ImageOptions& o, const scene::Scene& scene, const scene::Illumination& light,
                   io::OutputSet& outputs);
 
-/// Every flag of lbl-cloud (lbl_cloud.cpp parses them; a scene file holds the same).
-struct Options {
-    using Vec = std::vector<double>;
-
-    lbl::cloud::VolumeOptions volume;
-    double voxel_size = 1.0;
-    // Medium and light
-    // Unset: the model's defaults (cloud_run.cpp): a water cloud for the physical model, the
-    // paper's medium for the seed's.
-    std::optional<double> sigma_s, sigma_a;
-    double g = 0.0;
-    std::string model = "physical", lattice = "d3q19", truncation = "delta-m";
-    std::optional<std::string> phase;
-    double droplet_diameter = 20.0;
-    Vec sun{1.0, 0.0, -1.0};
-    double sun_intensity = 10.0, sky = 0.15;
-    // Solver
-    double tolerance = 1e-5;
-    long long max_steps = 20000;
-    std::string solver = "auto";
-    int max_sweeps = 1000;
-    std::string coarse_cells = "auto";
-    std::string backend = "cpu", gl_platform = "osmesa", progress = "auto", storage = "float";
-    int threads = 0;
-    // Camera and image
-    std::optional<Vec> camera, target, camera_up;
-    lbl::cloud::ImageOptions image;
-    // Output
-    std::string vdb;
-    std::string history;
-};
 
 /// The scene (its density not yet made) and the lighting settings the options give, every flag
 /// checked: what lbl-cloud runs on one rank or over several.
@@ -173,11 +128,5 @@ void print_medium(const scene::Scene& scene, const scene::Illumination& light);
 /// The residual's history as --history writes it (a CSV line per residual check or sweep).
 void write_history(const std::string& file, const scene::SteadyStateReport& report);
 
-/// Lights the scene the options describe, writes the files and the summary; the exit status.
-int run(Options o);
-
-/// The same over the ranks of MPI_COMM_WORLD (cloud_mpi.cpp, built with MPI): each rank lights
-/// its block of the lattice, rank 0 writes the image and the summary.
-int run_over_ranks(Options o);
 
 }  // namespace lbl::cloud
