@@ -1,13 +1,30 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-# Catch's main, and with it Catch's implementation, compiled once for every test program (at -O1:
-# it runs the tests, it does not compute them).
-add_library(lbl_catch_main STATIC main.cpp)
-target_link_libraries(lbl_catch_main PUBLIC Catch2::Catch2 PRIVATE lbl_project_options)
+# The test programs check results, not speed: -O1 and the per-site code not forced inline
+# (core/value.hpp), the same results bit for bit in two thirds of the compile time (the kernels
+# they light scenes with are lbl_kernels', built for speed). Catch's main, and with it Catch's
+# implementation, compiled once for all of them.
+add_library(lbl_test_options INTERFACE)
+target_compile_definitions(lbl_test_options INTERFACE LBL_INLINE=inline)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(lbl_catch_main PRIVATE "$<$<CONFIG:Release,RelWithDebInfo>:-O1>")
+    target_compile_options(lbl_test_options INTERFACE "$<$<CONFIG:Release,RelWithDebInfo>:-O1>")
 endif()
+add_library(lbl_catch_main STATIC main.cpp)
+target_link_libraries(lbl_catch_main PUBLIC Catch2::Catch2 lbl_test_options PRIVATE lbl_project_options)
+
+# A Catch program's tests for ctest. In a program with tests tagged [long] (LONG), the long
+# numerical studies, those are labelled "long": the sanitize test preset leaves them out
+# (docs/reliability.md). Hidden tests ([.name]) stay out of both.
+function(lbl_discover_tests target)
+    cmake_parse_arguments(PARSE_ARGV 1 arg "LONG" "" "")
+    if(NOT arg_LONG)
+        catch_discover_tests(${target} ${arg_UNPARSED_ARGUMENTS})
+        return()
+    endif()
+    catch_discover_tests(${target} TEST_SPEC "~[.]~[long]" ${arg_UNPARSED_ARGUMENTS})
+    catch_discover_tests(${target} TEST_SPEC "[long]" ${arg_UNPARSED_ARGUMENTS} PROPERTIES LABELS long)
+endfunction()
 
 add_executable(lbl-tests
     test_descriptor.cpp
@@ -44,7 +61,7 @@ set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of
 target_compile_definitions(lbl-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
 # Catch2 and the library's headers are parsed once for all test files.
 target_precompile_headers(lbl-tests PRIVATE <catch2/catch.hpp> <lbl/lattice.hpp>)
-catch_discover_tests(lbl-tests)
+lbl_discover_tests(lbl-tests LONG)
 
 # A part the build did not find leaves its tests out; where the test preset requires every part
 # (LBL_TESTS_REQUIRE=all, CMakePresets.json) that is a failing test, not fewer tests.
@@ -59,7 +76,8 @@ endforeach()
 # axes split, edges crossed) and 8 (three axes, corners), one thread each, oversubscribed.
 if(TARGET lbl::mpi)
     add_executable(lbl-mpi-tests mpi/main.cpp mpi/test_cloud.cpp mpi/test_distributed_lattice.cpp mpi/test_lighting.cpp)
-    target_link_libraries(lbl-mpi-tests PRIVATE lbl::mpi lbl_project_options Catch2::Catch2 lbl_kernels lbl_eigenvalues)
+    target_link_libraries(lbl-mpi-tests PRIVATE lbl::mpi lbl_project_options lbl_test_options Catch2::Catch2 lbl_kernels
+        lbl_eigenvalues)
     foreach(ranks IN ITEMS 1 2 3 4 8)
         add_test(NAME mpi.ranks_${ranks} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}
             --oversubscribe ${MPIEXEC_PREFLAGS} $<TARGET_FILE:lbl-mpi-tests> ${MPIEXEC_POSTFLAGS})
@@ -76,7 +94,7 @@ if(TARGET lbl::openvdb)
     add_executable(lbl-vdb-tests test_openvdb.cpp study_sweeps.cpp)
     target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options lbl_catch_main lbl_kernels)
     target_compile_definitions(lbl-vdb-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
-    catch_discover_tests(lbl-vdb-tests TEST_PREFIX "vdb: ")
+    lbl_discover_tests(lbl-vdb-tests TEST_PREFIX "vdb: ")
 endif()
 
 # The command-line tools: their output, exit status 2 on bad input. expect.cmake checks the exit
@@ -295,16 +313,17 @@ add_test(NAME consumer.find_package COMMAND ${CMAKE_COMMAND}
     -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     "-DGENERATOR=${CMAKE_GENERATOR}" -DWORK_DIR=${LBL_CONSUMER_DIR} -DWITH_GL=${LBL_CONSUMER_GL} -DWITH_OPENVDB=${LBL_CONSUMER_OPENVDB}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
-set_tests_properties(consumer.find_package PROPERTIES FIXTURES_SETUP lbl_consumer)
+# Long: an install and a second project's build (labelled so, the sanitize preset leaves the three out).
+set_tests_properties(consumer.find_package PROPERTIES FIXTURES_SETUP lbl_consumer LABELS long)
 if(TARGET lbl::gl)
     add_test(NAME consumer.gl COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=^consumer gl ok: "
         -DCOMMAND=${LBL_CONSUMER_DIR}/build/lbl-consumer-gl -P ${LBL_EXPECT})
-    set_tests_properties(consumer.gl PROPERTIES FIXTURES_REQUIRED lbl_consumer)
+    set_tests_properties(consumer.gl PROPERTIES FIXTURES_REQUIRED lbl_consumer LABELS long)
 endif()
 if(TARGET lbl::openvdb)
     add_test(NAME consumer.openvdb COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=^consumer openvdb (ok|skipped): "
         "-DCOMMAND=${LBL_CONSUMER_DIR}/build/lbl-consumer-openvdb;${LBL_SHARED_DATA}/smoke.vdb" -P ${LBL_EXPECT})
-    set_tests_properties(consumer.openvdb PROPERTIES FIXTURES_REQUIRED lbl_consumer
+    set_tests_properties(consumer.openvdb PROPERTIES FIXTURES_REQUIRED lbl_consumer LABELS long
         SKIP_REGULAR_EXPRESSION "consumer openvdb skipped")
 endif()
 
@@ -328,7 +347,7 @@ add_executable(lbl-glsl-tests test_glsl.cpp)
 target_link_libraries(lbl-glsl-tests PRIVATE lbl::lbl lbl_project_options lbl_catch_main lbl_eigenvalues
     glslang::glslang glslang::glslang-default-resource-limits)
 target_compile_options(lbl-glsl-tests PRIVATE ${LBL_GLSLANG_OPTIONS})
-catch_discover_tests(lbl-glsl-tests TEST_PREFIX "glsl: ")
+lbl_discover_tests(lbl-glsl-tests TEST_PREFIX "glsl: ")
 
 # The GL runtime on OSMesa: generated shaders run and match the CPU.
 if(TARGET lbl::gl)
@@ -336,7 +355,7 @@ if(TARGET lbl::gl)
     target_link_libraries(lbl-gl-tests PRIVATE lbl::gl lbl_project_options lbl_catch_main
         glslang::glslang glslang::glslang-default-resource-limits lbl_kernels)
     target_compile_options(lbl-gl-tests PRIVATE ${LBL_GLSLANG_OPTIONS})
-    catch_discover_tests(lbl-gl-tests TEST_PREFIX "gl: ")
+    lbl_discover_tests(lbl-gl-tests TEST_PREFIX "gl: ")
 endif()
 
 # lbl-cloud end to end, and its refusals of bad input.
@@ -349,7 +368,7 @@ if(TARGET lbl::openvdb AND TARGET lbl-cloud)
         target_compile_definitions(lbl-cloud-tool-tests PRIVATE LBL_MPIEXEC="${MPIEXEC_EXECUTABLE}")
     endif()
     add_dependencies(lbl-cloud-tool-tests lbl-cloud)
-    catch_discover_tests(lbl-cloud-tool-tests)
+    lbl_discover_tests(lbl-cloud-tool-tests)
 endif()
 
 # Fuzz harnesses of the file readers: their seed and regression inputs replayed in every build.

@@ -257,7 +257,7 @@ TEST_CASE("A 1 x 1 x N periodic lattice: D along its axis is still formula (8)",
     }
 }
 
-TEST_CASE("100,000 float steps: the total drifts by less than 1e-5, double as the comparison", "[extreme]") {
+TEST_CASE("100,000 float steps: the total drifts by less than 1e-5, double as the comparison", "[extreme][long]") {
     const Extents e{16, 8, 8};
     const auto density = test::random_density<float>(e, 4);
     const collision::SeedIsotropic<D3Q19> iso({0.9, 0.1});

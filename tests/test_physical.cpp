@@ -212,7 +212,7 @@ TEST_CASE("semi-infinite isotropic albedo 0.8: R within 0.02 of Chandrasekhar", 
     CHECK(r.R == Approx(0.2636).margin(1e-3));  // D3Q19's own limit, 0.022 short: why D3Q27 is the default
 }
 
-TEST_CASE("thick non-absorbing slabs: T within 2% of diffusion theory", "[physical][slab]") {
+TEST_CASE("thick non-absorbing slabs: T within 2% of diffusion theory", "[physical][slab][long]") {
     auto diffusion = [](double tau_reduced) { return (1.0 + 0.7104) / (tau_reduced + 2.0 * 0.7104); };
     auto settings = scene::slab_settings();
     settings.tolerance = 1e-8;  // R and T to ~1e-6, far inside 2%

@@ -66,7 +66,7 @@ TEST_CASE("the block mask marks the blocks of 16 sites of a row that are empty t
     CHECK(mask.empty_fraction() == Approx(16.0 / 18.0));
 }
 
-TEST_CASE("skipping empty blocks gives bitwise the full kernel's result on the default cloud", "[pruning]") {
+TEST_CASE("skipping empty blocks gives bitwise the full kernel's result on the default cloud", "[pruning][long]") {
     const BlockMask mask(cloud());
     INFO(mask.empty_blocks() << " of " << mask.blocks() << " blocks empty");
     REQUIRE(mask.empty_fraction() > 0.2);  // a test that skips nothing would prove nothing
@@ -166,7 +166,7 @@ void check_no_absorption_matches(const Full& full_collision, const Pruned& prune
 
 }  // namespace
 
-TEST_CASE("without absorption the pruned kernel matches the full one to float rounding", "[pruning]") {
+TEST_CASE("without absorption the pruned kernel matches the full one to float rounding", "[pruning][long]") {
     const ScatteringCoefficients s{0.9, 0.0};
     constexpr long long steps = 300;
     const collision::SeedIsotropic<D> iso(s);

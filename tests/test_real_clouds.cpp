@@ -231,7 +231,7 @@ std::array<double, 2> relative_mse(const render::Image& x, const reference::Imag
 }  // namespace
 
 TEST_CASE("real clouds against Monte Carlo: albedo 0.999, forward peaks, the sun on and off the lattice",
-          "[real_clouds][monte_carlo][scene]") {
+          "[real_clouds][monte_carlo][scene][long]") {
     // A small version of docs/validation.md's matrix: a 24^3 cumulus, D3Q19, delta-M and the
     // directional in-scattering, against a Monte Carlo image of 4096 paths per pixel. The bound
     // on each error is the one measured against a reference of 30,000 paths per pixel or more with

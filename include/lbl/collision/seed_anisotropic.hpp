@@ -26,7 +26,7 @@ public:
     static constexpr bool uses_rest = A::absorbs;
 
     SeedAnisotropic(ScatteringCoefficients s, Phase phase)
-        : s_(s), phase_(phase), omega_(checked_omega(s_, phase_)), product_(omega_) {}
+        : s_(s), phase_(phase), omega_(checked_omega(s_, phase)), product_(omega_) {}
 
     [[nodiscard]] const ScatteringCoefficients& coefficients() const { return s_; }
     [[nodiscard]] const Phase& phase() const { return phase_; }

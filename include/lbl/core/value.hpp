@@ -15,10 +15,14 @@
 /// Per-site code is forced inline into the stepper's loop: a call left out of line (the compiler's
 /// growth limits leave large ones so) takes its std::array<V, q> through memory, every population
 /// of the site a round trip through the stack. Measured: the HG update 45 -> 71 MLUPS per thread.
+/// A build that checks results rather than speed (lbl's tests) may define LBL_INLINE as plain
+/// `inline`: the results are the same, bit for bit, and it compiles in two thirds of the time.
+#ifndef LBL_INLINE
 #if defined(__GNUC__) || defined(__clang__)
 #define LBL_INLINE [[gnu::always_inline]] inline
 #else
 #define LBL_INLINE inline
+#endif
 #endif
 
 namespace lbl {
