@@ -43,13 +43,6 @@ using lbl_bench::set_counters;
 const collision::SeedIsotropic<D3Q19> isotropic({0.9, 0.1});
 const collision::SeedAnisotropic<D3Q19> henyey_greenstein({0.9, 0.1}, phase::HenyeyGreenstein(0.8));
 
-
-DensityField<Real> cloud_density(Extents e) {
-    std::vector<Real> v(e.sites());
-    for (std::size_t s = 0; s < v.size(); ++s) v[s] = static_cast<Real>((s * 2654435761u % 1000) / 1000.0);
-    return DensityField<Real>(e, std::move(v));
-}
-
 /// The CPU model as /proc/cpuinfo names it (empty where there is none).
 std::string cpu_model() {
     std::ifstream in("/proc/cpuinfo");
@@ -113,6 +106,13 @@ const PruningVolume& smoke_volume() {
 
 #if LBL_WITH_GL
 std::string gl_platform = "osmesa";
+
+// A density field for the GL steps' medium.
+DensityField<Real> cloud_density(Extents e) {
+    std::vector<Real> v(e.sites());
+    for (std::size_t s = 0; s < v.size(); ++s) v[s] = static_cast<Real>((s * 2654435761u % 1000) / 1000.0);
+    return DensityField<Real>(e, std::move(v));
+}
 
 // A GL step (llvmpipe on a CPU-only machine): MLUPS and GB/s of the GPU part alone, timed to
 // glFinish. make_solver(context, lattice, density) builds the compute or the seed's texture path.

@@ -1,6 +1,6 @@
 # lbl_add_tool(<name> SOURCES <file>... [ONE_SHOT <file>...] [MPI_SOURCES <file>...] [GL] [OPENVDB] [KERNELS]
 #              [INSTALL] [NO_CLI11] [LIBS <target>...])
-# One of our executables: lbl::lbl with our flags and CLI11 (unless NO_CLI11),
+# One of our executables (and a dependency of lbl-tools): lbl::lbl with our flags and CLI11 (unless NO_CLI11),
 # plus LIBS; GL and OPENVDB add lbl::gl / lbl::openvdb and LBL_WITH_GL=1 /
 # LBL_WITH_OPENVDB=1 where those targets exist, so a tool builds either way.
 # KERNELS links the scene kernels (lbl_kernels). MPI_SOURCES are added, with lbl::mpi and
@@ -10,6 +10,8 @@
 # INSTALL installs it as part of the "tools" component. This build's own file:
 # not installed.
 find_package(CLI11 REQUIRED)
+# lbl-tools: every tool, for a build of them all (CI builds them where no optional part is found).
+add_custom_target(lbl-tools)
 
 function(lbl_add_tool name)
     cmake_parse_arguments(PARSE_ARGV 1 arg "GL;OPENVDB;KERNELS;INSTALL;NO_CLI11" "" "SOURCES;ONE_SHOT;LIBS;MPI_SOURCES")
@@ -18,6 +20,7 @@ function(lbl_add_tool name)
             "[KERNELS] [INSTALL] [NO_CLI11] [LIBS <target>...], got ${ARGN}")
     endif()
     add_executable(${name} ${arg_ONE_SHOT} ${arg_SOURCES})
+    add_dependencies(lbl-tools ${name})
     if(arg_ONE_SHOT AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
         # After the configuration's -O3, so it wins; debug builds stay at -O0.
         set_source_files_properties(${arg_ONE_SHOT} TARGET_DIRECTORY ${name} PROPERTIES
