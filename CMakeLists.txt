@@ -4,6 +4,7 @@ project(lbl VERSION 0.1.0 DESCRIPTION "Lattice-Boltzmann light transport in part
 option(LBL_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(LBL_BUILD_EXAMPLES "Build the example tools" ${PROJECT_IS_TOP_LEVEL})
 option(LBL_BUILD_BENCHMARKS "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(LBL_UNITY_BUILD "Compile each tool's parts as one file (faster from scratch; off: a change to one part rebuilds it alone)" ON)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -153,6 +154,10 @@ if(LBL_KERNEL_DISPATCH)
     message(STATUS "CPU kernels for ${isas} (LBL_ISAS=${LBL_ISAS})")
 endif()
 
+# The scene kernels, first: see kernels/CMakeLists.txt.
+if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
+    add_subdirectory(kernels)
+endif()
 if(LBL_BUILD_EXAMPLES)
     add_subdirectory(examples)
 endif()
@@ -164,7 +169,3 @@ if(LBL_BUILD_BENCHMARKS)
     add_subdirectory(benchmarks)
 endif()
 
-# The scene kernels, last: see kernels/CMakeLists.txt.
-if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
-    add_subdirectory(kernels)
-endif()

@@ -2,7 +2,7 @@ find_package(benchmark REQUIRED)
 
 lbl_add_tool(lbl-bench SOURCES lbl_bench.cpp GL OPENVDB NO_CLI11 LIBS benchmark::benchmark)
 # The CPU kernel benchmarks, once per instruction set of LBL_BENCH_ISAS where the build dispatches
-# (only the registration functions global: lbl_isa_object), else once with the build's flags. Each
+# (only the registration functions global: lbl_isa_library), else once with the build's flags. Each
 # set costs the build 80-100 s of a core, so by default the benchmarks are built for the widest set
 # this machine runs alone, the one they run; "all" or a list (avx2,sse2) compares sets. Their one
 # start-up code is Google Benchmark's stream anchor, a call into the library; the collisions
@@ -17,10 +17,10 @@ if(LBL_KERNEL_DISPATCH)
     set(built_avx2 0)
     set(built_avx512 0)
     foreach(isa IN LISTS bench_isas)
-        lbl_isa_object(object NAME lbl_bench_${isa} ISA ${isa} KEEP "^lbl_bench_register_" ALLOW_STARTUP
+        lbl_isa_library(lbl_bench_${isa} ISA ${isa} KEEP "^lbl_bench_register_" ALLOW_STARTUP
             SOURCES lbl_bench_kernels.cpp LINK lbl_project_options benchmark::benchmark)
         target_compile_definitions(lbl_bench_${isa} PRIVATE LBL_BENCH_ISA=${isa})
-        target_sources(lbl-bench PRIVATE ${object})
+        target_link_libraries(lbl-bench PRIVATE lbl_bench_${isa})
         set(built_${isa} 1)
     endforeach()
     target_compile_definitions(lbl-bench PRIVATE LBL_BENCH_DISPATCH=1 LBL_BENCH_SSE2=${built_sse2}

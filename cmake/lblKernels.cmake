@@ -2,7 +2,8 @@
 #                 [FILES n])
 #
 # A static library <name> of scene kernels, spread over FILES translation units
-# of each kind (default LBL_KERNEL_FILES: this machine's cores, at least 2), each
+# of each kind (default LBL_KERNEL_FILES, or where that is 0 this machine's cores
+# shared among the kinds: the baseline's and one per wider instruction set), each
 # collision on a lattice in one of them with its kernels of every backend given
 # (so they compile in parallel, each only once, sharing the collision's own
 # code), and the function
@@ -17,15 +18,11 @@
 # DISPATCH (the default where LBL_KERNEL_DISPATCH is true, x86-64 only) builds
 # each CPU kernel's stepper once per instruction set of LBL_KERNEL_ISAS (default:
 # all of SSE2, AVX2 + FMA and AVX-512; lbl_kernel_isas resolves "host" or "all"),
-# in files of their own (lbl_isa_object), and the kernels run the widest the CPU
+# in files of their own (lbl_isa_library), and the kernels run the widest the CPU
 # has (backend/cpu/isa.hpp); without it the steppers take the library's own flags.
 set(LBL_KERNEL_LIST "${CMAKE_CURRENT_LIST_DIR}/../include/lbl/scene/kernel_list.inc"
     CACHE FILEPATH "The list of lbl's scene kernels (kernel_list.inc)")
-cmake_host_system_information(RESULT _lbl_cores QUERY NUMBER_OF_LOGICAL_CORES)
-if(_lbl_cores LESS 2)
-    set(_lbl_cores 2)
-endif()
-set(LBL_KERNEL_FILES ${_lbl_cores} CACHE STRING "Translation units of each kind that lbl_add_kernels spreads the kernels over")
+set(LBL_KERNEL_FILES 0 CACHE STRING "Translation units of each kind that lbl_add_kernels spreads the kernels over (0: this machine's cores shared among the kinds)")
 
 # The compile flags of each instruction set of a dispatching build.
 set(LBL_ISA_FLAGS_sse2 -march=x86-64)
@@ -82,47 +79,46 @@ function(lbl_kernel_isas out spec)
     set(${out} "${isas}" PARENT_SCOPE)
 endfunction()
 
-# lbl_isa_object(<out> NAME <name> ISA <sse2|avx2|avx512> KEEP <regex> SOURCES file... [LINK target...]
-#                [PRECOMPILE header...] [ALLOW_STARTUP])
+# lbl_isa_library(<name> ISA <sse2|avx2|avx512> KEEP <regex> SOURCES file... [LINK target...]
+#                 [PRECOMPILE header...] [ALLOW_STARTUP])
 #
-# Compiles SOURCES for one instruction set into the object file named in <out>, to add to a
-# target's sources. Only the symbols whose mangled names match KEEP stay global in it
-# (lblLocalizeObject.cmake): whatever else those files compile (inline functions, templates
-# shared with the rest of the program) keeps its wide instructions to itself, so one binary
-# can hold code for CPUs that the rest of it must still run on. Code that runs before main (a
-# namespace-scope object with a constructor) would run on every CPU, so it fails the build
-# unless ALLOW_STARTUP says what there is of it is known to be plain.
-function(lbl_isa_object out)
-    cmake_parse_arguments(PARSE_ARGV 1 arg "ALLOW_STARTUP" "NAME;ISA;KEEP" "SOURCES;LINK;PRECOMPILE")
+# A static library <name> of SOURCES compiled for one instruction set, for a target to link:
+# its archive holds one object in which only the symbols whose mangled names match KEEP stay
+# global (lblLocalizeObject.cmake), so whatever else those files compile (inline functions,
+# templates shared with the rest of the program) keeps its wide instructions to itself, and one
+# binary can hold code for CPUs that the rest of it must still run on. Code that runs before
+# main (a namespace-scope object with a constructor) would run on every CPU, so it fails the
+# build unless ALLOW_STARTUP says what there is of it is known to be plain. (A library, made
+# after its archive is written, rather than a generated object among a target's sources: with
+# that, every file of each target linking it waits for it, in Ninja's order-only dependencies.)
+function(lbl_isa_library name)
+    cmake_parse_arguments(PARSE_ARGV 1 arg "ALLOW_STARTUP" "ISA;KEEP" "SOURCES;LINK;PRECOMPILE")
     if(NOT DEFINED LBL_ISA_FLAGS_${arg_ISA})
-        message(FATAL_ERROR "lbl_isa_object(${arg_NAME}): ISA ${arg_ISA}: expected one of ${LBL_ALL_ISAS}")
+        message(FATAL_ERROR "lbl_isa_library(${name}): ISA ${arg_ISA}: expected one of ${LBL_ALL_ISAS}")
     endif()
     # GNU ld for the relocatable link (lld has no --force-group-allocation), whichever linker
     # the compiler uses.
-    find_program(LBL_RELOCATABLE_LINKER NAMES ld.bfd ld DOC "GNU ld, for lbl_isa_object's relocatable links")
-    foreach(tool LBL_RELOCATABLE_LINKER CMAKE_NM CMAKE_OBJCOPY)
+    find_program(LBL_RELOCATABLE_LINKER NAMES ld.bfd ld DOC "GNU ld, for lbl_isa_library's relocatable links")
+    foreach(tool LBL_RELOCATABLE_LINKER CMAKE_NM CMAKE_OBJCOPY CMAKE_AR)
         if(NOT ${tool})
-            message(FATAL_ERROR "lbl_isa_object(${arg_NAME}): no ${tool} found (GNU binutils)")
+            message(FATAL_ERROR "lbl_isa_library(${name}): no ${tool} found (GNU binutils)")
         endif()
     endforeach()
-    add_library(${arg_NAME} OBJECT ${arg_SOURCES})
-    target_link_libraries(${arg_NAME} PRIVATE lbl::lbl ${arg_LINK})
+    add_library(${name} STATIC ${arg_SOURCES})
+    target_link_libraries(${name} PRIVATE lbl::lbl ${arg_LINK})
     # GCC emits the inline variables and function statics of templates as "unique" symbols,
     # which objcopy keeps global: -fno-gnu-unique makes them weak, and so local here.
-    target_compile_options(${arg_NAME} PRIVATE ${LBL_ISA_FLAGS_${arg_ISA}} $<$<CXX_COMPILER_ID:GNU>:-fno-gnu-unique>)
+    target_compile_options(${name} PRIVATE ${LBL_ISA_FLAGS_${arg_ISA}} $<$<CXX_COMPILER_ID:GNU>:-fno-gnu-unique>)
     if(arg_PRECOMPILE)
-        target_precompile_headers(${arg_NAME} PRIVATE ${arg_PRECOMPILE})
+        target_precompile_headers(${name} PRIVATE ${arg_PRECOMPILE})
     endif()
-    set(object "${CMAKE_CURRENT_BINARY_DIR}/${arg_NAME}.o")
-    add_custom_command(OUTPUT "${object}"
+    add_custom_command(TARGET ${name} POST_BUILD
         COMMAND "${CMAKE_COMMAND}" "-DLINKER=${LBL_RELOCATABLE_LINKER}" "-DNM=${CMAKE_NM}" "-DOBJCOPY=${CMAKE_OBJCOPY}"
-                "-DINPUTS=$<JOIN:$<TARGET_OBJECTS:${arg_NAME}>,|>" "-DKEEP=${arg_KEEP}" "-DOUTPUT=${object}"
+                "-DAR=${CMAKE_AR}" "-DINPUTS=$<JOIN:$<TARGET_OBJECTS:${name}>,|>" "-DKEEP=${arg_KEEP}"
+                "-DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/${name}.o" "-DARCHIVE=$<TARGET_FILE:${name}>"
                 "-DALLOW_STARTUP=${arg_ALLOW_STARTUP}" -P "${_LBL_LOCALIZE_SCRIPT}"
-        DEPENDS ${arg_NAME} "$<TARGET_OBJECTS:${arg_NAME}>" "${_LBL_LOCALIZE_SCRIPT}"
-        COMMENT "Linking ${arg_NAME}.o (${arg_ISA}), its entry points alone global"
+        COMMENT "Localizing ${name} (${arg_ISA}): its entry points alone global"
         VERBATIM)
-    set_source_files_properties("${object}" PROPERTIES EXTERNAL_OBJECT TRUE GENERATED TRUE)
-    set(${out} "${object}" PARENT_SCOPE)
 endfunction()
 
 # Every id kernel_list.inc lists, into <out>.
@@ -201,7 +197,8 @@ function(lbl_add_kernels name)
     set(dir "${CMAKE_CURRENT_BINARY_DIR}/${name}")
     set(sources "")
     set(entries "")
-    set(declarations "")
+    set(gl_kernels "")
+    set(gl_body "")
     set(backends "")
     set(lattices "")
     set(gl_lattices "")
@@ -238,22 +235,27 @@ function(lbl_add_kernels name)
         list(APPEND lattices "${lattice}")
         # A collision on a lattice, with its kernels of every backend, goes in one file: they share
         # the collision's own code (phase matrix, update matrix).
+        set(key "lbl::scene::KernelKey{lbl::scene::BackendKind::${backend}, lbl::scene::LatticeKind::${lattice}, lbl::scene::CollisionKind::${collision}, lbl::scene::RestKind::${rest}, lbl::scene::DensityKind::${density}}")
+        set(signature "std::unique_ptr<lbl::scene::SceneKernel> lbl::scene::make_kernel<${key}>(const lbl::scene::Scene&, const lbl::scene::Medium&, const lbl::scene::Device&)")
+        string(MAKE_C_IDENTIFIER "${id}" k)
+        set(kernel_${k}_declaration "extern template ${signature};\n")
+        string(APPEND entries "    lbl::scene::KernelEntry{${key}, &lbl::scene::make_kernel<${key}>},\n")
+        if(backend STREQUAL "gl")
+            # The GL kernels in a file of their own, with the table: the CPU files stay shorter.
+            list(APPEND gl_lattices "${lattice}")
+            list(APPEND gl_kernels "${id}")
+            string(APPEND gl_body "template ${signature};\n")
+            continue()
+        endif()
         set(group "${lattice}-${collision}-${rest}")
         string(MAKE_C_IDENTIFIER "${group}" g)
         if(NOT group IN_LIST groups)
             list(APPEND groups "${group}")
             set(group_${g}_lattice ${lattice})
-            set(group_${g}_backends "")
             set(group_${g}_kernels "")
             set(group_${g}_steppers "")
             set(group_${g}_sweepers "")
         endif()
-        list(APPEND group_${g}_backends ${backend})
-        if(backend STREQUAL "gl")
-            list(APPEND gl_lattices "${lattice}")
-        endif()
-        set(key "lbl::scene::KernelKey{lbl::scene::BackendKind::${backend}, lbl::scene::LatticeKind::${lattice}, lbl::scene::CollisionKind::${collision}, lbl::scene::RestKind::${rest}, lbl::scene::DensityKind::${density}}")
-        set(signature "std::unique_ptr<lbl::scene::SceneKernel> lbl::scene::make_kernel<${key}>(const lbl::scene::Scene&, const lbl::scene::Medium&, const lbl::scene::Device&)")
         list(APPEND group_${g}_kernels "${id}")
         string(APPEND group_${g}_body "template ${signature};\n")
         if(backend STREQUAL "cpu")
@@ -268,16 +270,15 @@ function(lbl_add_kernels name)
                 string(APPEND group_${g}_steppers "template lbl::scene::SceneStepper* lbl::cpu::new_scene_stepper<lbl::cpu::Isa::@isa@, ${types}, ${storage}>(const lbl::cpu::StepperRequest<${types}>&);\n")
             endforeach()
             # And the lattice the sweep solver iterates (backend/cpu/sweep.hpp), for sweeper_isa only.
-            string(APPEND group_${g}_sweepers "template lbl::scene::SceneSweeper* lbl::cpu::new_scene_sweeper<lbl::cpu::Isa::@isa@, ${types}>(const lbl::cpu::StepperRequest<${types}>&, int);\n")
+            string(APPEND group_${g}_sweepers "template lbl::scene::SceneSweeper* lbl::cpu::new_scene_sweeper<lbl::cpu::Isa::@isa@, ${types}>(const lbl::cpu::StepperRequest<${types}>&, int, const lbl::cpu::DiffusionByDensity&);\n")
         endif()
-        string(APPEND declarations "extern template ${signature};\n")
-        string(APPEND entries "    lbl::scene::KernelEntry{${key}, &lbl::scene::make_kernel<${key}>},\n")
     endforeach()
-    # The groups spread over a few files of each kind, the longest first into the least loaded (the
-    # dense product of an anisotropic phase and the larger lattice cost most): each file parses the
-    # headers once and compiles once what its kernels share (the sweeps' and steps' own code, the
-    # GL generator's), which a file per group paid again for each, and there are still files
-    # enough for every core.
+    # The CPU groups spread over a few files of each kind, the longest first into the least loaded
+    # (the dense product of an anisotropic phase and the larger lattice cost most): each file parses
+    # the headers once and compiles once what its kernels share (the steps' and sweeps' own code),
+    # which a file per group paid again for each, and there are still files enough for every core.
+    # The GL kernels, the table and what every kernel shares (the sun's split, the GL runtime) go
+    # in one file more where there are GL kernels, else in the first CPU file.
     list(SORT groups ORDER DESCENDING)
     set(anisotropic "${groups}")
     list(FILTER anisotropic INCLUDE REGEX "henyey_greenstein")
@@ -287,6 +288,23 @@ function(lbl_add_kernels name)
     if(NOT files)
         set(files ${LBL_KERNEL_FILES})
     endif()
+    if(NOT files)
+        # This machine's cores shared among the kinds of file (the baseline's, one per wider
+        # instruction set, and the GL kernels'), one of each at least: fewer, larger files cost less
+        # in all while every core has one.
+        set(kinds 1)
+        if(dispatch)
+            list(LENGTH isas kinds)
+        endif()
+        if(gl_kernels)
+            math(EXPR kinds "${kinds} + 1")
+        endif()
+        cmake_host_system_information(RESULT cores QUERY NUMBER_OF_LOGICAL_CORES)
+        math(EXPR files "${cores} / ${kinds}")
+        if(files LESS 1)
+            set(files 1)
+        endif()
+    endif()
     list(LENGTH groups group_count)
     if(files GREATER group_count)
         set(files ${group_count})
@@ -294,7 +312,7 @@ function(lbl_add_kernels name)
     math(EXPR last_file "${files} - 1")
     foreach(b RANGE ${last_file})
         set(file_${b}_load 0)
-        foreach(part backends lattices gl_lattices body kernels)
+        foreach(part lattices body kernels)
             set(file_${b}_${part} "")
         endforeach()
         foreach(isa IN LISTS isas)
@@ -318,11 +336,7 @@ function(lbl_add_kernels name)
         endforeach()
         math(EXPR file_${b}_load "${file_${b}_load} + ${weight}")
         list(APPEND file_${b}_kernels ${group_${g}_kernels})
-        list(APPEND file_${b}_backends ${group_${g}_backends})
         list(APPEND file_${b}_lattices ${group_${g}_lattice})
-        if("gl" IN_LIST group_${g}_backends)
-            list(APPEND file_${b}_gl_lattices ${group_${g}_lattice})
-        endif()
         string(APPEND file_${b}_body "${group_${g}_body}")
         # Dispatching, the SSE2 steppers are the kernel file's own (it is built for baseline x86-64,
         # scene_backend.hpp); the wider sets get files of their own.
@@ -340,47 +354,98 @@ function(lbl_add_kernels name)
             endforeach()
         endif()
     endforeach()
-    foreach(b RANGE ${last_file})
-        list(JOIN file_${b}_kernels ", " kernel_names)
-        # The backends' headers; what the table file compiles once (the sun's split of each lattice)
-        # and gl_runtime.cpp (the GL runtime of each), declared.
-        set(includes "")
-        set(preamble "")
-        foreach(part backends lattices gl_lattices)
-            list(REMOVE_DUPLICATES file_${b}_${part})
-        endforeach()
-        foreach(backend IN LISTS file_${b}_backends)
-            string(APPEND includes "#include <lbl/backend/${backend}/scene_backend.hpp>\n")
-        endforeach()
-        foreach(lattice IN LISTS file_${b}_lattices)
-            _lbl_sun_split(split_signature ${lattice})
-            string(APPEND preamble "extern template ${split_signature};\n")
-        endforeach()
-        foreach(lattice IN LISTS file_${b}_gl_lattices)
-            _lbl_gl_runtime(runtime_signature ${lattice})
-            string(APPEND preamble "extern template ${runtime_signature};\n")
-        endforeach()
-        set(source "${dir}/kernels-${b}.cpp")
-        file(CONFIGURE OUTPUT "${source}" CONTENT
+    list(REMOVE_DUPLICATES lattices)
+    list(REMOVE_DUPLICATES backends)
+    list(REMOVE_DUPLICATES gl_lattices)
+    # What the table's file compiles once for all the files, and the others declare.
+    set(shared "")
+    foreach(lattice IN LISTS lattices)
+        _lbl_sun_split(split_signature ${lattice})
+        string(APPEND shared "template ${split_signature};\n")
+    endforeach()
+    foreach(lattice IN LISTS gl_lattices)
+        _lbl_gl_runtime(runtime_signature ${lattice})
+        string(APPEND shared "template ${runtime_signature};\n")
+    endforeach()
+    # The table, after the kernels of its file; those of the others declared.
+    set(table_file 0)
+    set(table_kernels ${file_0_kernels})
+    if(gl_kernels)
+        set(table_file gl)
+        set(table_kernels ${gl_kernels})
+    endif()
+    set(declarations "")
+    foreach(id IN LISTS arg_KERNELS)
+        if(NOT id IN_LIST table_kernels)
+            string(MAKE_C_IDENTIFIER "${id}" k)
+            string(APPEND declarations "${kernel_${k}_declaration}")
+        endif()
+    endforeach()
+    set(table "
+${declarations}
+lbl::scene::KernelTable lbl::kernels::${function}() {
+    static const std::array entries{
+${entries}    };
+    return lbl::scene::KernelTable(&lbl::analysis::von_neumann_matrix<Eigen::MatrixXd>,
+                                   {std::span<const lbl::scene::KernelEntry>(entries)}, lbl::cpu::kernel_isas);
+}
+")
+    set(table_includes "#include <array>\n\n#include <lbl/kernels/${name}.hpp>\n")
+    if(groups)
+        foreach(b RANGE ${last_file})
+            list(JOIN file_${b}_kernels ", " kernel_names)
+            list(REMOVE_DUPLICATES file_${b}_lattices)
+            set(includes "#include <lbl/backend/cpu/scene_backend.hpp>\n")
+            set(preamble "")
+            set(file_table "")
+            if(table_file STREQUAL b)
+                string(PREPEND includes "${table_includes}")
+                set(preamble "${shared}")
+                set(file_table "${table}")
+            else()
+                foreach(lattice IN LISTS file_${b}_lattices)
+                    _lbl_sun_split(split_signature ${lattice})
+                    string(APPEND preamble "extern template ${split_signature};\n")
+                endforeach()
+            endif()
+            set(source "${dir}/kernels-${b}.cpp")
+            file(CONFIGURE OUTPUT "${source}" CONTENT
 "// Generated by lbl_add_kernels: the scene kernels ${kernel_names}.
 ${includes}#include <lbl/scene/compiled_kernel.hpp>
 
-${preamble}${file_${b}_body}" @ONLY)
-        list(APPEND sources "${source}")
-        foreach(isa IN LISTS isas)
-            if(NOT file_${b}_${isa})
-                continue()
-            endif()
-            set(isa_source "${dir}/${isa}/kernels-${b}.cpp")
-            file(CONFIGURE OUTPUT "${isa_source}" CONTENT
+${preamble}${file_${b}_body}${file_table}" @ONLY)
+            list(APPEND sources "${source}")
+            foreach(isa IN LISTS isas)
+                if(NOT file_${b}_${isa})
+                    continue()
+                endif()
+                set(isa_source "${dir}/${isa}/kernels-${b}.cpp")
+                file(CONFIGURE OUTPUT "${isa_source}" CONTENT
 "// Generated by lbl_add_kernels: the CPU steppers of ${kernel_names} for ${isa}.
 #include <lbl/backend/cpu/isa_stepper.hpp>
 #include <lbl/scene/compiled_kernel.hpp>
 
 ${file_${b}_${isa}}" @ONLY)
-            list(APPEND isa_sources_${isa} "${isa_source}")
+                list(APPEND isa_sources_${isa} "${isa_source}")
+            endforeach()
         endforeach()
-    endforeach()
+    endif()
+    if(gl_kernels)
+        list(JOIN gl_kernels ", " kernel_names)
+        set(source "${dir}/kernels-gl.cpp")
+        file(CONFIGURE OUTPUT "${source}" CONTENT
+"// Generated by lbl_add_kernels: the scene kernels ${kernel_names}, and the table of ${name}'s kernels.
+${table_includes}#include <lbl/backend/gl/scene_backend.hpp>
+#include <lbl/scene/compiled_kernel.hpp>
+
+${shared}${gl_body}${table}" @ONLY)
+        list(APPEND sources "${source}")
+        # Code run once a run on the CPU (the shaders' generation, the table): -O1 (after the
+        # configuration's -O3, so it wins), as lbl_add_tool's ONE_SHOT sources.
+        if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+            set_source_files_properties("${source}" PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Release,RelWithDebInfo>:-O1>")
+        endif()
+    endif()
     file(CONFIGURE OUTPUT "${dir}/include/lbl/kernels/${name}.hpp" CONTENT
 "#pragma once
 // Generated by lbl_add_kernels: the scene kernels of ${name}.
@@ -390,46 +455,10 @@ namespace lbl::kernels {
 lbl::scene::KernelTable ${function}();
 }
 " @ONLY)
-    list(REMOVE_DUPLICATES lattices)
-    set(splits "")
-    foreach(lattice IN LISTS lattices)
-        _lbl_sun_split(split_signature ${lattice})
-        string(APPEND splits "template ${split_signature};\n")
-    endforeach()
-    file(CONFIGURE OUTPUT "${dir}/table.cpp" CONTENT
-"// Generated by lbl_add_kernels: the table of ${name}'s kernels, and what they share.
-#include <array>
-
-#include <lbl/kernels/${name}.hpp>
-#include <lbl/scene/compiled_kernel.hpp>
-
-${splits}
-${declarations}
-lbl::scene::KernelTable lbl::kernels::${function}() {
-    static const std::array entries{
-${entries}    };
-    return lbl::scene::KernelTable(&lbl::analysis::von_neumann_matrix<Eigen::MatrixXd>,
-                                   {std::span<const lbl::scene::KernelEntry>(entries)}, lbl::cpu::kernel_isas);
-}
-" @ONLY)
-    list(REMOVE_DUPLICATES backends)
-    if("gl" IN_LIST backends)
-        list(REMOVE_DUPLICATES gl_lattices)
-        set(runtime "")
-        foreach(lattice IN LISTS gl_lattices)
-            _lbl_gl_runtime(runtime_signature ${lattice})
-            string(APPEND runtime "template ${runtime_signature};\n")
-        endforeach()
-        file(CONFIGURE OUTPUT "${dir}/gl_runtime.cpp" CONTENT
-"// Generated by lbl_add_kernels: the GL scene runtime of each descriptor that ${name}'s GL kernels use.
-#include <lbl/backend/gl/scene_backend.hpp>
-#include <lbl/scene/compiled_kernel.hpp>
-
-${runtime}" @ONLY)
-        list(PREPEND sources "${dir}/gl_runtime.cpp")
-    endif()
-    lbl_eigenvalues_library()
-    set(isa_objects "")
+    # The library first, then the instruction sets' (the order build.ninja lists their files in),
+    # then the eigensolvers, which take least.
+    add_library(${name} STATIC ${sources})
+    set(isa_libraries "")
     if(dispatch)
         if(NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
             message(FATAL_ERROR "lbl_add_kernels(${name}): DISPATCH is for x86-64 (this is ${CMAKE_SYSTEM_PROCESSOR})")
@@ -440,15 +469,15 @@ ${runtime}" @ONLY)
                 if(files GREATER 3)
                     set(precompile PRECOMPILE "<lbl/backend/cpu/isa_stepper.hpp>" "<lbl/scene/compiled_kernel.hpp>")
                 endif()
-                lbl_isa_object(object NAME ${name}_${isa} ISA ${isa} KEEP "^_ZN3lbl3cpu17new_scene_s(tepper|weeper)"
+                lbl_isa_library(${name}_${isa} ISA ${isa} KEEP "^_ZN3lbl3cpu17new_scene_s(tepper|weeper)"
                     SOURCES ${isa_sources_${isa}} LINK ${arg_LINK} ${precompile})
-                list(APPEND isa_objects "${object}")
+                list(APPEND isa_libraries ${name}_${isa})
             endif()
         endforeach()
     endif()
-    # The table and the GL runtime first: they would otherwise finish alone after the kernels.
-    add_library(${name} STATIC "${dir}/table.cpp" ${sources} ${isa_objects})
-    if(isa_objects)
+    target_link_libraries(${name} PUBLIC ${isa_libraries})
+    lbl_eigenvalues_library()
+    if(isa_libraries)
         set(built_avx2 0)
         set(built_avx512 0)
         foreach(isa IN LISTS isas)

@@ -1,10 +1,11 @@
 # cmake -DLINKER=ld -DNM=nm -DOBJCOPY=objcopy -DINPUTS="a.o|b.o" -DKEEP=<regex> -DOUTPUT=out.o
-#       [-DALLOW_STARTUP=ON] -P lblLocalizeObject.cmake
+#       [-DAR=ar -DARCHIVE=lib.a] [-DALLOW_STARTUP=ON] -P lblLocalizeObject.cmake
 #
 # Links the objects of one instruction set into one relocatable object whose only global
 # symbols are those whose (mangled) names match KEEP: every inline function and template those
 # files compiled for a wider instruction set stays theirs, instead of the linker taking it for
-# the same function elsewhere in the program (lbl_isa_objects in lblKernels.cmake).
+# the same function elsewhere in the program (lbl_isa_library in lblKernels.cmake). With
+# ARCHIVE, the archive is then made anew holding that object alone.
 foreach(var LINKER NM OBJCOPY INPUTS KEEP OUTPUT)
     if(NOT DEFINED ${var} OR "${${var}}" STREQUAL "")
         message(FATAL_ERROR "lblLocalizeObject: ${var} is not set")
@@ -50,4 +51,15 @@ execute_process(COMMAND "${OBJCOPY}" ${keep} "${partial}" "${OUTPUT}" RESULT_VAR
 file(REMOVE "${partial}")
 if(NOT rc EQUAL 0)
     message(FATAL_ERROR "lblLocalizeObject: ${OBJCOPY} failed: ${err}")
+endif()
+if(DEFINED ARCHIVE AND NOT ARCHIVE STREQUAL "")
+    if(NOT DEFINED AR OR AR STREQUAL "")
+        message(FATAL_ERROR "lblLocalizeObject: ARCHIVE needs AR")
+    endif()
+    file(REMOVE "${ARCHIVE}")
+    execute_process(COMMAND "${AR}" qcs "${ARCHIVE}" "${OUTPUT}" RESULT_VARIABLE rc ERROR_VARIABLE err)
+    if(NOT rc EQUAL 0)
+        file(REMOVE "${ARCHIVE}")
+        message(FATAL_ERROR "lblLocalizeObject: ${AR} failed: ${err}")
+    endif()
 endif()

@@ -30,11 +30,12 @@ scene::SceneStepper* new_scene_stepper(const StepperRequest<C, Density>& r) {
 }
 
 template <Isa I, class C, class Density>
-scene::SceneSweeper* new_scene_sweeper(const StepperRequest<C, Density>& r, int block) {
+scene::SceneSweeper* new_scene_sweeper(const StepperRequest<C, Density>& r, int block,
+                                       const DiffusionByDensity& diffusion) {
     static_assert(I == this_file_isa, "a sweeper for an instruction set is built in a file compiled for it");
     using Exec = simd_on<typename isa_arch<I>::type>;
     return new Sweeper<typename C::descriptor, C, Density, Exec>(r.extents, Boundaries::open(), r.collision, r.density,
-                                                                 r.inflow, r.source, block);
+                                                                 r.inflow, r.source, block, diffusion);
 }
 
 }  // namespace lbl::cpu

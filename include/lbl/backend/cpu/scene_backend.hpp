@@ -187,7 +187,8 @@ scene::SceneStepper* new_scene_stepper(const StepperRequest<C, Density>& request
 
 /// A new sweeper running instruction set I (backend/cpu/sweep.hpp), as new_scene_stepper.
 template <Isa I, class C, class Density>
-scene::SceneSweeper* new_scene_sweeper(const StepperRequest<C, Density>& request, int block);
+scene::SceneSweeper* new_scene_sweeper(const StepperRequest<C, Density>& request, int block,
+                                       const DiffusionByDensity& diffusion);
 
 /// The CPU backend; `dispatch`: its steppers come from the files built per instruction set.
 /// (A program takes its CPU kernels either from lbl_add_kernels or from header_only_kernels.)
@@ -222,19 +223,21 @@ struct BasicSceneBackend {
         using D = typename C::descriptor;
         if constexpr (dispatch) {
             const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
+            // Computed here, in the baseline's file, once for every instruction set's sweeper.
+            const DiffusionByDensity diffusion = [&collision](double rho) { return chain_diffusion_at(collision, rho); };
             switch (isa_) {
                 // AVX-512 CPUs sweep with AVX2 where it is built (lbl_add_kernels, cmake/lblKernels.cmake).
                 case Isa::avx512:
                     if constexpr (dispatch_has_avx512 && !dispatch_has_avx2)
-                        return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx512, C, Density>(request, block));
+                        return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx512, C, Density>(request, block, diffusion));
                     [[fallthrough]];
                 case Isa::avx2:
                     if constexpr (dispatch_has_avx2)
-                        return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx2, C, Density>(request, block));
+                        return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx2, C, Density>(request, block, diffusion));
                     break;
                 case Isa::sse2:
                     return std::make_unique<Sweeper<D, C, Density, simd_on<xsimd::sse2>>>(
-                        scene.extents, Boundaries::open(), collision, density, inflow, source, block);
+                        scene.extents, Boundaries::open(), collision, density, inflow, source, block, diffusion);
                 case Isa::other: break;
             }
             throw std::logic_error("no CPU sweeper for " + std::string(token(isa_)));

@@ -82,9 +82,10 @@ std::array<long long, D::q> neighbour_rows(const Extents& e, const Boundaries& b
 }
 
 /// Writes the x halo of every row: the sites x = -1 and x = nx that the pulls of direction i
-/// from x = 0 and x = nx - 1 read (in buffer slot slot(i)) hold the periodic image or the inflow.
-template <class Lat, class Slot>
-void fill_x_halo(Lat& lattice, Slot slot) {
+/// from x = 0 and x = nx - 1 read (in buffer slot i, or its opposite's where `swapped`) hold the
+/// periodic image or the inflow.
+template <class Lat>
+void fill_x_halo(Lat& lattice, bool swapped) {
     using D = typename Lat::descriptor;
     const Extents e = lattice.extents();
     const auto& map = lattice.mapping();
@@ -98,12 +99,13 @@ void fill_x_halo(Lat& lattice, Slot slot) {
         for (int i = 0; i < D::q; ++i) {
             const int cx = detail::velocity<D>(i, 0);
             if (cx == 0) continue;
+            const int slot = swapped ? D::opposite[i] : i;
             // The edge site's pull of direction i reads the halo at edge - cx: fill it with what the
             // pull rule gives there.
             const long long edge = cx > 0 ? 0 : e.nx - 1;
             const auto from = pull_along<long long>(edge, cx, e.nx, periodic);
-            cur[map.index(row, edge - cx, slot(i))] = from.outside ? inflow[i]
-                                                                   : cur[map.index(row, from.position, slot(i))];
+            cur[map.index(row, edge - cx, slot)] = from.outside ? inflow[i]
+                                                                : cur[map.index(row, from.position, slot)];
         }
     }
 }
@@ -179,37 +181,78 @@ std::array<V, Lat::q> inflow_values(const Lat& lattice) {
     return inflow;
 }
 
-/// The populations streaming into the group of sites x0 .. x0 + lanes<V> - 1 of a row: direction i
-/// from buffer slot slot(i) of its source row at x0 - c_ix, or the inflow where that row is outside;
-/// directions before `first` are 0.
-template <class V, Descriptor D, int first, class Map, class T, class Slot>
-LBL_INLINE std::array<V, D::q> gather(const Map& map, const T* buffer, const std::array<long long, D::q>& source_row, long long x0,
-                           const std::array<V, D::q>& inflow, Slot slot) {
-    std::array<V, D::q> f;
-    unroll<D::q>([&](auto i) {
-        if constexpr (i < first) f[i] = V(0);
-        else
-            f[i] = source_row[i] < 0 ? inflow[i]
-                                     : map.template load<V>(buffer, static_cast<std::size_t>(source_row[i]),
-                                                            x0 - lbl::detail::velocity<D>(i, 0), slot(i));
-    });
-    return f;
+/// Where the populations of one row stream from and to, per direction i: `from` the row (-1 where
+/// the light enters from outside: the inflow), the x offset and the slot read at each site x;
+/// `to` the row (-1 where it leaves through an open face), offset and slot written. Each step (two
+/// buffers, or in place either way) is a choice of these; the row's collisions are then one code
+/// for all, on every layout.
+template <std::size_t Q>
+struct RowStreams {
+    std::array<long long, Q> from_row{}, to_row{};
+    std::array<int, Q> from_dx{}, from_slot{}, to_dx{}, to_slot{};
+};
+
+/// Streams and collides one row: every group of lanes<V> sites from x0 loads direction i at
+/// x0 + from_dx[i] of row from_row[i] (the inflow where that is -1), collides, and stores at
+/// x0 + to_dx[i] of row to_row[i] (nowhere where -1); the last, partial group stores its valid
+/// lanes alone (past the row end they would land on real sites of a pushing step). Directions
+/// before `first` are neither loaded nor stored. Out of line: each collision's update is
+/// compiled once per value type, layout and storage, for every step.
+template <class V, int first, class C, class Density, class Map, class T, std::size_t Q>
+[[gnu::noinline]] void stream_collide_row(const C& collision, const Density& density, const Map& map,
+                                          const T* source, T* target, const RowStreams<Q>& s,
+                                          const std::array<V, Q>& inflow, std::size_t row, long long nx,
+                                          std::uint32_t step_key) {
+    constexpr int W = lanes<V>;
+    const std::size_t row_site = row * static_cast<std::size_t>(nx);
+    for (long long x0 = 0; x0 < nx; x0 += W) {
+        std::array<V, Q> f;
+        unroll<static_cast<int>(Q)>([&](auto i) {
+            if constexpr (i < first) f[i] = V(0);
+            else
+                f[i] = s.from_row[i] < 0 ? inflow[i]
+                                         : map.template load<V>(source, static_cast<std::size_t>(s.from_row[i]),
+                                                                x0 + s.from_dx[i], s.from_slot[i]);
+        });
+        const int valid = static_cast<int>(std::min<long long>(W, nx - x0));
+        collide_group(collision, f, density, row, row_site, x0, valid);
+        prepare_for_storage<T, first>(f, row_site + static_cast<std::size_t>(x0), step_key);
+        if (valid == W) {
+            unroll<static_cast<int>(Q) - first>([&](auto k) {
+                constexpr int i = first + k;
+                if (s.to_row[i] >= 0)
+                    map.template store<V>(target, static_cast<std::size_t>(s.to_row[i]), x0 + s.to_dx[i],
+                                          s.to_slot[i], f[i]);
+            });
+        } else {
+            alignas(64) std::array<std::array<compute_type_t<T>, W>, Q> lane;
+            unroll<static_cast<int>(Q) - first>([&](auto k) {
+                if constexpr (W == 1) lane[first + k][0] = f[first + k];
+                else f[first + k].store_aligned(lane[first + k].data());
+            });
+            for (std::size_t i = first; i < Q; ++i) {
+                if (s.to_row[i] < 0) continue;
+                const auto to = static_cast<std::size_t>(s.to_row[i]);
+                for (int l = 0; l < valid; ++l)
+                    target[map.index(to, x0 + s.to_dx[i] + l, s.to_slot[i])] = static_cast<T>(lane[i][l]);
+            }
+        }
+    }
 }
 
-/// The two-buffer step: pull from the current buffer, collide, write the next one.
+/// The two-buffer step: pull from the current buffer (slot i of r - c_i), collide, write slot i of
+/// r in the next one.
 template <class V, class Lat, class C, class Density>
 void pull_step(Lat& lattice, const C& collision, const Density& density) {
     using D = typename Lat::descriptor;
-    constexpr int q = D::q;
-    constexpr int W = lanes<V>;
+    using T = typename Lat::value_type;
     constexpr int first = first_direction<C>;
     const Extents e = lattice.extents();
-    fill_x_halo(lattice, [](int i) { return i; });
+    fill_x_halo(lattice, false);
     const Boundaries b = lattice.boundaries();
     const auto& map = lattice.mapping();
-    const auto* cur = lattice.populations().data();
-    auto* next = lattice.next_populations().data();
-    using T = typename Lat::value_type;
+    const T* cur = lattice.populations().data();
+    T* next = lattice.next_populations().data();
     const std::uint32_t step_key = dither_step_key(lattice.steps());
     const auto inflow = inflow_values<V>(lattice);
     const long long rows = e.ny * e.nz;
@@ -218,64 +261,29 @@ void pull_step(Lat& lattice, const C& collision, const Density& density) {
     for (long long r = 0; r < rows; ++r) {
         const auto source_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, -1);
         const auto row = static_cast<std::size_t>(r);
-        const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
-        // Whole groups throughout: the last, partial one reads and writes the row padding.
-        for (long long x0 = 0; x0 < e.nx; x0 += W) {
-            auto f = gather<V, D, first>(map, cur, source_row, x0, inflow, [](int i) { return i; });
-            const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
-            collide_group(collision, f, density, row, row_site, x0, valid);
-            prepare_for_storage<T, first>(f, row_site + static_cast<std::size_t>(x0), step_key);
-            unroll<q - first>([&](auto k) { map.template store<V>(next, row, x0, first + k, f[first + k]); });
+        RowStreams<D::q> s;
+        for (int i = 0; i < D::q; ++i) {
+            s.from_row[i] = source_row[i];
+            s.from_dx[i] = -lbl::detail::velocity<D>(i, 0);
+            s.from_slot[i] = s.to_slot[i] = i;
+            s.to_row[i] = r;
         }
+        stream_collide_row<V, first>(collision, density, map, cur, next, s, inflow, row, e.nx, step_key);
     }
 }
 
-/// In place, from an even step count: read the swapped slots of r - c_i (what streams into r),
-/// collide, write slot i of r + c_i (streaming the result). Then fold what was pushed into the
-/// x halo back across a periodic face, and give sites on open faces their inflow.
-template <class V, class Lat, class C, class Density>
-void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& density) {
+/// After an in-place push: what was pushed into the x halo folded back across a periodic face, and
+/// the sites on open faces given their inflow (the same for every collision).
+template <class Lat>
+void finish_push(Lat& lattice) {
     using D = typename Lat::descriptor;
     using T = typename Lat::value_type;
     constexpr int q = D::q;
-    constexpr int W = lanes<V>;
-    constexpr int first = first_direction<C>;
     const Extents e = lattice.extents();
-    fill_x_halo(lattice, [](int i) { return D::opposite[i]; });
     const Boundaries b = lattice.boundaries();
     const auto& map = lattice.mapping();
     T* buffer = lattice.populations().data();
-    const auto inflow = inflow_values<V>(lattice);
-    const std::uint32_t step_key = dither_step_key(lattice.steps());
     const long long rows = e.ny * e.nz;
-
-#pragma omp parallel for schedule(static) if (parallel_rows(e))
-    for (long long r = 0; r < rows; ++r) {
-        const auto source_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, -1);
-        const auto target_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, +1);
-        const auto row = static_cast<std::size_t>(r);
-        const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
-        for (long long x0 = 0; x0 < e.nx; x0 += W) {
-            auto f = gather<V, D, first>(map, buffer, source_row, x0, inflow, [](int i) { return D::opposite[i]; });
-            const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
-            collide_group(collision, f, density, row, row_site, x0, valid);
-            prepare_for_storage<T, first>(f, row_site + static_cast<std::size_t>(x0), step_key);
-            unroll<q - first>([&](auto k) {
-                constexpr int i = first + k;
-                if (target_row[i] < 0) return;  // leaves through an open face
-                const auto target = static_cast<std::size_t>(target_row[i]);
-                const long long x = x0 + lbl::detail::velocity<D>(i, 0);
-                if (valid == W) {
-                    map.template store<V>(buffer, target, x, i, f[i]);
-                } else {  // lanes past the row end would land on real sites
-                    alignas(64) std::array<compute_type_t<T>, W> lane;
-                    if constexpr (W == 1) lane[0] = f[i];
-                    else f[i].store_aligned(lane.data());
-                    for (int l = 0; l < valid; ++l) buffer[map.index(target, x + l, i)] = lane[l];
-                }
-            });
-        }
-    }
 
 #pragma omp parallel for schedule(static) if (parallel_rows(e))
     for (long long r = 0; r < rows; ++r) {
@@ -298,38 +306,66 @@ void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& de
     }
 }
 
+/// In place, from an even step count: read the swapped slots of r - c_i (what streams into r),
+/// collide, write slot i of r + c_i (streaming the result). Then fold what was pushed into the
+/// x halo back across a periodic face, and give sites on open faces their inflow.
+template <class V, class Lat, class C, class Density>
+void in_place_neighbour_step(Lat& lattice, const C& collision, const Density& density) {
+    using D = typename Lat::descriptor;
+    using T = typename Lat::value_type;
+    constexpr int first = first_direction<C>;
+    const Extents e = lattice.extents();
+    fill_x_halo(lattice, true);
+    const Boundaries b = lattice.boundaries();
+    const auto& map = lattice.mapping();
+    T* buffer = lattice.populations().data();
+    const auto inflow = inflow_values<V>(lattice);
+    const std::uint32_t step_key = dither_step_key(lattice.steps());
+    const long long rows = e.ny * e.nz;
+
+#pragma omp parallel for schedule(static) if (parallel_rows(e))
+    for (long long r = 0; r < rows; ++r) {
+        const auto source_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, -1);
+        const auto target_row = neighbour_rows<D>(e, b, r % e.ny, r / e.ny, +1);
+        const auto row = static_cast<std::size_t>(r);
+        RowStreams<D::q> s;
+        for (int i = 0; i < D::q; ++i) {
+            const int cx = lbl::detail::velocity<D>(i, 0);
+            s.from_row[i] = source_row[i];
+            s.from_dx[i] = -cx;
+            s.from_slot[i] = D::opposite[i];
+            s.to_row[i] = target_row[i];
+            s.to_dx[i] = cx;
+            s.to_slot[i] = i;
+        }
+        stream_collide_row<V, first>(collision, density, map, buffer, buffer, s, inflow, row, e.nx, step_key);
+    }
+    finish_push(lattice);
+}
+
 /// In place, from an odd step count: collide each site where it is and write its slots swapped.
 template <class V, class Lat, class C, class Density>
 void in_place_local_step(Lat& lattice, const C& collision, const Density& density) {
     using D = typename Lat::descriptor;
-    constexpr int q = D::q;
-    constexpr int W = lanes<V>;
+    using T = typename Lat::value_type;
     constexpr int first = first_direction<C>;
     const Extents e = lattice.extents();
     const auto& map = lattice.mapping();
-    auto* buffer = lattice.populations().data();
-    using T = typename Lat::value_type;
+    T* buffer = lattice.populations().data();
+    const auto inflow = inflow_values<V>(lattice);  // unread: every source is in the lattice
     const std::uint32_t step_key = dither_step_key(lattice.steps());
     const long long rows = e.ny * e.nz;
 
 #pragma omp parallel for schedule(static) if (parallel_rows(e))
     for (long long r = 0; r < rows; ++r) {
         const auto row = static_cast<std::size_t>(r);
-        const std::size_t row_site = static_cast<std::size_t>(r * e.nx);
-        for (long long x0 = 0; x0 < e.nx; x0 += W) {  // a partial group's extra lanes stay in the padding
-            std::array<V, q> f;
-            unroll<q>([&](auto i) {
-                if constexpr (i < first) f[i] = V(0);
-                else f[i] = map.template load<V>(buffer, row, x0, i);
-            });
-            const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
-            collide_group(collision, f, density, row, row_site, x0, valid);
-            prepare_for_storage<T, first>(f, row_site + static_cast<std::size_t>(x0), step_key);
-            unroll<q - first>([&](auto k) {
-                constexpr int i = first + k;
-                map.template store<V>(buffer, row, x0, D::opposite[i], f[i]);
-            });
+        RowStreams<D::q> s;
+        for (int i = 0; i < D::q; ++i) {
+            s.from_row[i] = s.to_row[i] = r;
+            s.from_slot[i] = i;
+            s.to_slot[i] = D::opposite[i];
         }
+        stream_collide_row<V, first>(collision, density, map, buffer, buffer, s, inflow, row, e.nx, step_key);
     }
 }
 

@@ -25,6 +25,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <span>
@@ -78,58 +79,65 @@ private:
     std::array<double, q> lambda_{};
 };
 
-/// A lattice of descriptor D solved by sweeps, storing T (float or double), with SIMD batches of
-/// Exec in its steps.
+/// Green-Kubo D of a collision's direction chain at medium density rho, its columns scaled to sum
+/// to 1 (what scatters, whatever is absorbed); infinity where light only streams.
+template <class C>
+double chain_diffusion_at(const C& collision, double rho) {
+    using D = typename C::descriptor;
+    constexpr int q = D::q;
+    if (!(rho > 1e-6)) return std::numeric_limits<double>::infinity();
+    Matrix<D> lambda = lambda_at_density(collision, rho);
+    if constexpr (detail::first_direction<C> == 1) {  // no light at rest: a chain that never enters it
+        lambda.col(0).setConstant(1.0 / (q - 1));
+        lambda(0, 0) = 0.0;
+    }
+    for (int j = 0; j < q; ++j) {
+        const double sum = lambda.col(j).sum();
+        if (sum > 0.0) lambda.col(j) /= sum;
+    }
+    try {
+        const double d = analysis::diffusion_green_kubo<D>(lambda, 0);
+        return d > 0.0 && std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
+    } catch (const std::invalid_argument&) {
+        return std::numeric_limits<double>::infinity();
+    }
+}
+
+/// chain_diffusion_at of the sweeper's collision, as its maker computes it: the steps are built
+/// once per instruction set, the dense solves behind D (setup, not the sweep) once.
+using DiffusionByDensity = std::function<double(double)>;
+
+/// The density a sweeper's steps read: with the source where the scene has one.
+template <class Density>
+using sweep_step_density =
+    std::conditional_t<std::is_same_v<Density, UniformDensity>, UniformDensity, SourcedDensity<Density>>;
+
+/// What a sweeper is, whatever its collision: a lattice of descriptor D storing T (float or
+/// double), its coarse grid and the counts on it, Lambda_ii per site and class of direction, and
+/// the sweeps, which read no collision. Directions before `first` (the rest direction of a
+/// collision that leaves it out) are neither swept nor counted. Built once per descriptor, not
+/// once per collision.
 ///
 /// Lambda_ii depends on the site's density and on the direction's class only (axial, face or body
-/// diagonal, rest), for every collision lbl has: it is kept per site and class, computed once. The
-/// sweep also adds up, as it writes each direction's final values, the coarse balance of the new
-/// field (scene/coarse_balance.hpp), and the light per cell of the step before it, each thread
-/// into its own accumulators.
-template <Descriptor D, class C, class Density, class Exec = simd, PopulationType T = float>
-class Sweeper final : public scene::SceneSweeper {
+/// diagonal, rest), for every collision lbl has: it is kept per site and class, computed once (by
+/// the Sweeper, from its collision). The sweep also adds up, as it writes each direction's final
+/// values, the coarse balance of the new field (scene/coarse_balance.hpp), and the light per cell
+/// of the step before it, each thread into its own accumulators.
+template <Descriptor D, class StepDensity, PopulationType T, int first>
+class SweepCore : public scene::SceneSweeper {
     static_assert(std::is_same_v<T, float> || std::is_same_v<T, double>, "sweeps store float or double");
 
 public:
     using lattice_type = Lattice<D, layout::SoA, T, streaming::two_buffer>;
     static constexpr int q = D::q;
-    static constexpr int first = detail::first_direction<C>;
-    /// The density the steps read: with the source where the scene has one.
-    using step_density = std::conditional_t<std::is_same_v<Density, UniformDensity>, UniformDensity,
-                                            SourcedDensity<Density>>;
+    /// Per direction: its share of isotropic light (the collision's sky_weights) and its weight in
+    /// the fluence (fluence_weights).
+    struct Weights {
+        std::array<double, D::q> sky{}, fluence{};
+    };
 
-    Sweeper(const Extents& extents, const Boundaries& boundaries, const C& collision, const Density& density,
-            std::span<const double> inflow, const Source* source, int block)
-        : lattice_(extents, boundaries),
-          collision_(collision),
-          source_(source ? std::optional<Source>(*source) : std::nullopt),
-          density_(make_step_density(density, source_ ? &*source_ : nullptr)),
-          grid_(extents, block > 0    ? block
-                         : block == 0 ? int(std::max({extents.nx, extents.ny, extents.nz}))
-                                      : coarse_cells_for(collision, density_, extents)) {
-        if (inflow.size() != std::size_t(q))
-            throw std::invalid_argument("inflow for " + std::to_string(inflow.size()) + " directions; " +
-                                        std::string(D::name) + " has " + std::to_string(q));
-        if (source_) source_->validate(extents.sites(), q);
-        if constexpr (!std::is_same_v<Density, UniformDensity>) detail::check_density_extents(density, extents);
-        for (int a = 0; a < 3; ++a)
-            if (boundaries.is_periodic(a) && extents[a] > 1)
-                throw std::invalid_argument("sweeps need open faces: axis " + std::to_string(a) + " is periodic over " +
-                                            std::to_string(extents[a]) + " sites");
-        for (int i = 0; i < q; ++i) lattice_.set_inflow(i, inflow[std::size_t(i)]);
-        classify();
-        count_inflow_and_source();
-        keep_diagonal(CollisionDiagonal<C>(collision));
-        count_isotropic_transfer();
-        count_diffusion_scale(collision);
-    }
-    Sweeper(const Sweeper&) = delete;  // density_ refers to source_
-    Sweeper& operator=(const Sweeper&) = delete;
-
-    void iterate(std::vector<double>* stepped_mass) override {
-        stream_collide<Exec>(lattice_, collision_, density_);
-        sweep(stepped_mass);
-    }
+    SweepCore(const SweepCore&) = delete;  // density_ refers to source_
+    SweepCore& operator=(const SweepCore&) = delete;
 
     /// The balance the last sweep added up.
     void balance(scene::CoarseBalance& out) override { std::swap(out, balance_); }
@@ -174,24 +182,53 @@ public:
     [[nodiscard]] const std::vector<double>& inflow_per_cell() const override { return inflow_cell_; }
     [[nodiscard]] const std::vector<double>& source_per_cell() const override { return source_cell_; }
     [[nodiscard]] const scene::CoarseGrid& grid() const override { return grid_; }
-    void fluence(std::vector<float>& rho) override { lattice_.site_densities(rho, fluence_weights<C>); }
+    void fluence(std::vector<float>& rho) override { lattice_.site_densities(rho, weights_.fluence); }
     void directional_fluence(Buffer<float>& out, std::span<const int> directions) override {
-        lattice_.site_directions(out, fluence_weights<C>, directions);
+        lattice_.site_directions(out, weights_.fluence, directions);
     }
     [[nodiscard]] std::size_t sites() const override { return lattice_.sites(); }
     [[nodiscard]] Extents extents() const override { return lattice_.extents(); }
     [[nodiscard]] lattice_type& lattice() { return lattice_; }
 
-private:
-    using V = typename Exec::template value<T>;
+protected:
     static constexpr int classes = 4;  // DirectionClass: rest, axial, diagonal, body diagonal
 
-    static step_density make_step_density(const Density& density, const Source* source) {
+    /// Everything but Lambda_ii, which the Sweeper keeps next (keep_diagonal); `diffusion` is used
+    /// while constructing only.
+    template <class Density>
+    SweepCore(const Extents& extents, const Boundaries& boundaries, const Density& density,
+              std::span<const double> inflow, const Source* source, int block, const DiffusionByDensity& diffusion,
+              const Weights& weights)
+        : lattice_(extents, boundaries),
+          source_(source ? std::optional<Source>(*source) : std::nullopt),
+          density_(make_step_density(density, source_ ? &*source_ : nullptr)),
+          grid_(extents, block > 0    ? block
+                         : block == 0 ? int(std::max({extents.nx, extents.ny, extents.nz}))
+                                      : coarse_cells_for(diffusion, density_, extents)),
+          weights_(weights) {
+        if (inflow.size() != std::size_t(q))
+            throw std::invalid_argument("inflow for " + std::to_string(inflow.size()) + " directions; " +
+                                        std::string(D::name) + " has " + std::to_string(q));
+        if (source_) source_->validate(extents.sites(), q);
+        if constexpr (!std::is_same_v<Density, UniformDensity>) detail::check_density_extents(density, extents);
+        for (int a = 0; a < 3; ++a)
+            if (boundaries.is_periodic(a) && extents[a] > 1)
+                throw std::invalid_argument("sweeps need open faces: axis " + std::to_string(a) + " is periodic over " +
+                                            std::to_string(extents[a]) + " sites");
+        for (int i = 0; i < q; ++i) lattice_.set_inflow(i, inflow[std::size_t(i)]);
+        classify();
+        count_inflow_and_source();
+        count_isotropic_transfer();
+        count_diffusion_scale(diffusion);
+    }
+
+    template <class Density>
+    static StepDensity make_step_density(const Density& density, const Source* source) {
         if constexpr (std::is_same_v<Density, UniformDensity>) {
             if (source) throw std::invalid_argument("a source needs a density field");
             return density;
         } else {
-            return step_density(density, source, q);
+            return StepDensity(density, source, q);
         }
     }
 
@@ -205,46 +242,6 @@ private:
     }
     static int velocity3(int i, int a) { return a < D::d ? D::c[i][a] : 0; }
     static int class_of(int i) { return static_cast<int>(direction_class<D>[std::size_t(i)]); }
-
-    /// Lambda_ii per site for each class of direction, after checking that the collision's
-    /// diagonal is one value per class.
-    void keep_diagonal(const CollisionDiagonal<C>& diagonal) {
-        std::array<int, classes> representative{};
-        representative.fill(-1);
-        for (int i = first; i < q; ++i)
-            if (representative[std::size_t(class_of(i))] < 0) representative[std::size_t(class_of(i))] = i;
-        for (double rho : {0.37, 1.0}) {
-            const auto d = diagonal(rho);
-            for (int i = first; i < q; ++i) {
-                const double r = d[std::size_t(representative[std::size_t(class_of(i))])];
-                if (std::abs(d[std::size_t(i)] - r) > 1e-9 * std::max(1.0, std::abs(r)))
-                    throw std::logic_error("sweeps need Lambda_ii alike within a class of directions: direction " +
-                                           std::to_string(i) + " differs");
-            }
-        }
-        const Extents e = lattice_.extents();
-        const std::size_t sites = e.sites();
-        for (int k = 0; k < classes; ++k)
-            if (representative[std::size_t(k)] >= 0) diagonal_[std::size_t(k)].resize(sites);
-        constexpr int W = lanes<V>;
-        const long long rows = e.ny * e.nz;
-#pragma omp parallel for schedule(static) if (parallel_rows(e))
-        for (long long r = 0; r < rows; ++r) {
-            const std::size_t row_site = std::size_t(r * e.nx);
-            for (long long x0 = 0; x0 < e.nx; x0 += W) {
-                const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
-                const auto d = diagonal(density_of<V>(density_, row_site + std::size_t(x0), valid));
-                alignas(64) std::array<T, W> lane;
-                for (int k = 0; k < classes; ++k) {
-                    const int i = representative[std::size_t(k)];
-                    if (i < 0) continue;
-                    if constexpr (W == 1) lane[0] = d[std::size_t(i)];
-                    else d[std::size_t(i)].store_aligned(lane.data());
-                    std::copy_n(lane.begin(), valid, diagonal_[std::size_t(k)].begin() + std::ptrdiff_t(row_site + x0));
-                }
-            }
-        }
-    }
 
     [[nodiscard]] std::size_t cell_of_row(long long y, long long z) const {
         const long long b = grid_.block;
@@ -286,8 +283,8 @@ private:
     /// of it spread over a cell.
     void count_isotropic_transfer() {
         double sum = 0.0;
-        for (int i = first; i < q; ++i) sum += sky_weights<C>[std::size_t(i)];
-        for (int i = first; i < q; ++i) isotropic_share_[std::size_t(i)] = sky_weights<C>[std::size_t(i)] / sum;
+        for (int i = first; i < q; ++i) sum += weights_.sky[std::size_t(i)];
+        for (int i = first; i < q; ++i) isotropic_share_[std::size_t(i)] = weights_.sky[std::size_t(i)] / sum;
         const Extents e = lattice_.extents();
         const long long b = grid_.block;
         cell_sites_.assign(grid_.size(), 0.0);
@@ -315,40 +312,19 @@ private:
     /// of the densest medium span more than 3 diffusion lengths (8 / (3 D), D the Green-Kubo
     /// coefficient at that density). Cells thicker than that let the isotropic corrections of the
     /// balance overshoot their own scale (docs/solvers.md); smaller ones cost more coarse solves.
-    static int coarse_cells_for(const C& collision, const step_density& density, const Extents& e) {
+    static int coarse_cells_for(const DiffusionByDensity& diffusion, const StepDensity& density, const Extents& e) {
         double largest = 1.0;
-        if constexpr (!std::is_same_v<Density, UniformDensity>) {
+        if constexpr (!std::is_same_v<StepDensity, UniformDensity>) {
             largest = 0.0;
             const long long sites = static_cast<long long>(e.sites());
 #pragma omp parallel for reduction(max : largest) schedule(static)
             for (long long s = 0; s < sites; ++s) largest = std::max(largest, double(density[std::size_t(s)]));
         }
-        const double d = diffusion_at(collision, largest);
+        const double d = diffusion(largest);
         return std::isfinite(d) && 8.0 / (3.0 * d) > 3.0 ? 4 : 8;
     }
 
-    /// Green-Kubo D of the collision's direction chain at medium density rho, its columns scaled to
-    /// sum to 1 (what scatters, whatever is absorbed); infinity where light only streams.
-    static double diffusion_at(const C& collision, double rho) {
-        if (!(rho > 1e-6)) return std::numeric_limits<double>::infinity();
-        Matrix<D> lambda = lambda_at_density(collision, rho);
-        if constexpr (first == 1) {  // no light at rest: a chain that never enters it
-            lambda.col(0).setConstant(1.0 / (q - 1));
-            lambda(0, 0) = 0.0;
-        }
-        for (int j = 0; j < q; ++j) {
-            const double sum = lambda.col(j).sum();
-            if (sum > 0.0) lambda.col(j) /= sum;
-        }
-        try {
-            const double d = analysis::diffusion_green_kubo<D>(lambda, 0);
-            return d > 0.0 && std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
-        } catch (const std::invalid_argument&) {
-            return std::numeric_limits<double>::infinity();
-        }
-    }
-
-    void count_diffusion_scale(const C& collision) {
+    void count_diffusion_scale(const DiffusionByDensity& diffusion) {
         const Extents e = lattice_.extents();
         const long long b = grid_.block;
         std::vector<double> density(grid_.size(), 0.0);
@@ -356,7 +332,7 @@ private:
             for (long long y = 0; y < e.ny; ++y)
                 for (long long x = 0; x < e.nx; ++x) {
                     double rho = 1.0;
-                    if constexpr (!std::is_same_v<Density, UniformDensity>) rho = double(density_[e.site(x, y, z)]);
+                    if constexpr (!std::is_same_v<StepDensity, UniformDensity>) rho = double(density_[e.site(x, y, z)]);
                     density[cell_of_row(y, z) + std::size_t(x / b)] += rho;
                 }
         // D by density on a table (one Green-Kubo solve per entry), read by each cell's mean density.
@@ -369,7 +345,7 @@ private:
         }
         constexpr int entries = 64;
         std::array<double, entries + 1> table{};
-        for (int k = 0; k <= entries; ++k) table[std::size_t(k)] = diffusion_at(collision, largest * k / entries);
+        for (int k = 0; k <= entries; ++k) table[std::size_t(k)] = diffusion(largest * k / entries);
         diffusion_scale_.assign(grid_.size(), 1.0);
         // The hops' own diffusion per axis, b^2 / (2 A) sum_slots t |offset|^2 over the A axes light
         // crosses (the slab's x and y, one periodic site each, it does not).
@@ -398,7 +374,7 @@ private:
     /// before the sweep (`stepped`).
     class BlockSums {
     public:
-        BlockSums(const Sweeper& sweeper, int i, scene::CoarseBalance& into, std::vector<double>* stepped)
+        BlockSums(const SweepCore& sweeper, int i, scene::CoarseBalance& into, std::vector<double>* stepped)
             : s_(sweeper), c_(sweeper.effective_[std::size_t(i)]), e_(sweeper.lattice_.extents()), into_(into),
               stepped_(stepped) {
             for (auto& v : sums_) v.assign(std::size_t(e_.nx), T(0));
@@ -485,7 +461,7 @@ private:
             for (long long x = 0; x < nx; ++x) sum[x] += fi[x];
         }
 
-        const Sweeper& s_;
+        const SweepCore& s_;
         const std::array<int, 3>& c_;
         const Extents e_;
         scene::CoarseBalance& into_;
@@ -611,10 +587,10 @@ private:
     }
 
     lattice_type lattice_;
-    C collision_;
     std::optional<Source> source_;
-    step_density density_;
+    StepDensity density_;
     scene::CoarseGrid grid_;
+    Weights weights_;
     std::array<Buffer<T>, classes> diagonal_;  // Lambda_ii per site, by class of direction
     std::array<std::array<int, 3>, q> effective_{};
     std::vector<double> inflow_cell_, source_cell_, cell_sites_, isotropic_transfer_;
@@ -624,6 +600,84 @@ private:
     scene::CoarseBalance balance_;
     std::vector<scene::CoarseBalance> thread_balance_;
     std::vector<std::vector<double>> thread_stepped_;
+};
+
+/// A lattice of descriptor D solved by sweeps, storing T (float or double), with SIMD batches of
+/// Exec in its steps: a SweepCore and what is the collision's own, its steps and Lambda_ii.
+template <Descriptor D, class C, class Density, class Exec = simd, PopulationType T = float>
+class Sweeper final : public SweepCore<D, sweep_step_density<Density>, T, detail::first_direction<C>> {
+    using Core = SweepCore<D, sweep_step_density<Density>, T, detail::first_direction<C>>;
+
+public:
+    static constexpr int q = D::q;
+    static constexpr int first = detail::first_direction<C>;
+
+    Sweeper(const Extents& extents, const Boundaries& boundaries, const C& collision, const Density& density,
+            std::span<const double> inflow, const Source* source, int block)
+        : Sweeper(extents, boundaries, collision, density, inflow, source, block,
+                  [&collision](double rho) { return chain_diffusion_at(collision, rho); }) {}
+    /// `diffusion`: chain_diffusion_at of `collision`, used while constructing only.
+    Sweeper(const Extents& extents, const Boundaries& boundaries, const C& collision, const Density& density,
+            std::span<const double> inflow, const Source* source, int block, const DiffusionByDensity& diffusion)
+        : Core(extents, boundaries, density, inflow, source, block, diffusion,
+               typename Core::Weights{sky_weights<C>, fluence_weights<C>}),
+          collision_(collision) {
+        keep_diagonal(CollisionDiagonal<C>(collision));
+    }
+
+    void iterate(std::vector<double>* stepped_mass) override {
+        stream_collide<Exec>(this->lattice_, collision_, this->density_);
+        this->sweep(stepped_mass);
+    }
+
+private:
+    using V = typename Exec::template value<T>;
+    using Core::classes;
+    using Core::class_of;
+
+    /// Lambda_ii per site for each class of direction, after checking that the collision's
+    /// diagonal is one value per class.
+    void keep_diagonal(const CollisionDiagonal<C>& diagonal) {
+        std::array<int, classes> representative{};
+        representative.fill(-1);
+        for (int i = first; i < q; ++i)
+            if (representative[std::size_t(class_of(i))] < 0) representative[std::size_t(class_of(i))] = i;
+        for (double rho : {0.37, 1.0}) {
+            const auto d = diagonal(rho);
+            for (int i = first; i < q; ++i) {
+                const double r = d[std::size_t(representative[std::size_t(class_of(i))])];
+                if (std::abs(d[std::size_t(i)] - r) > 1e-9 * std::max(1.0, std::abs(r)))
+                    throw std::logic_error("sweeps need Lambda_ii alike within a class of directions: direction " +
+                                           std::to_string(i) + " differs");
+            }
+        }
+        const Extents e = this->lattice_.extents();
+        const std::size_t sites = e.sites();
+        auto& kept = this->diagonal_;
+        for (int k = 0; k < classes; ++k)
+            if (representative[std::size_t(k)] >= 0) kept[std::size_t(k)].resize(sites);
+        constexpr int W = lanes<V>;
+        const long long rows = e.ny * e.nz;
+        const auto& density = this->density_;
+#pragma omp parallel for schedule(static) if (parallel_rows(e))
+        for (long long r = 0; r < rows; ++r) {
+            const std::size_t row_site = std::size_t(r * e.nx);
+            for (long long x0 = 0; x0 < e.nx; x0 += W) {
+                const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
+                const auto d = diagonal(density_of<V>(density, row_site + std::size_t(x0), valid));
+                alignas(64) std::array<T, W> lane;
+                for (int k = 0; k < classes; ++k) {
+                    const int i = representative[std::size_t(k)];
+                    if (i < 0) continue;
+                    if constexpr (W == 1) lane[0] = d[std::size_t(i)];
+                    else d[std::size_t(i)].store_aligned(lane.data());
+                    std::copy_n(lane.begin(), valid, kept[std::size_t(k)].begin() + std::ptrdiff_t(row_site + x0));
+                }
+            }
+        }
+    }
+
+    C collision_;
 };
 
 }  // namespace lbl::cpu
