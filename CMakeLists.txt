@@ -154,7 +154,8 @@ if(LBL_KERNEL_DISPATCH)
     message(STATUS "CPU kernels for ${isas} (LBL_ISAS=${LBL_ISAS})")
 endif()
 
-# The scene kernels, first: see kernels/CMakeLists.txt.
+# The scene kernels, first, and the eigensolvers, last: see kernels/CMakeLists.txt.
+set(LBL_EIGENVALUES_LATER ON)
 if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
     add_subdirectory(kernels)
 endif()
@@ -167,5 +168,8 @@ if(LBL_BUILD_TESTS)
 endif()
 if(LBL_BUILD_BENCHMARKS)
     add_subdirectory(benchmarks)
+endif()
+if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
+    add_subdirectory(kernels/eigenvalues)
 endif()
 

@@ -455,8 +455,7 @@ namespace lbl::kernels {
 lbl::scene::KernelTable ${function}();
 }
 " @ONLY)
-    # The library first, then the instruction sets' (the order build.ninja lists their files in),
-    # then the eigensolvers, which take least.
+    # The library first, then the instruction sets' (the order build.ninja lists their files in).
     add_library(${name} STATIC ${sources})
     set(isa_libraries "")
     if(dispatch)
@@ -476,7 +475,11 @@ lbl::scene::KernelTable ${function}();
         endforeach()
     endif()
     target_link_libraries(${name} PUBLIC ${isa_libraries})
-    lbl_eigenvalues_library()
+    # A project that makes the eigensolvers' library itself, later (so that Ninja starts its
+    # file after longer ones), sets LBL_EIGENVALUES_LATER.
+    if(NOT LBL_EIGENVALUES_LATER)
+        lbl_eigenvalues_library()
+    endif()
     if(isa_libraries)
         set(built_avx2 0)
         set(built_avx512 0)

@@ -1,0 +1,5 @@
+# lbl_eigenvalues: Eigen's eigensolvers, compiled once for everything that analyses a collision.
+# Added after the programs: Ninja 1.11 starts ready jobs in the order build.ninja declares them,
+# and this file is among a build's shortest.
+lbl_eigenvalues_library()
+target_link_libraries(lbl_eigenvalues PRIVATE lbl_project_options)
