@@ -27,6 +27,9 @@ struct SoA {
     template <int Q>
     class mapping {
     public:
+        /// A direction's sites of a row lie one after the other: index(row, x, i) + k is x + k's.
+        static constexpr bool consecutive_x = true;
+
         explicit mapping(const Extents& e) : rows_(e), stride_(rows_.padded_sites() + skew) {}
         [[nodiscard]] std::size_t size() const { return stride_ * Q; }
         [[nodiscard]] std::size_t operator()(std::size_t site, int i) const {

@@ -204,11 +204,24 @@ template <class V, int first, class C, class Density, class Map, class T, std::s
                                           const std::array<V, Q>& inflow, std::size_t row, long long nx,
                                           std::uint32_t step_key) {
     constexpr int W = lanes<V>;
+    // Where a direction's sites of a row lie one after the other (SoA), each is read and written
+    // through a pointer to its x = 0, taken once a row: no index arithmetic per group.
+    constexpr bool consecutive = requires { requires Map::consecutive_x; };
+    std::array<const T*, Q> from{};
+    std::array<T*, Q> to{};
+    if constexpr (consecutive)
+        for (std::size_t i = first; i < Q; ++i) {
+            if (s.from_row[i] >= 0)
+                from[i] = source + map.index(static_cast<std::size_t>(s.from_row[i]), s.from_dx[i], s.from_slot[i]);
+            if (s.to_row[i] >= 0)
+                to[i] = target + map.index(static_cast<std::size_t>(s.to_row[i]), s.to_dx[i], s.to_slot[i]);
+        }
     const std::size_t row_site = row * static_cast<std::size_t>(nx);
     for (long long x0 = 0; x0 < nx; x0 += W) {
         std::array<V, Q> f;
         unroll<static_cast<int>(Q)>([&](auto i) {
             if constexpr (i < first) f[i] = V(0);
+            else if constexpr (consecutive) f[i] = from[i] ? value_traits<V>::load(from[i] + x0) : inflow[i];
             else
                 f[i] = s.from_row[i] < 0 ? inflow[i]
                                          : map.template load<V>(source, static_cast<std::size_t>(s.from_row[i]),
@@ -220,9 +233,12 @@ template <class V, int first, class C, class Density, class Map, class T, std::s
         if (valid == W) {
             unroll<static_cast<int>(Q) - first>([&](auto k) {
                 constexpr int i = first + k;
-                if (s.to_row[i] >= 0)
+                if constexpr (consecutive) {
+                    if (to[i]) value_traits<V>::store(to[i] + x0, f[i]);
+                } else if (s.to_row[i] >= 0) {
                     map.template store<V>(target, static_cast<std::size_t>(s.to_row[i]), x0 + s.to_dx[i],
                                           s.to_slot[i], f[i]);
+                }
             });
         } else {
             alignas(64) std::array<std::array<compute_type_t<T>, W>, Q> lane;
