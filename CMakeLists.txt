@@ -139,8 +139,8 @@ if(LBL_BUILD_EXAMPLES OR LBL_BUILD_BENCHMARKS)
     include(cmake/lblTools.cmake)
 endif()
 
-# lbl_add_kernels; the scene kernels our tools and tests light scenes with, and
-# Eigen's eigensolvers, are built in kernels/ (added last).
+# lbl_add_kernels; the scene kernels our tools and tests light scenes with, the slab's steady
+# states and Eigen's eigensolvers are built in kernels/.
 include(cmake/lblKernels.cmake)
 
 # The instruction sets a dispatching build compiles the CPU kernels for: by default this
@@ -158,6 +158,7 @@ endif()
 set(LBL_EIGENVALUES_LATER ON)
 if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
     add_subdirectory(kernels)
+    add_subdirectory(kernels/slab)
 endif()
 if(LBL_BUILD_EXAMPLES)
     add_subdirectory(examples)

@@ -60,7 +60,7 @@ add_test(NAME benchmarks.accuracy_smoke COMMAND ${CMAKE_COMMAND} -DSTATUS=0 -DRE
 # The tool exits 1 when a lattice solve fails or does not converge; the physical model's errors stay
 # within the full table's (0.0146 / 0.0134 on D3Q27, 0.0212 / 0.0155 on D3Q19), Monte Carlo within
 # 3 standard errors on every row.
-lbl_add_tool(lbl-slab-table SOURCES lbl_slab_table.cpp)
+lbl_add_tool(lbl-slab-table SOURCES lbl_slab_table.cpp LIBS lbl_slab)
 add_test(NAME benchmarks.slab_table_smoke COMMAND ${CMAKE_COMMAND} -DSTATUS=0 -DREJECT=failed|nan -DCHECKS=4
     "-DREGEX=MC within 3 standard errors of exact \\(R and T\\): 4 of 4 rows"
     "-DCHECK_1=D3Q27 .R - exact. max ${LBL_NUMBER}|0|0.015"

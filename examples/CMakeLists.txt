@@ -1,7 +1,7 @@
 lbl_add_tool(lbl-diffusion SOURCES lbl_diffusion.cpp GL INSTALL)
 lbl_add_tool(lbl-phase SOURCES lbl_phase.cpp INSTALL)
 lbl_add_tool(lbl-stability SOURCES lbl_stability.cpp INSTALL)
-lbl_add_tool(lbl-slab SOURCES lbl_slab.cpp INSTALL)
+lbl_add_tool(lbl-slab SOURCES lbl_slab.cpp INSTALL LIBS lbl_slab)
 
 lbl_add_tool(lbl-quickstart SOURCES quickstart.cpp NO_CLI11)
 

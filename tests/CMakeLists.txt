@@ -55,7 +55,7 @@ add_executable(lbl-tests
     test_isa.cpp
     test_half.cpp
     test_sweep.cpp)
-target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options lbl_catch_main lbl_kernels)
+target_link_libraries(lbl-tests PRIVATE lbl::lbl lbl_project_options lbl_catch_main lbl_kernels lbl_slab)
 # Real volume files for the I/O tests, beside the checkout.
 set(LBL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the sample volume files")
 target_compile_definitions(lbl-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
@@ -92,7 +92,7 @@ endif()
 # The OpenVDB reader and writer, where OpenVDB is installed.
 if(TARGET lbl::openvdb)
     add_executable(lbl-vdb-tests test_openvdb.cpp study_sweeps.cpp)
-    target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options lbl_catch_main lbl_kernels)
+    target_link_libraries(lbl-vdb-tests PRIVATE lbl::openvdb lbl_project_options lbl_catch_main lbl_kernels lbl_slab)
     target_compile_definitions(lbl-vdb-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}")
     lbl_discover_tests(lbl-vdb-tests TEST_PREFIX "vdb: ")
 endif()
@@ -314,7 +314,8 @@ add_test(NAME consumer.find_package COMMAND ${CMAKE_COMMAND}
     "-DGENERATOR=${CMAKE_GENERATOR}" -DWORK_DIR=${LBL_CONSUMER_DIR} -DWITH_GL=${LBL_CONSUMER_GL} -DWITH_OPENVDB=${LBL_CONSUMER_OPENVDB}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 # Long: an install and a second project's build (labelled so, the sanitize preset leaves the three out).
-set_tests_properties(consumer.find_package PROPERTIES FIXTURES_SETUP lbl_consumer LABELS long)
+# Its cost puts it first in a parallel ctest, which runs the short tests beside it.
+set_tests_properties(consumer.find_package PROPERTIES FIXTURES_SETUP lbl_consumer LABELS long COST 100)
 if(TARGET lbl::gl)
     add_test(NAME consumer.gl COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=^consumer gl ok: "
         -DCOMMAND=${LBL_CONSUMER_DIR}/build/lbl-consumer-gl -P ${LBL_EXPECT})

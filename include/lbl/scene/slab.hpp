@@ -187,6 +187,23 @@ SlabResult slab_state(const C& collision, long long cells, const SlabSettings& s
     return slab_steady_state(collision, cells, settings.steady);
 }
 
+// The collisions slab_run solves with. A file compiled with LBL_SLAB_EXTERN leaves their
+// slab_state, which takes tens of seconds to compile, to the one file that instantiates them
+// (the lbl_slab library of kernels/slab, which sets the macro for everything that links it).
+#define LBL_SLAB_STATE(prefix, ...) \
+    prefix template SlabResult slab_state<__VA_ARGS__>(const __VA_ARGS__&, long long, const SlabSettings&);
+#define LBL_SLAB_STATES(prefix)                                                   \
+    LBL_SLAB_STATE(prefix, collision::Physical<phase::Isotropic, D3Q27>)          \
+    LBL_SLAB_STATE(prefix, collision::Physical<phase::HenyeyGreenstein, D3Q27>)   \
+    LBL_SLAB_STATE(prefix, collision::Physical<phase::Isotropic, D3Q19>)          \
+    LBL_SLAB_STATE(prefix, collision::Physical<phase::HenyeyGreenstein, D3Q19>)   \
+    LBL_SLAB_STATE(prefix, collision::Uncollided<D3Q19>)                          \
+    LBL_SLAB_STATE(prefix, collision::SeedIsotropic<D3Q19>)                       \
+    LBL_SLAB_STATE(prefix, collision::SeedAnisotropic<D3Q19>)
+#ifdef LBL_SLAB_EXTERN
+LBL_SLAB_STATES(extern)
+#endif
+
 /// The physical model's coefficients for the problem on `cells` sites (h = 1 / cells).
 inline PhysicalCoefficients slab_coefficients(const SlabProblem& p, long long cells) {
     return {p.albedo * p.tau, (1.0 - p.albedo) * p.tau, 1.0 / double(cells)};
