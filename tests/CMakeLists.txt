@@ -368,7 +368,9 @@ if(TARGET lbl::openvdb AND TARGET lbl-cloud)
     if(TARGET lbl::mpi)  # lbl-cloud runs under mpirun too
         target_compile_definitions(lbl-cloud-tool-tests PRIVATE LBL_MPIEXEC="${MPIEXEC_EXECUTABLE}")
     endif()
-    add_dependencies(lbl-cloud-tool-tests lbl-cloud)
+    # lbl-cloud is needed to run, not to compile: a dependency of the link alone, so that the test
+    # file compiles beside lbl-cloud's (add_dependencies would hold it until lbl-cloud is linked).
+    set_property(TARGET lbl-cloud-tool-tests APPEND PROPERTY LINK_DEPENDS $<TARGET_FILE:lbl-cloud>)
     lbl_discover_tests(lbl-cloud-tool-tests)
 endif()
 

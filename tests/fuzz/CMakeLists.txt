@@ -30,6 +30,11 @@ function(lbl_add_fuzz_harness name)
     add_executable(lbl-replay-${name} replay_main.cpp ${sources})
     target_include_directories(lbl-replay-${name} PRIVATE ${arg_INCLUDES})
     target_link_libraries(lbl-replay-${name} PRIVATE lbl::lbl lbl_project_options ${arg_LIBS})
+    # A replay runs a few small files: -O1 (after the configuration's -O3, so it wins) compiles
+    # faster and runs them as fast.
+    if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+        target_compile_options(lbl-replay-${name} PRIVATE "$<$<CONFIG:Release,RelWithDebInfo>:-O1>")
+    endif()
     set(inputs)
     foreach(folder corpus regressions)
         if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/${name})
