@@ -154,7 +154,7 @@ if(LBL_KERNEL_DISPATCH)
     message(STATUS "CPU kernels for ${isas} (LBL_ISAS=${LBL_ISAS})")
 endif()
 
-# The scene kernels, first, and the eigensolvers, last: see kernels/CMakeLists.txt.
+# The scene kernels first, the eigensolvers after the examples: see kernels/CMakeLists.txt.
 set(LBL_EIGENVALUES_LATER ON)
 if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
     add_subdirectory(kernels)
@@ -163,14 +163,16 @@ endif()
 if(LBL_BUILD_EXAMPLES)
     add_subdirectory(examples)
 endif()
+# After the examples (a build of lbl-cloud starts its file last), before the tests and
+# benchmarks (a whole build's links do not wait for it at the end).
+if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
+    add_subdirectory(kernels/eigenvalues)
+endif()
 if(LBL_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)
 endif()
 if(LBL_BUILD_BENCHMARKS)
     add_subdirectory(benchmarks)
-endif()
-if(LBL_BUILD_EXAMPLES OR LBL_BUILD_TESTS OR LBL_BUILD_BENCHMARKS)
-    add_subdirectory(kernels/eigenvalues)
 endif()
 

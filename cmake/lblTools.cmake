@@ -52,7 +52,6 @@ function(lbl_add_tool name)
     add_executable(${name} ${main} ${one_shot} ${optimised})
     add_dependencies(lbl-tools ${name})
     set(low ${main} ${one_shot})
-    list(FILTER low INCLUDE REGEX ".")
     if(low AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
         # After the configuration's -O3, so it wins; debug builds stay at -O0.
         set_source_files_properties(${low} TARGET_DIRECTORY ${name} PROPERTIES

@@ -3,7 +3,7 @@
 # order build.ninja declares them: the kernels' files, the longest of a build of lbl-cloud (the
 # baseline's CPU kernels, the widest set's, the GL kernels'), start first and the programs' own
 # files fill the other cores, instead of one kernel file finishing alone. The eigensolvers'
-# library (eigenvalues/) comes after the programs.
+# library (eigenvalues/) comes after the examples.
 set(backends cpu)
 if(TARGET lbl::gl)
     list(APPEND backends gl)

@@ -1,5 +1,7 @@
 // Uses lbl::gl as an installed package: the generated compute shader (with the
 // installed shader templates) steps a small D3Q19 lattice on OSMesa as the CPU does.
+// The isotropic collision: every collision fills the same template, and the HG
+// one, checked in the tree's GL tests, takes three times as long to compile.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,7 +14,7 @@
 int main() {
     using namespace lbl;
     try {
-        const collision::SeedAnisotropic<D3Q19> collision({0.9, 0.1}, phase::HenyeyGreenstein(0.7));
+        const collision::SeedIsotropic<D3Q19> collision({0.9, 0.1});
         using Lat = Lattice<D3Q19, layout::SoA, float>;
         const Extents e{10, 8, 6};
         Lat cpu(e, Boundaries::open());
@@ -22,7 +24,7 @@ int main() {
         for (int i = 0; i < Lat::q; ++i) cpu.set_inflow(i, 0.02 * (i + 1));
 
         const gl::Context context = gl::Context::osmesa();
-        gl::Solver<layout::SoA, collision::SeedAnisotropic<D3Q19>> gpu(context, collision, cpu);
+        gl::Solver<layout::SoA, collision::SeedIsotropic<D3Q19>> gpu(context, collision, cpu);
         const int steps = 10;
         for (int t = 0; t < steps; ++t) cpu::stream_collide(cpu, collision);
         gpu.step(steps);
