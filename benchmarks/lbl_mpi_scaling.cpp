@@ -23,6 +23,8 @@
 #include <lbl/mpi/distributed_lattice.hpp>
 #include <lbl/phase/henyey_greenstein.hpp>
 
+#include "../examples/tool.hpp"
+
 namespace {
 
 struct Options {
@@ -115,6 +117,7 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0, 1024))
         ->capture_default_str();
     int status = 0;
+    lbl::tool::read_integers_as_decimal(app);
     try {
         app.parse(argc, argv);
         if (o.threads > 0) omp_set_num_threads(o.threads);

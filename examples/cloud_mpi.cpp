@@ -260,8 +260,7 @@ int run_over_ranks(Options o) {
         print_medium(scene, light);
         std::printf("  %-15s %lld to steady state + %lld uncollided (time stepping: the sweeps run on one rank)\n",
                     "steps", r.steps, light.uncollided_steps);
-        std::printf("  %-15s %.3g (tolerance %.3g, %s); estimated error %.2g\n", "residual", r.residual, o.tolerance,
-                    r.converged ? "converged" : "NOT converged", r.estimated_error);
+        print_residual(r, o.tolerance);
         std::printf(
             "  %-15s %.2f s volume, %.2f s lighting (%.2f s of it iterating, %.0f MLUPS over the ranks), "
             "%.2f s image\n",

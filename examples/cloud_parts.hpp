@@ -125,6 +125,10 @@ RunPlan plan_run(Options& o);
 /// The summary's lines on the medium: the scene's, the lattice's after truncation, its stability.
 void print_medium(const scene::Scene& scene, const scene::Illumination& light);
 
+/// The summary's residual line: the residual against the tolerance, and the error estimate where the
+/// run measured one (a decay rate takes two falling residuals), else why there is none.
+void print_residual(const scene::SteadyStateReport& report, double tolerance);
+
 /// The residual's history as --history writes it (a CSV line per residual check or sweep).
 void write_history(const std::string& file, const scene::SteadyStateReport& report);
 

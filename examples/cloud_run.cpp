@@ -64,6 +64,20 @@ void print_medium(const scene::Scene& scene, const scene::Illumination& light) {
                 light.stability.oscillation);
 }
 
+void print_residual(const scene::SteadyStateReport& r, double tolerance) {
+    if (std::isfinite(r.noise_floor)) {
+        std::printf("  %-15s %.3g (tolerance %.3g, converged to the noise of half storage, relative %.2g)\n",
+                    "residual", r.residual, tolerance, r.noise_floor);
+        return;
+    }
+    char estimate[96];
+    if (std::isfinite(r.estimated_error))
+        std::snprintf(estimate, sizeof estimate, "estimated error %.2g", r.estimated_error);
+    else std::snprintf(estimate, sizeof estimate, "no error estimate (no two falling residuals to measure a rate)");
+    std::printf("  %-15s %.3g (tolerance %.3g, %s); %s\n", "residual", r.residual, tolerance,
+                r.converged ? "converged" : "NOT converged", estimate);
+}
+
 /// The residual as the report holds it: a line per residual check of the steps (every few steps, per
 /// step), or per sweep with --solver sweep.
 void write_history(const std::string& file, const lbl::scene::SteadyStateReport& report) {
@@ -126,6 +140,7 @@ RunPlan plan_run(Options& o) {
     scene.lattice = lbl::scene::parse_lattice(o.lattice);
     scene.truncation = lbl::scene::parse_truncation(o.truncation);
     scene.medium.validate();
+    scene.medium.require_voxel_thickness(scene.voxel_size);
     lbl::scene::require_model_lattice(scene);
     scene.sun.validate();
     settings.steady.tolerance = o.tolerance;
@@ -266,12 +281,7 @@ int run(Options o) {
     else
         std::printf("  %-15s %lld to steady state + %lld uncollided%s\n", "steps", r.steps, light.uncollided_steps,
                     solver_note.c_str());
-    if (std::isfinite(r.noise_floor))
-        std::printf("  %-15s %.3g (tolerance %.3g, converged to the noise of half storage, relative %.2g)\n",
-                    "residual", r.residual, o.tolerance, r.noise_floor);
-    else
-        std::printf("  %-15s %.3g (tolerance %.3g, %s); estimated error %.2g\n", "residual", r.residual, o.tolerance,
-                    r.converged ? "converged" : "NOT converged", r.estimated_error);
+    print_residual(r, o.tolerance);
     std::printf("  %-15s %.2f s volume, %.2f s lighting (%.2f s of it iterating, %.0f MLUPS), %.2f s image\n", "time",
                 load_seconds, light.seconds, r.seconds + light.uncollided_seconds, light.mlups(), render_seconds);
     std::printf("  %-15s %.2f s\n", "total", since(start));

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -24,27 +26,41 @@ int main(int argc, char** argv) {
         const auto start = std::chrono::steady_clock::now();
         for (double g : gs)
             lbl::collision::SeedAnisotropic<lbl::D3Q19>({sigma_s, sigma_a}, lbl::phase::HenyeyGreenstein(g));
+        // D grows as 1 / (sigma_s + sigma_a): a medium that barely interacts may have none a double
+        // holds, refused before the table (which is computed whole before it is printed).
+        auto finite_d = [&](double d) {
+            if (std::isfinite(d) && d > 0.0) return d;
+            throw std::invalid_argument(
+                "--sigma-s " + lbl::format_value(sigma_s) + " and --sigma-a " + lbl::format_value(sigma_a) +
+                " give no diffusion coefficient double precision resolves (D = " + lbl::format_value(d) +
+                "); give a larger sigma_s + sigma_a");
+        };
+        const lbl::collision::SeedIsotropic<lbl::D3Q19> isotropic({sigma_s, sigma_a});
+        const double formula = finite_d(lbl::analysis::diffusion_formula(isotropic));
+        struct Row {
+            double g, axial, diagonal, d;
+        };
+        std::vector<Row> rows;
+        for (double g : gs) {
+            const lbl::phase::HenyeyGreenstein hg(g);
+            const lbl::collision::SeedAnisotropic<lbl::D3Q19> c({sigma_s, sigma_a}, hg);
+            rows.push_back({g, lbl::analysis::discrete_mean_cosine<lbl::D3Q19>(hg, lbl::DirectionClass::axial),
+                            lbl::analysis::discrete_mean_cosine<lbl::D3Q19>(hg, lbl::DirectionClass::diagonal),
+                            finite_d(lbl::analysis::diffusion_numeric(c))});
+        }
+        // The table's error estimate: at g = 0 the model is the isotropic one, whose Green-Kubo D
+        // formula (8) gives in closed form; on stderr, so stdout stays a table.
+        const lbl::collision::SeedAnisotropic<lbl::D3Q19> g0({sigma_s, sigma_a}, lbl::phase::HenyeyGreenstein(0.0));
+        const double error = std::abs(finite_d(lbl::analysis::diffusion_numeric(g0)) - formula) / formula;
         std::printf(
             "| g | discrete g, axial source | discrete g, diagonal source | D (Green-Kubo), sigma_s=%g sigma_a=%g |\n",
             sigma_s, sigma_a);
         std::printf("|---|---|---|---|\n");
-        for (double g : gs) {
-            const lbl::phase::HenyeyGreenstein hg(g);
-            const lbl::collision::SeedAnisotropic<lbl::D3Q19> c({sigma_s, sigma_a}, hg);
-            std::printf("| %g | %.6f | %.6f | %.6f |\n", g,
-                        lbl::analysis::discrete_mean_cosine<lbl::D3Q19>(hg, lbl::DirectionClass::axial),
-                        lbl::analysis::discrete_mean_cosine<lbl::D3Q19>(hg, lbl::DirectionClass::diagonal),
-                        lbl::analysis::diffusion_numeric(c));
-        }
-        // The table's error estimate: at g = 0 the model is the isotropic one, whose Green-Kubo D
-        // formula (8) gives in closed form; on stderr, so stdout stays a table.
-        const lbl::collision::SeedIsotropic<lbl::D3Q19> isotropic({sigma_s, sigma_a});
-        const lbl::collision::SeedAnisotropic<lbl::D3Q19> g0({sigma_s, sigma_a}, lbl::phase::HenyeyGreenstein(0.0));
-        const double formula = lbl::analysis::diffusion_formula(isotropic);
+        for (const Row& r : rows) std::printf("| %g | %.6f | %.6f | %.6f |\n", r.g, r.axial, r.diagonal, r.d);
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         std::fprintf(
             stderr, "lbl-phase: %zu values of g in %.3f s; Green-Kubo D at g = 0 vs formula (8): relative error %.2e\n",
-            gs.size(), seconds, std::abs(lbl::analysis::diffusion_numeric(g0) - formula) / formula);
+            gs.size(), seconds, error);
         return 0;
     });
 }

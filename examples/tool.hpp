@@ -120,8 +120,44 @@ private:
     mutable std::map<std::string, std::vector<int>> lines_;
 };
 
+/// CLI11 reads an integer as a C literal (010 is 8, 0x20 is 32, 08 is refused) and lets a number
+/// past 64 bits saturate: an integer flag takes decimal digits alone (leading zeros dropped, an
+/// optional sign; no sign for an unsigned one), within 64 bits, which the value's own type then
+/// narrows further. Run before the flag's other checks (a transform goes first).
+inline CLI::Validator decimal_integer(bool is_unsigned) {
+    return CLI::Validator(
+        [is_unsigned](std::string& value) -> std::string {
+            std::string_view digits = value;
+            const bool negative = !digits.empty() && digits.front() == '-';
+            if (!digits.empty() && (digits.front() == '+' || digits.front() == '-')) digits.remove_prefix(1);
+            if (digits.empty() ||
+                !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+                return "'" + value + "' is not a decimal integer";
+            if (negative && is_unsigned) return "'" + value + "' is negative; a count is 0 or more";
+            digits.remove_prefix(std::min(digits.find_first_not_of('0'), digits.size() - 1));
+            const std::string_view limit = is_unsigned ? "18446744073709551615"
+                                           : negative  ? "9223372036854775808"
+                                                       : "9223372036854775807";
+            if (digits.size() > limit.size() || (digits.size() == limit.size() && digits > limit))
+                return value + " is beyond a 64-bit integer's range";
+            value = (negative ? "-" : "") + std::string(digits);
+            return {};
+        },
+        "", "DECIMAL");
+}
+
+/// Every integer flag of the app, its option groups' and subcommands', reads decimal_integer.
+inline void read_integers_as_decimal(CLI::App& app) {
+    for (CLI::Option* option : app.get_options()) {
+        const std::string type = option->get_type_name();
+        if (type == "INT" || type == "UINT") option->transform(decimal_integer(type == "UINT"));
+    }
+    for (CLI::App* group : app.get_subcommands([](const CLI::App*) { return true; })) read_integers_as_decimal(*group);
+}
+
 /// Parses the flags. Returns the exit status when the tool should stop now (help: 0, bad flags: 2).
 inline std::optional<int> parse(CLI::App& app, int argc, char** argv) {
+    read_integers_as_decimal(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

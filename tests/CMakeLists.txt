@@ -233,6 +233,14 @@ if(TARGET lbl::gl)
     lbl_cli_test(cli.gl_dump_shaders 0 "wrote .*stream_collide\\.comp"
         --backend gl --size 8 --steps 4 --dump-shaders ${CMAKE_CURRENT_BINARY_DIR})
 endif()
+# lbl-phase: the table and its error estimate (Green-Kubo against formula (8) at g = 0); a medium whose
+# D no double holds is refused before the table, not printed as nan or inf.
+lbl_value_test(cli.phase_table $<TARGET_FILE:lbl-phase> 0 REJECT "nan|inf"
+    CHECKS "formula \\(8\\): relative error ([0-9.e+-]+)|0|1e-6" ARGS --g 0 0.5 0.9)
+add_test(NAME cli.phase_no_finite_d COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+    "-DREGEX=--sigma-s 1e-320 and --sigma-a 0 give no diffusion coefficient double precision resolves"
+    "-DCOMMAND=$<TARGET_FILE:lbl-phase>;--g;0.5;--sigma-s;1e-320;--sigma-a;0" -P ${LBL_EXPECT})
+
 # lbl-cloud's scene files (tests/cli/scenes): what is wrong, with its line; all before any run.
 if(TARGET lbl-cloud)
     function(lbl_scene_test name regex scene)
@@ -250,6 +258,33 @@ if(TARGET lbl-cloud)
         open_section.toml)
     lbl_scene_test(cli.scene_open_array "scene file line 1: the value's \\[ is never closed by \\]" open_array.toml)
     lbl_scene_test(cli.scene_empty_value "the scene file sets sigma-s to nothing \\(line 1\\)" empty_value.toml)
+    lbl_scene_test(cli.scene_hex_integer "--size: '0x10' is not a decimal integer" hex_size.toml)
+    # Integers are decimal (tool.hpp's decimal_integer): a leading zero is no octal, 08 no error,
+    # hexadecimal and numbers past 64 bits are refused (CLI11 alone reads 010 as 8, saturates).
+    function(lbl_cloud_flag_test name status regex)
+        add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"
+            "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--width;16;--height;12;--output;${CMAKE_CURRENT_BINARY_DIR}/flag-test.png;${ARGN}"
+            -P ${LBL_EXPECT})
+    endfunction()
+    lbl_cloud_flag_test(cli.decimal_leading_zero 0 "lattice +10 x 10 x 10 = 1000 sites" --size 010)
+    lbl_cloud_flag_test(cli.decimal_zero_eight 0 "lattice +8 x 8 x 8 = 512 sites" --size 08)
+    lbl_cloud_flag_test(cli.decimal_hex 2 "--width: '0x20' is not a decimal integer" --size 8 --width 0x20)
+    lbl_cloud_flag_test(cli.decimal_overflow 2 "--max-steps: 99999999999999999999 is beyond a 64-bit integer's range"
+        --size 8 --max-steps 99999999999999999999)
+    lbl_cloud_flag_test(cli.decimal_negative 2 "--size = -8 must be positive" --size -8)
+    # What would overflow the lattice's float arithmetic is refused before the run (once: exit 1
+    # after the lighting had started).
+    lbl_cloud_flag_test(cli.overflow_coefficients 2 "sigma_s \\+ sigma_a = inf per unit length at voxel size .* past the 1e\\+30"
+        --size 8 --sigma-s 1e308 --sigma-a 1e308)
+    lbl_cloud_flag_test(cli.overflow_thickness 2 "is an optical thickness of [0-9.e+]+ per voxel, past the 1e\\+30"
+        --size 8 --sigma-s 1e39 --sigma-a 1e39 --solver step)
+    lbl_cloud_flag_test(cli.overflow_sun 2 "sun intensity = 1e\\+308 is outside the valid range \\[0, 1e\\+30\\]"
+        --size 8 --sun-intensity 1e308 --solver step)
+    # No light: the field never changes, which is exact (no "estimated error nan"), by either solver.
+    lbl_cloud_flag_test(cli.no_light_step 0 "residual +0 \\(tolerance [0-9.e+-]+, converged\\); estimated error 0\n"
+        --size 16 --sun-intensity 0 --sky 0 --solver step)
+    lbl_cloud_flag_test(cli.no_light_sweep 0 "residual +0 \\(tolerance [0-9.e+-]+, converged\\); estimated error 0\n"
+        --size 16 --sun-intensity 0 --sky 0 --solver sweep)
 endif()
 
 # The instruction set chosen at run time, on CPUs this one is not: lbl-cloud under QEMU's user

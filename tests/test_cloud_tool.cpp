@@ -358,6 +358,24 @@ TEST_CASE("lbl-cloud makes a sun direction of huge components unit without overf
     for (float v : image.rgb) REQUIRE(std::isfinite(v));
 }
 
+TEST_CASE("lbl-cloud's picture is finite at the smallest coefficients, by either light and solver",
+          "[tool][validation]") {
+    // sigma_s 5e-324: the lattice's truncated sigma_s* underflows to 0 while the sun's single
+    // scattering still has the scene's sigma_s (once a NaN in most pixels, exit 0).
+    const fs::path d = work_dir();
+    for (const std::string args : {"--sigma-s 5e-324 --phase cloud --light single+multiple",
+                                   "--sigma-s 5e-324 --sigma-a 0 --phase cloud --light single+multiple --solver step",
+                                   "--sigma-s 5e-324 --sigma-a 5e-324 --light lattice", "--sigma-s 0 --sigma-a 0"}) {
+        const fs::path pfm = d / "tiny-coefficients.pfm";
+        const Result r = run_tool("--size 16 --width 24 --height 24 --output \"\" --pfm " + pfm.string() + " " + args);
+        INFO(args << ": " << r.err << r.out);
+        REQUIRE(r.status == 0);
+        CHECK_THAT(r.out, !Catch::Matchers::Contains("nan") && !Catch::Matchers::Contains("inf "));
+        const lbl::render::Image image = lbl::render::read_pfm(pfm);
+        for (float v : image.rgb) REQUIRE(std::isfinite(v));
+    }
+}
+
 TEST_CASE("lbl-cloud stopped by --max-steps is not converged (status 3), at odd step counts too", "[tool]") {
     const fs::path d = work_dir();
     for (int steps : {1, 2, 3, 5}) {

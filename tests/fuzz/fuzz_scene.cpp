@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cloud_options.hpp"
+#include "tool.hpp"
 
 namespace {
 
@@ -44,6 +45,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     CLI::App app{"lbl-cloud"};
     lbl::cloud::Options options;
     lbl::cloud::add_options(app, options);
+    lbl::tool::read_integers_as_decimal(app);  // as lbl::tool::parse
     const char* argv[] = {"lbl-cloud", "--scene", scene_path().c_str()};
     try {
         app.parse(3, argv);

@@ -458,9 +458,9 @@ inline constexpr double opaque_transmittance = 1e-4;
     }
     const Eigen::Vector3d& sun_direction = input.sun_direction;
     const scene::VoxelCoefficients& per_voxel = input.medium;
-    // The sun's single scattering is sigma_s p; the source below factors out the lattice's sigma_s*.
+    // The sun's single scattering is the scene's sigma_s p, the lattice's light scatters by its own
+    // sigma_s* (each its own product: sigma_s* can be 0, or underflow, where sigma_s is not).
     const double scene_sigma_s = medium.per_voxel(volume.voxel_size).sigma_s;
-    const double single_scale = per_voxel.sigma_s == scene_sigma_s ? 1.0 : scene_sigma_s / per_voxel.sigma_s;
     const phase::PhaseFunction phase = medium.phase_function();
     const double isotropic = 1.0 / (4.0 * std::numbers::pi);
     // A part's samples are placed in the whole box and looked up in its own fields.
@@ -501,9 +501,7 @@ inline constexpr double opaque_transmittance = 1e-4;
             if (first < end) {
                 // The direction towards the camera is -d: the sun's phase value is one per ray, and
                 // so are the weights of the lattice's directions.
-                const double sun_phase = single
-                                             ? sun.intensity * phase(-sun_direction.dot(d)) * isotropic * single_scale
-                                             : 0.0;
+                const double sun_phase = single ? sun.intensity * phase(-sun_direction.dot(d)) * isotropic : 0.0;
                 const std::vector<double> towards_camera = directional ? detail::directional_weights(
                                                                              *volume.angular, -d, lattice_medium.g)
                                                                        : std::vector<double>{};
@@ -540,8 +538,10 @@ inline constexpr double opaque_transmittance = 1e-4;
                         } else if (volume.lattice_light) {
                             light = at(volume.lattice_light) * isotropic;
                         }
-                        const double source = per_voxel.sigma_s * rho *
-                                              (single ? sun_phase * std::exp(-at(sun_depth.data())) + light : light);
+                        const double source = rho *
+                                              ((single ? scene_sigma_s * sun_phase * std::exp(-at(sun_depth.data()))
+                                                       : 0.0) +
+                                               per_voxel.sigma_s * light);
                         scattered += transmittance * (extinction > 0 ? source / extinction * segment_loss : source * dt);
                     }
                     transmittance *= 1.0 - segment_loss;

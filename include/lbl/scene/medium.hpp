@@ -18,6 +18,10 @@ enum class Model { seed, physical };
 
 inline std::string to_string(Model m) { return m == Model::seed ? "seed" : "physical"; }
 
+/// The largest optical thickness per voxel a scene may have: the lattice computes in float, whose
+/// coefficients would overflow past it, and a voxel is opaque long before (exp(-100) = 4e-44).
+inline constexpr double max_voxel_thickness = 1e30;
+
 /// Scattering and extinction per voxel length at density 1: what a march in lattice units integrates.
 struct VoxelCoefficients {
     double sigma_s = 0.0;
@@ -60,6 +64,19 @@ struct Medium {
     [[nodiscard]] PhysicalCoefficients per_length(double voxel_size) const {
         if (model == Model::physical) return {sigma_s, sigma_a, voxel_size};
         return {sigma_s / voxel_size, sigma_a / voxel_size, voxel_size};
+    }
+
+    /// Refuses coefficients whose optical thickness per voxel (of the scene's voxel size) is past
+    /// max_voxel_thickness.
+    void require_voxel_thickness(double voxel_size) const {
+        const double thickness = per_voxel(voxel_size).sigma_t;
+        if (thickness <= max_voxel_thickness) return;
+        const std::string per = model == Model::seed ? " per step"
+                                                     : " per unit length at voxel size " + format_value(voxel_size);
+        throw std::invalid_argument("sigma_s + sigma_a = " + format_value(sigma_s + sigma_a) + per +
+                                    " is an optical thickness of " + format_value(thickness) + " per voxel, past the " +
+                                    format_value(max_voxel_thickness) +
+                                    " the lattice's float arithmetic holds (a voxel is opaque from about 100)");
     }
 
     /// "sigma_s = 0.9, sigma_a = 0.1, g = 0" (the cloud phase and ", physical model" where they

@@ -84,6 +84,7 @@ struct Scene {
         extents.validate();
         require_in_range("voxel size", voxel_size, Range{0.0, 1e30, Bound::open});
         medium.validate();
+        medium.require_voxel_thickness(voxel_size);
         sun.validate();
         require_in_range("sky radiance", sky, Range{0.0, 1e30});
         if (density) {

@@ -170,6 +170,8 @@ SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings&
             const double ak = std::pow(report.rate, double(k));
             report.estimated_error = report.residual * double(k) * ak / (1.0 - ak);
         }
+        // A field that did not change over k steps repeats them: steady (a scene without light).
+        if (report.residual == 0.0) report.estimated_error = 0.0;
         const double falling_from = previous;
         previous = report.residual;
         std::swap(before, now);

@@ -55,7 +55,8 @@ struct Sun {
     }
     void validate() const {
         (void)unit_direction();
-        require_in_range("sun intensity", intensity, Range{0.0, std::numeric_limits<double>::max()});
+        // As the sky's: the lattice's light is float, and a scattering medium gathers more than it.
+        require_in_range("sun intensity", intensity, Range{0.0, 1e30});
     }
 };
 

@@ -293,6 +293,7 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
             report.rate = report.residual / previous;
             report.estimated_error = report.residual * report.rate / (1.0 - report.rate);
         }
+        if (report.residual == 0.0) report.estimated_error = 0.0;  // a sweep that changes nothing: exact
         previous = report.residual;
         if (report.residual <= settings.tolerance && iteration > 1) {
             report.converged = true;
