@@ -56,6 +56,11 @@ void require_extension(const std::string& flag, const std::string& path, const s
     if (path.empty()) return;
     std::string ext = std::filesystem::path(path).extension().string();  // .PNG as .png
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::string name = std::filesystem::path(path).filename().string();
+    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (name == extension)  // ".png" is a name without an extension to the file system
+        throw std::invalid_argument(flag + " " + path + ": the name is the extension alone; give a name before " +
+                                    extension + ", e.g. cloud" + extension);
     if (ext != extension)
         throw std::invalid_argument(flag + " " + path + ": the file is written as " + extension.substr(1) +
                                     "; give a name ending in " + extension);

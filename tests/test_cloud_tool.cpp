@@ -169,6 +169,14 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
     refuses("--seed -1", "a seed is a whole number >= 0, not -1");
     refuses("--coarse-cells 3x", "--coarse-cells: expected auto or a whole number 0 to 1024");
     refuses("--coarse-cells -1", "--coarse-cells: expected auto or a whole number 0 to 1024");
+    // An output under a file, a name that is an extension alone, or one too long for the file
+    // system (with its temporary's suffix): named before the lighting (once: "the directory does
+    // not exist", "give a name ending in .pfm", a failure after the lighting).
+    std::ofstream(d / "a-file") << "x";
+    refuses("--pfm " + (d / "a-file" / "x.pfm").string(), (d / "a-file").string() + " is a file, not a directory");
+    refuses("--pfm " + (d / ".pfm").string(), "the name is the extension alone; give a name before .pfm");
+    refuses("--pfm " + (d / (std::string(240, 'n') + ".pfm")).string(),
+            "its name is 244 characters; this file system takes");
 
     const fs::path garbage = d / "garbage.vdb";
     std::ofstream(garbage) << "this is not a VDB file at all, just text";

@@ -6,6 +6,7 @@
 // a run stopped half-way, never sees a partial file; a failed write, or a failed
 // rename, leaves every earlier file of those names as it was.
 #include <atomic>
+#include <cstddef>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -22,6 +23,10 @@
 namespace lbl::io {
 
 namespace detail {
+
+/// The characters temporary_name_for adds to a file's name: ".tmp-", a pid (Linux's are below
+/// 2^22, 7 digits), "-" and a count (6 digits: a million outputs in one process).
+inline constexpr std::size_t temporary_suffix_length = 5 + 7 + 1 + 6;
 
 /// A name no other process, and no other call in this one, uses at the same time.
 inline std::string temporary_name_for(const std::string& path) {
@@ -60,8 +65,28 @@ inline std::string output_problem(const std::string& path) {
     const std::string via = target == fs::path(path) ? "" : " (the link's target " + target.string() + ")";
     const fs::path directory = target.has_parent_path() ? target.parent_path() : fs::path(".");
     std::error_code ec;
-    if (!fs::is_directory(directory, ec))
+    if (!fs::is_directory(directory, ec)) {
+        if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
+            return path + ": cannot write: " + directory.string() + ": " + ec.message() + via;
+        // Name the part of the path that is a file, where one is (a/b.png with a a file).
+        for (fs::path p = directory; !p.empty(); p = p.parent_path()) {
+            const fs::file_status s = fs::status(p, ec);
+            if (fs::exists(s) && !fs::is_directory(s))
+                return path + ": cannot write: " + p.string() + " is a file, not a directory" + via;
+            if (p == p.parent_path()) break;
+        }
         return path + ": cannot write: the directory " + directory.string() + " does not exist" + via;
+    }
+#if !defined(_WIN32)
+    // A name past the file system's limit would fail only when written, after the work: the
+    // temporary beside the file, whose name is longer, must fit too.
+    const std::size_t length = target.filename().string().size();
+    if (const long name_max = ::pathconf(directory.c_str(), _PC_NAME_MAX);
+        name_max > 0 && length + temporary_suffix_length > std::size_t(name_max))
+        return path + ": cannot write: its name is " + std::to_string(length) + " characters; this file system takes " +
+               std::to_string(name_max) + ", of which the temporary written beside it needs " +
+               std::to_string(temporary_suffix_length) + " more" + via;
+#endif
     const fs::file_status status = fs::status(target, ec);
     if (fs::is_directory(status)) return path + ": cannot write: it is a directory" + via;
     if (fs::exists(status)) {
