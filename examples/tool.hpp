@@ -40,15 +40,22 @@ inline void set_threads(int threads) {
 class SceneFileFormat : public CLI::ConfigTOML {
 public:
     std::vector<CLI::ConfigItem> from_config(std::istream& input) const override {
-        const std::string text{std::istreambuf_iterator<char>(input), std::istreambuf_iterator<char>()};
+        std::string text{std::istreambuf_iterator<char>(input), std::istreambuf_iterator<char>()};
+        // A UTF-8 byte-order mark (some editors write one) is no part of the first name.
+        if (text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);
         read_lines(text);
+        // CLI11 joins a name set on adjacent lines into one setting of two values: refused here,
+        // with the lines, however the lines lie and whatever the command line sets.
+        for (const auto& [name, at] : lines_)
+            if (at.size() > 1)
+                throw CLI::ConversionError("the scene file sets " + name +
+                                           (at.size() == 2 ? " twice" : " " + std::to_string(at.size()) + " times") +
+                                           lines(name));
         std::istringstream copy(text);
         std::vector<CLI::ConfigItem> items = CLI::ConfigTOML::from_config(copy);
-        std::map<std::string, int> seen;
         for (const CLI::ConfigItem& item : items) {
             if (item.name == "++" || item.name == "--") continue;  // a section's start and end
             const std::string name = item.fullname();
-            if (++seen[name] == 2) throw CLI::ConversionError("the scene file sets " + name + " twice" + lines(name));
             const bool empty = std::all_of(item.inputs.begin(), item.inputs.end(),
                                            [](const std::string& v) { return v.empty(); });
             if (empty) throw CLI::ConversionError("the scene file sets " + name + " to nothing" + lines(name));

@@ -259,6 +259,16 @@ if(TARGET lbl-cloud)
     lbl_scene_test(cli.scene_open_array "scene file line 1: the value's \\[ is never closed by \\]" open_array.toml)
     lbl_scene_test(cli.scene_empty_value "the scene file sets sigma-s to nothing \\(line 1\\)" empty_value.toml)
     lbl_scene_test(cli.scene_hex_integer "--size: '0x10' is not a decimal integer" hex_size.toml)
+    # A name set on adjacent lines (which CLI11 joins into one setting of two values), also where
+    # the command line sets it; a byte-order mark before the first name is read past.
+    lbl_scene_test(cli.scene_duplicate_adjacent "the scene file sets size twice \\(lines 1 and 2\\)" duplicate_adjacent.toml)
+    add_test(NAME cli.scene_duplicate_flag_too COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+        "-DREGEX=the scene file sets size twice \\(lines 1 and 2\\)"
+        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--size;8;--scene;${CMAKE_CURRENT_SOURCE_DIR}/cli/scenes/duplicate_adjacent.toml;--output;${CMAKE_CURRENT_BINARY_DIR}/scene-test.png"
+        -P ${LBL_EXPECT})
+    add_test(NAME cli.scene_byte_order_mark COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=lattice +12 x 12 x 12 = 1728 sites"
+        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--scene;${CMAKE_CURRENT_SOURCE_DIR}/cli/scenes/byte_order_mark.toml;--width;16;--height;12;--output;${CMAKE_CURRENT_BINARY_DIR}/scene-bom.png"
+        -P ${LBL_EXPECT})
     # Integers are decimal (tool.hpp's decimal_integer): a leading zero is no octal, 08 no error,
     # hexadecimal and numbers past 64 bits are refused (CLI11 alone reads 010 as 8, saturates).
     function(lbl_cloud_flag_test name status regex)
