@@ -62,14 +62,13 @@ void add_options(CLI::App& app, Options& o) {
                      "Phase function: cloud (water droplets of --droplet-diameter; the physical model's "
                      "default) or hg (Henyey-Greenstein of --g; the seed's)")
         ->check(CLI::IsMember({"hg", "cloud"}));
-    medium->add_option("--droplet-diameter", o.droplet_diameter, "Cloud droplet diameter in micrometres, 5 to 50")
-        ->capture_default_str();
+    medium->add_option("--droplet-diameter", o.droplet_diameter,
+                       "Cloud droplet diameter in micrometres, 5 to 50 (default 20); the cloud phase only");
     medium
         ->add_option("--truncation", o.truncation,
                      "Forward peak on the physical model's lattice: delta-m (moved into the unscattered beam, "
-                     "single scattering exact) or none")
-        ->check(CLI::IsMember({"delta-m", "none"}))
-        ->capture_default_str();
+                     "single scattering exact; the default) or none; the physical model only")
+        ->check(CLI::IsMember({"delta-m", "none"}));
     medium->add_option("--sun", o.sun, "Direction the sunlight travels, x,y,z (z up)")
         ->expected(3)
         ->delimiter(',')

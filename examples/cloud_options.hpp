@@ -40,9 +40,9 @@ struct Options {
     // paper's medium for the seed's.
     std::optional<double> sigma_s, sigma_a;
     double g = 0.0;
-    std::string model = "physical", lattice = "d3q19", truncation = "delta-m";
-    std::optional<std::string> phase;
-    double droplet_diameter = 20.0;
+    std::string model = "physical", lattice = "d3q19";
+    std::optional<std::string> phase, truncation;  ///< truncation: delta-m unless given
+    std::optional<double> droplet_diameter;        ///< 20 um unless given
     Vec sun{1.0, 0.0, -1.0};
     double sun_intensity = 10.0, sky = 0.15;
     // Solver

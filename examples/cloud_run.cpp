@@ -136,9 +136,16 @@ RunPlan plan_run(Options& o) {
     scene.sun = lbl::scene::Sun{{o.sun[0], o.sun[1], o.sun[2]}, o.sun_intensity};
     scene.sky = o.sky;
     scene.medium.phase = lbl::phase::parse_phase_kind(o.phase.value_or(seed || o.g != 0.0 ? "hg" : "cloud"));
-    scene.medium.droplet_diameter = o.droplet_diameter;
+    // What this medium does not use is refused, not ignored.
+    if (o.droplet_diameter && scene.medium.phase != lbl::phase::PhaseKind::cloud)
+        throw std::invalid_argument(
+            "--droplet-diameter applies to the cloud phase; this run's phase is "
+            "Henyey-Greenstein (--phase hg, --g, or the seed's model)");
+    if (o.truncation && seed)
+        throw std::invalid_argument("--truncation applies to the physical model; the seed's lights its phase as it is");
+    scene.medium.droplet_diameter = o.droplet_diameter.value_or(scene.medium.droplet_diameter);
     scene.lattice = lbl::scene::parse_lattice(o.lattice);
-    scene.truncation = lbl::scene::parse_truncation(o.truncation);
+    scene.truncation = lbl::scene::parse_truncation(o.truncation.value_or("delta-m"));
     scene.medium.validate();
     scene.medium.require_voxel_thickness(scene.voxel_size);
     lbl::scene::require_model_lattice(scene);

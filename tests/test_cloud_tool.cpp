@@ -217,6 +217,10 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
     refuses("--model seed --phase cloud", "the cloud phase function needs the physical model");
     refuses("--phase cloud --g 0.5", "leave g at 0");
     refuses("--droplet-diameter 2", "droplet diameter");
+    // A setting the medium does not use is refused (once ignored without a word).
+    refuses("--phase hg --droplet-diameter 30", "--droplet-diameter applies to the cloud phase");
+    refuses("--model seed --droplet-diameter 0", "--droplet-diameter applies to the cloud phase");
+    refuses("--model seed --truncation none", "--truncation applies to the physical model");
     refuses("--g 1", "g = 1");
     refuses("--tolerance 0", "tolerance = 0");
     // The voxel size is refused as itself, not later as a camera that cannot be placed.
