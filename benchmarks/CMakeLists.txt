@@ -81,6 +81,23 @@ add_test(NAME benchmarks.equal_time_smoke COMMAND ${CMAKE_COMMAND} -DSTATUS=0 -D
     "-DCHECK_2=lbl physical-d3q19 single\\+multiple +tolerance [0-9.e+-]+ +[0-9]+ steps +[0-9.]+ s: relative MSE ${LBL_NUMBER}|0|0.05"
     "-DCOMMAND=$<TARGET_FILE:lbl-equal-time>;--quick;--threads;1;--output;${CMAKE_CURRENT_BINARY_DIR}/equal-time-smoke.csv"
     -P ${LBL_EXPECT_VALUES})
+# The study tools' outputs: a bad one refused before the study (exit 2), a failed write named with
+# the system's reason (exit 1; once "done" with exit 0 on a full disk), --quick keeps what is given.
+set(LBL_EXPECT ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/a-file "")
+add_test(NAME benchmarks.equal_time_images_file COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+    "-DREGEX=--images .*a-file: it is a file, not a folder"
+    "-DCOMMAND=$<TARGET_FILE:lbl-equal-time>;--quick;--images;${CMAKE_CURRENT_BINARY_DIR}/a-file" -P ${LBL_EXPECT})
+add_test(NAME benchmarks.slab_table_output_under_file COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+    "-DREGEX=--output .*a-file/x.csv: cannot write: .*a-file is a file, not a directory"
+    "-DCOMMAND=$<TARGET_FILE:lbl-slab-table>;--quick;--output;${CMAKE_CURRENT_BINARY_DIR}/a-file/x.csv" -P ${LBL_EXPECT})
+if(EXISTS /dev/full)
+    add_test(NAME benchmarks.slab_table_full_disk COMMAND ${CMAKE_COMMAND} -DSTATUS=1
+        "-DREGEX=/dev/full: cannot write: No space left on device"
+        "-DCOMMAND=$<TARGET_FILE:lbl-slab-table>;--quick;--tau;0.5;--g;0;--photons;1000;--output;/dev/full" -P ${LBL_EXPECT})
+endif()
+add_test(NAME benchmarks.equal_time_quick_size COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=cloud 8\\^3, "
+    "-DCOMMAND=$<TARGET_FILE:lbl-equal-time>;--quick;--size;8;--no-full-size;--threads;1" -P ${LBL_EXPECT})
 
 # Time stepping over MPI ranks, the scaling study of docs/scaling.md; smoke: 2 ranks, a tiny lattice.
 if(TARGET lbl::mpi)

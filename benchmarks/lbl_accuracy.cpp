@@ -48,14 +48,6 @@ struct Row {
     double l2_error, max_error, seconds;
 };
 
-void write_text(const std::string& path, const std::string& text) {
-    lbl::io::write_atomically(path, [&](const std::string& temp) {
-        std::ofstream out(temp, std::ios::binary);
-        out << text;
-        if (!out.flush()) throw std::runtime_error(temp + ": write failed");
-    });
-}
-
 void write_rows(const std::string& path, const std::vector<Row>& rows) {
     std::ostringstream s;
     s << "method,n,dx,dt,steps,l2_error,max_error,seconds\n";
@@ -63,7 +55,7 @@ void write_rows(const std::string& path, const std::vector<Row>& rows) {
     for (const Row& r : rows)
         s << r.method << ',' << r.n << ',' << r.dx << ',' << r.dt << ',' << r.steps << ',' << r.l2_error << ','
           << r.max_error << ',' << r.seconds << '\n';
-    write_text(path, s.str());
+    lbl::tool::write_text(path, s.str());
 }
 
 /// Wall time of `solve` (which sets up and runs one solution), best of up to five runs for the
@@ -372,7 +364,7 @@ void write_lighting(const std::string& path, const std::vector<LightingRow>& row
     for (const LightingRow& r : rows)
         s << r.steps << ',' << r.seconds << ',' << r.residual << ',' << r.estimated_error << ',' << r.l1_error << ','
           << r.max_error << '\n';
-    write_text(path, s.str());
+    lbl::tool::write_text(path, s.str());
 }
 
 int run(const Options& o) {
@@ -402,10 +394,10 @@ int run(const Options& o) {
         const auto start = Clock::now();
         const LightingResult r = study_lighting(o.quick);
         write_lighting(path("lighting.csv"), r.rows);
-        write_text(path("lighting-reference.txt"),
-                   "reference_steps=" + std::to_string(r.reference_steps) +
-                       "\nreference_residual=" + lbl::format_value(r.reference_residual) +
-                       "\nreference_seconds=" + lbl::format_value(r.reference_seconds) + "\n");
+        lbl::tool::write_text(path("lighting-reference.txt"),
+                              "reference_steps=" + std::to_string(r.reference_steps) +
+                                  "\nreference_residual=" + lbl::format_value(r.reference_residual) +
+                                  "\nreference_seconds=" + lbl::format_value(r.reference_seconds) + "\n");
         // The row where the default tolerance was first met, and the last one.
         const LightingRow* at_default = nullptr;
         for (const LightingRow& row : r.rows)

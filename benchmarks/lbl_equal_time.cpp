@@ -120,10 +120,16 @@ int run(const Study& st) {
     std::printf("cloud %lld^3, %s per voxel, sun (%g, %g, %g)\n", st.size, scene.medium.describe().c_str(), st.sun[0],
                 st.sun[1], st.sun[2]);
 
-    std::FILE* csv = st.output.empty() ? stdout : std::fopen(st.output.c_str(), "w");
-    if (!csv) throw std::runtime_error("cannot write " + st.output);
-    std::fprintf(csv, "method,model,light,setting,seconds,rel_mse\n");
-    if (!st.images.empty()) std::filesystem::create_directories(st.images);
+    // The CSV: to stdout as it goes, or to --output whole once the study is done (a failed study
+    // leaves an earlier file as it was).
+    std::string csv;
+    auto row = [&](const char* format, auto... values) {
+        char line[512];
+        std::snprintf(line, sizeof line, format, values...);
+        if (st.output.empty()) std::fputs(line, stdout);
+        else csv += line;
+    };
+    row("method,model,light,setting,seconds,rel_mse\n");
     const lbl::render::ToneMap tone{0.5, lbl::render::ToneCurve::filmic};
     auto save = [&](const std::string& name, const lbl::render::Image& image) {
         if (!st.images.empty()) lbl::render::write_png(std::filesystem::path(st.images) / (name + ".png"), image, tone);
@@ -160,8 +166,7 @@ int run(const Study& st) {
         "reference: Monte Carlo, %lld samples per pixel in %.1f s; %zu cloud pixels of %d; its own noise "
         "(relative MSE) %.3g\n",
         reference.samples_per_pixel, reference.seconds, mask.size(), st.width * st.height, noise);
-    std::fprintf(csv, "reference,physical,all,%lld spp,%.4g,%.4g\n", reference.samples_per_pixel, reference.seconds,
-                 noise);
+    row("reference,physical,all,%lld spp,%.4g,%.4g\n", reference.samples_per_pixel, reference.seconds, noise);
 
     // Monte Carlo with less time: error against time.
     auto monte_carlo = [&](double seconds, std::uint64_t seed) {
@@ -177,7 +182,7 @@ int run(const Study& st) {
     for (double t : st.mc_seconds) {
         const auto mc = monte_carlo(t, ++seed);
         const double e = relative_mse(mc.radiance, reference.radiance, mask);
-        std::fprintf(csv, "monte_carlo,physical,all,%lld spp,%.4g,%.4g\n", mc.samples_per_pixel, mc.seconds, e);
+        row("monte_carlo,physical,all,%lld spp,%.4g,%.4g\n", mc.samples_per_pixel, mc.seconds, e);
         std::printf("monte carlo %6.2f s (%lld spp): relative MSE %.3g\n", mc.seconds, mc.samples_per_pixel, e);
     }
 
@@ -206,9 +211,9 @@ int run(const Study& st) {
             ++n;
         }
         noise = n > 0 ? noise / double(n) : 0.0;
-        std::fprintf(csv, "lbl_full_size,physical,single+multiple,%dx%d,%.4g,\n", big.width, big.height, seconds);
-        std::fprintf(csv, "monte_carlo_full_size_noise,physical,all,%lld spp %dx%d,%.4g,%.4g\n", mc.samples_per_pixel,
-                     big.width, big.height, mc.seconds, noise);
+        row("lbl_full_size,physical,single+multiple,%dx%d,%.4g,\n", big.width, big.height, seconds);
+        row("monte_carlo_full_size_noise,physical,all,%lld spp %dx%d,%.4g,%.4g\n", mc.samples_per_pixel, big.width,
+            big.height, mc.seconds, noise);
         std::printf(
             "  at %d x %d: lbl %.2f s; monte carlo in the same time %lld spp, its own noise (relative MSE) %.3g\n",
             big.width, big.height, seconds, mc.samples_per_pixel, noise);
@@ -270,8 +275,8 @@ int run(const Study& st) {
                 const double e = relative_mse(image, reference.radiance, mask);
                 if (!std::isfinite(e) || !light.report.converged) ++bad_runs;
                 const char* light_name = lattice_only ? "lattice" : "single+multiple";
-                std::fprintf(csv, "lbl,%s,%s,tolerance %g (%lld steps),%.4g,%.4g\n", name.c_str(), light_name, tol,
-                             light.report.steps, seconds, e);
+                row("lbl,%s,%s,tolerance %g (%lld steps),%.4g,%.4g\n", name.c_str(), light_name, tol,
+                    light.report.steps, seconds, e);
                 std::printf("lbl %-14s %-15s tolerance %-6g %5lld steps %6.2f s: relative MSE %.3g\n", name.c_str(),
                             light_name, tol, light.report.steps, seconds, e);
                 if (tol != st.tolerances.back()) continue;
@@ -279,8 +284,8 @@ int run(const Study& st) {
                 // Monte Carlo given the same time.
                 const auto mc = monte_carlo(seconds, ++seed);
                 const double emc = relative_mse(mc.radiance, reference.radiance, mask);
-                std::fprintf(csv, "monte_carlo_equal_time,%s,%s,%lld spp,%.4g,%.4g\n", name.c_str(), light_name,
-                             mc.samples_per_pixel, mc.seconds, emc);
+                row("monte_carlo_equal_time,%s,%s,%lld spp,%.4g,%.4g\n", name.c_str(), light_name, mc.samples_per_pixel,
+                    mc.seconds, emc);
                 std::printf("  monte carlo in the same %.2f s (%lld spp): relative MSE %.3g\n", mc.seconds,
                             mc.samples_per_pixel, emc);
                 if (model == lbl::scene::Model::physical && !lattice_only && st.full_size && !full_size_done) {
@@ -291,7 +296,7 @@ int run(const Study& st) {
             }
         }
     }
-    if (csv != stdout) std::fclose(csv);
+    if (!st.output.empty()) lbl::tool::write_text(st.output, csv);
     if (bad_runs > 0) {
         std::printf("equal-time summary: %d images with a non-finite error or unconverged lighting\n", bad_runs);
         return 1;
@@ -364,15 +369,29 @@ int main(int argc, char** argv) {
         for (double t : st.mc_seconds) lbl::require_in_range("--mc-seconds", t, lbl::Range{0.0, 1e6, lbl::Bound::open});
         for (double t : st.tolerances) lbl::require_in_range("--tolerances", t, lbl::Range{0.0, 1.0, lbl::Bound::open});
         if (st.tolerances.empty()) throw std::invalid_argument("--tolerances: give at least one");
-        if (quick) {
-            st.size = 24;
-            st.width = 32;
-            st.height = 24;
-            st.full_width = 64;
-            st.full_height = 48;
-            st.reference_seconds = 1;
-            st.mc_seconds = {0.1};
-            st.tolerances = {1e-3};
+        if (quick) {  // what the flags do not name
+            auto unless_given = [&](const char* flag, auto& value, auto quick_value) {
+                if (!app.count(flag)) value = quick_value;
+            };
+            unless_given("--size", st.size, 24LL);
+            unless_given("--width", st.width, 32);
+            unless_given("--height", st.height, 24);
+            unless_given("--full-width", st.full_width, 64);
+            unless_given("--full-height", st.full_height, 48);
+            unless_given("--reference-seconds", st.reference_seconds, 1.0);
+            unless_given("--mc-seconds", st.mc_seconds, std::vector<double>{0.1});
+            unless_given("--tolerances", st.tolerances, std::vector<double>{1e-3});
+        }
+        // The outputs, before the study's minutes: the CSV's path, the images' folder (made here).
+        lbl::tool::require_text_output("--output", st.output);
+        if (!st.images.empty()) {
+            std::error_code ec;
+            if (std::filesystem::exists(st.images, ec) && !std::filesystem::is_directory(st.images, ec))
+                throw std::invalid_argument("--images " + st.images + ": it is a file, not a folder");
+            std::filesystem::create_directories(st.images, ec);
+            if (ec)
+                throw std::invalid_argument("--images " + st.images + ": cannot create the folder: " + ec.message());
+            lbl::tool::require_text_output("--images", (std::filesystem::path(st.images) / "reference.png").string());
         }
         lbl::tool::set_threads(threads);
         return run(st);

@@ -63,38 +63,6 @@ struct Row {
     bool mc_agrees = false;  // R and T both within 3 standard errors of exact
 };
 
-void write_text(const std::string& path, const std::string& text) {
-    if (path == "-") {
-        std::cout << text << std::flush;
-        return;
-    }
-    // A device or pipe (/dev/null, a fifo) is written in place: renaming over it would replace it.
-    std::error_code ec;
-    if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
-        std::ofstream out(path, std::ios::binary);
-        out << text;
-        if (!out.flush()) throw std::runtime_error(path + ": write failed");
-        return;
-    }
-    lbl::io::write_atomically(path, [&](const std::string& temp) {
-        std::ofstream out(temp, std::ios::binary);
-        out << text;
-        if (!out.flush()) throw std::runtime_error(temp + ": write failed");
-    });
-}
-
-/// A bad output path is found before the run, not after many minutes of it.
-void require_writable_directory(const std::string& flag, const std::string& path) {
-    if (path.empty() || path == "-") return;
-    namespace fs = std::filesystem;
-    const fs::path p(path);
-    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec))
-        throw std::invalid_argument(flag + " " + path + ": the directory " + dir.string() + " does not exist");
-    if (fs::is_directory(p, ec)) throw std::invalid_argument(flag + " " + path + ": is a directory");
-}
-
 Row solve_row(double tau, double albedo, double g, const Options& o) {
     Row r{tau, albedo, g, {}, 0, {}, {}, {}, {}, false};
     auto start = Clock::now();
@@ -271,8 +239,8 @@ int run(Options o) {
     for (double tau : o.taus)
         for (double albedo : o.albedos)
             for (double g : o.gs) lbl::scene::SlabProblem{tau, albedo, g}.validate();
-    require_writable_directory("--output", o.output);
-    require_writable_directory("--markdown", o.markdown);
+    lbl::tool::require_text_output("--output", o.output);
+    lbl::tool::require_text_output("--markdown", o.markdown);
     if (o.threads > 0) omp_set_num_threads(o.threads);
 
     const std::size_t total = o.taus.size() * o.albedos.size() * o.gs.size();
@@ -300,8 +268,8 @@ int run(Options o) {
     double exact_seconds = 0;
     for (const Row& r : rows) exact_seconds += r.exact_seconds;
     const std::string text = summary(rows, exact_seconds);
-    write_text(o.output, csv(rows));
-    if (!o.markdown.empty()) write_text(o.markdown, markdown(rows, o, text));
+    lbl::tool::write_text(o.output, csv(rows));
+    if (!o.markdown.empty()) lbl::tool::write_text(o.markdown, markdown(rows, o, text));
     std::fprintf(stderr, "slab table summary (%.1f s in all, %zu rows):\n%s", seconds_since(start), rows.size(),
                  text.c_str());
     // The table keeps a failed lattice as one marked entry, but the run is not a success.

@@ -2,7 +2,10 @@
 // What every lbl command-line tool does alike: flags that do not parse and
 // parameters the library refuses both end with a message and exit status 2.
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <istream>
 #include <iterator>
 #include <map>
@@ -21,6 +24,7 @@
 #include <CLI/CLI.hpp>
 
 #include <lbl/core/validate.hpp>
+#include <lbl/io/atomic_file.hpp>
 
 namespace lbl::tool {
 
@@ -160,6 +164,39 @@ inline void read_integers_as_decimal(CLI::App& app) {
         if (type == "INT" || type == "UINT") option->transform(decimal_integer(type == "UINT"));
     }
     for (CLI::App* group : app.get_subcommands([](const CLI::App*) { return true; })) read_integers_as_decimal(*group);
+}
+
+/// Whether `path` names a device or pipe (/dev/null, a fifo): a text output written there in place.
+inline bool is_device(const std::string& path) {
+    std::error_code ec;
+    const auto status = std::filesystem::status(path, ec);
+    return std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&
+           !std::filesystem::is_directory(status);
+}
+
+/// A text output (a table, a CSV) checked before the work, as an output set checks a file (its
+/// folder, a directory in its place, write protection, its name's length); "" and "-" (stdout)
+/// and devices pass. Throws std::invalid_argument starting with the flag.
+inline void require_text_output(const std::string& flag, const std::string& path) {
+    if (path.empty() || path == "-" || is_device(path)) return;
+    if (const std::string problem = io::detail::output_problem(path); !problem.empty())
+        throw std::invalid_argument(flag + " " + problem);
+}
+
+/// Writes a text output whole: "-" to stdout, a device in place, a file atomically (whole or not at
+/// all). A failed write (a full disk) throws std::runtime_error with the system's reason.
+inline void write_text(const std::string& path, const std::string& text) {
+    auto write_to = [&](const std::string& file, const std::string& name) {
+        std::FILE* out = file == "-" ? stdout : std::fopen(file.c_str(), "wb");
+        if (!out) throw std::runtime_error(name + ": cannot write: " + std::strerror(errno));
+        const bool written = std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0;
+        const int error = errno;
+        const bool closed = out == stdout || std::fclose(out) == 0;
+        if (!written || !closed)
+            throw std::runtime_error(name + ": cannot write: " + std::strerror(written ? errno : error));
+    };
+    if (path == "-" || is_device(path)) return write_to(path, path);
+    io::write_atomically(path, [&](const std::string& temporary) { write_to(temporary, path); });
 }
 
 /// Parses the flags. Returns the exit status when the tool should stop now (help: 0, bad flags: 2).
