@@ -290,6 +290,18 @@ if(TARGET lbl-cloud)
         --size 8 --sigma-s 1e39 --sigma-a 1e39 --solver step)
     lbl_cloud_flag_test(cli.overflow_sun 2 "sun intensity = 1e\\+308 is outside the valid range \\[0, 1e\\+30\\]"
         --size 8 --sun-intensity 1e308 --solver step)
+    # Past the memory (the same limit on any machine): the largest lattice of the proportions that fits,
+    # not the lattice asked for (a n overflowed 64 bits); for an image too thin to keep its proportions,
+    # the widest of its height (once "not even a one-pixel image fits").
+    add_test(NAME cli.memory_huge_lattice COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+        "-DREGEX=the largest lattice of its proportions that fits is [1-9][0-9]?[0-9]?[0-9]? x [0-9]+ x [0-9]+\n"
+        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--size;4000000000000;--output;${CMAKE_CURRENT_BINARY_DIR}/flag-test.png"
+        -P ${LBL_EXPECT})
+    add_test(NAME cli.memory_thin_image COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+        "-DREGEX=a 2147483647 x 1 image needs .* the widest image of its height that fits is [0-9]+ x 1\n"
+        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--size;8;--width;2147483647;--height;1;--output;${CMAKE_CURRENT_BINARY_DIR}/flag-test.png"
+        -P ${LBL_EXPECT})
+    set_tests_properties(cli.memory_huge_lattice cli.memory_thin_image PROPERTIES ENVIRONMENT LBL_MEMORY_LIMIT=8G)
     # No light: the field never changes, which is exact (no "estimated error nan"), by either solver.
     lbl_cloud_flag_test(cli.no_light_step 0 "residual +0 \\(tolerance [0-9.e+-]+, converged\\); estimated error 0\n"
         --size 16 --sun-intensity 0 --sky 0 --solver step)

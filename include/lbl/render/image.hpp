@@ -75,11 +75,19 @@ struct Image {
         const double scale = available > other ? std::sqrt((available - other) / bytes(w, h)) : 0.0;
         const long long fw = std::max(0LL, static_cast<long long>(double(w) * scale)),
                         fh = std::max(0LL, static_cast<long long>(double(h) * scale));
-        require_memory("a " + std::to_string(w) + " x " + std::to_string(h) + " image",
-                       need, fw > 0 && fh > 0 ? "the largest image of its proportions that fits is " + std::to_string(fw) +
-                                                    " x " + std::to_string(fh)
-                                              : "not even a one-pixel image fits",
-                       available);
+        // An image too thin to keep its proportions below a pixel: the widest (tallest) at its height (width).
+        const double room = available > other ? (available - other) / bytes(1, 1) : 0.0;  // pixels that fit
+        std::string hint = "not even a one-pixel image fits";
+        if (fw > 0 && fh > 0)
+            hint = "the largest image of its proportions that fits is " + std::to_string(fw) + " x " +
+                   std::to_string(fh);
+        else if (double(h) <= room)
+            hint = "the widest image of its height that fits is " +
+                   std::to_string(static_cast<long long>(room / double(h))) + " x " + std::to_string(h);
+        else if (double(w) <= room)
+            hint = "the tallest image of its width that fits is " + std::to_string(w) + " x " +
+                   std::to_string(static_cast<long long>(room / double(w)));
+        require_memory("a " + std::to_string(w) + " x " + std::to_string(h) + " image", need, hint, available);
     }
 
     [[nodiscard]] std::size_t pixels() const {

@@ -171,7 +171,10 @@ template <class Bytes>
 Extents largest_fitting_extents(const Extents& e, Bytes&& bytes, double available) {
     const long long longest = std::max({e.nx, e.ny, e.nz});
     auto scaled = [&](long long n) {
-        auto axis = [&](long long a) { return std::max<long long>(1, (a * n + longest / 2) / longest); };
+        // a n / longest, rounded, in double: a n itself overflows 64 bits past 3e9 sites an edge.
+        auto axis = [&](long long a) {
+            return std::max<long long>(1, std::llround(double(a) * double(n) / double(longest)));
+        };
         return Extents{axis(e.nx), axis(e.ny), axis(e.nz)};
     };
     long long lo = 0, hi = longest;  // bytes(scaled(lo)) fits (lo = 0: nothing), scaled(hi) may not
