@@ -243,10 +243,14 @@ add_test(NAME cli.phase_no_finite_d COMMAND ${CMAKE_COMMAND} -DSTATUS=2
 
 # lbl-cloud's scene files (tests/cli/scenes): what is wrong, with its line; all before any run.
 if(TARGET lbl-cloud)
+    # lbl-cloud with the arguments after the regex: exits with `status`, its output matching `regex`.
+    function(lbl_cloud_test name status regex)
+        add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"
+            "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;${ARGN}" -P ${LBL_EXPECT})
+    endfunction()
+    set(scenes ${CMAKE_CURRENT_SOURCE_DIR}/cli/scenes)
     function(lbl_scene_test name regex scene)
-        add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=2 "-DREGEX=${regex}"
-            "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--scene;${CMAKE_CURRENT_SOURCE_DIR}/cli/scenes/${scene};--output;${CMAKE_CURRENT_BINARY_DIR}/scene-test.png"
-            -P ${LBL_EXPECT})
+        lbl_cloud_test(${name} 2 "${regex}" --scene ${scenes}/${scene} --output ${CMAKE_CURRENT_BINARY_DIR}/scene-test.png)
     endfunction()
     lbl_scene_test(cli.scene_duplicate "the scene file sets sigma-s twice \\(lines 2 and 5\\)" duplicate.toml)
     lbl_scene_test(cli.scene_no_equals "scene file line 3: expected name = value, not 'this line has no equals sign'"
@@ -262,19 +266,15 @@ if(TARGET lbl-cloud)
     # A name set on adjacent lines (which CLI11 joins into one setting of two values), also where
     # the command line sets it; a byte-order mark before the first name is read past.
     lbl_scene_test(cli.scene_duplicate_adjacent "the scene file sets size twice \\(lines 1 and 2\\)" duplicate_adjacent.toml)
-    add_test(NAME cli.scene_duplicate_flag_too COMMAND ${CMAKE_COMMAND} -DSTATUS=2
-        "-DREGEX=the scene file sets size twice \\(lines 1 and 2\\)"
-        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--size;8;--scene;${CMAKE_CURRENT_SOURCE_DIR}/cli/scenes/duplicate_adjacent.toml;--output;${CMAKE_CURRENT_BINARY_DIR}/scene-test.png"
-        -P ${LBL_EXPECT})
-    add_test(NAME cli.scene_byte_order_mark COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=lattice +12 x 12 x 12 = 1728 sites"
-        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--scene;${CMAKE_CURRENT_SOURCE_DIR}/cli/scenes/byte_order_mark.toml;--width;16;--height;12;--output;${CMAKE_CURRENT_BINARY_DIR}/scene-bom.png"
-        -P ${LBL_EXPECT})
+    lbl_cloud_test(cli.scene_duplicate_flag_too 2 "the scene file sets size twice \\(lines 1 and 2\\)"
+        --size 8 --scene ${scenes}/duplicate_adjacent.toml --output ${CMAKE_CURRENT_BINARY_DIR}/scene-test.png)
+    lbl_cloud_test(cli.scene_byte_order_mark 0 "lattice +12 x 12 x 12 = 1728 sites"
+        --scene ${scenes}/byte_order_mark.toml --width 16 --height 12 --output ${CMAKE_CURRENT_BINARY_DIR}/scene-bom.png)
     # Integers are decimal (tool.hpp's decimal_integer): a leading zero is no octal, 08 no error,
     # hexadecimal and numbers past 64 bits are refused (CLI11 alone reads 010 as 8, saturates).
     function(lbl_cloud_flag_test name status regex)
-        add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DSTATUS=${status} "-DREGEX=${regex}"
-            "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--width;16;--height;12;--output;${CMAKE_CURRENT_BINARY_DIR}/flag-test.png;${ARGN}"
-            -P ${LBL_EXPECT})
+        lbl_cloud_test(${name} ${status} "${regex}" --width 16 --height 12
+            --output ${CMAKE_CURRENT_BINARY_DIR}/flag-test.png ${ARGN})
     endfunction()
     lbl_cloud_flag_test(cli.decimal_leading_zero 0 "lattice +10 x 10 x 10 = 1000 sites" --size 010)
     lbl_cloud_flag_test(cli.decimal_zero_eight 0 "lattice +8 x 8 x 8 = 512 sites" --size 08)
@@ -293,14 +293,12 @@ if(TARGET lbl-cloud)
     # Past the memory (the same limit on any machine): the largest lattice of the proportions that fits,
     # not the lattice asked for (a n overflowed 64 bits); for an image too thin to keep its proportions,
     # the widest of its height (once "not even a one-pixel image fits").
-    add_test(NAME cli.memory_huge_lattice COMMAND ${CMAKE_COMMAND} -DSTATUS=2
-        "-DREGEX=the largest lattice of its proportions that fits is [1-9][0-9]?[0-9]?[0-9]? x [0-9]+ x [0-9]+\n"
-        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--size;4000000000000;--output;${CMAKE_CURRENT_BINARY_DIR}/flag-test.png"
-        -P ${LBL_EXPECT})
-    add_test(NAME cli.memory_thin_image COMMAND ${CMAKE_COMMAND} -DSTATUS=2
-        "-DREGEX=a 2147483647 x 1 image needs .* the widest image of its height that fits is [0-9]+ x 1\n"
-        "-DCOMMAND=$<TARGET_FILE:lbl-cloud>;--size;8;--width;2147483647;--height;1;--output;${CMAKE_CURRENT_BINARY_DIR}/flag-test.png"
-        -P ${LBL_EXPECT})
+    lbl_cloud_test(cli.memory_huge_lattice 2
+        "the largest lattice of its proportions that fits is [1-9][0-9]?[0-9]?[0-9]? x [0-9]+ x [0-9]+\n"
+        --size 4000000000000 --output ${CMAKE_CURRENT_BINARY_DIR}/flag-test.png)
+    lbl_cloud_test(cli.memory_thin_image 2
+        "a 2147483647 x 1 image needs .* the widest image of its height that fits is [0-9]+ x 1\n"
+        --size 8 --width 2147483647 --height 1 --output ${CMAKE_CURRENT_BINARY_DIR}/flag-test.png)
     set_tests_properties(cli.memory_huge_lattice cli.memory_thin_image PROPERTIES ENVIRONMENT LBL_MEMORY_LIMIT=8G)
     # No light: the field never changes, which is exact (no "estimated error nan"), by either solver.
     lbl_cloud_flag_test(cli.no_light_step 0 "residual +0 \\(tolerance [0-9.e+-]+, converged\\); estimated error 0\n"
