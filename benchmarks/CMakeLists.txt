@@ -96,6 +96,19 @@ if(EXISTS /dev/full)
         "-DREGEX=/dev/full: cannot write: No space left on device"
         "-DCOMMAND=$<TARGET_FILE:lbl-slab-table>;--quick;--tau;0.5;--g;0;--photons;1000;--output;/dev/full" -P ${LBL_EXPECT})
 endif()
+# A medium whose Monte Carlo paths outlast any budget is refused once the reference's first pass
+# runs past twice its time (it ran for minutes); a model's range is checked before the reference.
+add_test(NAME benchmarks.equal_time_thick_medium COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+    "-DREGEX=the Monte Carlo reference's paths outlast its time: [0-9]+ of 12288 in its first pass were cut"
+    "-DCOMMAND=$<TARGET_FILE:lbl-equal-time>;--quick;--models;physical;--sigma-s;1e6;--sigma-a;0;--reference-seconds;0.5;--threads;1"
+    -P ${LBL_EXPECT})
+set_tests_properties(benchmarks.equal_time_thick_medium PROPERTIES TIMEOUT 20)
+add_test(NAME benchmarks.equal_time_model_range_first COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+    "-DREGEX=the seed run \\(--models seed\\): sigma_s = 5 is outside" "-DREJECT=reference: Monte Carlo"
+    "-DCOMMAND=$<TARGET_FILE:lbl-equal-time>;--quick;--sigma-s;5;--threads;1" -P ${LBL_EXPECT})
+add_test(NAME benchmarks.equal_time_huge_image COMMAND ${CMAKE_COMMAND} -DSTATUS=2
+    "-DREGEX=a 100000 x 100000 image needs [0-9.]+ [GTP]B" "-DREJECT=reference: Monte Carlo"
+    "-DCOMMAND=$<TARGET_FILE:lbl-equal-time>;--quick;--width;100000;--height;100000;--threads;1" -P ${LBL_EXPECT})
 add_test(NAME benchmarks.equal_time_quick_size COMMAND ${CMAKE_COMMAND} -DSTATUS=0 "-DREGEX=cloud 8\\^3, "
     "-DCOMMAND=$<TARGET_FILE:lbl-equal-time>;--quick;--size;8;--no-full-size;--threads;1" -P ${LBL_EXPECT})
 

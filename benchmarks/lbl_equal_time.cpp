@@ -106,6 +106,18 @@ lbl::scene::Medium medium_of(const Study& st, lbl::scene::Model model) {
     return m;
 }
 
+/// What a Monte Carlo image holds a pixel: its two sums, then its image and standard error.
+constexpr double monte_carlo_bytes_per_pixel = 2.0 * sizeof(double) + 2.0 * lbl::render::Image::bytes_per_pixel;
+
+/// A Monte Carlo image given less time than its paths take is biased dark: said, not hidden.
+void warn_if_cut(const lbl::reference::ImageResult& r, double seconds) {
+    if (r.cut_paths > 0)
+        std::fprintf(stderr,
+                     "lbl-equal-time: warning: Monte Carlo in %.3g s: %lld paths cut at twice its time (%.3g s); "
+                     "its image is biased dark\n",
+                     seconds, r.cut_paths, r.seconds);
+}
+
 int run(const Study& st) {
     lbl::scene::Scene scene;
     scene.density = lbl::scene::generate_cloud(lbl::scene::cumulus(lbl::Extents{st.size, st.size, st.size}, 1));
@@ -119,6 +131,57 @@ int run(const Study& st) {
     sky.zenith = sky.horizon = Eigen::Vector3d::Constant(sky_radiance);
     std::printf("cloud %lld^3, %s per voxel, sun (%g, %g, %g)\n", st.size, scene.medium.describe().c_str(), st.sun[0],
                 st.sun[1], st.sun[2]);
+
+    // The lattice runs: each model (the physical one on each lattice), at each tolerance, the image
+    // in both lighting modes. Every run's scene and memory are checked before the reference's
+    // minutes: each model's range, the lattices, the images (the reference's two beside a Monte
+    // Carlo image's sums and pair, or the renderer's rays and image).
+    struct Run {
+        lbl::scene::Model model;
+        lbl::scene::LatticeKind lattice;
+        lbl::scene::Truncation truncation;
+        bool directional;
+        std::string name;  // "seed", "physical-d3q19", with "-none" and "-isotropic" where they differ
+    };
+    std::vector<Run> runs;
+    for (const std::string& m : st.models) {
+        if (m == "seed") {
+            runs.push_back(
+                {lbl::scene::Model::seed, lbl::scene::LatticeKind::d3q19, lbl::scene::Truncation::none, false, "seed"});
+            continue;
+        }
+        for (const std::string& l : st.lattices)
+            for (const std::string& t : st.truncations)
+                for (const std::string& i : st.in_scattering)
+                    runs.push_back(
+                        {lbl::scene::Model::physical, lbl::scene::parse_lattice(l), lbl::scene::parse_truncation(t),
+                         i == "directional",
+                         "physical-" + l + (t == "delta-m" ? "" : "-" + t) + (i == "directional" ? "" : "-" + i)});
+    }
+    for (const Run& r : runs) try {
+            lbl::scene::Scene checked = scene;
+            checked.medium = medium_of(st, r.model);
+            checked.lattice = r.lattice;
+            checked.truncation = r.truncation;
+            checked.validate();
+            lbl::scene::require_model_lattice(checked);
+            lbl::scene::LightingSettings ls;
+            ls.directional = r.directional;
+            lbl::scene::require_lighting_memory(checked, ls.parts(), lbl::scene::BackendKind::cpu);
+        } catch (const lbl::MemoryRefused&) {
+            throw;
+        } catch (const std::invalid_argument& e) {
+            throw std::invalid_argument("the " + r.name + " run (--models " +
+                                        (r.model == lbl::scene::Model::seed ? "seed" : "physical") + "): " + e.what());
+        }
+    const double image_per_pixel = 2.0 * lbl::render::Image::bytes_per_pixel +
+                                   std::max(monte_carlo_bytes_per_pixel, lbl::render::rendering_bytes_per_pixel);
+    lbl::render::Image::require_memory_for(st.width, st.height, 0.0, lbl::available_memory_bytes(), image_per_pixel);
+    if (st.full_size)
+        lbl::render::Image::require_memory_for(
+            st.full_width, st.full_height, double(st.width) * double(st.height) * image_per_pixel,
+            lbl::available_memory_bytes(),
+            std::max(monte_carlo_bytes_per_pixel, lbl::render::rendering_bytes_per_pixel));
 
     // The CSV: to stdout as it goes, or to --output whole once the study is done (a failed study
     // leaves an earlier file as it was).
@@ -145,6 +208,14 @@ int run(const Study& st) {
     ref_settings.forward_cone_degrees = st.forward_cone;
     ref_settings.pixel_centres = true;
     const auto reference = lbl::reference::render_image(volume, lighting, camera, ref_settings);
+    if (reference.cut_paths > 0)
+        throw std::invalid_argument(
+            "the Monte Carlo reference's paths outlast its time: " + std::to_string(reference.cut_paths) + " of " +
+            std::to_string(std::int64_t(st.width) * st.height * reference.samples_per_pixel) +
+            " in its first pass were cut after " + std::to_string(int(reference.seconds)) + " s (--reference-seconds " +
+            lbl::format_value(st.reference_seconds) + ", the first pass cut at twice " + "that); in this medium (" +
+            scene.medium.describe() +
+            ") a path scatters too often to finish; give more --reference-seconds or a thinner medium");
     const auto mask = cloud_pixels(reference.radiance);
     double noise = 0;
     for (std::size_t i : mask) {
@@ -176,7 +247,9 @@ int run(const Study& st) {
         s.time_budget_seconds = seconds;
         s.samples_per_pixel = 1;
         s.seed = seed;
-        return lbl::reference::render_image(volume, lighting, camera, s);
+        auto result = lbl::reference::render_image(volume, lighting, camera, s);
+        warn_if_cut(result, seconds);
+        return result;
     };
     std::uint64_t seed = 100;
     for (double t : st.mc_seconds) {
@@ -202,6 +275,7 @@ int run(const Study& st) {
         s.samples_per_pixel = 1;
         s.seed = 7;
         const auto mc = lbl::reference::render_image(volume, lighting, big, s);
+        warn_if_cut(mc, seconds);
         double noise = 0;
         long long n = 0;
         for (std::size_t i = 0; i < std::size_t(big.width) * std::size_t(big.height); ++i) {
@@ -219,30 +293,6 @@ int run(const Study& st) {
             big.width, big.height, seconds, mc.samples_per_pixel, noise);
     };
 
-    // The lattice, each model (the physical one on each lattice), at each tolerance; the image in
-    // both lighting modes.
-    struct Run {
-        lbl::scene::Model model;
-        lbl::scene::LatticeKind lattice;
-        lbl::scene::Truncation truncation;
-        bool directional;
-        std::string name;  // "seed", "physical-d3q19", with "-none" and "-isotropic" where they differ
-    };
-    std::vector<Run> runs;
-    for (const std::string& m : st.models) {
-        if (m == "seed") {
-            runs.push_back(
-                {lbl::scene::Model::seed, lbl::scene::LatticeKind::d3q19, lbl::scene::Truncation::none, false, "seed"});
-            continue;
-        }
-        for (const std::string& l : st.lattices)
-            for (const std::string& t : st.truncations)
-                for (const std::string& i : st.in_scattering)
-                    runs.push_back(
-                        {lbl::scene::Model::physical, lbl::scene::parse_lattice(l), lbl::scene::parse_truncation(t),
-                         i == "directional",
-                         "physical-" + l + (t == "delta-m" ? "" : "-" + t) + (i == "directional" ? "" : "-" + i)});
-    }
     bool full_size_done = false;
     int bad_runs = 0;  // images with a non-finite error or lighting that did not converge
     for (const Run& run : runs) {

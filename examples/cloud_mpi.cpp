@@ -15,6 +15,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -31,6 +33,7 @@
 #include <lbl/scene/cloud_generator.hpp>
 
 #include "cloud_parts.hpp"
+#include "out_of_memory.hpp"
 
 namespace lbl::cloud {
 
@@ -43,7 +46,7 @@ std::string rank_file(const std::string& path, int rank) {
     return (p.parent_path() / (stem + p.extension().string())).string();
 }
 
-/// Bytes a rank holds per site of its local lattice, the most of its two phases. Lighting: the
+/// Bytes a rank holds per site of its local lattice in its two phases. Lighting: the
 /// populations (in place), the density (its region and the local copy), the steady state's two
 /// fields of the residual and the stepper's own, the sun's source and uncollided light, and the
 /// fields handed out, taken while the populations are held. Rendering: the density, those fields,
@@ -51,7 +54,10 @@ std::string rank_file(const std::string& path, int rank) {
 /// the ranks (mpi::sun_transmittance: two doubles, the owned transmittance and two masks a site;
 /// without them the estimate was 8% under the peak at 256^3). (The default cloud at 512^3 on 2
 /// ranks: 188 bytes a site, 12.7 GB a rank; it was killed for memory at 12.2 GB.)
-double bytes_per_local_site(const RunPlan& plan, bool directional) {
+struct SiteBytes {
+    double lighting = 0.0, rendering = 0.0;
+};
+SiteBytes bytes_per_local_site(const RunPlan& plan, bool directional) {
     const double q = plan.scene.lattice == scene::LatticeKind::d3q27 ? 27.0 : 19.0;
     const double by_direction = directional ? q * sizeof(float) : 0.0;
     const double fields = 2.0 * sizeof(float) + by_direction;  // total and uncollided, and by direction
@@ -59,7 +65,7 @@ double bytes_per_local_site(const RunPlan& plan, bool directional) {
     const double march = 2.0 * sizeof(double) + sizeof(float) + 2.0;
     const double rendering =
         2.0 * sizeof(float) + fields + (plan.rendered ? 2.0 * sizeof(float) + by_direction + march : 0.0);
-    return std::max(lighting, rendering);
+    return {lighting, rendering};
 }
 
 }  // namespace
@@ -71,17 +77,21 @@ int run_over_ranks(Options o) {
     int rank = 0, ranks = 1;
     MPI_Comm_rank(world, &rank);
     MPI_Comm_size(world, &ranks);
-    RunPlan plan = plan_run(o);
+    // Every check is made by every rank, each ending as every other does (mpi::agree).
+    RunPlan plan;
+    mpi::agree(world, [&] {
+        plan = plan_run(o);
+        if (plan.backend != scene::BackendKind::cpu)
+            throw std::invalid_argument("--backend gl runs on one rank; over MPI ranks lbl lights on the CPU");
+        if (plan.settings.solver == scene::Solver::sweep && !plan.auto_solver)
+            throw std::invalid_argument(
+                "--solver sweep runs on one rank: over MPI ranks the lighting steps in time "
+                "(--solver step)");
+        if (plan.settings.storage != scene::Storage::float32)
+            throw std::invalid_argument("--storage half runs on one rank: over MPI ranks populations are float");
+    });
     scene::Scene& scene = plan.scene;
     scene::LightingSettings& settings = plan.settings;
-    if (plan.backend != scene::BackendKind::cpu)
-        throw std::invalid_argument("--backend gl runs on one rank; over MPI ranks lbl lights on the CPU");
-    if (settings.solver == scene::Solver::sweep && !plan.auto_solver)
-        throw std::invalid_argument(
-            "--solver sweep runs on one rank: over MPI ranks the lighting steps in time "
-            "(--solver step)");
-    if (settings.storage != scene::Storage::float32)
-        throw std::invalid_argument("--storage half runs on one rank: over MPI ranks populations are float");
     settings.solver = scene::Solver::step;
     if (rank != 0) settings.steady.progress = 0;  // rank 0 reports for all
     const scene::KernelTable kernels = kernels::lbl_kernels();
@@ -106,12 +116,16 @@ int run_over_ranks(Options o) {
         mpi::require_success(MPI_Bcast(header, 9, MPI_LONG_LONG, 0, world), "MPI_Bcast");
         file.extents = Extents{header[0], header[1], header[2]};
         for (int k = 0; k < 6; ++k) file.vdb_box[std::size_t(k)] = std::int32_t(header[3 + k]);
-        const Extents lattice = lattice_extents(o.volume, file);
-        extents[0] = lattice.nx, extents[1] = lattice.ny, extents[2] = lattice.nz;
-        source = file_source(o.volume, file);
+        mpi::agree(world, [&] {
+            const Extents lattice = lattice_extents(o.volume, file);
+            extents[0] = lattice.nx, extents[1] = lattice.ny, extents[2] = lattice.nz;
+            source = file_source(o.volume, file);
+        });
     }
     scene.extents = Extents{extents[0], extents[1], extents[2]};
-    const mpi::CartesianGrid grid(world, scene.extents, Boundaries::open());
+    std::optional<mpi::CartesianGrid> blocks;
+    mpi::agree(world, [&] { blocks.emplace(world, scene.extents, Boundaries::open()); });
+    const mpi::CartesianGrid& grid = *blocks;
     const mpi::Block& block = grid.block();
 
     // Every rank's part fits in what the rank may hold (LBL_MEMORY_LIMIT, its cgroup, RLIMIT_AS),
@@ -120,8 +134,16 @@ int run_over_ranks(Options o) {
     MPI_Comm node = MPI_COMM_NULL;
     mpi::require_success(MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node),
                          "MPI_Comm_split_type");
+    settle_address_space();
     const double held = resident_bytes();  // the libraries and MPI's buffers, before the run
-    double need = bytes_per_local_site(plan, directional) * double(block.local().sites());
+    const double mapped = mapped_bytes();
+    const SiteBytes per_site = bytes_per_local_site(plan, directional);
+    const double local_sites = double(block.local().sites());
+    // The image while it is rendered (every rank holds every pixel's rays) and written (rank 0).
+    const double image_per_pixel = mpi::rendering_bytes_per_pixel(ranks);
+    const double pixels = plan.rendered ? double(o.image.width) * double(o.image.height) : 0.0;
+    double need = std::max(per_site.lighting * local_sites,
+                           per_site.rendering * local_sites + pixels * image_per_pixel);
     // Before the lighting, a generated cloud's automaton on the rank's block and its halo, or the
     // rank's part of a file.
     const scene::CloudParameters cloud = scene::cumulus(scene.extents, o.volume.seed);
@@ -136,7 +158,15 @@ int run_over_ranks(Options o) {
         const std::string what = "lighting a " + dims(scene.extents) + " lattice over " + std::to_string(ranks) +
                                  " ranks";
         const std::string hint = "more machines, fewer ranks a machine, or a smaller --size";
+        if (pixels > double(std::numeric_limits<int>::max()))
+            throw std::invalid_argument("--width " + std::to_string(o.image.width) + " --height " +
+                                        std::to_string(o.image.height) + ": over MPI ranks an image has at most " +
+                                        "2147483647 (2^31 - 1) pixels");
+        if (plan.rendered)
+            render::Image::require_memory_for(o.image.width, o.image.height, per_site.rendering * local_sites,
+                                              available_memory_bytes(), image_per_pixel);
         require_memory(what + " (a rank's part)", need, hint);
+        lbl::tool::memory_context() = "a rank's part of " + what + ", " + format_bytes(need) + " estimated";
         const double machine = std::min(lbl::detail::proc_kilobytes("/proc/meminfo", "MemAvailable"),
                                         lbl::detail::cgroup_memory_left());
         if (node_ranks > 1 && std::isfinite(machine))
@@ -171,7 +201,7 @@ int run_over_ranks(Options o) {
     dense.hi = hi;
     std::optional<render::Camera> camera;
     if (plan.rendered) {
-        camera = camera_for(o.image, dense, scene.extents, scene.voxel_size);
+        mpi::agree(world, [&] { camera = camera_for(o.image, dense, scene.extents, scene.voxel_size); });
         if (rank == 0 && !camera_sees_volume(*camera, scene.extents, scene.voxel_size))
             std::fprintf(stderr,
                          "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
@@ -233,9 +263,10 @@ int run_over_ranks(Options o) {
     mpi::agree(world, [&] { outputs.commit(); });
 
     // What the ranks did, summed or at their largest.
-    double per_rank[5] = {exchanged.seconds, exchanged.halo_bytes_per_step, peak_resident_bytes(), need, held};
-    double largest[5] = {0, 0, 0, 0, 0};
-    mpi::require_success(MPI_Reduce(per_rank, largest, 5, MPI_DOUBLE, MPI_MAX, 0, world), "MPI_Reduce");
+    double per_rank[6] = {exchanged.seconds, exchanged.halo_bytes_per_step, peak_resident_bytes(), need, held,
+                          mapped + need};
+    double largest[6] = {0, 0, 0, 0, 0, 0};
+    mpi::require_success(MPI_Reduce(per_rank, largest, 6, MPI_DOUBLE, MPI_MAX, 0, world), "MPI_Reduce");
     double halo_total = 0.0;
     mpi::require_success(MPI_Reduce(&exchanged.halo_bytes_per_step, &halo_total, 1, MPI_DOUBLE, MPI_SUM, 0, world),
                          "MPI_Reduce");
@@ -269,9 +300,10 @@ int run_over_ranks(Options o) {
         std::printf("  %-15s %.2f s\n", "total", total_seconds);
         std::printf(
             "  %-15s %s peak resident on the largest rank, %s estimated a rank before the run (%s for the run "
-            "beside the %s held then)\n",
+            "beside the %s held then)%s\n",
             "memory", format_bytes(largest[2]).c_str(), format_bytes(largest[3] + largest[4]).c_str(),
-            format_bytes(largest[3]).c_str(), format_bytes(largest[4]).c_str());
+            format_bytes(largest[3]).c_str(), format_bytes(largest[4]).c_str(),
+            address_space(largest[5] - largest[3], largest[3]).c_str());
         std::string files;
         for (const auto& f : written) files += (files.empty() ? "" : ", ") + f;
         if (!vdb.empty()) files += (files.empty() ? "" : ", ") + std::string("one .vdb a rank");

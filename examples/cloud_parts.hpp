@@ -129,6 +129,10 @@ void print_medium(const scene::Scene& scene, const scene::Illumination& light);
 /// run measured one (a decay rate takes two falling residuals), else why there is none.
 void print_residual(const scene::SteadyStateReport& report, double tolerance);
 
+/// Where an address-space limit is set (ulimit -v), the summary's words on it: the limit and the
+/// estimate against it, the run's `estimate` beside what was `mapped` at the check; else "".
+std::string address_space(double mapped, double estimate);
+
 /// The residual's history as --history writes it (a CSV line per residual check or sweep).
 void write_history(const std::string& file, const scene::SteadyStateReport& report);
 

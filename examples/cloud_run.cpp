@@ -21,6 +21,7 @@
 #endif
 
 #include "cloud_parts.hpp"
+#include "out_of_memory.hpp"
 
 namespace lbl::cloud {
 
@@ -76,6 +77,15 @@ void print_residual(const scene::SteadyStateReport& r, double tolerance) {
     else std::snprintf(estimate, sizeof estimate, "no error estimate (no two falling residuals to measure a rate)");
     std::printf("  %-15s %.3g (tolerance %.3g, %s); %s\n", "residual", r.residual, tolerance,
                 r.converged ? "converged" : "NOT converged", estimate);
+}
+
+std::string address_space(double mapped, double estimate) {
+    if (!address_space_limited()) return "";
+    rlimit limit{};
+    ::getrlimit(RLIMIT_AS, &limit);
+    return "; under the address-space limit of " + std::to_string(limit.rlim_cur / 1024) +
+           " kB (ulimit -v): " + std::to_string((long long)((mapped + estimate) / 1024.0)) +
+           " kB estimated, the run beside the " + std::to_string((long long)(mapped / 1024.0)) + " kB mapped then";
 }
 
 /// The residual as the report holds it: a line per residual check of the steps (every few steps, per
@@ -196,7 +206,8 @@ int run(Options o) {
     // and the image must fit in memory together.
     lbl::scene::OtherMemory besides;
     std::string solver_note;
-    double resident_at_check = 0.0;
+    double resident_at_check = 0.0, mapped_at_check = 0.0;
+    lbl::settle_address_space();
     auto check_memory = [&](const lbl::Extents& e) {
         const bool directional = settings.directional && !lbl::scene::lattice_medium(scene).medium.isotropic();
         const double q = scene.lattice == lbl::scene::LatticeKind::d3q27 ? 27.0 : 19.0;
@@ -209,20 +220,33 @@ int run(Options o) {
         const double render = rendered ? sizeof(float) * (2.0 + (directional ? q : 0.0)) : 0.0;
         const double light_file = o.vdb.empty() ? 0.0 : sizeof(float) * (directional ? q + 3.0 + 6.0 : 3.0);
         besides.after_per_site = std::max(render, light_file);
-        besides.after_fixed = rendered ? lbl::render::Image::bytes(o.image.width, o.image.height) : 0.0;
-        if (rendered) lbl::render::Image::require_memory_for(o.image.width, o.image.height);
+        const double pixels = double(o.image.width) * double(o.image.height);
+        besides.after_fixed = rendered ? pixels * lbl::render::rendering_bytes_per_pixel : 0.0;
+        if (rendered)
+            lbl::render::Image::require_memory_for(o.image.width, o.image.height, 0.0, lbl::available_memory_bytes(),
+                                                   lbl::render::rendering_bytes_per_pixel);
         resident_at_check = lbl::resident_bytes();
+        mapped_at_check = lbl::mapped_bytes();
         const lbl::scene::LatticeShape shape{e, true};
         // --solver auto: time stepping where the sweeps' two buffers do not fit and its one does.
+        bool fits = false;
         if (auto_solver && settings.solver == lbl::scene::Solver::sweep) try {
                 lbl::scene::require_lighting_memory(scene, settings.parts(), backend_kind, shape, besides);
-                return;
+                fits = true;
             } catch (const lbl::MemoryRefused& refused) {
                 settings.solver = lbl::scene::Solver::step;
                 solver_note = " (--solver auto: time stepping, as the sweeps' memory does not fit: " +
                               lbl::format_bytes(refused.needed()) + " needed)";
             }
-        lbl::scene::require_lighting_memory(scene, settings.parts(), backend_kind, shape, besides);
+        if (!fits) lbl::scene::require_lighting_memory(scene, settings.parts(), backend_kind, shape, besides);
+        lbl::tool::memory_context() =
+            "a " + dims(e) + " lattice" +
+            (rendered ? " and a " + std::to_string(o.image.width) + " x " + std::to_string(o.image.height) + " image"
+                      : "") +
+            ", " +
+            lbl::format_bytes(besides.peak_with(
+                lbl::scene::lighting_memory(scene, settings.parts(), backend_kind, shape), double(e.sites()))) +
+            " estimated beside the " + lbl::format_bytes(resident_at_check) + " held";
     };
     const auto load_start = std::chrono::steady_clock::now();
     std::string source;
@@ -294,10 +318,10 @@ int run(Options o) {
     std::printf("  %-15s %.2f s\n", "total", since(start));
     const double estimate = besides.peak_with(lbl::scene::lighting_memory(scene, settings.parts(), backend_kind),
                                               double(scene.extents.sites()));
-    std::printf("  %-15s %s peak resident, %s estimated before the run (%s for the run beside the %s held then)\n",
+    std::printf("  %-15s %s peak resident, %s estimated before the run (%s for the run beside the %s held then)%s\n",
                 "memory", lbl::format_bytes(lbl::peak_resident_bytes()).c_str(),
                 lbl::format_bytes(resident_at_check + estimate).c_str(), lbl::format_bytes(estimate).c_str(),
-                lbl::format_bytes(resident_at_check).c_str());
+                lbl::format_bytes(resident_at_check).c_str(), address_space(mapped_at_check, estimate).c_str());
     std::string files;
     for (const auto& f : written) files += (files.empty() ? "" : ", ") + f;
     std::printf("  %-15s %s\n", "files", files.empty() ? "none" : files.c_str());

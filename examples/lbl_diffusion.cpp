@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -31,6 +30,9 @@ struct Options {
     std::string dump_shaders;
     int threads = 0;
 };
+
+/// The file --dump-shaders writes the generated shader to.
+std::string shader_path(const Options& o) { return o.dump_shaders + "/stream_collide.comp"; }
 
 /// D is measured from the variance growth between steps/2 and steps; until the slowest transient
 /// mode has died out the variance carries it, and D_measured with it (docs/theory.md, section 9).
@@ -67,10 +69,9 @@ int run(const Options& o, const Collision& collision, std::optional<double> form
 #if LBL_WITH_GL
         if constexpr (std::is_same_v<T, float>) {
             if (!o.dump_shaders.empty()) {
-                const std::string path = o.dump_shaders + "/stream_collide.comp";
-                std::ofstream out(path);
-                out << lbl::glsl::stream_collide_shader<L>(collision, extents, lbl::Boundaries::periodic(), false);
-                if (!out.flush()) throw std::runtime_error("could not write " + path);
+                const std::string path = shader_path(o);
+                lbl::tool::write_text(
+                    path, lbl::glsl::stream_collide_shader<L>(collision, extents, lbl::Boundaries::periodic(), false));
                 std::fprintf(stderr, "lbl-diffusion: wrote %s\n", path.c_str());
             }
             const auto context = lbl::gl::Context::create(o.gl_platform);
@@ -135,6 +136,7 @@ int dispatch(Options o) {
     } else if (!o.dump_shaders.empty()) {
         throw std::invalid_argument("--dump-shaders needs --backend gl");
     }
+    if (!o.dump_shaders.empty()) lbl::tool::require_text_output("--dump-shaders", shader_path(o));
     if (o.steps < 2) throw std::invalid_argument("--steps = " + std::to_string(o.steps) + " must be at least 2");
 
     return lbl::tool::with_model(o.model, [&](const auto& c) {

@@ -4,12 +4,16 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <filesystem>
+#include <iostream>
 #include <istream>
 #include <iterator>
 #include <map>
 #include <memory>
+#include <new>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -25,6 +29,8 @@
 
 #include <lbl/core/validate.hpp>
 #include <lbl/io/atomic_file.hpp>
+
+#include "out_of_memory.hpp"
 
 namespace lbl::tool {
 
@@ -199,13 +205,14 @@ inline void write_text(const std::string& path, const std::string& text) {
     io::write_atomically(path, [&](const std::string& temporary) { write_to(temporary, path); });
 }
 
-/// Parses the flags. Returns the exit status when the tool should stop now (help: 0, bad flags: 2).
-inline std::optional<int> parse(CLI::App& app, int argc, char** argv) {
+/// Parses the flags. Returns the exit status when the tool should stop now (help: 0, bad flags: 2);
+/// what is wrong goes to `err`.
+inline std::optional<int> parse(CLI::App& app, int argc, char** argv, std::ostream& err = std::cerr) {
     read_integers_as_decimal(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
-        return app.exit(e);
+        return app.exit(e, std::cout, err);
     } catch (const CLI::ConfigError& e) {
         // CLI11 reports a scene-file name that is no setting as "INI was not able to parse <name>".
         constexpr std::string_view extras = "INI was not able to parse ";
@@ -216,28 +223,52 @@ inline std::optional<int> parse(CLI::App& app, int argc, char** argv) {
             if (name.ends_with(".++")) {
                 name.resize(name.size() - 3);
                 app.exit(CLI::ConversionError("the scene file has a section [" + name +
-                                              "]; its settings are not grouped in sections"));
+                                              "]; its settings are not grouped in sections"),
+                         std::cout, err);
             } else {
                 app.exit(CLI::ConversionError("the scene file sets " + name + scene->lines(name) +
-                                              ", which is no setting of this tool (--help lists them)"));
+                                              ", which is no setting of this tool (--help lists them)"),
+                         std::cout, err);
             }
         } else {
-            app.exit(e);
+            app.exit(e, std::cout, err);
         }
         return 2;
     } catch (const CLI::ParseError& e) {
-        app.exit(e);
+        app.exit(e, std::cout, err);
         return 2;
     }
     return std::nullopt;
 }
 
 /// Runs the tool's body. An invalid parameter is printed as "<tool>: error: ..." with exit
-/// status 2; any other failure (no GL, a shader the driver rejects) the same way with status 1.
+/// status 2, as is memory that runs out past the estimate; any other failure (no GL, a shader the
+/// driver rejects) the same way with status 1.
 template <class Body>
 int run(std::string_view name, Body&& body) {
+    // Memory that runs out inside a parallel region cannot be caught there: std::terminate, where
+    // it is said as run() says it (the sizes, status 2) instead of a bare abort.
+    static std::string tool_name;
+    tool_name = name;
+    std::set_terminate([] {
+        if (const std::exception_ptr e = std::current_exception()) try {
+                std::rethrow_exception(e);
+            } catch (const std::bad_alloc&) {
+                std::fprintf(stderr, "%s: error: %s\n", tool_name.c_str(), out_of_memory_message().c_str());
+                std::fflush(stderr);
+                std::_Exit(2);
+            } catch (const std::exception& failure) {
+                std::fprintf(stderr, "%s: error: %s\n", tool_name.c_str(), failure.what());
+            } catch (...) {
+            }
+        std::abort();
+    });
     try {
         return body();
+    } catch (const std::bad_alloc&) {
+        const std::string message = out_of_memory_message();
+        std::fprintf(stderr, "%.*s: error: %s\n", static_cast<int>(name.size()), name.data(), message.c_str());
+        return 2;
     } catch (const std::invalid_argument& e) {
         std::fprintf(stderr, "%.*s: error: %s\n", static_cast<int>(name.size()), name.data(), e.what());
         return 2;

@@ -232,6 +232,12 @@ if(TARGET lbl::gl)
     lbl_cli_test(cli.gl_double 2 "--backend gl computes in float" --backend gl --precision double)
     lbl_cli_test(cli.gl_dump_shaders 0 "wrote .*stream_collide\\.comp"
         --backend gl --size 8 --steps 4 --dump-shaders ${CMAKE_CURRENT_BINARY_DIR})
+    # A folder that takes no new file (even root's: /proc): refused before the run, not after it.
+    if(EXISTS /proc/self)
+        lbl_cli_test(cli.gl_dump_shaders_unwritable 2
+            "--dump-shaders /proc/stream_collide.comp: cannot write: a file cannot be made in /proc"
+            --backend gl --size 8 --steps 4 --dump-shaders /proc)
+    endif()
 endif()
 # lbl-phase: the table and its error estimate (Green-Kubo against formula (8) at g = 0); a medium whose
 # D no double holds is refused before the table, not printed as nan or inf.

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -676,7 +678,7 @@ TEST_CASE("lbl-cloud refuses a lattice or an image larger than the memory it may
     const Result image = run_tool("--size 12 --width 100000 --height 100000 --output " + png.string(),
                                   "LBL_MEMORY_LIMIT=4G ");
     CHECK(image.status == 2);
-    CHECK_THAT(image.err, Catch::Matchers::Contains("a 100000 x 100000 image needs 150 GB") &&
+    CHECK_THAT(image.err, Catch::Matchers::Contains("a 100000 x 100000 image needs 290 GB") &&
                               Catch::Matchers::Contains("the largest image of its proportions that fits is "));
     CHECK_FALSE(fs::exists(png));
     const Result bad = run_tool("--size 12 --output " + png.string(), "LBL_MEMORY_LIMIT=lots ");
@@ -720,17 +722,93 @@ TEST_CASE("lbl-cloud's memory estimate, made before the run, is what the run hol
     }
 }
 
+namespace {
+
+/// The address space lbl-cloud estimates for the run under `ulimit -v` (its summary's "N kB
+/// estimated"), in kB; 0 where the line is missing.
+long long address_space_estimate(const std::string& out) {
+    const std::regex line("under the address-space limit of [0-9]+ kB \\(ulimit -v\\): ([0-9]+) kB estimated");
+    std::smatch m;
+    return std::regex_search(out, m, line) ? std::stoll(m[1]) : 0;
+}
+
+/// Under an address-space limit 1% above lbl-cloud's estimate the run succeeds; 1% below it is
+/// refused (exit 2) before the work. `run` runs lbl-cloud's args under a shell prefix.
+template <class Run>
+void check_address_space_limit(const std::string& args, Run&& run) {
+    const Result generous = run(args, "ulimit -v 8000000; ");
+    INFO(args << "\n" << generous.out << generous.err);
+    REQUIRE(generous.status == 0);
+    const long long estimate = address_space_estimate(generous.out);
+    REQUIRE(estimate > 0);
+    const Result above = run(args, "ulimit -v " + std::to_string(estimate * 101 / 100) + "; ");
+    INFO("1% above " << estimate << " kB: " << above.out << above.err);
+    CHECK(above.status == 0);
+    const Result below = run(args, "ulimit -v " + std::to_string(estimate * 99 / 100) + "; ");
+    INFO("1% below: " << below.out << below.err);
+    CHECK(below.status == 2);
+    CHECK_THAT(below.err, Catch::Matchers::Contains("memory is available"));
+}
+
+}  // namespace
+
+TEST_CASE("lbl-cloud names the system's reason where a file cannot be written whole", "[tool][validation]") {
+    const fs::path d = work_dir() / "file-size";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    // Past `ulimit -f` (SIGXFSZ ignored) a write fails with EFBIG, as one fails on a full disk with ENOSPC.
+    const std::string limit = "trap '' XFSZ; ulimit -f 64; ";
+    const Result pfm = run_tool("--size 16 --width 256 --height 192 --output '' --pfm " + (d / "big.pfm").string(),
+                                limit);
+    INFO(pfm.out << pfm.err);
+    CHECK(pfm.status == 1);
+    CHECK_THAT(pfm.err, Catch::Matchers::Contains("big.pfm: cannot write the file (File too large)"));
+    const Result vdb = run_tool("--size 32 --output '' --vdb " + (d / "big.vdb").string(), limit);
+    INFO(vdb.out << vdb.err);
+    CHECK(vdb.status == 1);
+    CHECK_THAT(vdb.err, Catch::Matchers::Contains("big.vdb: cannot write the VDB file (File too large)"));
+    CHECK(temporaries_in(d).empty());
+    CHECK(!fs::exists(d / "big.pfm"));
+    CHECK(!fs::exists(d / "big.vdb"));
+}
+
+// Under AddressSanitizer the address space holds its shadow (terabytes reserved): no limit applies.
+// (An image of 1200 x 900 holds the renderer's 31 MB beside the lattice's; docs/reliability.md
+// gives the runs at 128^3 and 2600 x 2600, a minute each here.)
+TEST_CASE("lbl-cloud under an address-space limit: 1% above its estimate runs, 1% below is refused", "[tool][memory]") {
+    if (sanitized) return;
+    const fs::path d = work_dir();
+    for (const std::string& args : std::vector<std::string>{
+             "--size 64 --solver step", "--size 64 --solver sweep", "--size 24 --width 1200 --height 900 --solver step",
+             "--size 100 --solver step --vdb " + (d / "limited.vdb").string()})
+        check_address_space_limit(args + " --output " + (d / "limited.png").string(),
+                                  [](const std::string& a, const std::string& prefix) { return run_tool(a, prefix); });
+}
+
 #ifdef LBL_MPIEXEC
 namespace {
 
-/// Runs lbl-cloud on `ranks` MPI ranks of one thread each.
-Result run_over_ranks(int ranks, const std::string& args) {
-    // As the mpi.ranks_* tests: root allowed, no single-copy transport, and no LeakSanitizer
-    // reports of Open MPI's own allocations (sanitized builds).
+/// As the mpi.ranks_* tests: root allowed, no single-copy transport, and no LeakSanitizer reports
+/// of Open MPI's own allocations (sanitized builds).
+const std::string mpi_environment =
+    "OMP_NUM_THREADS=1 OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+    "OMPI_MCA_btl_vader_single_copy_mechanism=none ASAN_OPTIONS=detect_leaks=0 ";
+
+/// Runs lbl-cloud on `ranks` MPI ranks of one thread each, after `shell_prefix`.
+Result run_over_ranks(int ranks, const std::string& args, const std::string& shell_prefix = "") {
     return run_tool(args,
-                    "OMP_NUM_THREADS=1 OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
-                    "OMPI_MCA_btl_vader_single_copy_mechanism=none ASAN_OPTIONS=detect_leaks=0 " LBL_MPIEXEC " -np " +
-                        std::to_string(ranks) + " --oversubscribe ");
+                    shell_prefix + mpi_environment + LBL_MPIEXEC " -np " + std::to_string(ranks) + " --oversubscribe ");
+}
+
+/// Runs one lbl-cloud rank with `first`'s flags and one with `second`'s (mpirun's MPMD form,
+/// `a : b`), each in its folder (-wdir); and how long they took.
+std::pair<Result, double> run_two_ranks(const std::string& first, const std::string& second,
+                                        const fs::path& first_folder, const fs::path& second_folder) {
+    const auto start = std::chrono::steady_clock::now();
+    const Result r = run_tool(
+        first + " : -np 1 -wdir " + second_folder.string() + " " + LBL_CLOUD_TOOL + " --progress off " + second,
+        mpi_environment + LBL_MPIEXEC " --oversubscribe -np 1 -wdir " + first_folder.string() + " ");
+    return {r, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()};
 }
 
 /// A grid's values by their index coordinates (voxel size 1: a grid's box starts at its first index).
@@ -902,5 +980,74 @@ TEST_CASE("lbl-cloud over MPI ranks: bad input ends every rank with the message"
     CHECK(sweeps.status == 2);
     CHECK_THAT(sweeps.err, Catch::Matchers::Contains("--solver sweep runs on one rank"));
     CHECK(!fs::exists(d / "never.png"));
+}
+
+TEST_CASE("lbl-cloud over MPI ranks: ranks started with other flags end, every one, within seconds",
+          "[tool][mpi][validation]") {
+    const fs::path d = work_dir() / "ranks-flags";
+    fs::remove_all(d);
+    fs::create_directories(d / "a");
+    fs::create_directories(d / "b");
+    const std::string out = " --width 32 --height 24 --output " + (d / "never.png").string();
+    // Another size on one rank; --vdb on one rank only (the file was silently not written).
+    for (const auto& [first, second, why] :
+         {std::tuple<std::string, std::string, std::string>{"--size 12" + out, "--size 14" + out,
+                                                            "is '14' where rank 0's is '12'"},
+          {"--size 12" + out + " --vdb " + (d / "light.vdb").string(), "--size 12" + out,
+           "is nothing where rank 0's is '--vdb'"}}) {
+        const auto [r, seconds] = run_two_ranks(first, second, d, d);
+        INFO(r.out << r.err);
+        CHECK(r.status == 2);
+        CHECK_THAT(r.err, Catch::Matchers::Contains("rank 1: started with other flags than rank 0 (its argument "));
+        CHECK_THAT(r.err, Catch::Matchers::Contains(why));
+        CHECK(seconds < 10.0);
+    }
+    // The same flags, but a scene file that differs where each rank runs, or is missing there.
+    std::ofstream(d / "a" / "scene.toml") << "size = 12\nwidth = 32\nheight = 24\n";
+    std::ofstream(d / "b" / "scene.toml") << "size = 14\nwidth = 32\nheight = 24\n";
+    const std::string flags = "--scene scene.toml --output " + (d / "never.png").string();
+    const auto [other, other_seconds] = run_two_ranks(flags, flags, d / "a", d / "b");
+    INFO(other.out << other.err);
+    CHECK(other.status == 2);
+    CHECK_THAT(other.err, Catch::Matchers::Contains("rank 1: reads other settings than rank 0 from the same flags"));
+    CHECK_THAT(other.err, Catch::Matchers::Contains("'size=14' where rank 0's is 'size=12'"));
+    CHECK(other_seconds < 10.0);
+    const auto [missing, missing_seconds] = run_two_ranks(flags, flags, d / "a", d);
+    INFO(missing.out << missing.err);
+    CHECK(missing.status == 2);
+    CHECK_THAT(missing.err, Catch::Matchers::Contains("rank 1: scene.toml was not readable"));
+    CHECK(missing_seconds < 10.0);
+    CHECK(!fs::exists(d / "never.png"));
+    CHECK(!fs::exists(d / "light.rank0.vdb"));
+}
+
+TEST_CASE("lbl-cloud over MPI ranks: an image too large for the ranks is refused on every rank at once",
+          "[tool][mpi][memory]") {
+    const fs::path d = work_dir() / "ranks-image";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    for (const auto& [size, why] :
+         {std::pair<std::string, std::string>{"--width 2147483647 --height 1", "a 2147483647 x 1 image needs"},
+          {"--width 100000 --height 100000", "an image has at most 2147483647"}}) {
+        const auto start = std::chrono::steady_clock::now();
+        const Result r = run_over_ranks(2, "--size 12 " + size + " --output " + (d / "never.png").string());
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        INFO(r.out << r.err);
+        CHECK(r.status == 2);
+        CHECK_THAT(r.err, Catch::Matchers::Contains(why));
+        CHECK(seconds < 10.0);
+    }
+    CHECK(!fs::exists(d / "never.png"));
+}
+
+TEST_CASE("lbl-cloud over MPI ranks under an address-space limit: 1% above its estimate runs, 1% below is refused",
+          "[tool][mpi][memory]") {
+    if (sanitized) return;
+    const fs::path d = work_dir() / "ranks-limit";
+    fs::create_directories(d);
+    for (const std::string args : {"--size 64", "--size 24 --width 1200 --height 900"})
+        check_address_space_limit(
+            args + " --output " + (d / "limited.png").string(),
+            [](const std::string& a, const std::string& prefix) { return run_over_ranks(2, a, prefix); });
 }
 #endif

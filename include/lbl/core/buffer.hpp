@@ -13,6 +13,7 @@
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#include <unistd.h>
 #endif
 
 namespace lbl {
@@ -27,18 +28,45 @@ struct BufferAllocator {
     template <class U>
     BufferAllocator(const BufferAllocator<U>&) noexcept {}
 
+    /// A large buffer (two huge pages or more) starts on a huge page. On Linux it is mapped on its
+    /// own, the address space around the aligned start given back: aligned_alloc would keep a
+    /// huge page more mapped and round the size up to huge pages, 4 MB of address space a buffer
+    /// beyond its bytes, which an address-space limit (ulimit -v) counts.
     T* allocate(std::size_t n) {
         const std::size_t bytes = n * sizeof(T);
-        const std::size_t alignment = bytes >= 2 * huge_page ? huge_page : line;
-        const std::size_t size = (bytes + alignment - 1) / alignment * alignment;
-        void* p = std::aligned_alloc(alignment, size);
-        if (!p) throw std::bad_alloc();
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-        if (alignment == huge_page) madvise(p, size, MADV_HUGEPAGE);  // advice only: failure is harmless
+        if (bytes >= 2 * huge_page) {
+#if defined(__linux__)
+            const std::size_t size = mapped_size(bytes), span = size + huge_page;
+            void* mapped = mmap(nullptr, span, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+            if (mapped == MAP_FAILED) throw std::bad_alloc();
+            const auto at = reinterpret_cast<std::uintptr_t>(mapped);
+            const std::uintptr_t start = (at + huge_page - 1) / huge_page * huge_page;
+            if (start > at) munmap(mapped, start - at);
+            if (const std::uintptr_t end = start + size; at + span > end)
+                munmap(reinterpret_cast<void*>(end), at + span - end);
+#if defined(MADV_HUGEPAGE)
+            madvise(reinterpret_cast<void*>(start), size, MADV_HUGEPAGE);  // advice only: failure is harmless
 #endif
+            return reinterpret_cast<T*>(start);
+#else
+            void* p = std::aligned_alloc(huge_page, (bytes + huge_page - 1) / huge_page * huge_page);
+            if (!p) throw std::bad_alloc();
+            return static_cast<T*>(p);
+#endif
+        }
+        void* p = std::aligned_alloc(line, (bytes + line - 1) / line * line);
+        if (!p) throw std::bad_alloc();
         return static_cast<T*>(p);
     }
-    void deallocate(T* p, std::size_t) noexcept { std::free(p); }
+    void deallocate(T* p, std::size_t n) noexcept {
+#if defined(__linux__)
+        if (n * sizeof(T) >= 2 * huge_page) {
+            munmap(p, mapped_size(n * sizeof(T)));
+            return;
+        }
+#endif
+        std::free(p);
+    }
     /// Buffer<T>(n) and resize(n) leave the values unset (default-initialised), for a parallel
     /// first touch (fill_parallel); a value given is stored as usual.
     template <class U>
@@ -54,6 +82,15 @@ struct BufferAllocator {
     bool operator==(const BufferAllocator<U>&) const noexcept {
         return true;
     }
+
+private:
+#if defined(__linux__)
+    /// A large buffer's bytes in whole pages.
+    static std::size_t mapped_size(std::size_t bytes) {
+        const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+        return (bytes + page - 1) / page * page;
+    }
+#endif
 };
 
 template <class T>

@@ -1,6 +1,9 @@
 #pragma once
 // The machine's memory, for refusing an allocation that cannot fit before it is tried.
 #include <sys/resource.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <unistd.h>
 
 #include <algorithm>
@@ -130,6 +133,43 @@ inline double available_memory_bytes() {
     }
     if (!std::isfinite(left) && physical_memory_bytes() > 0.0) left = physical_memory_bytes();
     return left;
+}
+
+/// Whether an address-space limit (RLIMIT_AS, `ulimit -v`) is set.
+inline bool address_space_limited() {
+    rlimit limit{};
+    return ::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY;
+}
+
+/// Under an address-space limit what a process maps beyond what it allocates counts too: glibc's
+/// malloc gives each thread an arena that reserves 64 MB (128 MB while it is made) at the
+/// thread's first allocation, and each thread has its stack. So that such a limit measures what
+/// is allocated, where one is set: large blocks mapped on their own, one arena for every thread (threads created by
+/// libraries at load, OpenVDB's logging among them, otherwise map theirs at any time), and the OpenMP threads started,
+/// their stacks mapped, before the memory is measured. Without a limit, nothing.
+inline void settle_address_space() {
+    if (!address_space_limited()) return;
+#if defined(__GLIBC__)
+    ::mallopt(M_ARENA_MAX, 1);
+    // Large blocks mapped and unmapped whole: glibc otherwise raises the threshold to the size of
+    // a block once freed, up to 32 MB, and later blocks fragment the heap (up to 6 MB above the
+    // estimate at 48^3).
+    ::mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+#endif
+#ifdef _OPENMP
+    volatile int team = 0;  // a region with work in it: an empty one is optimised away
+    int started = 0;
+#pragma omp parallel reduction(+ : started)
+    started += 1;
+    team = started;
+    (void)team;
+#endif
+}
+
+/// The address space this process has mapped now, in bytes (VmSize); 0 where it cannot be read.
+inline double mapped_bytes() {
+    const double mapped = detail::proc_kilobytes("/proc/self/status", "VmSize");
+    return std::isfinite(mapped) ? mapped : 0.0;
 }
 
 /// The most memory this process has held resident so far, in bytes (getrusage).

@@ -6,7 +6,9 @@
 // a run stopped half-way, never sees a partial file; a failed write, or a failed
 // rename, leaves every earlier file of those names as it was.
 #include <atomic>
+#include <cerrno>
 #include <cstddef>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -17,6 +19,7 @@
 #if defined(_WIN32)
 #include <process.h>
 #else
+#include <fcntl.h>
 #include <unistd.h>
 #endif
 
@@ -103,6 +106,15 @@ inline std::string output_problem(const std::string& path) {
 #if !defined(_WIN32)
     if (::access(directory.c_str(), W_OK) != 0)
         return path + ": cannot write: the directory " + directory.string() + " is not writable";
+    // Permissions do not tell all (root passes access(); /proc, /sys and read-only mounts still
+    // refuse a new file): the temporary's own kind of name is made and removed.
+    const std::string probe = temporary_name_for(target.string());
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0)
+        return path + ": cannot write: a file cannot be made in " + directory.string() + ": " + std::strerror(errno) +
+               via;
+    ::close(fd);
+    ::unlink(probe.c_str());
 #endif
     return {};
 }
@@ -164,6 +176,19 @@ public:
         if (e.written) throw std::logic_error(path + ": written twice in one output set");
         try {
             std::forward<Fn>(write_to)(e.temporary.string());
+        } catch (const std::exception& failure) {
+            remove_quietly(e.temporary);
+            // The writer names the file it was given; the user knows the file by its own name.
+            const std::string temporary = e.temporary.string();
+            std::string what = failure.what();
+            bool renamed = false;
+            for (auto at = what.find(temporary); at != std::string::npos; at = what.find(temporary, at + path.size())) {
+                what.replace(at, temporary.size(), path);
+                renamed = true;
+            }
+            if (!renamed) throw;
+            if (dynamic_cast<const std::invalid_argument*>(&failure)) throw std::invalid_argument(what);
+            throw std::runtime_error(what);
         } catch (...) {
             remove_quietly(e.temporary);
             throw;

@@ -4,11 +4,13 @@
 // fog volumes. Needs the OpenVDB library (link lbl::openvdb) and POSIX.
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <climits>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -502,6 +504,7 @@ inline void write_vdb(const std::string& path, const std::vector<VdbGrid>& grids
         out.push_back(grid);
     }
     write_atomically(path, [&](const std::string& temp) {
+        errno = 0;
         try {
             openvdb::io::File file(temp);
             file.write(out);
@@ -509,11 +512,15 @@ inline void write_vdb(const std::string& path, const std::vector<VdbGrid>& grids
         } catch (const std::exception& e) {
             throw std::runtime_error(path + ": cannot write the VDB file (" + e.what() + ")");
         }
-        // OpenVDB does not check its writes: a full disk leaves a short file,
-        // caught here before it replaces anything.
+        // OpenVDB does not check its writes: a full disk leaves a short file, caught here before
+        // it replaces anything, named by the reason the failed write left in errno (its stream
+        // writes nothing more once a write fails).
+        const int written = errno;
         try {
             (void)detail::read_vdb_layout(temp);
         } catch (const std::exception& e) {
+            if (written == ENOSPC || written == EFBIG || written == EDQUOT || written == EIO || written == EROFS)
+                throw std::runtime_error(path + ": cannot write the VDB file (" + std::strerror(written) + ")");
             throw std::runtime_error(path + ": the VDB file did not write whole (" + std::string(e.what()) + ")");
         }
     });

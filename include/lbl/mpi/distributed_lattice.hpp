@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <new>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -336,19 +337,34 @@ private:
     mutable std::vector<float> local_;
 };
 
+/// What agree() throws: the same failure on every rank at once, which every rank may end with as
+/// it would alone (a failure that is not, one rank's own, must end the others: MPI_Abort).
+class AgreedInvalidArgument : public std::invalid_argument {
+public:
+    using std::invalid_argument::invalid_argument;
+};
+class AgreedFailure : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+class AgreedOutOfMemory : public std::bad_alloc {};
+
 /// Runs `part` on every rank of `comm`. Where it throws on any rank, every rank throws, with the
 /// message of the lowest rank that failed: no rank is left waiting in a collective call for one
 /// that has given up (a rank that cannot read its part of the input, say). Bad input
-/// (std::invalid_argument) stays bad input on every rank.
+/// (std::invalid_argument) stays bad input on every rank: AgreedInvalidArgument; memory that ran
+/// out, AgreedOutOfMemory; else AgreedFailure.
 template <class F>
 void agree(MPI_Comm comm, F&& part) {
     std::string message;
-    int kind = 0;  // 0: none, 1: failed, 2: bad input
+    int kind = 0;  // 0: none, 1: failed, 2: bad input, 3: out of memory
     try {
         part();
     } catch (const std::invalid_argument& e) {
         kind = 2;
         message = e.what();
+    } catch (const std::bad_alloc&) {
+        kind = 3;
     } catch (const std::exception& e) {
         kind = 1;
         message = e.what();
@@ -364,8 +380,9 @@ void agree(MPI_Comm comm, F&& part) {
     message.resize(std::size_t(header[0]));
     require_success(MPI_Bcast(message.data(), header[0], MPI_CHAR, first, comm), "MPI_Bcast");
     const std::string text = "rank " + std::to_string(first) + ": " + message;
-    if (header[1] == 2) throw std::invalid_argument(text);
-    throw std::runtime_error(text);
+    if (header[1] == 3) throw AgreedOutOfMemory();
+    if (header[1] == 2) throw AgreedInvalidArgument(text);
+    throw AgreedFailure(text);
 }
 
 }  // namespace lbl::mpi

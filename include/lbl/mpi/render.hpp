@@ -17,7 +17,10 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -38,6 +41,15 @@ inline render::VolumePart volume_part(const Block& b) {
     return part;
 }
 
+/// The most render() holds a pixel on a rank (the root's, which composes the image): both passes'
+/// rays, every rank's transmittance, the transmittance in front and behind, the summed light, and
+/// the image; then, on the root, what writing it holds (render::rendering_bytes_per_pixel).
+inline double rendering_bytes_per_pixel(int ranks) {
+    const double marching = 2.0 * render::RayResults::bytes_per_pixel + sizeof(double) * (double(ranks) + 3.0) +
+                            3.0 * sizeof(float);
+    return std::max(marching, render::rendering_bytes_per_pixel);
+}
+
 /// The image on rank `root` (the others get an empty one), of `volume`: this rank's fields on its
 /// local lattice, halos filled, with its part (volume_part) and its sun transmittance there.
 inline render::Image render(const CartesianGrid& grid, const render::Camera& camera, const render::Volume& volume,
@@ -46,6 +58,9 @@ inline render::Image render(const CartesianGrid& grid, const render::Camera& cam
     if (!volume.part) throw std::invalid_argument("a rank renders its part of the volume (render::Volume::part)");
     sky.validate();
     const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
+    if (pixels > std::size_t(std::numeric_limits<int>::max()))  // MPI counts are int
+        throw std::invalid_argument("an image of " + std::to_string(pixels) +
+                                    " pixels over MPI ranks: at most 2147483647 (2^31 - 1)");
     const int ranks = grid.ranks();
     // Pass 1: each block's transmittance along every ray.
     const render::RayResults mine =

@@ -17,6 +17,7 @@
 // sample count only, never on the number of threads.
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -261,6 +262,9 @@ struct ImageResult {
     double mean_standard_error = 0;
     long long samples_per_pixel = 0;
     double seconds = 0;
+    /// Paths cut short in the first pass, which ran past its time (ImageSettings): the image is
+    /// biased dark where they ran, so a result with any is no reference.
+    long long cut_paths = 0;
 };
 
 // ---------------------------------------------------------------- forward cone
@@ -315,6 +319,32 @@ private:
 };
 
 namespace detail {
+
+/// The time a pass of paths may take, shared by them: once one path sees it passed, every path
+/// is cut at its next step (or before its first).
+struct PassDeadline {
+    std::chrono::steady_clock::time_point at;
+    std::atomic<bool> passed{false};
+};
+
+/// A path's steps against its pass's deadline (none: the path runs to its end); a cut path keeps
+/// its light so far, and `cut` says so.
+struct PathClock {
+    PassDeadline* deadline = nullptr;
+    long long steps = 0;
+    bool cut = false;
+    explicit PathClock(PassDeadline* d = nullptr) : deadline(d), cut(d && d->passed.load(std::memory_order_relaxed)) {}
+    /// One step; whether the path must end now. The clock is read every 1024 steps, the flag every 64.
+    bool tick() {
+        if (!deadline || cut || (++steps & 63) != 0) return cut;
+        if (deadline->passed.load(std::memory_order_relaxed)) return cut = true;
+        if ((steps & 1023) == 0 && std::chrono::steady_clock::now() >= deadline->at) {
+            deadline->passed.store(true, std::memory_order_relaxed);
+            cut = true;
+        }
+        return cut;
+    }
+};
 
 struct Tracer {
     const Volume& v;
@@ -378,7 +408,8 @@ struct Tracer {
     }
 
     /// Ratio tracking: transmittance from p to the box's edge along d.
-    [[nodiscard]] double transmittance(const Eigen::Vector3d& p, const Eigen::Vector3d& d, Rng& rng) const {
+    [[nodiscard]] double transmittance(const Eigen::Vector3d& p, const Eigen::Vector3d& d, Rng& rng,
+                                       PathClock& clock) const {
         if (majorant <= 0) return 1;
         const auto [t0, t1] = span(p, d);
         double t = std::max(t0, 0.0), tr = 1;
@@ -387,11 +418,17 @@ struct Tracer {
             if (t >= t1) return tr;
             tr *= 1 - extinction(p + t * d) / majorant;
             if (tr <= 0) return 0;
+            if (clock.tick()) return tr;
         }
     }
 
     /// One path from the camera (origin and unit direction in voxels): radiance.
     [[nodiscard]] double radiance(Eigen::Vector3d o, Eigen::Vector3d d, Rng& rng) const {
+        PathClock unbounded;
+        return radiance(o, d, rng, unbounded);
+    }
+    /// The same, cut where `clock` says (its light so far).
+    [[nodiscard]] double radiance(Eigen::Vector3d o, Eigen::Vector3d d, Rng& rng, PathClock& clock) const {
         double L = 0;
         for (;;) {
             const auto [t0, t1] = span(o, d);
@@ -407,13 +444,15 @@ struct Tracer {
                     collided = true;
                     break;
                 }
+                if (clock.tick()) return L;
             }
             if (!collided) return L + sky;
             const Eigen::Vector3d x = o + t * d;
             // Next-event estimation towards the sun: light travelling along
             // `sun` scatters into -d, the way back to the camera.
             const double cos_sun = sun.dot(-d);
-            L += albedo * irradiance * phase.density(cos_sun) * transmittance(x, -sun, rng);
+            L += albedo * irradiance * phase.density(cos_sun) * transmittance(x, -sun, rng, clock);
+            if (clock.tick()) return L;
             // Analog absorption: the path goes on with probability albedo, which
             // the next events' factor albedo already accounts for on average.
             if (rng.uniform() >= albedo) return L;
@@ -427,7 +466,10 @@ struct Tracer {
 }  // namespace detail
 
 struct ImageSettings {
-    long long samples_per_pixel = 16;  ///< per pass; with a time budget, passes run until it is spent
+    /// Per pass; with a time budget, passes run until it is spent. Every pixel takes the first
+    /// pass; its paths are cut (ImageResult::cut_paths) where it runs past twice the budget (at
+    /// least the budget and a second): in a thick medium a path can take longer than any budget.
+    long long samples_per_pixel = 16;
     double time_budget_seconds = 0;
     std::uint64_t seed = 1;
     /// Deflections below this half-angle count as none (ForwardCone); 0: the phase as it is.
@@ -456,9 +498,13 @@ inline ImageResult render_image(const Volume& volume, const Lighting& lighting, 
     const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
     std::vector<double> sum(pixels, 0.0), sum2(pixels, 0.0);
     long long n = 0;
-    long long pass = 0;
+    long long pass = 0, cut = 0;
+    detail::PassDeadline first_pass;
+    first_pass.at = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(
+                             settings.time_budget_seconds + std::max(settings.time_budget_seconds, 1.0)));
+    detail::PassDeadline* deadline = settings.time_budget_seconds > 0 ? &first_pass : nullptr;
     do {
-#pragma omp parallel for schedule(dynamic, 16)
+#pragma omp parallel for schedule(dynamic, 16) reduction(+ : cut)
         for (long long i = 0; i < static_cast<long long>(pixels); ++i) {
             Rng rng(settings.seed, static_cast<std::uint64_t>(pass) * pixels + static_cast<std::uint64_t>(i));
             const long long row = i / camera.width, column = i % camera.width;
@@ -467,7 +513,9 @@ inline ImageResult render_image(const Volume& volume, const Lighting& lighting, 
                 const double px = double(column) + (settings.pixel_centres ? 0.5 : rng.uniform());
                 const double py = double(row) + (settings.pixel_centres ? 0.5 : rng.uniform());
                 const render::Ray ray = camera.ray(px, py);
-                const double L = tracer.radiance(ray.origin / volume.voxel_size, ray.direction, rng);
+                detail::PathClock clock{deadline};
+                const double L = tracer.radiance(ray.origin / volume.voxel_size, ray.direction, rng, clock);
+                cut += clock.cut ? 1 : 0;
                 s += L;
                 s2 += L * L;
             }
@@ -476,10 +524,15 @@ inline ImageResult render_image(const Volume& volume, const Lighting& lighting, 
         }
         n += settings.samples_per_pixel;
         ++pass;
-    } while (settings.time_budget_seconds > 0 && detail::seconds_since(t0) < settings.time_budget_seconds);
+        deadline = nullptr;  // a later pass starts only while the budget lasts, and ends as the first did
+    } while (settings.time_budget_seconds > 0 && cut == 0 && detail::seconds_since(t0) < settings.time_budget_seconds);
 
-    ImageResult r{render::Image::blank(camera.width, camera.height), render::Image::blank(camera.width, camera.height),
-                  0, n, 0};
+    ImageResult r{render::Image::blank(camera.width, camera.height),
+                  render::Image::blank(camera.width, camera.height),
+                  0,
+                  n,
+                  0,
+                  cut};
     double se_sum = 0;
     for (std::size_t i = 0; i < pixels; ++i) {
         const double mean = sum[i] / double(n);

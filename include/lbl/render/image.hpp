@@ -54,29 +54,31 @@ struct Image {
 
     /// What a w x h image holds while it is made and written: its floats and the 8-bit copy a PNG
     /// is made from.
-    [[nodiscard]] static double bytes(long long w, long long h) {
-        return double(w) * double(h) * (3.0 * sizeof(float) + 3.0);
-    }
+    static constexpr double bytes_per_pixel = 3.0 * sizeof(float) + 3.0;
+    [[nodiscard]] static double bytes(long long w, long long h) { return double(w) * double(h) * bytes_per_pixel; }
 
-    /// A w x h image, every value 0; refused (MemoryRefused) where it and its 8-bit copy cannot fit.
+    /// A w x h image, every value 0; refused (MemoryRefused) where its floats cannot fit (its 8-bit
+    /// copy comes later, once what it was made from is gone: render::rendering_bytes_per_pixel).
     [[nodiscard]] static Image blank(int w, int h) {
         require_positive("image width", w);
         require_positive("image height", h);
-        require_memory_for(w, h);
+        require_memory_for(w, h, 0.0, available_memory_bytes(), 3.0 * sizeof(float));
         return {w, h, std::vector<float>(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3, 0.0f)};
     }
 
-    /// Throws MemoryRefused when a w x h image (Image::bytes), plus `other` bytes held beside it,
-    /// does not fit in the memory available, naming the largest image of its proportions that does.
+    /// Throws MemoryRefused when a w x h image of `per_pixel` bytes a pixel (its own, or what
+    /// making it holds: render::rendering_bytes_per_pixel), plus `other` bytes held beside it, does
+    /// not fit in the memory available, naming the largest image of its proportions that does.
     static void require_memory_for(long long w, long long h, double other = 0.0,
-                                   double available = available_memory_bytes()) {
-        const double need = bytes(w, h) + other;
+                                   double available = available_memory_bytes(), double per_pixel = bytes_per_pixel) {
+        const double pixels = double(w) * double(h);
+        const double need = pixels * per_pixel + other;
         if (need <= available) return;
-        const double scale = available > other ? std::sqrt((available - other) / bytes(w, h)) : 0.0;
+        const double scale = available > other ? std::sqrt((available - other) / (pixels * per_pixel)) : 0.0;
         const long long fw = std::max(0LL, static_cast<long long>(double(w) * scale)),
                         fh = std::max(0LL, static_cast<long long>(double(h) * scale));
         // An image too thin to keep its proportions below a pixel: the widest (tallest) at its height (width).
-        const double room = available > other ? (available - other) / bytes(1, 1) : 0.0;  // pixels that fit
+        const double room = available > other ? (available - other) / per_pixel : 0.0;  // pixels that fit
         std::string hint = "not even a one-pixel image fits";
         if (fw > 0 && fh > 0)
             hint = "the largest image of its proportions that fits is " + std::to_string(fw) + " x " +
@@ -167,13 +169,17 @@ inline void write_stream_atomically(const std::filesystem::path& path, const std
         };
         std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
         if (!out) throw fail(std::strerror(errno));
+        // A stream that fails writes nothing more: errno still holds the failed write's reason
+        // (a full disk, ENOSPC; a file past ulimit -f, EFBIG) when the stream reports it.
+        errno = 0;
         try {
             fn(out);
         } catch (const std::exception& e) {
             throw fail(e.what());
         }
+        const int written = out ? 0 : errno;
         out.close();
-        if (!out) throw fail("write error");
+        if (!out) throw fail(std::strerror(written ? written : errno ? errno : EIO));
     });
 }
 

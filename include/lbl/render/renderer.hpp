@@ -411,7 +411,15 @@ inline std::vector<double> directional_weights(const AngularLight& light, const 
 struct RayResults {
     std::vector<double> scattered, transmittance;
     std::vector<unsigned char> opaque;
+    static constexpr double bytes_per_pixel = 2.0 * sizeof(double) + 1.0;
 };
+
+/// The most an image costs a pixel from its rays to its file: the rays' results beside the image
+/// they compose (compose), or the image beside its 8-bit copy and the PNG encoder's filtered rows,
+/// deflate output (grown by doubling: up to twice its size) and the output's copy. (Counting the
+/// image and its 8-bit copy alone, the estimate was half the peak at 2600 x 2600.)
+inline constexpr double rendering_bytes_per_pixel = 3.0 * sizeof(float) +
+                                                    std::max(RayResults::bytes_per_pixel, 3.0 + 3.0 * 3.0);
 
 /// What a march computes: the light, or the view transmittance alone.
 enum class March { light, transmittance };
