@@ -16,6 +16,21 @@
 #include <unistd.h>
 #endif
 
+// Large buffers are mapped on their own on Linux; under AddressSanitizer they go through its
+// allocator, which watches them.
+#if defined(__SANITIZE_ADDRESS__)
+#define LBL_BUFFER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define LBL_BUFFER_ASAN 1
+#endif
+#endif
+#if defined(__linux__) && !defined(LBL_BUFFER_ASAN)
+#define LBL_BUFFER_MAPPED 1
+#else
+#define LBL_BUFFER_MAPPED 0
+#endif
+
 namespace lbl {
 
 template <class T>
@@ -35,7 +50,7 @@ struct BufferAllocator {
     T* allocate(std::size_t n) {
         const std::size_t bytes = n * sizeof(T);
         if (bytes >= 2 * huge_page) {
-#if defined(__linux__)
+#if LBL_BUFFER_MAPPED
             const std::size_t size = mapped_size(bytes), span = size + huge_page;
             void* mapped = mmap(nullptr, span, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
             if (mapped == MAP_FAILED) throw std::bad_alloc();
@@ -59,7 +74,7 @@ struct BufferAllocator {
         return static_cast<T*>(p);
     }
     void deallocate(T* p, std::size_t n) noexcept {
-#if defined(__linux__)
+#if LBL_BUFFER_MAPPED
         if (n * sizeof(T) >= 2 * huge_page) {
             munmap(p, mapped_size(n * sizeof(T)));
             return;
@@ -84,7 +99,7 @@ struct BufferAllocator {
     }
 
 private:
-#if defined(__linux__)
+#if LBL_BUFFER_MAPPED
     /// A large buffer's bytes in whole pages.
     static std::size_t mapped_size(std::size_t bytes) {
         const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
