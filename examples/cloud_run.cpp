@@ -245,7 +245,7 @@ int run(Options o) {
                       : "") +
             ", " +
             lbl::format_bytes(besides.peak_with(
-                lbl::scene::lighting_memory(scene, settings.parts(), backend_kind, shape), double(e.sites()))) +
+                lbl::scene::lighting_memory(scene, settings.parts(), backend_kind, shape), e.site_count())) +
             " estimated beside the " + lbl::format_bytes(resident_at_check) + " held";
     };
     const auto load_start = std::chrono::steady_clock::now();

@@ -16,6 +16,9 @@ struct Extents {
     [[nodiscard]] std::size_t sites() const {
         return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz);
     }
+    /// The site count in double: what a memory estimate multiplies, exact below 2^53 and past
+    /// 64 bits too (where sites() wraps).
+    [[nodiscard]] double site_count() const { return double(nx) * double(ny) * double(nz); }
     [[nodiscard]] long long operator[](int axis) const { return axis == 0 ? nx : axis == 1 ? ny : nz; }
     [[nodiscard]] std::size_t site(long long x, long long y, long long z) const {
         return static_cast<std::size_t>((z * ny + y) * nx + x);

@@ -53,7 +53,12 @@ public:
     /// The bytes a lattice of these extents allocates (one buffer in place, two otherwise): what a
     /// memory budget asks of it before it is made.
     [[nodiscard]] static double bytes(const Extents& e) {
-        return double(sizeof(T)) * double(mapping_type(e).size()) * (in_place ? 1.0 : 2.0);
+        const double buffers = in_place ? 1.0 : 2.0;
+        // Past any memory the rows' padding does not matter, and the mapping's products would
+        // overflow 64 bits.
+        if (const double values = e.site_count() * double(D::q); values > 0x1p56)
+            return double(sizeof(T)) * values * buffers;
+        return double(sizeof(T)) * double(mapping_type(e).size()) * buffers;
     }
 
     /// Refuses (MemoryRefused) a lattice of these extents that cannot fit in the memory available,

@@ -56,13 +56,12 @@ decltype(auto) with_descriptor(LatticeKind l, F&& f) {
 
 /// Host bytes of one lattice of a scene kernel: the CPU's populations, or on GL the host copy made
 /// to upload them and to read them back.
-inline double lattice_bytes(LatticeKind l, BackendKind backend, const Extents& e,
-                            Storage storage = Storage::float32) {
+inline double lattice_bytes(LatticeKind l, BackendKind backend, const Extents& e, Storage storage = Storage::float32) {
     return with_descriptor(l, [&](auto d) {
         using D = decltype(d);
         if (backend == BackendKind::cpu)
             return storage == Storage::float16 ? cpu::SceneLattice<D, half>::bytes(e) : cpu::SceneLattice<D>::bytes(e);
-        return double(sizeof(float)) * double(D::q) * double(e.sites());
+        return double(sizeof(float)) * double(D::q) * e.site_count();
     });
 }
 
@@ -75,7 +74,8 @@ inline bool sun_along_a_velocity(const Scene& scene) {
         for (int i = 0; i < D::q; ++i) {
             const double c[3] = {double(D::c[i][0]), double(D::c[i][1]), double(D::c[i][2])};
             const double dot = c[0] * u[0] + c[1] * u[1] + c[2] * u[2];
-            const double cross = std::hypot(c[1] * u[2] - c[2] * u[1], c[2] * u[0] - c[0] * u[2], c[0] * u[1] - c[1] * u[0]);
+            const double cross = std::hypot(c[1] * u[2] - c[2] * u[1], c[2] * u[0] - c[0] * u[2],
+                                            c[0] * u[1] - c[1] * u[0]);
             if (dot > 0.0 && cross <= 1e-12 * dot) return true;
         }
         return false;
@@ -86,10 +86,10 @@ inline bool sun_along_a_velocity(const Scene& scene) {
 
 /// Which of the lighting's optional parts a run makes (LightingSettings' flags, lighting.hpp).
 struct LightingParts {
-    bool uncollided = true;   ///< the sun's uncollided light
-    bool directional = true;  ///< the light by direction, where the lattice's phase is anisotropic
+    bool uncollided = true;              ///< the sun's uncollided light
+    bool directional = true;             ///< the light by direction, where the lattice's phase is anisotropic
     Storage storage = Storage::float32;  ///< the scattered light's populations
-    bool sweeps = false;  ///< solved by sweeps (scene/sweep_solver.hpp): two buffers of float populations
+    bool sweeps = false;   ///< solved by sweeps (scene/sweep_solver.hpp): two buffers of float populations
     int coarse_cells = 0;  ///< the sweeps' coarse cell edge in sites (0: no coarse balance)
 };
 
@@ -106,7 +106,7 @@ struct LatticeShape {
 inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings, BackendKind backend,
                                       const LatticeShape& shape) {
     const Extents& e = shape.extents;
-    const double sites = double(e.sites()), field = double(sizeof(float)) * sites;
+    const double sites = e.site_count(), field = double(sizeof(float)) * sites;
     const int q = detail::with_descriptor(scene.lattice, [](auto d) { return decltype(d)::q; });
     // The sweeps keep the field before the step beside the one they sweep, Lambda_ii per site for
     // up to four classes of direction, and two density fields.
@@ -114,16 +114,17 @@ inline MemoryEstimate lighting_memory(const Scene& scene, LightingParts settings
     // Their coarse balance: per cell, three balances and the unit transfers (27 neighbours each),
     // the multigrid's stencils on every level and the solver's vectors, about 170 doubles.
     const int b = settings.coarse_cells;
-    const double cells =
-        b > 0 ? double((e.nx + b - 1) / b) * double((e.ny + b - 1) / b) * double((e.nz + b - 1) / b) : 0.0;
+    const double cells = b > 0 ? double((e.nx + b - 1) / b) * double((e.ny + b - 1) / b) * double((e.nz + b - 1) / b)
+                               : 0.0;
     const double coarse = settings.sweeps ? 170.0 * sizeof(double) * cells : 0.0;
-    const double lattice =
-        settings.sweeps ? sweeper : detail::lattice_bytes(scene.lattice, backend, e, settings.storage);
+    const double lattice = settings.sweeps ? sweeper
+                                           : detail::lattice_bytes(scene.lattice, backend, e, settings.storage);
     const double uncollided_lattice = settings.sweeps ? sweeper : detail::lattice_bytes(scene.lattice, backend, e);
     // Per kernel: a field of ones for a homogeneous scene, and on the CPU the empty-block mask.
     const double ones = shape.density_field ? 0.0 : field;
     const double mask = backend == BackendKind::cpu
-                            ? double(e.ny * e.nz) * double((e.nx + BlockMask::block_sites - 1) / BlockMask::block_sites)
+                            ? double(e.ny) * double(e.nz) *
+                                  double((e.nx + BlockMask::block_sites - 1) / BlockMask::block_sites)
                             : 0.0;
     const bool directional = settings.directional && !lattice_medium(scene).medium.isotropic();
     const double by_direction = directional ? double(q) * field : 0.0;
@@ -218,7 +219,7 @@ inline void require_lighting_memory(const Scene& scene, LightingParts settings, 
                                     double available = available_memory_bytes()) {
     auto total = [&](const Extents& e) {
         return other.peak_with(lighting_memory(scene, settings, backend, LatticeShape{e, shape.density_field}),
-                               double(e.sites()));
+                               e.site_count());
     };
     const double need = total(shape.extents);
     if (need <= available) return;
