@@ -174,14 +174,13 @@ int run(const Study& st) {
             throw std::invalid_argument("the " + r.name + " run (--models " +
                                         (r.model == lbl::scene::Model::seed ? "seed" : "physical") + "): " + e.what());
         }
-    const double image_per_pixel = 2.0 * lbl::render::Image::bytes_per_pixel +
-                                   std::max(monte_carlo_bytes_per_pixel, lbl::render::rendering_bytes_per_pixel);
+    const double making_per_pixel = std::max(monte_carlo_bytes_per_pixel, lbl::render::rendering_bytes_per_pixel);
+    const double image_per_pixel = 2.0 * lbl::render::Image::bytes_per_pixel + making_per_pixel;
     lbl::render::Image::require_memory_for(st.width, st.height, 0.0, lbl::available_memory_bytes(), image_per_pixel);
     if (st.full_size)
-        lbl::render::Image::require_memory_for(
-            st.full_width, st.full_height, double(st.width) * double(st.height) * image_per_pixel,
-            lbl::available_memory_bytes(),
-            std::max(monte_carlo_bytes_per_pixel, lbl::render::rendering_bytes_per_pixel));
+        lbl::render::Image::require_memory_for(st.full_width, st.full_height,
+                                               double(st.width) * double(st.height) * image_per_pixel,
+                                               lbl::available_memory_bytes(), making_per_pixel);
 
     // The CSV: to stdout as it goes, or to --output whole once the study is done (a failed study
     // leaves an earlier file as it was).

@@ -15,7 +15,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
-#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -158,10 +157,7 @@ int run_over_ranks(Options o) {
         const std::string what = "lighting a " + dims(scene.extents) + " lattice over " + std::to_string(ranks) +
                                  " ranks";
         const std::string hint = "more machines, fewer ranks a machine, or a smaller --size";
-        if (pixels > double(std::numeric_limits<int>::max()))
-            throw std::invalid_argument("--width " + std::to_string(o.image.width) + " --height " +
-                                        std::to_string(o.image.height) + ": over MPI ranks an image has at most " +
-                                        "2147483647 (2^31 - 1) pixels");
+        if (plan.rendered) mpi::require_pixels_over_ranks(o.image.width, o.image.height);
         if (plan.rendered)
             render::Image::require_memory_for(o.image.width, o.image.height, per_site.rendering * local_sites,
                                               available_memory_bytes(), image_per_pixel);

@@ -80,10 +80,9 @@ void print_residual(const scene::SteadyStateReport& r, double tolerance) {
 }
 
 std::string address_space(double mapped, double estimate) {
-    if (!address_space_limited()) return "";
-    rlimit limit{};
-    ::getrlimit(RLIMIT_AS, &limit);
-    return "; under the address-space limit of " + std::to_string(limit.rlim_cur / 1024) +
+    const std::optional<double> limit = address_space_limit();
+    if (!limit) return "";
+    return "; under the address-space limit of " + std::to_string((long long)(*limit / 1024.0)) +
            " kB (ulimit -v): " + std::to_string((long long)((mapped + estimate) / 1024.0)) +
            " kB estimated, the run beside the " + std::to_string((long long)(mapped / 1024.0)) + " kB mapped then";
 }

@@ -52,7 +52,7 @@ void quiet() {
 /// their next collective call, so this rank reports it, whichever rank it is, and ends them all.
 template <class Body>
 int run_on_rank(Body&& body) {
-    std::optional<std::string> alone;
+    std::optional<lbl::tool::Failure> alone;
     const int status = lbl::tool::run("lbl-cloud", [&] {
         try {
             return body();
@@ -62,21 +62,15 @@ int run_on_rank(Body&& body) {
             throw;
         } catch (const lbl::mpi::AgreedOutOfMemory&) {
             throw;
-        } catch (const std::bad_alloc&) {
-            alone = lbl::tool::out_of_memory_message();
-            return 2;
-        } catch (const std::invalid_argument& e) {
-            alone = e.what();
-            return 2;
-        } catch (const std::exception& e) {
-            alone = e.what();
-            return 1;
+        } catch (const std::exception&) {
+            alone = lbl::tool::failure_of(std::current_exception());
+            return alone->status;
         }
     });
     if (!alone) return status;
     int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    dprintf(own_stderr, "lbl-cloud: error: rank %d: %s (every rank is ended)\n", rank, alone->c_str());
+    dprintf(own_stderr, "lbl-cloud: error: rank %d: %s (every rank is ended)\n", rank, alone->message.c_str());
     MPI_Abort(MPI_COMM_WORLD, status);
     return status;
 }

@@ -241,9 +241,29 @@ inline std::optional<int> parse(CLI::App& app, int argc, char** argv, std::ostre
     return std::nullopt;
 }
 
-/// Runs the tool's body. An invalid parameter is printed as "<tool>: error: ..." with exit
-/// status 2, as is memory that runs out past the estimate; any other failure (no GL, a shader the
-/// driver rejects) the same way with status 1.
+/// What a tool says of a failure, and its exit status: 2 for an invalid parameter and for memory
+/// that runs out past the estimate, 1 for any other (no GL, a shader the driver rejects); none for
+/// what is no std::exception.
+struct Failure {
+    int status = 1;
+    std::string message;
+    bool out_of_memory = false;
+};
+inline std::optional<Failure> failure_of(const std::exception_ptr& e) {
+    try {
+        std::rethrow_exception(e);
+    } catch (const std::bad_alloc&) {
+        return Failure{2, out_of_memory_message(), true};
+    } catch (const std::invalid_argument& failure) {
+        return Failure{2, failure.what()};
+    } catch (const std::exception& failure) {
+        return Failure{1, failure.what()};
+    } catch (...) {
+        return std::nullopt;
+    }
+}
+
+/// Runs the tool's body; a failure is printed as "<tool>: error: ..." with failure_of's status.
 template <class Body>
 int run(std::string_view name, Body&& body) {
     // Memory that runs out inside a parallel region cannot be caught there: std::terminate, where
@@ -251,30 +271,20 @@ int run(std::string_view name, Body&& body) {
     static std::string tool_name;
     tool_name = name;
     std::set_terminate([] {
-        if (const std::exception_ptr e = std::current_exception()) try {
-                std::rethrow_exception(e);
-            } catch (const std::bad_alloc&) {
-                std::fprintf(stderr, "%s: error: %s\n", tool_name.c_str(), out_of_memory_message().c_str());
+        if (const std::exception_ptr e = std::current_exception())
+            if (const std::optional<Failure> failure = failure_of(e)) {
+                std::fprintf(stderr, "%s: error: %s\n", tool_name.c_str(), failure->message.c_str());
                 std::fflush(stderr);
-                std::_Exit(2);
-            } catch (const std::exception& failure) {
-                std::fprintf(stderr, "%s: error: %s\n", tool_name.c_str(), failure.what());
-            } catch (...) {
+                if (failure->out_of_memory) std::_Exit(2);
             }
         std::abort();
     });
     try {
         return body();
-    } catch (const std::bad_alloc&) {
-        const std::string message = out_of_memory_message();
-        std::fprintf(stderr, "%.*s: error: %s\n", static_cast<int>(name.size()), name.data(), message.c_str());
-        return 2;
-    } catch (const std::invalid_argument& e) {
-        std::fprintf(stderr, "%.*s: error: %s\n", static_cast<int>(name.size()), name.data(), e.what());
-        return 2;
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "%.*s: error: %s\n", static_cast<int>(name.size()), name.data(), e.what());
-        return 1;
+    } catch (const std::exception&) {
+        const Failure failure = *failure_of(std::current_exception());
+        std::fprintf(stderr, "%.*s: error: %s\n", static_cast<int>(name.size()), name.data(), failure.message.c_str());
+        return failure.status;
     }
 }
 

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -116,6 +117,19 @@ inline double resident_bytes() {
     return std::isfinite(rss) ? rss : 0.0;
 }
 
+/// The address space this process has mapped now, in bytes (VmSize); 0 where it cannot be read.
+inline double mapped_bytes() {
+    const double mapped = detail::proc_kilobytes("/proc/self/status", "VmSize");
+    return std::isfinite(mapped) ? mapped : 0.0;
+}
+
+/// The address-space limit (RLIMIT_AS, `ulimit -v`) in bytes; none where none is set.
+inline std::optional<double> address_space_limit() {
+    rlimit limit{};
+    if (::getrlimit(RLIMIT_AS, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return std::nullopt;
+    return static_cast<double>(limit.rlim_cur);
+}
+
 /// Memory this process can still allocate, in bytes: the least of the system's available memory
 /// (MemAvailable: free memory and what the page cache can give back), what the memory cgroup still
 /// allows, the address-space limit (RLIMIT_AS) less what is mapped, and LBL_MEMORY_LIMIT (a cap of
@@ -126,29 +140,21 @@ inline double available_memory_bytes() {
     if (const double cap = detail::memory_limit_from_environment(); std::isfinite(cap))
         left = std::min(left, std::max(0.0, cap - resident_bytes()));
     left = std::min(left, detail::cgroup_memory_left());
-    rlimit limit{};
-    if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
-        const double mapped = detail::proc_kilobytes("/proc/self/status", "VmSize");
-        left = std::min(left, std::max(0.0, static_cast<double>(limit.rlim_cur) - (std::isfinite(mapped) ? mapped : 0.0)));
-    }
+    if (const std::optional<double> limit = address_space_limit())
+        left = std::min(left, std::max(0.0, *limit - mapped_bytes()));
     if (!std::isfinite(left) && physical_memory_bytes() > 0.0) left = physical_memory_bytes();
     return left;
-}
-
-/// Whether an address-space limit (RLIMIT_AS, `ulimit -v`) is set.
-inline bool address_space_limited() {
-    rlimit limit{};
-    return ::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY;
 }
 
 /// Under an address-space limit what a process maps beyond what it allocates counts too: glibc's
 /// malloc gives each thread an arena that reserves 64 MB (128 MB while it is made) at the
 /// thread's first allocation, and each thread has its stack. So that such a limit measures what
-/// is allocated, where one is set: large blocks mapped on their own, one arena for every thread (threads created by
-/// libraries at load, OpenVDB's logging among them, otherwise map theirs at any time), and the OpenMP threads started,
-/// their stacks mapped, before the memory is measured. Without a limit, nothing.
+/// is allocated, where one is set: large blocks mapped on their own, one arena for every thread
+/// (threads that libraries start at load, OpenVDB's logging among them, otherwise map theirs at
+/// any time), and the OpenMP threads started, their stacks mapped, before the memory is
+/// measured. Without a limit, nothing.
 inline void settle_address_space() {
-    if (!address_space_limited()) return;
+    if (!address_space_limit()) return;
 #if defined(__GLIBC__)
     ::mallopt(M_ARENA_MAX, 1);
     // Large blocks mapped and unmapped whole: glibc otherwise raises the threshold to the size of
@@ -164,12 +170,6 @@ inline void settle_address_space() {
     team = started;
     (void)team;
 #endif
-}
-
-/// The address space this process has mapped now, in bytes (VmSize); 0 where it cannot be read.
-inline double mapped_bytes() {
-    const double mapped = detail::proc_kilobytes("/proc/self/status", "VmSize");
-    return std::isfinite(mapped) ? mapped : 0.0;
 }
 
 /// The most memory this process has held resident so far, in bytes (getrusage).

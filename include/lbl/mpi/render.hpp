@@ -50,6 +50,13 @@ inline double rendering_bytes_per_pixel(int ranks) {
     return std::max(marching, render::rendering_bytes_per_pixel);
 }
 
+/// Refuses an image over ranks of more pixels than MPI's counts (int) hold.
+inline void require_pixels_over_ranks(long long width, long long height) {
+    if (double(width) * double(height) > double(std::numeric_limits<int>::max()))
+        throw std::invalid_argument("a " + std::to_string(width) + " x " + std::to_string(height) +
+                                    " image: over MPI ranks an image has at most 2147483647 (2^31 - 1) pixels");
+}
+
 /// The image on rank `root` (the others get an empty one), of `volume`: this rank's fields on its
 /// local lattice, halos filled, with its part (volume_part) and its sun transmittance there.
 inline render::Image render(const CartesianGrid& grid, const render::Camera& camera, const render::Volume& volume,
@@ -57,10 +64,8 @@ inline render::Image render(const CartesianGrid& grid, const render::Camera& cam
                             const render::RenderSettings& settings, int root = 0) {
     if (!volume.part) throw std::invalid_argument("a rank renders its part of the volume (render::Volume::part)");
     sky.validate();
+    require_pixels_over_ranks(camera.width, camera.height);
     const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
-    if (pixels > std::size_t(std::numeric_limits<int>::max()))  // MPI counts are int
-        throw std::invalid_argument("an image of " + std::to_string(pixels) +
-                                    " pixels over MPI ranks: at most 2147483647 (2^31 - 1)");
     const int ranks = grid.ranks();
     // Pass 1: each block's transmittance along every ray.
     const render::RayResults mine =
