@@ -49,7 +49,7 @@ void run(const Options& o, int ranks, int rank) {
     std::optional<lbl::DensityField<float>> field;
     lbl::mpi::agree(MPI_COMM_WORLD, [&] {
         split.emplace(MPI_COMM_WORLD, e, lbl::Boundaries::open());
-        const lbl::mpi::Block& b = split->block();
+        const lbl::Block& b = split->block();
         const lbl::Extents l = b.local();
         std::vector<float> density(l.sites());
         const double c[3] = {0.5 * double(e.nx - 1), 0.5 * double(e.ny - 1), 0.5 * double(e.nz - 1)};
@@ -81,7 +81,7 @@ void run(const Options& o, int ranks, int rank) {
     std::array<double, 2> sums{communication, split->halo_bytes_per_step()};  // over the ranks
     split->sum_over_ranks(sums);
     const double mean_communication = sums[0] / ranks, halo = sums[1];
-    const lbl::mpi::Block& b = split->block();
+    const lbl::Block& b = split->block();
     const double memory = max_over_ranks(Lat::bytes(b.local()) + double(b.local().sites()) * sizeof(float));
     if (rank != 0) return;
     const auto& d = b.dims;

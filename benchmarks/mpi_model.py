@@ -7,7 +7,7 @@ costs measured on one machine (lbl-mpi-scaling) and the assumptions given as opt
 
 Per step and node: t = sites / P + (halo bytes / link bandwidth + messages * latency)
 + 2 * halo bytes / memory bandwidth (packing), with no overlap of the exchange and the
-step. The blocks are chosen as lbl::mpi::choose_dims chooses them (least cut area)."""
+step. The blocks are chosen as lbl::choose_dims chooses them (least cut area)."""
 import argparse
 
 BYTES_PER_SITE = {"d3q19": 19 * 4 + 4, "d3q27": 27 * 4 + 4}  # float populations in place (lbl-cloud), a density

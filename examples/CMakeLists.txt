@@ -7,5 +7,5 @@ lbl_add_tool(lbl-quickstart SOURCES quickstart.cpp NO_CLI11)
 
 # The main job: a cloud lit end to end. OpenVDB, where found, adds .vdb input and output; MPI
 # runs it over ranks under mpirun (cloud_mpi.cpp).
-lbl_add_tool(lbl-cloud SOURCES cloud_volume.cpp cloud_image.cpp ONE_SHOT cloud_vdb.cpp cloud_run.cpp MAIN lbl_cloud.cpp cloud_options.cpp
+lbl_add_tool(lbl-cloud SOURCES cloud_volume.cpp cloud_image.cpp cloud_light.cpp ONE_SHOT cloud_vdb.cpp cloud_run.cpp MAIN lbl_cloud.cpp cloud_options.cpp
     MPI_SOURCES cloud_mpi.cpp GL OPENVDB KERNELS INSTALL)

@@ -71,13 +71,20 @@ bool camera_sees_volume(const render::Camera& camera, const Extents& e, double v
     return render::view_sees_volume(camera, volume);
 }
 
-void write_images(const ImageOptions& o, const scene::Scene& scene, const scene::Illumination& light,
-                  io::OutputSet& outputs) {
-    if (o.output.empty() && o.pfm.empty()) return;
-    const render::RenderSettings settings = render_settings(o);
-    const render::LitScene lit(scene, light, settings.mode);
-    const render::Camera camera = camera_for(o, render::dense_box(*scene.density), scene.extents, scene.voxel_size);
-    write_image_files(o, lit.render(camera, render::Sky{}, settings.step), outputs);
+render::Image render_lit(const ImageOptions& o, const Domain& domain, const render::Camera& camera,
+                         const scene::Scene& whole, const scene::Scene& local, const DensityPart& density,
+                         const scene::Illumination& light) {
+    const render::RenderSettings look = render_settings(o);
+    const render::LitScene lit(local, light, look.mode);
+    render::Volume volume = lit.volume();
+    std::vector<float> sun_transmittance;
+    if (!domain.whole() && look.mode == render::InScattering::single_plus_multiple) {
+        sun_transmittance = on_local_lattice(
+            domain,
+            scene::sun_transmittance(domain, &density, light.lattice_medium.medium, whole.sun, whole.voxel_size, true));
+        volume.sun_transmittance = sun_transmittance.data();
+    }
+    return render::render(domain, camera, volume, whole.medium, whole.sun, render::Sky{}, lit.settings(look.step));
 }
 
 }  // namespace lbl::cloud

@@ -1,16 +1,20 @@
 #pragma once
 // lbl-cloud's parts, each its own translation unit so that a change to one
 // rebuilds only it: the volume (reading, generating: cloud_volume.cpp), its
-// OpenVDB files (cloud_vdb.cpp) and the picture (camera, renderer, image files:
-// cloud_image.cpp); lbl_cloud.cpp holds the flags, cloud_run.cpp the run.
+// OpenVDB files (cloud_vdb.cpp), the lighting (cloud_light.cpp) and the picture
+// (camera, renderer, image files: cloud_image.cpp); lbl_cloud.cpp holds the flags, cloud_run.cpp the run, in one
+// process or on each MPI rank (cloud_mpi.cpp: what differs over ranks).
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include <lbl/core/domain.hpp>
 #include <lbl/core/extents.hpp>
 
 #include "cloud_options.hpp"
@@ -104,12 +108,17 @@ render::Camera camera_for(const ImageOptions& o, const render::SiteBox& dense, c
 /// Whether a camera sees a lattice's box.
 bool camera_sees_volume(const render::Camera& camera, const Extents& e, double voxel_size);
 render::RenderSettings render_settings(const ImageOptions& o);
+/// Lights one part of the scene over `domain` (scene::light_scene; cloud_light.cpp).
+scene::Illumination light_part(const Domain& domain, const scene::Scene& local, const DensityPart& density,
+                               const scene::LightingSettings& settings, const scene::KernelTable& kernels,
+                               const scene::Device& device, scene::Communication* communication);
+/// The image of one part of a lit scene over `domain`, composed on rank 0 (the others get an empty
+/// one): `local` is the part's scene and `density` the density two sites around its block.
+render::Image render_lit(const ImageOptions& o, const Domain& domain, const render::Camera& camera,
+                         const scene::Scene& whole, const scene::Scene& local, const DensityPart& density,
+                         const scene::Illumination& light);
 /// Writes an image as the PNG and PFM asked for, into `outputs` (added before).
 void write_image_files(const ImageOptions& o, const render::Image& image, io::OutputSet& outputs);
-/// Renders the lit scene and writes the PNG and PFM asked for into `outputs` (added before).
-void write_images(const ImageOptions& o, const scene::Scene& scene, const scene::Illumination& light,
-                  io::OutputSet& outputs);
-
 
 /// The scene (its density not yet made) and the lighting settings the options give, every flag
 /// checked: what lbl-cloud runs on one rank or over several.
@@ -121,6 +130,38 @@ struct RunPlan {
     bool rendered = false;    ///< an image is asked for
 };
 RunPlan plan_run(Options& o);
+
+/// Where lbl-cloud runs: one process, or each of several MPI ranks (cloud_mpi.cpp). The run
+/// (cloud_run.cpp) is one for both; what differs between them is here.
+class Processes {
+public:
+    virtual ~Processes() = default;
+    [[nodiscard]] virtual int rank() const = 0;
+    [[nodiscard]] virtual int ranks() const = 0;
+    /// Runs `part` on every process; where it throws on one, every process throws its message
+    /// (mpi::agree), and no process is left waiting for another.
+    virtual void agree(const std::function<void()>& part) const = 0;
+    /// The lattice's domain, made once its extents are known: the whole lattice, or this rank's block.
+    virtual const Domain& make_domain(const Extents& extents) const = 0;
+    /// This process's density over its block and two sites around it (Block::grown(2); in one
+    /// process the whole lattice's), generated or read. `prepare` is called first, with the
+    /// lattice's extents and the most the load holds for a block (it makes the domain and checks
+    /// the memory).
+    using Prepare = std::function<void(const Extents&, const std::function<double(const Block&)>& load_bytes)>;
+    virtual DensityField<float> load_density(const VolumeOptions& o, std::string& source,
+                                             const Prepare& prepare) const = 0;
+    /// Refuses an image these processes cannot compose (over MPI ranks: more pixels than MPI counts).
+    virtual void require_image(long long width, long long height) const = 0;
+    /// `bytes` summed over the processes on this machine, and how many they are.
+    [[nodiscard]] virtual std::pair<double, int> on_this_machine(double bytes) const = 0;
+    /// The file this process writes its part of the light field to (one process: `path` itself).
+    [[nodiscard]] virtual std::string part_file(const std::string& path) const = 0;
+};
+/// The processes of a run in one process, and over MPI ranks (where this build has MPI).
+std::unique_ptr<Processes> one_process();
+std::unique_ptr<Processes> mpi_ranks();
+/// lbl-cloud's run: the scene, the lighting, the picture and the light field, the summary.
+int run(Options o, const Processes& where);
 
 /// The summary's lines on the medium: the scene's, the lattice's after truncation, its stability.
 void print_medium(const scene::Scene& scene, const scene::Illumination& light);

@@ -1,11 +1,16 @@
 // lbl-cloud's run: the scene from the flags, the lighting on the backend asked
-// for, the picture and the light field, the summary.
+// for, the picture and the light field, the summary; in one process, or the
+// same on each MPI rank with its block of the lattice (cloud_mpi.cpp).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <omp.h>
@@ -15,6 +20,7 @@
 #include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/render/camera.hpp>
 #include <lbl/render/image.hpp>
+#include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/lighting.hpp>
 #if LBL_WITH_GL
 #include <lbl/backend/gl/context.hpp>
@@ -187,98 +193,208 @@ RunPlan plan_run(Options& o) {
     return plan;
 }
 
-int run(Options o) {
+namespace {
+
+/// One process: the whole lattice, every collective the identity.
+class OneProcessRun final : public Processes {
+public:
+    [[nodiscard]] int rank() const override { return 0; }
+    [[nodiscard]] int ranks() const override { return 1; }
+    void agree(const std::function<void()>& part) const override { part(); }
+    const Domain& make_domain(const Extents& extents) const override {
+        domain_.emplace(extents);
+        return *domain_;
+    }
+    DensityField<float> load_density(const VolumeOptions& o, std::string& source,
+                                     const Prepare& prepare) const override {
+        return cloud::load_density(o, source, [&](const Extents& e) {
+            prepare(e, [&](const Block& b) {
+                return o.input.empty() ? scene::generator_bytes(scene::cumulus(e, o.seed), b.owned_region(), 0) : 0.0;
+            });
+        });
+    }
+    [[nodiscard]] std::pair<double, int> on_this_machine(double bytes) const override { return {bytes, 1}; }
+    void require_image(long long, long long) const override {}
+    [[nodiscard]] std::string part_file(const std::string& path) const override { return path; }
+
+private:
+    mutable std::optional<OneProcess> domain_;
+};
+
+}  // namespace
+
+std::unique_ptr<Processes> one_process() { return std::make_unique<OneProcessRun>(); }
+
+int run(Options o) { return run(std::move(o), *one_process()); }
+
+int run(Options o, const Processes& where) {
     const auto start = std::chrono::steady_clock::now();
     auto since = [](auto t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); };
-    RunPlan plan = plan_run(o);
-    lbl::scene::Scene& scene = plan.scene;
-    lbl::scene::LightingSettings& settings = plan.settings;
+    const int rank = where.rank(), ranks = where.ranks();
+    const bool over_ranks = ranks > 1;
+    // Every check is made by every process, each ending as every other does (Processes::agree).
+    RunPlan plan;
+    where.agree([&] {
+        plan = plan_run(o);
+        if (!over_ranks) return;
+        if (plan.backend != scene::BackendKind::cpu)
+            throw std::invalid_argument("--backend gl runs on one rank; over MPI ranks lbl lights on the CPU");
+        if (plan.settings.solver == scene::Solver::sweep && !plan.auto_solver)
+            throw std::invalid_argument(
+                "--solver sweep runs on one rank: over MPI ranks the lighting steps in time (--solver step)");
+        if (plan.settings.storage != scene::Storage::float32)
+            throw std::invalid_argument("--storage half runs on one rank: over MPI ranks populations are float");
+    });
+    scene::Scene& scene = plan.scene;
+    scene::LightingSettings& settings = plan.settings;
+    if (over_ranks) settings.solver = scene::Solver::step;
+    if (rank != 0) settings.steady.progress = 0;  // rank 0 reports for all
     const auto backend_kind = plan.backend;
-    const bool auto_solver = plan.auto_solver;
+    const bool auto_solver = plan.auto_solver && !over_ranks;
     const bool rendered = plan.rendered;
-    const lbl::scene::KernelTable kernels = lbl::kernels::lbl_kernels();
+    const scene::KernelTable kernels = kernels::lbl_kernels();
     // The CPU kernels' instruction set (LBL_ISA may ask for one this CPU or build lacks).
-    const std::string cpu_code =
-        o.backend == "cpu" ? lbl::cpu::describe(kernels.cpu_isa(), kernels.cpu_isas()) : "";
+    const std::string cpu_code = o.backend == "cpu" ? cpu::describe(kernels.cpu_isa(), kernels.cpu_isas()) : "";
 
-    // Before the volume is made: the lighting, the density, the renderer's copies of the light
-    // and the image must fit in memory together.
-    lbl::scene::OtherMemory besides;
+    // Before the volume is made: this process's part of the lighting, its density, the renderer's
+    // copies of the light and the image must fit in its memory together, and beside the other
+    // processes' on its machine in the machine's.
+    scene::OtherMemory besides;
     std::string solver_note;
-    double resident_at_check = 0.0, mapped_at_check = 0.0;
-    lbl::settle_address_space();
-    auto check_memory = [&](const lbl::Extents& e) {
-        const bool directional = settings.directional && !lbl::scene::lattice_medium(scene).medium.isotropic();
-        const double q = scene.lattice == lbl::scene::LatticeKind::d3q27 ? 27.0 : 19.0;
-        // The density field; after the lighting, the renderer's copies of the scattered light (by
-        // direction too where the phase is anisotropic), its sun transmittance, and the image.
-        // The .vdb file's light flux needs the scattered light by direction copied, three flux
-        // fields and its grids (about 4 bytes a voxel each); the image and the file come one after
-        // the other.
-        besides.per_site = sizeof(float);
-        const double render = rendered ? sizeof(float) * (2.0 + (directional ? q : 0.0)) : 0.0;
+    double resident_at_check = 0.0, mapped_at_check = 0.0, need = 0.0;
+    settle_address_space();
+    const Domain* domain = nullptr;
+    auto prepare = [&](const Extents& e, const std::function<double(const Block&)>& load_bytes_of) {
+        scene.extents = e;
+        where.agree([&] { domain = &where.make_domain(e); });
+        const Block& block = domain->block();
+        double load_bytes = 0.0;
+        where.agree([&] { load_bytes = load_bytes_of(block); });
+        const Extents local = block.local();
+        const bool directional = settings.directional && !scene::lattice_medium(scene).medium.isotropic();
+        const double q = scene.lattice == scene::LatticeKind::d3q27 ? 27.0 : 19.0;
+        // The density (over ranks, its block's part two sites around it and the local lattice's
+        // copy); after the lighting, the renderer's copies of the scattered light (by direction too
+        // where the phase is anisotropic), its sun transmittance (over ranks, and the sun's march
+        // over them: two doubles and two masks a site), and the image. The .vdb file's light flux
+        // needs the scattered light by direction copied, three flux fields and its grids (about 4
+        // bytes a voxel each); the image and the file come one after the other.
+        const double local_sites = double(local.sites());
+        besides.per_site = sizeof(float) *
+                           (over_ranks ? 1.0 + double(block.grown(2).extents().sites()) / local_sites : 1.0);
+        const double march = over_ranks ? 2.0 * sizeof(double) + sizeof(float) + 2.0 : 0.0;
+        const double render = rendered ? sizeof(float) * (2.0 + (directional ? q : 0.0)) + march : 0.0;
         const double light_file = o.vdb.empty() ? 0.0 : sizeof(float) * (directional ? q + 3.0 + 6.0 : 3.0);
         besides.after_per_site = std::max(render, light_file);
-        const double pixels = double(o.image.width) * double(o.image.height);
-        besides.after_fixed = rendered ? pixels * lbl::render::rendering_bytes_per_pixel : 0.0;
-        if (rendered)
-            lbl::render::Image::require_memory_for(o.image.width, o.image.height, 0.0, lbl::available_memory_bytes(),
-                                                   lbl::render::rendering_bytes_per_pixel);
-        resident_at_check = lbl::resident_bytes();
-        mapped_at_check = lbl::mapped_bytes();
-        const lbl::scene::LatticeShape shape{e, true};
-        // --solver auto: time stepping where the sweeps' two buffers do not fit and its one does.
-        bool fits = false;
-        if (auto_solver && settings.solver == lbl::scene::Solver::sweep) try {
-                lbl::scene::require_lighting_memory(scene, settings.parts(), backend_kind, shape, besides);
-                fits = true;
-            } catch (const lbl::MemoryRefused& refused) {
-                settings.solver = lbl::scene::Solver::step;
-                solver_note = " (--solver auto: time stepping, as the sweeps' memory does not fit: " +
-                              lbl::format_bytes(refused.needed()) + " needed)";
+        const double pixels = rendered ? double(o.image.width) * double(o.image.height) : 0.0;
+        const double per_pixel = render::rendering_bytes_per_pixel_over(ranks);
+        besides.after_fixed = pixels * per_pixel;
+        resident_at_check = resident_bytes();
+        mapped_at_check = mapped_bytes();
+        const scene::LatticeShape shape{local, true};
+        auto estimate = [&] {
+            return std::max(
+                besides.peak_with(scene::lighting_memory(scene, settings.parts(), backend_kind, shape), local_sites),
+                load_bytes);
+        };
+        need = estimate();
+        const auto [on_machine, machine_ranks] = where.on_this_machine(need);
+        const std::string what = "lighting a " + dims(e) + " lattice over " + std::to_string(ranks) + " ranks";
+        const std::string hint = "more machines, fewer ranks a machine, or a smaller --size";
+        where.agree([&] {
+            if (rendered) where.require_image(o.image.width, o.image.height);
+            if (rendered)
+                render::Image::require_memory_for(o.image.width, o.image.height, 0.0, available_memory_bytes(),
+                                                  per_pixel);
+            if (over_ranks) {
+                require_memory(what + " (a rank's part)", need, hint);
+                const double machine = machine_available_bytes();
+                if (machine_ranks > 1 && std::isfinite(machine))
+                    require_memory(what + " (the " + std::to_string(machine_ranks) + " ranks on this machine)",
+                                   on_machine, hint, machine);
+            } else {
+                // --solver auto: time stepping where the sweeps' two buffers do not fit and its one does.
+                bool fits = false;
+                if (auto_solver && settings.solver == scene::Solver::sweep) try {
+                        scene::require_lighting_memory(scene, settings.parts(), backend_kind, shape, besides);
+                        fits = true;
+                    } catch (const MemoryRefused& refused) {
+                        settings.solver = scene::Solver::step;
+                        solver_note = " (--solver auto: time stepping, as the sweeps' memory does not fit: " +
+                                      format_bytes(refused.needed()) + " needed)";
+                    }
+                if (!fits) scene::require_lighting_memory(scene, settings.parts(), backend_kind, shape, besides);
+                need = estimate();
             }
-        if (!fits) lbl::scene::require_lighting_memory(scene, settings.parts(), backend_kind, shape, besides);
-        lbl::tool::memory_context() =
-            "a " + dims(e) + " lattice" +
-            (rendered ? " and a " + std::to_string(o.image.width) + " x " + std::to_string(o.image.height) + " image"
-                      : "") +
-            ", " +
-            lbl::format_bytes(besides.peak_with(
-                lbl::scene::lighting_memory(scene, settings.parts(), backend_kind, shape), e.site_count())) +
-            " estimated beside the " + lbl::format_bytes(resident_at_check) + " held";
+            tool::memory_context() = (over_ranks ? "a rank's part of " + what
+                                                 : "a " + dims(e) + " lattice" +
+                                                       (rendered ? " and a " + std::to_string(o.image.width) + " x " +
+                                                                       std::to_string(o.image.height) + " image"
+                                                                 : "")) +
+                                     ", " + format_bytes(need) + " estimated beside the " +
+                                     format_bytes(resident_at_check) + " held";
+        });
     };
     const auto load_start = std::chrono::steady_clock::now();
     std::string source;
-    scene.density = load_density(o.volume, source, check_memory);
-    scene.extents = scene.density->extents();
+    DensityField<float> region = where.load_density(o.volume, source, prepare);
+    const Block& block = domain->block();
+    // The part's scene: its local lattice and density (in one process the whole scene, its density
+    // the field just made); the density two sites around its block for the sun's march.
+    scene::Scene local = scene;  // no density yet: the settings
+    if (domain->whole()) local.density = std::move(region);
+    const DensityPart density{block.grown(2), domain->whole() ? local.density->data() : region.data()};
+    if (!domain->whole()) local = scene::part_scene(block, scene, &density);
     const double load_seconds = since(load_start);
-    if (rendered)
-        if (!camera_sees_volume(
-                camera_for(o.image, lbl::render::dense_box(*scene.density), scene.extents, scene.voxel_size),
-                scene.extents, scene.voxel_size))
+
+    // The camera frames the dense sites of every block.
+    std::optional<render::Camera> camera;
+    if (rendered) {
+        render::SiteBox dense;
+        const Extents owned = block.owned_extents();
+        for (long long z = 0; z < owned.nz; ++z)
+            for (long long y = 0; y < owned.ny; ++y)
+                for (long long x = 0; x < owned.nx; ++x)
+                    if (density(x + block.begin[0], y + block.begin[1], z + block.begin[2]) > render::SiteBox::dense)
+                        dense.add(x + block.begin[0], y + block.begin[1], z + block.begin[2]);
+        for (int k = 0; k < 3; ++k) {
+            dense.lo[k] = -domain->largest(-dense.lo[k]);
+            dense.hi[k] = domain->largest(dense.hi[k]);
+        }
+        where.agree([&] { camera = camera_for(o.image, dense, scene.extents, scene.voxel_size); });
+        if (rank == 0 && !camera_sees_volume(*camera, scene.extents, scene.voxel_size))
             std::fprintf(stderr,
                          "lbl-cloud: warning: the camera's view misses the volume; the image will be sky only\n");
-    // Every output checked before the lighting, and written as one set: a run that fails leaves
-    // every earlier file as it was and none of its own.
-    lbl::io::OutputSet outputs(lbl::io::OutputSet::Folders::create);
-    for (const std::string* path : {&o.image.output, &o.image.pfm, &o.vdb, &o.history})
-        if (!path->empty()) outputs.add(*path);
+    }
+    // Every output checked before the lighting, and written as one set on every process: a run
+    // that fails leaves every earlier file as it was and none of its own.
+    io::OutputSet outputs(io::OutputSet::Folders::create);
+    const std::string vdb = o.vdb.empty() ? "" : where.part_file(o.vdb);
+    where.agree([&] {
+        if (rank == 0)
+            for (const std::string* path : {&o.image.output, &o.image.pfm, &o.history})
+                if (!path->empty()) outputs.add(*path);
+        if (!vdb.empty()) outputs.add(vdb);
+    });
 
     // Lighting.
-    std::string backend_name = "cpu " + cpu_code + ", " + std::to_string(omp_get_max_threads()) + " threads, " +
-                               std::string(lbl::scene::token(settings.storage)) + " populations";
-    lbl::scene::Illumination light;
+    std::string backend_name = "cpu " + cpu_code + ", " + std::to_string(omp_get_max_threads()) + " threads" +
+                               (over_ranks ? " a rank" : "") + ", " + std::string(scene::token(settings.storage)) +
+                               " populations";
+    scene::Illumination light;
+    scene::Communication exchanged;
     if (o.backend == "cpu") {
-        light = lbl::scene::light_scene(scene, settings, kernels);
+        where.agree(
+            [&] { light = light_part(*domain, local, density, settings, kernels, scene::Device::cpu(), &exchanged); });
     } else {
 #if LBL_WITH_GL
-        const auto context = lbl::gl::Context::create(o.gl_platform);
+        const auto context = gl::Context::create(o.gl_platform);
         backend_name = "gl, " + context.renderer();
-        light = lbl::scene::light_scene(scene, settings, kernels, lbl::scene::Device::gl(context));
+        light = light_part(*domain, local, density, settings, kernels, scene::Device::gl(context), &exchanged);
 #endif
     }
-    if (!light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());
-    if (!light.report.converged) {
+    if (rank == 0 && !light.warning.empty()) std::fprintf(stderr, "lbl-cloud: warning: %s\n", light.warning.c_str());
+    if (rank == 0 && !light.report.converged) {
         if (light.report.sweeps > 0)
             std::fprintf(stderr, "lbl-cloud: warning: not converged: %s\n", light.report.stopped_because.c_str());
         else
@@ -286,22 +402,53 @@ int run(Options o) {
                          light.report.residual, light.report.steps, o.tolerance);
     }
 
-    // Image and light field.
+    // The image, sort-last over ranks; the light field, a block a rank.
     const auto render_start = std::chrono::steady_clock::now();
-    write_images(o.image, scene, light, outputs);
+    if (rendered) {
+        const render::Image image = render_lit(o.image, *domain, *camera, scene, local, density, light);
+        where.agree([&] {
+            if (rank == 0) write_image_files(o.image, image, outputs);
+        });
+    }
     const double render_seconds = since(render_start);
-    if (!o.vdb.empty()) outputs.write(o.vdb, [&](const std::string& file) { write_light_vdb(file, scene, light); });
-    if (!o.history.empty())
-        outputs.write(o.history, [&](const std::string& file) { write_history(file, light.report); });
+    where.agree([&] {
+        if (!vdb.empty()) {
+            const LatticePart part{
+                {block.begin[0] - block.origin(0), block.begin[1] - block.origin(1), block.begin[2] - block.origin(2)},
+                block.begin,
+                block.owned_extents()};
+            outputs.write(vdb, [&](const std::string& file) {
+                write_light_vdb(file, local, light, domain->whole() ? nullptr : &part);
+            });
+        }
+        if (rank == 0 && !o.history.empty())
+            outputs.write(o.history, [&](const std::string& file) { write_history(file, light.report); });
+    });
     const std::vector<std::string> written = outputs.paths();
-    outputs.commit();
+    where.agree([&] { outputs.commit(); });
 
-    // Summary.
+    // What the processes did, at their largest or summed.
+    const double peak = domain->largest(peak_resident_bytes()), largest_need = domain->largest(need),
+                 held = domain->largest(resident_at_check), mapped = domain->largest(mapped_at_check + need);
+    const double exchanging = domain->largest(exchanged.seconds);
+    const double halo_most = domain->largest(exchanged.halo_bytes_per_step);
+    const double halo_total = domain->sum(exchanged.halo_bytes_per_step);
+    const double total_seconds = since(start);
+    if (rank != 0) return light.report.converged ? 0 : 3;
     const auto& r = light.report;
     std::printf("lbl-cloud summary\n");
     std::printf("  %-15s %s\n", "volume", source.c_str());
     std::printf("  %-15s %s = %zu sites, %s\n", "lattice", dims(scene.extents).c_str(), scene.extents.sites(),
                 light.kernel.c_str());
+    if (over_ranks) {
+        std::printf("  %-15s %d MPI ranks, blocks %d x %d x %d (rank 0's %s with its halo)\n", "ranks", ranks,
+                    block.dims[0], block.dims[1], block.dims[2], dims(block.local()).c_str());
+        std::printf(
+            "  %-15s %s per step over all ranks (the most a rank sends: %s); %.2f s exchanging at most, "
+            "%.1f%% of the lighting\n",
+            "halo", format_bytes(halo_total).c_str(), format_bytes(halo_most).c_str(), exchanging,
+            light.seconds > 0 ? 100.0 * exchanging / light.seconds : 0.0);
+    }
     std::printf("  %-15s %s\n", "backend", backend_name.c_str());
     print_medium(scene, light);
     if (r.sweeps > 0)
@@ -310,19 +457,24 @@ int run(Options o) {
                     "sweeps", r.sweeps, r.coarse_cells, r.coarse_seconds, light.uncollided_steps);
     else
         std::printf("  %-15s %lld to steady state + %lld uncollided%s\n", "steps", r.steps, light.uncollided_steps,
-                    solver_note.c_str());
+                    over_ranks ? " (time stepping: the sweeps run on one rank)" : solver_note.c_str());
     print_residual(r, o.tolerance);
-    std::printf("  %-15s %.2f s volume, %.2f s lighting (%.2f s of it iterating, %.0f MLUPS), %.2f s image\n", "time",
-                load_seconds, light.seconds, r.seconds + light.uncollided_seconds, light.mlups(), render_seconds);
-    std::printf("  %-15s %.2f s\n", "total", since(start));
-    const double estimate = besides.peak_with(lbl::scene::lighting_memory(scene, settings.parts(), backend_kind),
-                                              double(scene.extents.sites()));
-    std::printf("  %-15s %s peak resident, %s estimated before the run (%s for the run beside the %s held then)%s\n",
-                "memory", lbl::format_bytes(lbl::peak_resident_bytes()).c_str(),
-                lbl::format_bytes(resident_at_check + estimate).c_str(), lbl::format_bytes(estimate).c_str(),
-                lbl::format_bytes(resident_at_check).c_str(), address_space(mapped_at_check, estimate).c_str());
+    const double iterating = r.seconds + light.uncollided_seconds;
+    const double mlups = iterating > 0 ? double(scene.extents.sites()) * double(r.steps + light.uncollided_steps) /
+                                             iterating / 1e6
+                                       : 0.0;
+    std::printf("  %-15s %.2f s volume, %.2f s lighting (%.2f s of it iterating, %.0f MLUPS%s), %.2f s image\n", "time",
+                load_seconds, light.seconds, iterating, over_ranks ? mlups : light.mlups(),
+                over_ranks ? " over the ranks" : "", render_seconds);
+    std::printf("  %-15s %.2f s\n", "total", total_seconds);
+    std::printf(
+        "  %-15s %s peak resident%s, %s estimated%s before the run (%s for the run beside the %s held then)%s\n",
+        "memory", format_bytes(peak).c_str(), over_ranks ? " on the largest rank" : "",
+        format_bytes(held + largest_need).c_str(), over_ranks ? " a rank" : "", format_bytes(largest_need).c_str(),
+        format_bytes(held).c_str(), address_space(mapped - largest_need, largest_need).c_str());
     std::string files;
     for (const auto& f : written) files += (files.empty() ? "" : ", ") + f;
+    if (over_ranks && !vdb.empty()) files += (files.empty() ? "" : ", ") + std::string("one .vdb a rank");
     std::printf("  %-15s %s\n", "files", files.empty() ? "none" : files.c_str());
     return r.converged ? 0 : 3;
 }

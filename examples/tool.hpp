@@ -185,7 +185,7 @@ inline bool is_device(const std::string& path) {
 /// and devices pass. Throws std::invalid_argument starting with the flag.
 inline void require_text_output(const std::string& flag, const std::string& path) {
     if (path.empty() || path == "-" || is_device(path)) return;
-    if (const std::string problem = io::detail::output_problem(path); !problem.empty())
+    if (const std::string problem = io::output_problem(path); !problem.empty())
         throw std::invalid_argument(flag + " " + problem);
 }
 

@@ -194,7 +194,7 @@ TEST_CASE("lbl-cloud refuses bad input with status 2 and writes nothing", "[tool
         FAIL("sample volume not found at " << smoke << " (LBL_TESTS_REQUIRE=all)");
     }
 
-    lbl::io::detail::initialize_openvdb();
+    lbl::io::initialize_openvdb();
     const fs::path vectors = d / "vectors.vdb";
     {
         auto grid = openvdb::Vec3SGrid::create();

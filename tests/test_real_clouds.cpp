@@ -173,7 +173,7 @@ TEST_CASE("directional in-scattering: energy and mean cosine of the weights towa
         for (const Eigen::Vector3d& w : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1, 2, -3).normalized(),
                                          Eigen::Vector3d(0.3, -0.1, 0.2).normalized()})
             for (double g : {0.0, 0.3, 0.61, 0.75}) {
-                const auto c = render::detail::directional_weights(light, w, g);
+                const auto c = render::directional_weights(light, w, g);
                 double energy = 0, first = 0;
                 for (std::size_t i = 0; i < c.size(); ++i) {
                     if (!(light.weights[i] > 0)) continue;
@@ -188,7 +188,7 @@ TEST_CASE("directional in-scattering: energy and mean cosine of the weights towa
         // Off the lattice's directions HG's weights tend to w_i (1 - mu_i)^(-3/2) as g' -> 1, not to
         // the nearest direction: a larger mean cosine is out of reach, and the weights stop there.
         const Eigen::Vector3d off = Eigen::Vector3d(1, 2, -3).normalized();
-        const auto c = render::detail::directional_weights(light, off, 0.99);
+        const auto c = render::directional_weights(light, off, 0.99);
         double first = 0;
         for (std::size_t i = 0; i < c.size(); ++i) {
             const auto& v = light.velocities[i];

@@ -83,7 +83,7 @@ double trilinear_density(const lbl::Extents& e, const std::vector<float>& densit
 }
 
 /// exp(-optical depth) from each site centre towards the sun, by the midpoint rule in steps of
-/// 1/50 voxel: another way to the sun_transmittance_grid of a medium of sigma_t per voxel.
+/// 1/50 voxel: another way to the lbl::scene::sun_transmittance of a medium of sigma_t per voxel.
 std::vector<float> fine_sun_transmittance(const lbl::Extents& e, const std::vector<float>& density, double sigma_t,
                                           const Sun& sun) {
     const Eigen::Vector3d to_sun = -sun.unit_vector();
@@ -153,7 +153,8 @@ TEST_CASE("a slab between the sun and a region shades it by exp(-optical depth)"
         const Eigen::Vector3d to_sun = -travel.normalized();
         const double expected = std::exp(-medium.per_voxel(1.0).sigma_t * 4.0 / to_sun[axis]);
         const Volume volume{e, 1.0, density.data(), nullptr, nullptr};
-        const std::vector<float> t_sun = sun_transmittance_grid(volume, medium, sun);
+        const std::vector<float> t_sun = lbl::scene::sun_transmittance(volume.extents, volume.density, medium, sun,
+                                                                       volume.voxel_size);
         REQUIRE(t_sun.size() == e.sites());
         int checked = 0;
         for (long long z = 0; z < n; ++z)
@@ -188,7 +189,7 @@ TEST_CASE("sunlight through a density ramp is attenuated by its integral", "[ren
     const Medium medium{0.3, 0.1, 0.0};
     const Sun sun{{0.25, -0.2, -1}, 1.0};
     const Eigen::Vector3d to_sun = -sun.unit_vector();
-    const std::vector<float> t_sun = sun_transmittance_grid({e, 1.0, density.data(), nullptr, nullptr}, medium, sun);
+    const std::vector<float> t_sun = lbl::scene::sun_transmittance(e, density.data(), medium, sun, 1.0);
     const double top = double(n) - 0.5;
     for (long long z = 0; z < n; ++z) {
         const double z0 = double(z) + 0.5;
@@ -283,7 +284,7 @@ TEST_CASE("voxel size: the sun's transmittance to each site is exp(-sigma_t * wo
     const Eigen::Vector3d to_sun = -sun.unit_vector();
     for (const double h : {0.2, 1.0, 3.0}) {
         const Medium medium{0.3 / h, 0.2 / h, 0.0, lbl::scene::Model::physical};  // 0.5 per voxel
-        const std::vector<float> t = sun_transmittance_grid({e, h, ones.data(), nullptr, nullptr}, medium, sun);
+        const std::vector<float> t = lbl::scene::sun_transmittance(e, ones.data(), medium, sun, h);
         double worst = 0;
         for (long long z = 0; z < n; ++z)
             for (long long y = 0; y < n; ++y)
@@ -451,7 +452,8 @@ TEST_CASE("the sun's transmittance: against a fine march of its own, given or co
     for (const Eigen::Vector3d& travel : {Eigen::Vector3d(0.4, -0.3, -0.8), Eigen::Vector3d(-0.5, 0.6, 0.4)}) {
         const Sun sun{{travel.x(), travel.y(), travel.z()}, 2.0};
         Volume volume{e, 0.5, density.data(), light.data(), nullptr};
-        const std::vector<float> grid = sun_transmittance_grid(volume, medium, sun);
+        const std::vector<float> grid = lbl::scene::sun_transmittance(volume.extents, volume.density, medium, sun,
+                                                                      volume.voxel_size);
         const std::vector<float> reference = fine_sun_transmittance(e, density, medium.sigma_s + medium.sigma_a, sun);
         // The grid's trapezoids span one plane spacing along the ray (1.2 and 1.5 voxels here),
         // second order: its optical depths are within 2% of the deepest's.

@@ -94,7 +94,7 @@ TEST_CASE("physical scene: a sun between the lattice's directions enters as its 
         // Straight down, each column's first collisions sum to E (1 - exp(-tau n)): the beam's
         // loss across a layer of tau is E T 2 sinh(tau / 2), T at its centre, telescoping.
         sc.sun = scene::Sun{{0, 0, -1}, 2.0};
-        const auto m = scene::detail::march_sun(sc, sc.medium, info);
+        const auto m = scene::march_sun(sc, sc.medium, info);
         for (long long y = 0; y < sc.extents.ny; ++y)
             for (long long x = 0; x < sc.extents.nx; ++x) {
                 double column = 0;
@@ -104,7 +104,7 @@ TEST_CASE("physical scene: a sun between the lattice's directions enters as its 
         CHECK(m.fluence[sc.extents.site(1, 1, 7)] == Approx(2.0 * std::exp(-tau / 2)).epsilon(1e-6));
         // Off the lattice's directions the shares keep energy and the lattice's mean cosine.
         sc.sun = scene::Sun{{0.4, 0.3, -1}, 2.0};
-        const auto between = scene::detail::march_sun(sc, sc.medium, info);
+        const auto between = scene::march_sun(sc, sc.medium, info);
         const auto s = sc.sun.unit_direction();
         double sum = 0, first = 0;
         for (std::size_t i = 0; i < info.velocities.size(); ++i) {
@@ -131,7 +131,7 @@ TEST_CASE("physical scene: a sun between the lattice's directions enters as its 
         const auto light = scene::light_scene(sc, tight(), kernels);
         REQUIRE(light.report.converged);
         CHECK(light.uncollided_steps == 0);
-        const auto m = scene::detail::march_sun(sc, light.lattice_medium.medium, info);
+        const auto m = scene::march_sun(sc, light.lattice_medium.medium, info);
         for (std::size_t i = 0; i < sc.extents.sites(); ++i) {
             CHECK(light.uncollided[i] == m.fluence[i]);
             CHECK(light.total[i] > light.uncollided[i]);

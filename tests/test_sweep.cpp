@@ -236,7 +236,7 @@ TEST_CASE("sweeps: empty space is left out of the balance, all but the shell of 
     const auto sweeper = kernel->sweeper(kernel->inflow(sc.sun, sc.sky), nullptr, 4);
     const scene::CoarseGrid& grid = sweeper->grid();
     REQUIRE(grid.cells.nx == 10);
-    const auto balanced = scene::detail::balanced_cells(*sweeper);
+    const auto balanced = balanced_cells(*sweeper);
     // Counted from the density: a cell takes part where it or a neighbour holds a site of medium.
     const auto& density = sc.density->values();
     std::vector<char> holds(grid.size(), 0);

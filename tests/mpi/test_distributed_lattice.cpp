@@ -38,7 +38,7 @@ int world_size() {
 
 /// The part of a global per-site field on a block's local lattice (halos included).
 template <class T>
-std::vector<T> local_part(const std::vector<T>& global, const mpi::Block& b) {
+std::vector<T> local_part(const std::vector<T>& global, const Block& b) {
     const Extents l = b.local();
     std::vector<T> part(l.sites());
     for (long long z = 0; z < l.nz; ++z)
@@ -60,7 +60,7 @@ std::vector<double> inflow() {
 /// How many owned populations differ in their bits from the reference's; every rank's count summed.
 template <class Lat>
 long long differing(const mpi::DistributedLattice<Lat>& distributed, const Lat& reference) {
-    const mpi::Block& b = distributed.block();
+    const Block& b = distributed.block();
     long long differ = 0;
     for (long long z = b.begin[2]; z < b.end[2]; ++z)
         for (long long y = b.begin[1]; y < b.end[1]; ++y)
@@ -96,7 +96,7 @@ void compare(const Extents& e, const Boundaries& boundaries, std::array<int, 3> 
     const SourcedDensity<SparseDensity<float>> whole(sparse, with_source ? &source : nullptr, D::q);
 
     mpi::DistributedLattice<Lat> distributed(MPI_COMM_WORLD, e, boundaries, dims);
-    const mpi::Block& b = distributed.block();
+    const Block& b = distributed.block();
     for (int i = 0; i < D::q; ++i) distributed.set_inflow(i, in[std::size_t(i)]);
     const DensityField<float> local_field(b.local(), local_part(field.values(), b));
     Source local_source;
@@ -119,18 +119,18 @@ void compare(const Extents& e, const Boundaries& boundaries, std::array<int, 3> 
 TEST_CASE("mpi: the blocks tile the lattice, differing by one site at most along an axis", "[mpi]") {
     const Extents e{13, 11, 10};
     const auto b = Boundaries::open();
-    CHECK(mpi::choose_dims(1, e, b) == std::array<int, 3>{1, 1, 1});
-    CHECK(mpi::choose_dims(2, e, b) == std::array<int, 3>{2, 1, 1});             // the smallest cut: 11 x 10 sites
-    CHECK(mpi::choose_dims(2, {12, 12, 12}, b) == std::array<int, 3>{1, 1, 2});  // a tie: z first
-    CHECK(mpi::choose_dims(4, {64, 64, 64}, b) == std::array<int, 3>{1, 2, 2});
-    CHECK_THROWS_WITH(mpi::choose_dims(2, e, Boundaries::periodic()), Catch::Contains("no block decomposition"));
-    CHECK_THROWS_WITH(mpi::choose_dims(3, e, b, {3, 3, 0}), Catch::Contains("no block decomposition"));
+    CHECK(choose_dims(1, e, b) == std::array<int, 3>{1, 1, 1});
+    CHECK(choose_dims(2, e, b) == std::array<int, 3>{2, 1, 1});             // the smallest cut: 11 x 10 sites
+    CHECK(choose_dims(2, {12, 12, 12}, b) == std::array<int, 3>{1, 1, 2});  // a tie: z first
+    CHECK(choose_dims(4, {64, 64, 64}, b) == std::array<int, 3>{1, 2, 2});
+    CHECK_THROWS_WITH(choose_dims(2, e, Boundaries::periodic()), Catch::Contains("no block decomposition"));
+    CHECK_THROWS_WITH(choose_dims(3, e, b, {3, 3, 0}), Catch::Contains("no block decomposition"));
     CHECK_THROWS_WITH(
-        mpi::choose_dims(2, e, Boundaries{{BoundaryKind::periodic, BoundaryKind::open, BoundaryKind::open}}, {2, 0, 0}),
+        choose_dims(2, e, Boundaries{{BoundaryKind::periodic, BoundaryKind::open, BoundaryKind::open}}, {2, 0, 0}),
         Catch::Contains("axis 0 is periodic"));
     long long sites = 0;
     for (int k = 0; k < 3; ++k) {
-        const mpi::Block block(e, b, {1, 1, 3}, {0, 0, k});
+        const Block block(e, b, {1, 1, 3}, {0, 0, k});
         sites += static_cast<long long>(block.owned_extents().sites());
         CHECK(block.owned(2) >= 3);
         CHECK(block.owned(2) <= 4);

@@ -1,4 +1,4 @@
-// A scene lit over ranks (lbl/mpi/lighting.hpp) is the scene lit on one rank:
+// A scene lit over ranks (scene::light_scene over an mpi::RankDomain) is the scene lit on one rank:
 // the sun's march, the light field and the image.
 #include <catch2/catch.hpp>
 
@@ -9,9 +9,7 @@
 #include <vector>
 
 #include <lbl/kernels/lbl_kernels.hpp>
-#include <lbl/mpi/lighting.hpp>
-#include <lbl/mpi/render.hpp>
-#include <lbl/mpi/sun_march.hpp>
+#include <lbl/mpi/domain.hpp>
 #include <lbl/render/camera.hpp>
 #include <lbl/render/lit_scene.hpp>
 #include <lbl/render/renderer.hpp>
@@ -23,7 +21,7 @@ using namespace lbl;
 namespace {
 
 /// A global field's values over a region, in the region's site order.
-std::vector<float> region_part(const DensityField<float>& global, const mpi::Region& r) {
+std::vector<float> region_part(const DensityField<float>& global, const Region& r) {
     const Extents e = r.extents();
     std::vector<float> part(e.sites());
     for (long long z = 0; z < e.nz; ++z)
@@ -35,7 +33,7 @@ std::vector<float> region_part(const DensityField<float>& global, const mpi::Reg
 
 /// The largest difference between a rank's owned values and the same sites of a global field,
 /// over all ranks.
-double largest_difference(const mpi::Block& b, const std::vector<float>& owned, const std::vector<float>& global) {
+double largest_difference(const Block& b, const std::vector<float>& owned, const std::vector<float>& global) {
     const Extents o = b.owned_extents();
     double worst = 0.0;
     for (long long z = 0; z < o.nz; ++z)
@@ -52,7 +50,7 @@ double largest_difference(const mpi::Block& b, const std::vector<float>& owned, 
 /// The largest difference between a rank's owned values of a field on its local lattice (k per
 /// site) and the same sites of a global field, over all ranks, relative to the global field's largest.
 template <class A, class B>
-double relative_difference(const mpi::Block& b, const A& local, const B& global, std::size_t k = 1) {
+double relative_difference(const Block& b, const A& local, const B& global, std::size_t k = 1) {
     const Extents o = b.owned_extents(), l = b.local();
     double worst = 0.0, largest = 0.0;
     for (long long z = 0; z < o.nz; ++z)
@@ -77,23 +75,22 @@ TEST_CASE("mpi: the sun's march over ranks is one rank's", "[mpi]") {
     const Extents e{26, 21, 23};
     const auto cloud = scene::generate_cloud(scene::cumulus(e, 5));
     scene::Medium medium{0.999, 0.001, 0.0, scene::Model::physical};
-    render::Volume whole{e, 1.0, cloud.data(), nullptr, nullptr};
     // Oblique suns from every side (the march runs along each axis and both ways), and one along an axis.
     const std::vector<std::array<double, 3>> suns{{0.3, -0.2, -1.0}, {-1.0, 0.45, 0.2}, {0.2, 1.0, -0.7},
                                                   {0.0, 0.0, 1.0}, {-0.6, -0.6, 0.55}};
     for (const auto& d : suns) {
         const scene::Sun sun{{d[0], d[1], d[2]}, 1.0};
-        const std::vector<float> alone = render::sun_transmittance_grid(whole, medium, sun);
+        const std::vector<float> alone = scene::sun_transmittance(e, cloud.data(), medium, sun, 1.0);
         mpi::CartesianGrid grid(MPI_COMM_WORLD, e, Boundaries::open());
-        const mpi::Region region = grid.block().grown(2);
+        const mpi::RankDomain domain(grid);
+        const Region region = grid.block().grown(2);
         const std::vector<float> values = region_part(cloud, region);
-        const mpi::DensityPart part{region, values.data()};
-        const std::vector<float> over_ranks = mpi::sun_transmittance(grid, &part, medium, sun, 1.0);
+        const DensityPart part{region, values.data()};
+        const std::vector<float> over_ranks = scene::sun_transmittance(domain, &part, medium, sun, 1.0);
         INFO("sun " << d[0] << ", " << d[1] << ", " << d[2]);
         CHECK(largest_difference(grid.block(), over_ranks, alone) < 1e-6);
-        const std::vector<float> homogeneous = mpi::sun_transmittance(grid, nullptr, medium, sun, 1.0);
-        render::Volume uniform{e, 1.0, nullptr, nullptr, nullptr};
-        CHECK(largest_difference(grid.block(), homogeneous, render::sun_transmittance_grid(uniform, medium, sun)) <
+        const std::vector<float> homogeneous = scene::sun_transmittance(domain, nullptr, medium, sun, 1.0);
+        CHECK(largest_difference(grid.block(), homogeneous, scene::sun_transmittance(e, nullptr, medium, sun, 1.0)) <
               1e-6);
     }
 }
@@ -118,11 +115,14 @@ TEST_CASE("mpi: the default cloud lit and rendered over ranks is one rank's", "[
         const scene::Illumination reference = scene::light_scene(alone, settings, kernels);
 
         mpi::CartesianGrid grid(MPI_COMM_WORLD, e, Boundaries::open());
-        const mpi::Region region = grid.block().grown(2);
+        const mpi::RankDomain domain(grid);
+        const Region region = grid.block().grown(2);
         const std::vector<float> values = region_part(*alone.density, region);
-        const mpi::DensityPart part{region, values.data()};
-        mpi::Communication exchanged;
-        const scene::Illumination light = mpi::light_scene(grid, whole, &part, settings, kernels, &exchanged);
+        const DensityPart part{region, values.data()};
+        const scene::Scene local = scene::part_scene(grid.block(), whole, &part);
+        scene::Communication exchanged;
+        const scene::Illumination light = scene::light_scene(domain, local, &part, settings, kernels,
+                                                             scene::Device::cpu(), &exchanged);
         INFO("sun " << d[0] << ", " << d[1] << ", " << d[2]);
         CHECK(light.report.steps == reference.report.steps);
         CHECK(light.report.converged);
@@ -137,16 +137,13 @@ TEST_CASE("mpi: the default cloud lit and rendered over ranks is one rank's", "[
         const render::Camera camera = render::framing_camera(*alone.density, 1.0, 48, 36);
         const render::LitScene lit_alone(alone, reference, render::InScattering::single_plus_multiple);
         const render::Image expected = lit_alone.render(camera, render::Sky{}, 0.5);
-        const scene::Scene local = mpi::local_scene(grid.block(), whole, &part);
         const render::LitScene lit(local, light, render::InScattering::single_plus_multiple);
         render::Volume volume = lit.volume();
-        const render::VolumePart volume_part = mpi::volume_part(grid.block());
-        volume.part = &volume_part;
-        const std::vector<float> sun_t = mpi::on_local_lattice(
-            grid, mpi::sun_transmittance(grid, &part, light.lattice_medium.medium, whole.sun, 1.0, true));
+        const std::vector<float> sun_t = on_local_lattice(
+            domain, scene::sun_transmittance(domain, &part, light.lattice_medium.medium, whole.sun, 1.0, true));
         volume.sun_transmittance = sun_t.data();
-        const render::Image image =
-            mpi::render(grid, camera, volume, whole.medium, whole.sun, render::Sky{}, lit.settings(0.5));
+        const render::Image image = render::render(domain, camera, volume, whole.medium, whole.sun, render::Sky{},
+                                                   lit.settings(0.5));
         if (grid.rank() == 0) {
             REQUIRE(image.rgb.size() == expected.rgb.size());
             double worst = 0.0, largest = 0.0;

@@ -121,18 +121,18 @@ inline Type common_type(Type x, Type y) {
     return Type::uint32;  // signed meets unsigned
 }
 
+}  // namespace detail
+
 /// n as a value of `type` (a literal is typed, a signed value converted).
 inline IntNodePtr converted(const IntNodePtr& n, Type type) {
     if (n->type == type || type == Type::literal) return n;
-    if (is_literal(n)) {
+    if (detail::is_literal(n)) {
         if (type == Type::uint32 && n->value < 0)
             throw std::logic_error("the negative literal " + std::to_string(n->value) + " as an unsigned integer");
-        return node({IntOp::literal, type, as_type(n->value, type)});
+        return detail::node({IntOp::literal, type, detail::as_type(n->value, type)});
     }
-    return node({IntOp::convert, type, 0, {}, n});
+    return detail::node({IntOp::convert, type, 0, {}, n});
 }
-
-}  // namespace detail
 
 /// A symbolic integer: a literal, a named variable of the generated code, or an operation on them.
 class Int {
@@ -162,10 +162,10 @@ private:
     static Int arithmetic(IntOp op, const Int& x, const Int& y) {
         using detail::is_literal;
         const Type type = detail::common_type(x.type(), y.type());
-        const IntNodePtr a = detail::converted(x.node_, type), b = detail::converted(y.node_, type);
+        const IntNodePtr a = converted(x.node_, type), b = converted(y.node_, type);
         if (is_literal(a) && is_literal(b))
             return Int(detail::node({IntOp::literal, type, detail::apply(op, type, a->value, b->value)}));
-        const auto zero = [&] { return Int(detail::converted(Int(0LL).node_, type)); };
+        const auto zero = [&] { return Int(converted(Int(0LL).node_, type)); };
         switch (op) {
             case IntOp::add:
                 if (is_literal(a, 0)) return Int(b);
@@ -245,17 +245,12 @@ inline Bool operator!=(const Int& x, const Int& y) { return detail::comparison(I
 inline Int select(const Bool& condition, const Int& x, const Int& y) {
     if (detail::is_literal(condition.node())) return condition.node()->value ? x : y;
     const Type type = detail::common_type(x.type(), y.type());
-    return Int::from(detail::node({IntOp::select,
-                                   type,
-                                   0,
-                                   {},
-                                   condition.node(),
-                                   detail::converted(x.node(), type),
-                                   detail::converted(y.node(), type)}));
+    return Int::from(detail::node(
+        {IntOp::select, type, 0, {}, condition.node(), converted(x.node(), type), converted(y.node(), type)}));
 }
 
 /// x as an unsigned integer (GLSL's uint(x)); a literal stays a literal.
-inline Int as_unsigned(const Int& x) { return Int::from(detail::converted(x.node(), Type::uint32)); }
+inline Int as_unsigned(const Int& x) { return Int::from(converted(x.node(), Type::uint32)); }
 
 /// x as a signed integer (GLSL's int(x)); a literal stays a literal.
 inline Int as_signed(const Int& x) {

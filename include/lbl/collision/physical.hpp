@@ -111,7 +111,7 @@ public:
         std::array<V, q> through{}, interacting{};
         unroll<q - 1>([&](auto k) {
             constexpr int j = k + 1;
-            through[j] = kept[detail::norm2<D>(j)] * f[j];
+            through[j] = kept[norm2<D>(j)] * f[j];
             interacting[j] = f[j] - through[j];
         });
         if constexpr (isotropic) {
@@ -150,7 +150,7 @@ public:
         d[0] = V(S(1));
         unroll<q - 1>([&](auto k) {
             constexpr int i = k + 1;
-            const V e = kept[detail::norm2<D>(i)];
+            const V e = kept[norm2<D>(i)];
             d[i] = lbl::fma(V(S(1)) - e, V(S(scattering_[i][i])), e);
         });
         return d;
@@ -159,7 +159,7 @@ public:
 private:
     static constexpr bool has_length2(int k) {
         for (int i = 0; i < q; ++i)
-            if (detail::norm2<D>(i) == k) return true;
+            if (norm2<D>(i) == k) return true;
         return false;
     }
 

@@ -40,18 +40,33 @@ inline double first_number(const std::string& path) {
     }
 }
 
-/// "<key>: <n> kB" of a /proc file, in bytes; infinity where the key is missing.
-inline double proc_kilobytes(const std::string& path, std::string_view key) {
-    std::ifstream in(path);
-    std::string line;
-    while (std::getline(in, line))
-        if (line.compare(0, key.size(), key) == 0 && line.size() > key.size() && line[key.size()] == ':') {
-            std::istringstream fields(line.substr(key.size() + 1));
-            double kb = 0.0;
-            if (fields >> kb) return kb * 1024.0;
-        }
-    return std::numeric_limits<double>::infinity();
+/// LBL_MEMORY_LIMIT from the environment in bytes ("8G", "512M", "2.5e9"; powers of 1024 for
+/// k, M, G, T); infinity where it is not set.
+inline double memory_limit_from_environment() {
+    const char* text = std::getenv("LBL_MEMORY_LIMIT");
+    if (!text || !*text) return std::numeric_limits<double>::infinity();
+    const std::string value(text);
+    std::size_t used = 0;
+    double bytes = 0.0;
+    try {
+        bytes = std::stod(value, &used);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    const std::string unit = value.substr(used);
+    const double scale = unit.empty()                 ? 1.0
+                         : unit == "k" || unit == "K" ? 0x1p10
+                         : unit == "M"                ? 0x1p20
+                         : unit == "G"                ? 0x1p30
+                         : unit == "T"                ? 0x1p40
+                                                      : 0.0;
+    if (used == 0 || scale == 0.0 || !(bytes > 0.0) || !std::isfinite(bytes))
+        throw std::invalid_argument("LBL_MEMORY_LIMIT=" + value +
+                                    ": expected a positive number of bytes, optionally with k, M, G or T");
+    return bytes * scale;
 }
+
+}  // namespace detail
 
 /// What this process's memory cgroup still allows (limit less use); infinity without a limit.
 /// Inside a container the cgroup's own folder is often the mount's root, so both are tried.
@@ -69,10 +84,10 @@ inline double cgroup_memory_left() {
     }
     double left = std::numeric_limits<double>::infinity();
     auto consider = [&](const std::string& folder, const char* limit_file, const char* usage_file) {
-        const double limit = first_number(folder + limit_file);
+        const double limit = detail::first_number(folder + limit_file);
         // v1 reports "no limit" as a number near 2^63.
         if (!std::isfinite(limit) || limit >= 0x1p62) return;
-        const double used = first_number(folder + usage_file);
+        const double used = detail::first_number(folder + usage_file);
         left = std::min(left, std::max(0.0, limit - (std::isfinite(used) ? used : 0.0)));
     };
     for (const std::string& path : {v2_path, std::string("/")})
@@ -83,43 +98,34 @@ inline double cgroup_memory_left() {
     return left;
 }
 
-/// LBL_MEMORY_LIMIT from the environment in bytes ("8G", "512M", "2.5e9"; powers of 1024 for
-/// k, M, G, T); infinity where it is not set.
-inline double memory_limit_from_environment() {
-    const char* text = std::getenv("LBL_MEMORY_LIMIT");
-    if (!text || !*text) return std::numeric_limits<double>::infinity();
-    const std::string value(text);
-    std::size_t used = 0;
-    double bytes = 0.0;
-    try {
-        bytes = std::stod(value, &used);
-    } catch (const std::exception&) {
-        used = 0;
-    }
-    const std::string unit = value.substr(used);
-    const double scale = unit.empty() ? 1.0
-                         : unit == "k" || unit == "K" ? 0x1p10
-                         : unit == "M"                ? 0x1p20
-                         : unit == "G"                ? 0x1p30
-                         : unit == "T"                ? 0x1p40
-                                                      : 0.0;
-    if (used == 0 || scale == 0.0 || !(bytes > 0.0) || !std::isfinite(bytes))
-        throw std::invalid_argument("LBL_MEMORY_LIMIT=" + value +
-                                    ": expected a positive number of bytes, optionally with k, M, G or T");
-    return bytes * scale;
+/// "<key>: <n> kB" of a /proc file, in bytes; infinity where the key is missing.
+inline double proc_kilobytes(const std::string& path, std::string_view key) {
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line))
+        if (line.compare(0, key.size(), key) == 0 && line.size() > key.size() && line[key.size()] == ':') {
+            std::istringstream fields(line.substr(key.size() + 1));
+            double kb = 0.0;
+            if (fields >> kb) return kb * 1024.0;
+        }
+    return std::numeric_limits<double>::infinity();
 }
 
-}  // namespace detail
+/// What this machine has available to its processes together: MemAvailable, within what the
+/// memory cgroup still allows; infinity where neither is known.
+inline double machine_available_bytes() {
+    return std::min(proc_kilobytes("/proc/meminfo", "MemAvailable"), cgroup_memory_left());
+}
 
 /// The memory this process holds resident now, in bytes (VmRSS); 0 where it cannot be read.
 inline double resident_bytes() {
-    const double rss = detail::proc_kilobytes("/proc/self/status", "VmRSS");
+    const double rss = proc_kilobytes("/proc/self/status", "VmRSS");
     return std::isfinite(rss) ? rss : 0.0;
 }
 
 /// The address space this process has mapped now, in bytes (VmSize); 0 where it cannot be read.
 inline double mapped_bytes() {
-    const double mapped = detail::proc_kilobytes("/proc/self/status", "VmSize");
+    const double mapped = proc_kilobytes("/proc/self/status", "VmSize");
     return std::isfinite(mapped) ? mapped : 0.0;
 }
 
@@ -136,10 +142,10 @@ inline std::optional<double> address_space_limit() {
 /// the user's, e.g. on a shared machine) less what is resident; physical memory where none of
 /// them is known, and infinity where not even that is.
 inline double available_memory_bytes() {
-    double left = detail::proc_kilobytes("/proc/meminfo", "MemAvailable");
+    double left = proc_kilobytes("/proc/meminfo", "MemAvailable");
     if (const double cap = detail::memory_limit_from_environment(); std::isfinite(cap))
         left = std::min(left, std::max(0.0, cap - resident_bytes()));
-    left = std::min(left, detail::cgroup_memory_left());
+    left = std::min(left, cgroup_memory_left());
     if (const std::optional<double> limit = address_space_limit())
         left = std::min(left, std::max(0.0, *limit - mapped_bytes()));
     if (!std::isfinite(left) && physical_memory_bytes() > 0.0) left = physical_memory_bytes();

@@ -33,14 +33,14 @@ concept DescriptorTables = requires {
     requires std::same_as<std::remove_cv_t<decltype(D::weight)>, std::array<double, D::q>>;
 };
 
-namespace detail {
-
 template <DescriptorTables D>
 constexpr int norm2(int i) {
     int s = 0;
     for (int a = 0; a < D::d; ++a) s += D::c[i][a] * D::c[i][a];
     return s;
 }
+
+namespace detail {
 
 // The rules a velocity set must follow for every backend: unit-cube
 // velocities, opposites that invert c and come in adjacent pairs (i, i+1), at
@@ -84,7 +84,7 @@ concept Descriptor = DescriptorTables<D> && detail::consistent<D>();
 
 /// Whether the set has a rest direction (index 0), where the seed parks absorbed light.
 template <Descriptor D>
-inline constexpr bool has_rest = detail::norm2<D>(0) == 0;
+inline constexpr bool has_rest = norm2<D>(0) == 0;
 
 template <Descriptor D>
 inline constexpr int rest_index = 0;
@@ -92,7 +92,7 @@ inline constexpr int rest_index = 0;
 template <Descriptor D>
 inline constexpr std::array<DirectionClass, D::q> direction_class = [] {
     std::array<DirectionClass, D::q> k{};
-    for (int i = 0; i < D::q; ++i) k[i] = static_cast<DirectionClass>(detail::norm2<D>(i));
+    for (int i = 0; i < D::q; ++i) k[i] = static_cast<DirectionClass>(norm2<D>(i));
     return k;
 }();
 
@@ -110,7 +110,7 @@ template <Descriptor D>
 inline constexpr std::array<double, D::q> speed = [] {
     constexpr double root[] = {0.0, 1.0, 1.4142135623730950488, 1.7320508075688772935};
     std::array<double, D::q> s{};
-    for (int i = 0; i < D::q; ++i) s[i] = root[detail::norm2<D>(i)];
+    for (int i = 0; i < D::q; ++i) s[i] = root[norm2<D>(i)];
     return s;
 }();
 

@@ -57,6 +57,8 @@ inline std::filesystem::path resolved_output(const std::string& path) {
     return p;
 }
 
+}  // namespace detail
+
 /// Why the non-empty `path` cannot be written, or "" when it can: the directory of the file it
 /// replaces (resolved_output) is missing or not writable, or that file is a directory, not a
 /// regular file, or write-protected. Write-protected: no write permission bit is set, or this
@@ -64,7 +66,7 @@ inline std::filesystem::path resolved_output(const std::string& path) {
 /// replaced here).
 inline std::string output_problem(const std::string& path) {
     namespace fs = std::filesystem;
-    const fs::path target = resolved_output(path);
+    const fs::path target = detail::resolved_output(path);
     const std::string via = target == fs::path(path) ? "" : " (the link's target " + target.string() + ")";
     const fs::path directory = target.has_parent_path() ? target.parent_path() : fs::path(".");
     std::error_code ec;
@@ -85,10 +87,10 @@ inline std::string output_problem(const std::string& path) {
     // temporary beside the file, whose name is longer, must fit too.
     const std::size_t length = target.filename().string().size();
     if (const long name_max = ::pathconf(directory.c_str(), _PC_NAME_MAX);
-        name_max > 0 && length + temporary_suffix_length > std::size_t(name_max))
+        name_max > 0 && length + detail::temporary_suffix_length > std::size_t(name_max))
         return path + ": cannot write: its name is " + std::to_string(length) + " characters; this file system takes " +
                std::to_string(name_max) + ", of which the temporary written beside it needs " +
-               std::to_string(temporary_suffix_length) + " more" + via;
+               std::to_string(detail::temporary_suffix_length) + " more" + via;
 #endif
     const fs::file_status status = fs::status(target, ec);
     if (fs::is_directory(status)) return path + ": cannot write: it is a directory" + via;
@@ -108,7 +110,7 @@ inline std::string output_problem(const std::string& path) {
         return path + ": cannot write: the directory " + directory.string() + " is not writable";
     // Permissions do not tell all (root passes access(); /proc, /sys and read-only mounts still
     // refuse a new file): the temporary's own kind of name is made and removed.
-    const std::string probe = temporary_name_for(target.string());
+    const std::string probe = detail::temporary_name_for(target.string());
     const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
     if (fd < 0)
         return path + ": cannot write: a file cannot be made in " + directory.string() + ": " + std::strerror(errno) +
@@ -119,14 +121,12 @@ inline std::string output_problem(const std::string& path) {
     return {};
 }
 
-}  // namespace detail
-
 /// Whether write_atomically(path, ...) can succeed, asked before the work that produces the file:
 /// throws std::runtime_error naming the path when it is empty, its directory is missing or not
 /// writable, or the file it replaces is a directory, not a regular file, or write-protected.
 inline void check_output_path(const std::string& path) {
     if (path.empty()) throw std::runtime_error("an output path is empty");
-    if (const std::string problem = detail::output_problem(path); !problem.empty()) throw std::runtime_error(problem);
+    if (const std::string problem = output_problem(path); !problem.empty()) throw std::runtime_error(problem);
 }
 
 /// The files of one run, which appear together or not at all. Each is checked when added (before
@@ -154,8 +154,7 @@ public:
         namespace fs = std::filesystem;
         if (path.empty()) throw std::invalid_argument("an output path is empty");
         if (folders_ == Folders::create) create_folders(path);
-        if (const std::string problem = detail::output_problem(path); !problem.empty())
-            throw std::invalid_argument(problem);
+        if (const std::string problem = output_problem(path); !problem.empty()) throw std::invalid_argument(problem);
         const fs::path target = detail::resolved_output(path);
         auto canonical = [](const fs::path& p) {
             std::error_code ec;

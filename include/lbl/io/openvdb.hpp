@@ -50,15 +50,6 @@ struct VdbGrid {
 
 namespace detail {
 
-/// OpenVDB's grid and transform types must be registered before any file is read or written.
-inline void initialize_openvdb() {
-    static const bool initialized = [] {
-        openvdb::initialize();
-        return true;
-    }();
-    (void)initialized;
-}
-
 /// The value type a grid type holds ("float", "vec3s"), or the type's own name where OpenVDB does not know it.
 inline std::string vdb_value_type(const VdbGridLayout& grid) {
     if (!openvdb::GridBase::isRegistered(grid.type)) return grid.type;
@@ -239,6 +230,15 @@ inline ChildLimits vdb_read_limits(std::int64_t file_bytes) {
 }
 
 }  // namespace detail
+
+/// OpenVDB's grid and transform types must be registered before any file is read or written.
+inline void initialize_openvdb() {
+    static const bool initialized = [] {
+        openvdb::initialize();
+        return true;
+    }();
+    (void)initialized;
+}
 
 namespace detail {
 
@@ -479,7 +479,7 @@ inline void write_vdb(const std::string& path, const std::vector<VdbGrid>& grids
                           std::to_string(g.extents.nz) + " = " + std::to_string(g.extents.sites()) + " voxels");
     }
 
-    detail::initialize_openvdb();
+    initialize_openvdb();
     openvdb::GridPtrVec out;
     for (const VdbGrid& g : grids) {
         auto grid = openvdb::FloatGrid::create(0.0f);

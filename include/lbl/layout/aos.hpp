@@ -35,11 +35,11 @@ struct AoS {
         }
         template <class V, class T>
         V load(const T* buffer, std::size_t row, long long x, int i) const {
-            return detail::load_lanes<V>(buffer + index(row, x, i), [](int l) { return std::size_t(l) * Q; });
+            return load_lanes<V>(buffer + index(row, x, i), [](int l) { return std::size_t(l) * Q; });
         }
         template <class V, class T>
         void store(T* buffer, std::size_t row, long long x, int i, const V& v) const {
-            detail::store_lanes<V>(
+            store_lanes<V>(
                 buffer + index(row, x, i), [](int l) { return std::size_t(l) * Q; }, v);
         }
 

@@ -49,7 +49,7 @@ struct AoSoA {
             if constexpr (W == 1) {
                 return *p;
             } else if constexpr (W > B) {
-                return detail::load_lanes<V>(buffer, [&](int l) { return at(position + l, i); });
+                return load_lanes<V>(buffer, [&](int l) { return at(position + l, i); });
             } else {
                 const int offset = static_cast<int>(position % B);
                 if (offset == 0) return value_traits<V>::load_aligned(p);
@@ -71,7 +71,7 @@ struct AoSoA {
             } else {
                 if (W <= B && position % B + W <= B) value_traits<V>::store(buffer + at(position, i), v);
                 else
-                    detail::store_lanes<V>(
+                    store_lanes<V>(
                         buffer, [&](int l) { return at(position + l, i); }, v);
             }
         }

@@ -67,16 +67,8 @@ concept Layout = requires(const typename L::template mapping<19>& m, std::size_t
 namespace detail {
 
 // Lane-by-lane access through an index function: the fallback of every layout.
-template <class V, class T, class Index>
-V load_lanes(const T* buffer, Index index) {
-    if constexpr (lanes<V> == 1) {
-        return buffer[index(0)];
-    } else {
-        alignas(64) std::array<T, lanes<V>> tmp;
-        for (int l = 0; l < lanes<V>; ++l) tmp[l] = buffer[index(l)];
-        return value_traits<V>::load_aligned(tmp.data());
-    }
-}
+
+}  // namespace detail
 
 template <class V, class T, class Index>
 void store_lanes(T* buffer, Index index, const V& v) {
@@ -89,5 +81,14 @@ void store_lanes(T* buffer, Index index, const V& v) {
     }
 }
 
-}  // namespace detail
+template <class V, class T, class Index>
+V load_lanes(const T* buffer, Index index) {
+    if constexpr (lanes<V> == 1) {
+        return buffer[index(0)];
+    } else {
+        alignas(64) std::array<T, lanes<V>> tmp;
+        for (int l = 0; l < lanes<V>; ++l) tmp[l] = buffer[index(l)];
+        return value_traits<V>::load_aligned(tmp.data());
+    }
+}
 }  // namespace lbl

@@ -26,8 +26,8 @@
 #include <vector>
 
 #include "lbl/backend/cpu/stream_collide.hpp"
+#include "lbl/core/decomposition.hpp"
 #include "lbl/core/lattice.hpp"
-#include "lbl/mpi/decomposition.hpp"
 
 namespace lbl::mpi {
 
@@ -94,21 +94,6 @@ private:
     Block block_;
     std::array<std::array<int, 2>, 3> neighbour_{};
 };
-
-/// Sites of a local lattice in a plane normal to axis a.
-inline std::size_t plane_sites(const Extents& e, int a) { return e.sites() / std::size_t(e[a]); }
-
-/// Per axis and face (0 low, 1 high), the directions whose velocity crosses it out of a block.
-using CrossingDirections = std::array<std::array<std::vector<int>, 2>, 3>;
-inline CrossingDirections crossing_directions(std::span<const std::array<int, 3>> velocities) {
-    CrossingDirections crossing;
-    for (std::size_t a = 0; a < 3; ++a)
-        for (std::size_t i = 0; i < velocities.size(); ++i) {
-            if (velocities[i][a] < 0) crossing[a][0].push_back(int(i));
-            if (velocities[i][a] > 0) crossing[a][1].push_back(int(i));
-        }
-    return crossing;
-}
 
 /// Each value summed over the ranks of `comm`, in place.
 inline void sum_over_ranks(MPI_Comm comm, std::span<double> values) {
@@ -206,17 +191,6 @@ double exchange_halo(const CartesianGrid& grid, std::span<T> field, int componen
                 n += k;
             });
         });
-}
-
-/// The values of the sites a rank owns, in its owned extents' order, of a field on its local lattice.
-inline void owned_part(const Block& b, const std::vector<float>& local, std::vector<float>& out) {
-    const Extents o = b.owned_extents();
-    out.resize(o.sites());
-    for (long long z = 0; z < o.nz; ++z)
-        for (long long y = 0; y < o.ny; ++y) {
-            const std::size_t from = b.local_site(b.begin[0], y + b.begin[1], z + b.begin[2]);
-            std::copy_n(local.begin() + std::ptrdiff_t(from), o.nx, out.begin() + std::ptrdiff_t(o.site(0, y, z)));
-        }
 }
 
 /// A two-buffer lattice of type Lat over the ranks of a CartesianGrid, its halos kept current.

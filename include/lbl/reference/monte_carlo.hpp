@@ -398,7 +398,7 @@ struct Tracer {
     [[nodiscard]] double extinction(const Eigen::Vector3d& p) const {
         if (!v.density) return sigma_t;
         if (v.interpolation == DensityInterpolation::trilinear)
-            return sigma_t * render::detail::Stencil(v.extents, p)(v.density->data());
+            return sigma_t * TrilinearStencil(v.extents, p)(v.density->data());
         const auto clamp_axis = [](double u, long long n) {
             return std::clamp(static_cast<long long>(std::floor(u)), 0LL, n - 1);
         };

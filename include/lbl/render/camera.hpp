@@ -30,11 +30,6 @@ inline std::string format_vector(const Eigen::Vector3d& v) {
     return s.str();
 }
 
-inline void require_finite(std::string_view name, const Eigen::Vector3d& v) {
-    if (v.allFinite()) return;
-    throw std::invalid_argument(std::string(name) + " = " + format_vector(v) + " is not finite");
-}
-
 /// Whether `v` is zero or parallel to the unit vector `direction`: the sine of the angle
 /// between them below 1e-9 (relative, so that a long up vector is judged as a short one).
 inline bool parallel_or_zero(const Eigen::Vector3d& v, const Eigen::Vector3d& direction) {
@@ -43,6 +38,11 @@ inline bool parallel_or_zero(const Eigen::Vector3d& v, const Eigen::Vector3d& di
 }
 
 }  // namespace detail
+
+inline void require_finite(std::string_view name, const Eigen::Vector3d& v) {
+    if (v.allFinite()) return;
+    throw std::invalid_argument(std::string(name) + " = " + detail::format_vector(v) + " is not finite");
+}
 
 /// The voxel sizes a camera frames: positive and normal, so that a box of sites has a size.
 inline constexpr Range voxel_size_range{1e-30, 1e30};
@@ -60,9 +60,9 @@ struct Camera {
         require_positive("camera width", width);
         require_positive("camera height", height);
         require_in_range("fov_y_degrees", fov_y_degrees, fov_range);
-        detail::require_finite("camera position", position);
-        detail::require_finite("camera target", target);
-        detail::require_finite("camera up", up);
+        require_finite("camera position", position);
+        require_finite("camera target", target);
+        require_finite("camera up", up);
         if (position == target)
             throw std::invalid_argument("camera position and target are the same point " +
                                         detail::format_vector(position) + "; the view direction is undefined");
@@ -90,7 +90,7 @@ struct Camera {
 /// along z (straight down or up), so that a top-down camera needs no up of its own. Throws
 /// std::invalid_argument for a zero or non-finite view.
 inline Eigen::Vector3d default_up(const Eigen::Vector3d& view) {
-    detail::require_finite("camera view direction", view);
+    require_finite("camera view direction", view);
     if (!(view.norm() > 0)) throw std::invalid_argument("camera view direction is zero");
     const Eigen::Vector3d z_up(0, 0, 1);
     return detail::parallel_or_zero(z_up, view.normalized()) ? Eigen::Vector3d(0, 1, 0) : z_up;

@@ -2,11 +2,8 @@
 // A ray marcher over the lattice's cell-centred volume: the image of a cloud lit
 // by the sun and by the light field the lattice solver computed.
 //
-// Geometry, in lattice units (one unit = one voxel): site (x, y, z) has its
-// centre at (x + 0.5, y + 0.5, z + 0.5); the volume is the box [0, n] per axis,
-// scaled by voxel_size into the camera's world units; z is up. Fields are
-// interpolated trilinearly between site centres, clamped to the outermost
-// centres inside the box and zero outside it.
+// The volume is the lattice's box in lattice units (core/sampling.hpp), scaled
+// by voxel_size into the camera's world units; z is up.
 //
 // Along a view ray, radiance = integral T(s) J(s) ds * light_color + T(total) * sky,
 // with T the view transmittance and J the in-scattered radiance:
@@ -27,6 +24,18 @@
 // medium (RenderSettings::lattice_medium, scene/truncation.hpp) its extinction sigma_t* attenuates the view and the sun
 // and its sigma_s* and g* scatter J_lattice, while the sun's single scattering keeps the scene's sigma_s and
 // untruncated p.
+//
+// Over the parts of a Domain (lbl/mpi: MPI ranks) the image is rendered
+// sort-last: each part marches every pixel's ray through its block only, and the
+// parts are composited in depth order per pixel. A ray's samples are one
+// process's sequence over the whole box (the steps from where the ray enters the
+// box); each part takes those over its own sites (VolumePart), reading its fields
+// and their one-site halos. Radiance along the ray is sum_k T_k L_k, T_k the view
+// transmittance in front of block k and L_k what block k scatters towards the
+// camera from its entry, so the parts compose exactly. One process ends a ray
+// where its transmittance falls below opaque_transmittance; to end it at the same
+// sample, a first pass over several parts marches the transmittance alone, and
+// every part starts its march at the product of the blocks in front of it.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -34,7 +43,6 @@
 #include <limits>
 #include <numbers>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -42,69 +50,20 @@
 
 #include <Eigen/Core>
 
+#include "lbl/core/domain.hpp"
 #include "lbl/core/extents.hpp"
+#include "lbl/core/sampling.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/phase/discrete_ordinates.hpp"
 #include "lbl/phase/phase_function.hpp"
 #include "lbl/render/camera.hpp"
 #include "lbl/render/image.hpp"
+#include "lbl/render/volume.hpp"
 #include "lbl/scene/medium.hpp"
 #include "lbl/scene/sun.hpp"
+#include "lbl/scene/sun_march.hpp"
 
 namespace lbl::render {
-
-/// The lattice's light by direction: per site, the share of its light density each direction carries.
-struct AngularLight {
-    std::vector<std::array<int, 3>> velocities;  ///< the lattice's c_i (the rest direction: 0)
-    std::vector<double> weights;                 ///< the directions' quadrature weights on the sphere
-    const float* values = nullptr;               ///< site-major: q values per site, summing to its light density
-};
-
-/// Where a volume's fields are one part of a larger lattice's (sort-last rendering over ranks,
-/// mpi/render.hpp): they cover the sites from `region_begin` on of the lattice `whole`, and the
-/// part's samples are those over the sites [owned_begin, owned_end).
-struct VolumePart {
-    Extents whole;
-    std::array<long long, 3> region_begin{0, 0, 0}, owned_begin{0, 0, 0}, owned_end{0, 0, 0};
-
-    /// Whether the sample at p (the whole lattice's units) is this part's: the site under it is.
-    [[nodiscard]] bool owns(const Eigen::Vector3d& p) const {
-        for (int a = 0; a < 3; ++a) {
-            const long long i = std::clamp(static_cast<long long>(std::floor(p[a])), 0LL, whole[a] - 1);
-            if (i < owned_begin[std::size_t(a)] || i >= owned_end[std::size_t(a)]) return false;
-        }
-        return true;
-    }
-    [[nodiscard]] Eigen::Vector3d origin() const {
-        return {double(region_begin[0]), double(region_begin[1]), double(region_begin[2])};
-    }
-};
-
-struct Volume {
-    Extents extents;
-    double voxel_size = 1;                     ///< world length of one lattice unit
-    const float* density = nullptr;            ///< per site in [0, 1]; nullptr: density 1 in the whole box
-    const float* lattice_light = nullptr;      ///< per site light density from the lattice solver; nullptr: none
-    const float* sun_transmittance = nullptr;  ///< optional precomputed sun_transmittance_grid
-    const AngularLight* angular = nullptr;     ///< the same light by direction, for an anisotropic lattice phase
-    const VolumePart* part = nullptr;          ///< set: the fields are this part of a larger lattice
-
-    void validate() const {
-        extents.validate();
-        require_in_range("voxel_size", voxel_size, Range{0.0, infinity, Bound::open, Bound::open});
-        if (!density) return;
-        for (std::size_t i = 0; i < extents.sites(); ++i) {
-            const float v = density[i];
-            if (v >= 0.0f && v <= 1.0f) continue;
-            const auto s = static_cast<long long>(i);
-            std::ostringstream m;
-            m << "density at site (" << s % extents.nx << ", " << s / extents.nx % extents.ny << ", "
-              << s / extents.nx / extents.ny << ") = " << v
-              << (std::isnan(v) ? " is not a number; the valid range is [0, 1]" : " is outside the valid range [0, 1]");
-            throw std::invalid_argument(m.str());
-        }
-    }
-};
 
 struct Sky {
     Eigen::Vector3d zenith{0.25, 0.45, 0.9}, horizon{0.75, 0.85, 1.0};  ///< background radiance, linear RGB
@@ -117,9 +76,9 @@ struct Sky {
         return horizon + t * (zenith - horizon);
     }
     void validate() const {
-        detail::require_finite("sky zenith", zenith);
-        detail::require_finite("sky horizon", horizon);
-        detail::require_finite("sky light_color", light_color);
+        require_finite("sky zenith", zenith);
+        require_finite("sky horizon", horizon);
+        require_finite("sky light_color", light_color);
     }
 };
 
@@ -146,127 +105,6 @@ struct RenderSettings {
 
 namespace detail {
 
-/// The two site indices around continuous coordinate u along an axis of n
-/// cell-centred sites, and the weight of the upper one; clamped at the ends.
-struct AxisLerp {
-    long long lo, hi;
-    double f;
-};
-inline AxisLerp axis_lerp(double u, long long n) {
-    const double c = u - 0.5;
-    const double fl = std::floor(c);
-    const auto i = static_cast<long long>(fl);
-    if (i < 0) return {0, 0, 0.0};
-    if (i >= n - 1) return {n - 1, n - 1, 0.0};
-    return {i, i + 1, c - fl};
-}
-
-/// Trilinear weights at one point, shared by every field looked up there.
-struct Stencil {
-    std::array<std::size_t, 8> site;
-    std::array<double, 8> weight;
-
-    Stencil(const Extents& e, const Eigen::Vector3d& p) {
-        const AxisLerp x = axis_lerp(p.x(), e.nx), y = axis_lerp(p.y(), e.ny), z = axis_lerp(p.z(), e.nz);
-        const std::size_t base = e.site(x.lo, y.lo, z.lo);
-        const auto dx = static_cast<std::size_t>(x.hi - x.lo);
-        const auto dy = static_cast<std::size_t>((y.hi - y.lo) * e.nx);
-        const auto dz = static_cast<std::size_t>((z.hi - z.lo) * e.nx * e.ny);
-        site = {base,      base + dx,      base + dy,      base + dx + dy,
-                base + dz, base + dx + dz, base + dy + dz, base + dx + dy + dz};
-        const double wy[2] = {1 - y.f, y.f}, wz[2] = {1 - z.f, z.f};
-        for (int k = 0; k < 4; ++k) {
-            const double wyz = wy[k & 1] * wz[k >> 1];
-            weight[2 * k] = (1 - x.f) * wyz;
-            weight[2 * k + 1] = x.f * wyz;
-        }
-    }
-    [[nodiscard]] double operator()(const float* field) const {
-        double v = 0;
-        for (int k = 0; k < 8; ++k) v += weight[k] * double(field[site[k]]);
-        return v;
-    }
-};
-
-inline bool inside_box(const Extents& e, const Eigen::Vector3d& p) {
-    return p.x() >= 0 && p.y() >= 0 && p.z() >= 0 && p.x() <= double(e.nx) && p.y() <= double(e.ny) &&
-           p.z() <= double(e.nz);
-}
-
-/// Density at a point in lattice units: trilinear inside the box, zero outside.
-inline double density_at(const Volume& v, const Eigen::Vector3d& p) {
-    if (!inside_box(v.extents, p)) return 0.0;
-    return v.density ? Stencil(v.extents, p)(v.density) : 1.0;
-}
-
-/// Where a ray meets the box [lo, hi]: the entry and exit parameters (entry > exit: a miss).
-inline std::array<double, 2> box_span(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& lo,
-                                      const Eigen::Vector3d& hi) {
-    double t0 = -std::numeric_limits<double>::infinity(), t1 = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < 3; ++a) {
-        if (d[a] == 0) {
-            if (o[a] < lo[a] || o[a] > hi[a]) return {1.0, 0.0};
-            continue;
-        }
-        const double inv = 1.0 / d[a];
-        double ta = (lo[a] - o[a]) * inv, tb = (hi[a] - o[a]) * inv;
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-    }
-    return {t0, t1};
-}
-
-inline Eigen::Vector3d box_size(const Extents& e) { return {double(e.nx), double(e.ny), double(e.nz)}; }
-
-/// Blocks of block^3 sites with no density that any point inside them could
-/// interpolate from: the march jumps over them.
-struct EmptySpace {
-    static constexpr long long block = 8;
-    long long bx = 0, by = 0, bz = 0;
-    std::vector<unsigned char> occupied;  ///< per block; empty means the whole volume is occupied
-
-    explicit EmptySpace(const Volume& v) {
-        if (!v.density) return;
-        const Extents& e = v.extents;
-        bx = (e.nx + block - 1) / block, by = (e.ny + block - 1) / block, bz = (e.nz + block - 1) / block;
-        occupied.assign(static_cast<std::size_t>(bx * by * bz), 0);
-        // A point in a block reads sites one beyond its faces: a site with density
-        // marks every block that holds it or one of its neighbours.
-        for (long long z = 0; z < e.nz; ++z)
-            for (long long y = 0; y < e.ny; ++y)
-                for (long long x = 0; x < e.nx; ++x) {
-                    if (!(v.density[e.site(x, y, z)] > 0.0f)) continue;
-                    auto first = [](long long i) { return std::max(0LL, (i - 1) / block); };
-                    auto last = [](long long i, long long count) { return std::min(count - 1, (i + 1) / block); };
-                    for (long long cz = first(z); cz <= last(z, bz); ++cz)
-                        for (long long cy = first(y); cy <= last(y, by); ++cy)
-                            for (long long cx = first(x); cx <= last(x, bx); ++cx)
-                                occupied[static_cast<std::size_t>((cz * by + cy) * bx + cx)] = 1;
-                }
-    }
-
-    /// Whether a lookup at some point of positive density can read site (x, y, z).
-    /// Such a lookup reads sites within one of a site with density, and the
-    /// blocks of all those are marked occupied: the site's own block tells.
-    [[nodiscard]] bool near_density(long long x, long long y, long long z) const {
-        return occupied.empty() || occupied[static_cast<std::size_t>(((z / block) * by + y / block) * bx + x / block)];
-    }
-
-    /// The parameter where the ray leaves p's block if that block is empty, else a negative value.
-    [[nodiscard]] double empty_block_exit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t,
-                                          const Eigen::Vector3d& p) const {
-        if (occupied.empty()) return -1;
-        const long long cx = std::clamp(static_cast<long long>(p.x()) / block, 0LL, bx - 1);
-        const long long cy = std::clamp(static_cast<long long>(p.y()) / block, 0LL, by - 1);
-        const long long cz = std::clamp(static_cast<long long>(p.z()) / block, 0LL, bz - 1);
-        if (occupied[static_cast<std::size_t>((cz * by + cy) * bx + cx)]) return -1;
-        const Eigen::Vector3d lo = Eigen::Vector3d(double(cx), double(cy), double(cz)) * double(block);
-        const Eigen::Vector3d hi = lo + Eigen::Vector3d::Constant(double(block));
-        return std::max(t, box_span(o, d, lo, hi)[1]);
-    }
-};
-
 /// What a march needs of the medium and the sun, from checked input.
 struct MarchInput {
     scene::VoxelCoefficients medium;  ///< per voxel length of the volume
@@ -282,80 +120,7 @@ inline MarchInput checked_input(const Volume& volume, const scene::Medium& mediu
     return {per_voxel, sun.unit_vector()};
 }
 
-/// sun_transmittance_grid on validated input; with only_near_density, sites no
-/// density lookup can read are left at 1 and cost nothing.
-[[nodiscard]] inline std::vector<float> sun_transmittance(const Volume& volume, const MarchInput& input,
-                                                          const EmptySpace& empty, bool only_near_density) {
-    const Extents& e = volume.extents;
-    const double sigma_t = input.medium.sigma_t;
-    const Eigen::Vector3d to_sun = -input.sun_direction;
-    int a = 0;
-    for (int k = 1; k < 3; ++k)
-        if (std::abs(to_sun[k]) > std::abs(to_sun[a])) a = k;
-    const int b = (a + 1) % 3, c = (a + 2) % 3;
-    const std::array<long long, 3> stride{1, e.nx, e.nx * e.ny};
-    const long long plane_step = to_sun[a] > 0 ? 1 : -1;
-    const double t_slice = 1.0 / std::abs(to_sun[a]);
-    const Eigen::Vector3d size = box_size(e);
-
-    // Trilinear density on the centre plane of axis a: bilinear over 4 sites.
-    auto plane_density = [&](long long plane, const Eigen::Vector3d& p) {
-        const AxisLerp lb = axis_lerp(p[b], e[b]), lc = axis_lerp(p[c], e[c]);
-        const float* base = volume.density + plane * stride[a];
-        auto at = [&](long long ib, long long ic) { return double(base[ib * stride[b] + ic * stride[c]]); };
-        return (1 - lc.f) * ((1 - lb.f) * at(lb.lo, lc.lo) + lb.f * at(lb.hi, lc.lo)) +
-               lc.f * ((1 - lb.f) * at(lb.lo, lc.hi) + lb.f * at(lb.hi, lc.hi));
-    };
-
-    constexpr double opaque = 30;  // exp(-30) ~ 1e-13
-    std::vector<float> transmittance(e.sites());
-#pragma omp parallel for collapse(2) schedule(dynamic, 4)
-    for (long long z = 0; z < e.nz; ++z)
-        for (long long y = 0; y < e.ny; ++y)
-            for (long long x = 0; x < e.nx; ++x) {
-                const Eigen::Vector3d centre{double(x) + 0.5, double(y) + 0.5, double(z) + 0.5};
-                double t_exit = std::numeric_limits<double>::infinity();
-                for (int k = 0; k < 3; ++k)
-                    if (to_sun[k] != 0)
-                        t_exit = std::min(t_exit, ((to_sun[k] > 0 ? size[k] : 0.0) - centre[k]) / to_sun[k]);
-                const std::size_t s = e.site(x, y, z);
-                if (only_near_density && !empty.near_density(x, y, z)) {
-                    transmittance[s] = 1.0f;
-                    continue;
-                }
-                if (!volume.density) {
-                    transmittance[s] = static_cast<float>(std::exp(-sigma_t * t_exit));
-                    continue;
-                }
-                const long long own_plane = a == 0 ? x : a == 1 ? y : z;
-                double depth = 0, t = 0, rho = volume.density[s];
-                for (long long j = 0;;) {
-                    const double t_block = empty.empty_block_exit(centre, to_sun, t, centre + t * to_sun);
-                    if (t_block >= t_exit) break;         // empty from here to the boundary
-                    if (sigma_t * depth > opaque) break;  // the rest changes nothing a float shows
-                    if (t_block >= 0) {
-                        // The last centre plane inside the empty block: density 0 there and before it.
-                        const auto last = static_cast<long long>(std::floor(t_block / t_slice));
-                        if (last > j) {
-                            j = last, t = double(j) * t_slice, rho = 0;
-                            continue;
-                        }
-                    }
-                    const double t_next = double(j + 1) * t_slice;
-                    if (t_next >= t_exit) {
-                        // Clamped: rounding must not put the exit point outside, where density reads 0.
-                        const Eigen::Vector3d exit = (centre + t_exit * to_sun).cwiseMax(0.0).cwiseMin(size);
-                        depth += 0.5 * (rho + density_at(volume, exit)) * (t_exit - t);
-                        break;
-                    }
-                    const double next = plane_density(own_plane + plane_step * (j + 1), centre + t_next * to_sun);
-                    depth += 0.5 * (rho + next) * t_slice;
-                    ++j, t = t_next, rho = next;
-                }
-                transmittance[s] = static_cast<float>(std::exp(-sigma_t * depth));
-            }
-    return transmittance;
-}
+}  // namespace detail
 
 /// Q_i(w) / (4 pi) per direction of `light` (the renderer's header): the lattice's light
 /// scattered towards w by HG of discrete mean cosine g, energy kept (sum_i w_i Q_i = 1). A
@@ -375,32 +140,16 @@ inline std::vector<double> directional_weights(const AngularLight& light, const 
     return out;
 }
 
-}  // namespace detail
-
-/// exp(-optical depth) from each site centre to the box boundary towards the
-/// sun, per site in lattice order. Each site marches towards the sun in steps
-/// from one centre plane to the next along the axis the sunlight mostly
-/// follows, where trilinear density is bilinear in the plane, and sums the
-/// trapezoids: exact for a homogeneous box and for media layered along that
-/// axis, second order otherwise. Empty blocks are jumped over, and a march
-/// ends once the optical depth passes 30. The medium's coefficients are taken
-/// per voxel length of the volume (Medium::per_voxel).
-[[nodiscard]] inline std::vector<float> sun_transmittance_grid(const Volume& volume, const scene::Medium& medium,
-                                                               const scene::Sun& sun) {
-    const detail::MarchInput input = detail::checked_input(volume, medium, sun);
-    return detail::sun_transmittance(volume, input, detail::EmptySpace(volume), false);
-}
-
 /// Whether the ray through some pixel's centre meets the volume's box.
 [[nodiscard]] inline bool view_sees_volume(const Camera& camera, const Volume& volume) {
     camera.validate();
     volume.extents.validate();
-    const Eigen::Vector3d hi = detail::box_size(volume.extents) * volume.voxel_size;
+    const Eigen::Vector3d hi = box_size(volume.extents) * volume.voxel_size;
     const Eigen::Vector3d lo = Eigen::Vector3d::Zero();
     for (int row = 0; row < camera.height; ++row)
         for (int column = 0; column < camera.width; ++column) {
             const Ray r = camera.ray(column + 0.5, row + 0.5);
-            const auto [t0, t1] = detail::box_span(r.origin, r.direction, lo, hi);
+            const auto [t0, t1] = box_span(r.origin, r.direction, lo, hi);
             if (t0 <= t1 && t1 >= 0) return true;
         }
     return false;
@@ -420,6 +169,16 @@ struct RayResults {
 /// image and its 8-bit copy alone, the estimate was half the peak at 2600 x 2600.)
 inline constexpr double rendering_bytes_per_pixel = 3.0 * sizeof(float) +
                                                     std::max(RayResults::bytes_per_pixel, 3.0 + 3.0 * 3.0);
+
+/// The most render() over a domain of `parts` parts holds a pixel on the part that composes the
+/// image: over several parts both passes' rays, every part's transmittance, the transmittance in
+/// front and behind, the summed light and the image; then what writing it holds.
+inline double rendering_bytes_per_pixel_over(int parts) {
+    if (parts <= 1) return rendering_bytes_per_pixel;
+    const double marching = 2.0 * RayResults::bytes_per_pixel + sizeof(double) * (double(parts) + 3.0) +
+                            3.0 * sizeof(float);
+    return std::max(marching, rendering_bytes_per_pixel);
+}
 
 /// What a march computes: the light, or the view transmittance alone.
 enum class March { light, transmittance };
@@ -453,15 +212,18 @@ inline constexpr double opaque_transmittance = 1e-4;
     if (part && single && !volume.sun_transmittance)
         throw std::invalid_argument("a volume that is a part of the lattice needs its sun transmittance given");
 
-    const detail::EmptySpace empty(volume);
+    const EmptySpace empty(volume.extents, volume.density);
     // The sun's optical depth, not its transmittance, is interpolated between the sites: across
     // a sunlit edge one site can take most of the beam (optical thickness ~1 per voxel), and T
     // interpolated linearly there is ~10% too bright, exp(-depth) second order.
     std::vector<float> sun_depth;
     if (single) {
+        const DensityPart whole{Region::whole(volume.extents), volume.density};
         sun_depth = volume.sun_transmittance
-                        ? std::vector<float>(volume.sun_transmittance, volume.sun_transmittance + volume.extents.sites())
-                        : detail::sun_transmittance(volume, input, empty, true);
+                        ? std::vector<float>(volume.sun_transmittance,
+                                             volume.sun_transmittance + volume.extents.sites())
+                        : scene::sun_transmittance(OneProcess(volume.extents), volume.density ? &whole : nullptr,
+                                                   lattice_medium, sun, volume.voxel_size, true);
         for (float& t : sun_depth) t = t > 0.0f ? -std::log(t) : std::numeric_limits<float>::max();
     }
     const Eigen::Vector3d& sun_direction = input.sun_direction;
@@ -472,7 +234,7 @@ inline constexpr double opaque_transmittance = 1e-4;
     const phase::PhaseFunction phase = medium.phase_function();
     const double isotropic = 1.0 / (4.0 * std::numbers::pi);
     // A part's samples are placed in the whole box and looked up in its own fields.
-    const Eigen::Vector3d size = detail::box_size(part ? part->whole : volume.extents);
+    const Eigen::Vector3d size = box_size(part ? part->whole : volume.extents);
     const Eigen::Vector3d shift = part ? part->origin() : Eigen::Vector3d::Zero();
     const double h = settings.step;
     const std::size_t q = directional ? volume.angular->velocities.size() : 0;
@@ -494,7 +256,7 @@ inline constexpr double opaque_transmittance = 1e-4;
             const Eigen::Vector3d origin = ray.origin / volume.voxel_size;  // lattice units from here on
             const Eigen::Vector3d& d = ray.direction;
             double scattered = 0.0;
-            auto [t0, t1] = detail::box_span(origin, d, Eigen::Vector3d::Zero(), size);
+            auto [t0, t1] = box_span(origin, d, Eigen::Vector3d::Zero(), size);
             t0 = std::max(t0, 0.0);
             const auto steps = t0 < t1 ? static_cast<long long>(std::ceil((t1 - t0) / h)) : 0LL;
             long long first = 0, end = steps;
@@ -502,7 +264,7 @@ inline constexpr double opaque_transmittance = 1e-4;
                 auto corner = [](const std::array<long long, 3>& c) {
                     return Eigen::Vector3d(double(c[0]), double(c[1]), double(c[2]));
                 };
-                const auto [b0, b1] = detail::box_span(origin, d, corner(part->owned_begin), corner(part->owned_end));
+                const auto [b0, b1] = box_span(origin, d, corner(part->owned_begin), corner(part->owned_end));
                 first = b0 > b1 ? steps : std::max(0LL, static_cast<long long>(std::floor((b0 - t0) / h)) - 1);
                 end = b0 > b1 ? steps : std::min(steps, static_cast<long long>(std::ceil((b1 - t0) / h)) + 1);
             }
@@ -510,8 +272,8 @@ inline constexpr double opaque_transmittance = 1e-4;
                 // The direction towards the camera is -d: the sun's phase value is one per ray, and
                 // so are the weights of the lattice's directions.
                 const double sun_phase = single ? sun.intensity * phase(-sun_direction.dot(d)) * isotropic : 0.0;
-                const std::vector<double> towards_camera = directional ? detail::directional_weights(
-                                                                             *volume.angular, -d, lattice_medium.g)
+                const std::vector<double> towards_camera = directional ? directional_weights(*volume.angular, -d,
+                                                                                             lattice_medium.g)
                                                                        : std::vector<double>{};
                 const Eigen::Vector3d local_origin = origin - shift;
                 for (long long i = first; i < end; ++i) {
@@ -527,7 +289,7 @@ inline constexpr double opaque_transmittance = 1e-4;
                         i = std::max(i, next - 1);
                         continue;
                     }
-                    const detail::Stencil at(volume.extents, local);
+                    const TrilinearStencil at(volume.extents, local);
                     const double rho = volume.density ? at(volume.density) : 1.0;
                     if (!(rho > 0)) continue;
                     const double extinction = per_voxel.sigma_t * rho;
@@ -582,13 +344,74 @@ inline constexpr double opaque_transmittance = 1e-4;
     return image;
 }
 
-/// The image the camera sees: one ray per pixel centre, marched through the volume. The medium's
-/// coefficients are taken per voxel length of the volume (Medium::per_voxel).
+/// The image the camera sees on part `root` of `domain` (the others get an empty one): one ray
+/// per pixel centre, marched through the volume, each part's march composed sort-last (the file's
+/// header). `volume` holds this part's fields on its local lattice (Block::local()), halos filled,
+/// and over several parts its sun transmittance there. The medium's coefficients are taken per
+/// voxel length of the volume (Medium::per_voxel).
+[[nodiscard]] inline Image render(const Domain& domain, const Camera& camera, const Volume& volume,
+                                  const scene::Medium& medium, const scene::Sun& sun, const Sky& sky,
+                                  const RenderSettings& settings, int root = 0) {
+    sky.validate();
+    if (volume.part) throw std::invalid_argument("a volume is rendered as its domain's part, not a part of its own");
+    const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
+    const int parts = domain.parts();
+    const VolumePart own = VolumePart::of(domain.block());
+    Volume mine = volume;
+    if (parts > 1) mine.part = &own;
+    // With parts in front of this one along a ray, its march starts at their transmittance: a
+    // first pass marches each block's transmittance alone, and the blocks are taken in the order
+    // each ray meets them.
+    std::vector<double> in_front, behind_all;
+    if (parts > 1) {
+        const RayResults alone = march_rays(camera, mine, medium, sun, settings, nullptr, March::transmittance);
+        std::vector<double> each(pixels * std::size_t(parts));
+        domain.gather(alone.transmittance, each);
+        std::vector<std::array<Eigen::Vector3d, 2>> boxes;
+        for (int r = 0; r < parts; ++r) {
+            const Block theirs = domain.block_of(r);
+            boxes.push_back({Eigen::Vector3d(double(theirs.begin[0]), double(theirs.begin[1]), double(theirs.begin[2])),
+                             Eigen::Vector3d(double(theirs.end[0]), double(theirs.end[1]), double(theirs.end[2]))});
+        }
+        in_front.assign(pixels, 1.0);
+        behind_all.assign(pixels, 1.0);
+#pragma omp parallel for schedule(static)
+        for (int row = 0; row < camera.height; ++row) {
+            std::vector<std::pair<double, int>> order;
+            for (int column = 0; column < camera.width; ++column) {
+                const std::size_t pixel = std::size_t(row) * std::size_t(camera.width) + std::size_t(column);
+                const Ray ray = camera.ray(column + 0.5, row + 0.5);
+                const Eigen::Vector3d origin = ray.origin / volume.voxel_size;
+                order.clear();
+                for (int r = 0; r < parts; ++r) {
+                    const auto [t0, t1] = box_span(origin, ray.direction, boxes[std::size_t(r)][0],
+                                                   boxes[std::size_t(r)][1]);
+                    if (t0 <= t1 && t1 >= 0) order.emplace_back(t0, r);
+                }
+                std::sort(order.begin(), order.end());
+                double t = 1.0;
+                for (const auto& [entry, r] : order) {
+                    if (r == domain.part()) in_front[pixel] = t;
+                    t *= each[std::size_t(r) * pixels + pixel];
+                }
+                behind_all[pixel] = t;
+            }
+        }
+        for (double& t : behind_all)
+            if (t < opaque_transmittance) t = 0.0;  // one process ends the ray there
+    }
+    RayResults part = march_rays(camera, mine, medium, sun, settings, parts > 1 ? in_front.data() : nullptr);
+    std::vector<double> scattered(domain.part() == root ? pixels : 0);
+    domain.sum_into(root, part.scattered, scattered);
+    if (domain.part() != root) return Image{};
+    RayResults whole{std::move(scattered), parts > 1 ? std::move(behind_all) : std::move(part.transmittance), {}};
+    return compose(camera, sky, whole);
+}
+
+/// The image the camera sees of a volume in one process.
 [[nodiscard]] inline Image render(const Camera& camera, const Volume& volume, const scene::Medium& medium,
                                   const scene::Sun& sun, const Sky& sky, const RenderSettings& settings) {
-    sky.validate();
-    if (volume.part) throw std::invalid_argument("a volume that is a part of the lattice is rendered over its ranks");
-    return compose(camera, sky, march_rays(camera, volume, medium, sun, settings));
+    return render(OneProcess(volume.extents), camera, volume, medium, sun, sky, settings);
 }
 
 }  // namespace lbl::render

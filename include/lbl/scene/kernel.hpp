@@ -161,6 +161,20 @@ inline std::string kernel_name(const KernelKey& k) {
     return s;
 }
 
+/// What a halo exchange between the parts of a Domain needs of a running lattice
+/// (domain_stepper.hpp): the steps taken, whether the populations are stored in place (the AA
+/// pattern: after an odd count slot i holds what streamed in along i, after an even count slot
+/// opp(i) holds f_i; streaming.hpp), and the stored slots of the sites of a plane normal to an
+/// axis, read out or written back (slot by slot, the plane's sites in order within each).
+class PlaneAccess {
+public:
+    virtual ~PlaneAccess() = default;
+    [[nodiscard]] virtual long long steps_taken() const = 0;
+    [[nodiscard]] virtual bool stored_in_place() const = 0;
+    virtual void read_plane(int axis, long long plane, std::span<const int> slots, std::vector<float>& out) const = 0;
+    virtual void write_plane(int axis, long long plane, std::span<const int> slots, std::span<const float> in) = 0;
+};
+
 /// A running lattice behind one interface for every kernel (a Stepper, steady_state.hpp).
 class SceneStepper {
 public:
@@ -177,25 +191,9 @@ public:
     [[nodiscard]] virtual Extents extents() const = 0;
     /// Whether its stored populations are rounded stochastically (half storage): steady_state.hpp.
     [[nodiscard]] virtual bool rounds_stochastically() const { return false; }
-
-    /// What a halo exchange over MPI ranks needs (mpi/lighting.hpp): the steps taken, whether the
-    /// populations are stored in place (the AA pattern: after an odd count slot i holds what
-    /// streamed in along i, after an even count slot opp(i) holds f_i; streaming.hpp), and the
-    /// stored slots of the sites of a plane normal to an axis, read out or written back (slot by
-    /// slot, the plane's sites in order within each). The CPU backend's float lattices have them.
-    [[nodiscard]] virtual long long steps_taken() const { throw std::logic_error(no_halo); }
-    [[nodiscard]] virtual bool stored_in_place() const { throw std::logic_error(no_halo); }
-    virtual void read_plane(int /*axis*/, long long /*plane*/, std::span<const int> /*slots*/,
-                            std::vector<float>& /*out*/) const {
-        throw std::logic_error(no_halo);
-    }
-    virtual void write_plane(int /*axis*/, long long /*plane*/, std::span<const int> /*slots*/,
-                             std::span<const float> /*in*/) {
-        throw std::logic_error(no_halo);
-    }
-
-private:
-    static constexpr const char* no_halo = "this backend's lattice is not stepped over MPI ranks";
+    /// Its planes for a halo exchange between parts of a Domain, where its lattice can be one part
+    /// (the CPU backend's float lattices); nullptr where it cannot.
+    [[nodiscard]] virtual PlaneAccess* planes() { return nullptr; }
 };
 
 /// The descriptor of a kernel, at run time: what the generic analysis needs.

@@ -7,7 +7,7 @@
 // carries its beam exactly. A sun between directions would enter fanned out over
 // up to three of them, and its first collisions would start from that fanned
 // beam; so for the physical model the beam is marched to every site instead
-// (render::sun_transmittance_grid, as the renderer's single scattering) and its
+// (sun_march.hpp, as for the renderer's single scattering) and its
 // first collisions are a source in the lattice (core/source.hpp): at a site of
 // optical thickness tau = rho sigma_t h the beam of fluence E T (T at the site's
 // centre) loses E T 2 sinh(tau / 2) across it (exact for a layer of that
@@ -19,7 +19,10 @@
 // (scene/kernel.hpp): its model, lattice, the isotropic O(q) update or the
 // anisotropic product by its phase, the rest direction only where the seed's
 // model absorbs, the empty blocks of its density only streamed. The steps run
-// on the Device's backend; the rest is the same for all.
+// on the Device's backend; the rest is the same for all. The same lighting runs
+// on one part of a lattice split over a Domain's parts (core/domain.hpp: MPI
+// ranks), the steps' halos exchanged (domain_stepper.hpp), its sums and maxima
+// taken over the parts, the sun marched over them.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -35,14 +38,17 @@
 #include "lbl/analysis/guard.hpp"
 #include "lbl/analysis/stability.hpp"
 #include "lbl/collision/physical_coefficients.hpp"
+#include "lbl/core/domain.hpp"
 #include "lbl/core/extents.hpp"
+#include "lbl/core/sampling.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/phase/discrete_ordinates.hpp"
-#include "lbl/render/renderer.hpp"
+#include "lbl/scene/domain_stepper.hpp"
 #include "lbl/scene/kernel.hpp"
 #include "lbl/scene/memory.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/steady_state.hpp"
+#include "lbl/scene/sun_march.hpp"
 #include "lbl/scene/sweep_solver.hpp"
 #include "lbl/scene/truncation.hpp"
 
@@ -160,8 +166,6 @@ inline bool sun_as_source(const Scene& scene, const std::vector<double>& sun_inf
     return std::count_if(sun_inflow.begin(), sun_inflow.end(), [](double f) { return f != 0.0; }) > 1;
 }
 
-namespace detail {
-
 /// The sun's beam marched to every site of the lattice's medium: its fluence (E T) there, and its
 /// first collisions as a Source over the lattice's directions.
 struct MarchedSun {
@@ -169,10 +173,16 @@ struct MarchedSun {
     Source source;
 };
 
-/// The sun's fluence E T at sites of transmittance T and density `density` (nullptr: 1), and
-/// its first collisions there as a Source over the lattice's directions.
-inline MarchedSun sun_first_collisions(const Scene& scene, const Medium& medium, const LatticeInfo& lattice,
-                                       std::span<const float> transmittance, const float* density) {
+/// The sun marched to the sites of one part of `domain`, on its local lattice (halos filled):
+/// `scene` is the part's (its extents Block::local(), its density there), `density` the density
+/// two sites around the block (nullptr: homogeneous). At a site of transmittance T the beam's
+/// fluence is E T, and its first collisions the Source over the lattice's directions (the file's
+/// header).
+inline MarchedSun march_sun(const Domain& domain, const Scene& scene, const DensityPart* density, const Medium& medium,
+                            const LatticeInfo& lattice) {
+    const std::vector<float> transmittance = on_local_lattice(
+        domain, sun_transmittance(domain, density, medium, scene.sun, scene.voxel_size));
+    const float* rho = scene.density ? scene.density->data() : nullptr;
     const VoxelCoefficients c = medium.per_voxel(scene.voxel_size);
     const double albedo = c.sigma_t > 0.0 ? c.sigma_s / c.sigma_t : 0.0;
     MarchedSun m;
@@ -181,7 +191,7 @@ inline MarchedSun sun_first_collisions(const Scene& scene, const Medium& medium,
     m.source.strength.resize(sites);
     for (std::size_t s = 0; s < sites; ++s) {
         const double fluence = scene.sun.intensity * double(transmittance[s]);
-        const double tau = (density ? double(density[s]) : 1.0) * c.sigma_t;
+        const double tau = (rho ? double(rho[s]) : 1.0) * c.sigma_t;
         m.fluence[s] = static_cast<float>(fluence);
         m.source.strength[s] = static_cast<float>(albedo * fluence * 2.0 * std::sinh(0.5 * tau));
     }
@@ -196,14 +206,16 @@ inline MarchedSun sun_first_collisions(const Scene& scene, const Medium& medium,
     return m;
 }
 
+/// The sun marched to every site of a scene in one process.
 inline MarchedSun march_sun(const Scene& scene, const Medium& medium, const LatticeInfo& lattice) {
-    render::Volume volume;
-    volume.extents = scene.extents;
-    volume.voxel_size = scene.voxel_size;
-    volume.density = scene.density ? scene.density->data() : nullptr;
-    const std::vector<float> transmittance = render::sun_transmittance_grid(volume, medium, scene.sun);
-    return sun_first_collisions(scene, medium, lattice, transmittance, volume.density);
+    const float* rho = scene.density ? scene.density->data() : nullptr;
+    require_lattice_box(scene.extents, scene.voxel_size);
+    require_unit_density(scene.extents, rho);
+    const DensityPart whole{Region::whole(scene.extents), rho};
+    return march_sun(OneProcess(scene.extents), scene, rho ? &whole : nullptr, medium, lattice);
 }
+
+namespace detail {
 
 /// The marched beam as the uncollided light; by direction it is given the directions the sun's
 /// inflow would have used, by their share of its fluence (what lattice-only rendering scatters,
@@ -230,10 +242,6 @@ inline void add_marched_sun(Illumination& result, MarchedSun& marched, const std
             result.directional[s * q + std::size_t(result.uncollided_directions[k])] += a;
         }
 }
-
-}  // namespace detail
-
-namespace detail {
 
 /// What a lighting settles before it iterates: the kernel, the inflows, whether the sun is a
 /// source, the steady state's settings and guard, the stability verdict.
@@ -281,15 +289,52 @@ inline LightingPlan plan_lighting(const Scene& scene, const LightingSettings& se
 
 }  // namespace detail
 
-/// Lights the scene with a kernel of `kernels` on `device`.
-inline Illumination light_scene(const Scene& scene, const LightingSettings& settings, const KernelTable& kernels,
-                                const Device& device = Device::cpu()) {
+/// The scene of one part's local lattice (Block::local()): the whole scene's settings, its
+/// extents the local lattice's and its density cut there from `density` (nullptr: homogeneous).
+inline Scene part_scene(const Block& b, const Scene& whole, const DensityPart* density) {
+    Scene local = whole;
+    local.extents = b.local();
+    local.density.reset();
+    if (density) {
+        const Region to = b.grown(1);
+        const Extents e = to.extents();
+        std::vector<float> values(e.sites());
+        for (long long z = 0; z < e.nz; ++z)
+            for (long long y = 0; y < e.ny; ++y)
+                for (long long x = 0; x < e.nx; ++x)
+                    values[e.site(x, y, z)] = float((*density)(x + to.begin[0], y + to.begin[1], z + to.begin[2]));
+        local.density = DensityField<float>(e, std::move(values));
+    }
+    return local;
+}
+
+/// What the exchanges between a domain's parts cost a lighting (nothing in one process).
+struct Communication {
+    std::array<int, 3> dims{1, 1, 1};  ///< blocks along x, y, z
+    double halo_bytes_per_step = 0.0;  ///< sent by this part, per step of the scattered light's lattice
+    double seconds = 0.0;              ///< this part's, in exchanges and halo fills
+};
+
+/// Lights one part of a scene over `domain` with a kernel of `kernels` on `device`. `scene` is the
+/// part's: its extents the block's local lattice (Block::local()), its density there; `density`
+/// the density two sites around the block (Block::grown(2), for the sun's march), nullptr for a
+/// homogeneous medium. The fields come on the local lattice, halos filled; the report is every
+/// part's. In one process the part is the whole scene.
+inline Illumination light_scene(const Domain& domain, const Scene& scene, const DensityPart* density,
+                                const LightingSettings& settings, const KernelTable& kernels,
+                                const Device& device = Device::cpu(), Communication* communication = nullptr) {
     const auto lighting_start = std::chrono::steady_clock::now();
-    auto since_start = [&] {
-        return std::chrono::duration<double>(std::chrono::steady_clock::now() - lighting_start).count();
+    auto since = [](auto start) {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
     scene.validate();
     settings.steady.validate();
+    const Block& block = domain.block();
+    const Extents local = block.local(), whole = block.global;
+    if (scene.extents.nx != local.nx || scene.extents.ny != local.ny || scene.extents.nz != local.nz)
+        throw std::invalid_argument("a part's scene is of its block's local lattice");
+    if (bool(density) != bool(scene.density))
+        throw std::invalid_argument("a part's scene and the density around its block: both or neither");
     const bool sweeps = settings.solver == Solver::sweep;
     if (sweeps) {
         settings.sweep.validate();
@@ -298,71 +343,109 @@ inline Illumination light_scene(const Scene& scene, const LightingSettings& sett
                                         std::string(token(device.backend)) + " the lighting steps in time");
         if (settings.storage != Storage::float32)
             throw std::invalid_argument("the sweep solver stores float; half storage is for time stepping");
+        if (!domain.whole())
+            throw std::invalid_argument(
+                "over several parts (MPI ranks) the lighting steps in time (--solver step): "
+                "the sweeps run in one process");
     }
+    if (!domain.whole() && (settings.storage != Storage::float32 || device.backend != BackendKind::cpu))
+        throw std::invalid_argument(
+            "over several parts (MPI ranks) the lighting runs on the CPU backend with float "
+            "populations");
     require_lighting_memory(scene, settings.parts(), device.backend);
-    detail::LightingPlan plan = detail::plan_lighting(scene, settings, kernels, device, scene.extents, scene.max_density());
+    // The plan is the whole lattice's: its crossing time, its largest density.
+    double largest = 1.0;
+    if (density) {
+        const Extents o = block.owned_extents();
+        double owned = 0.0;
+        for (long long z = 0; z < o.nz; ++z)
+            for (long long y = 0; y < o.ny; ++y)
+                for (long long x = 0; x < o.nx; ++x)
+                    owned = std::max(owned, (*density)(x + block.begin[0], y + block.begin[1], z + block.begin[2]));
+        largest = domain.largest(owned);
+    }
+    detail::LightingPlan plan = detail::plan_lighting(scene, settings, kernels, device, whole, largest);
     Illumination& result = plan.result;
     SteadyStateSettings& steady = plan.steady;
     const Medium& medium = result.lattice_medium.medium;
     const auto& kernel = plan.kernel;
-    const std::vector<double>& sun_inflow = plan.sun_inflow;
-    const std::vector<double>& inflow = plan.inflow;
-    const std::vector<int>& sun_directions = plan.sun_directions;
-    std::optional<detail::MarchedSun> marched;
+    std::optional<MarchedSun> marched;
     if (plan.source) {
         const auto start = std::chrono::steady_clock::now();
-        marched = detail::march_sun(scene, medium, result.directions);
-        for (float s : marched->source.strength) steady.guard.inflow_per_step += double(s);
-        result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        marched = march_sun(domain, scene, density, medium, result.directions);
+        // The guard's inflow: the source's strength over the sites each part owns.
+        double strength = 0.0;
+        const Extents o = block.owned_extents();
+        for (long long z = 0; z < o.nz; ++z)
+            for (long long y = 0; y < o.ny; ++y)
+                for (long long x = 0; x < o.nx; ++x)
+                    strength += double(marched->source.strength[block.local_site(x + block.begin[0], y + block.begin[1],
+                                                                                 z + block.begin[2])]);
+        steady.guard.inflow_per_step += domain.sum(strength);
+        result.uncollided_seconds = since(start);
     }
     // The renderer scatters the light by direction only for an anisotropic lattice phase.
     const bool by_direction = settings.directional && !medium.isotropic();
+    Communication exchanged;
+    exchanged.dims = block.dims;
     if (sweeps) {
-        const auto sweeper = kernel->sweeper(inflow, marched ? &marched->source : nullptr, settings.sweep.block);
+        const auto sweeper = kernel->sweeper(plan.inflow, marched ? &marched->source : nullptr, settings.sweep.block);
         SweepSettings s = settings.sweep;
         if (s.progress < 0) s.progress = settings.steady.progress;
         result.report = solve_by_sweeps(*sweeper, s, "lighting");
         sweeper->fluence(result.total);
         if (by_direction) sweeper->directional_fluence(result.directional, {});
     } else {
-        const auto stepper = kernel->stepper(inflow, marched ? &marched->source : nullptr, settings.storage);
-        result.report = iterate_to_steady_state(*stepper, steady, "lighting");
-        stepper->fluence(result.total);
-        if (by_direction) stepper->directional_fluence(result.directional, {});
+        DomainStepper stepper(domain,
+                              kernel->stepper(plan.inflow, marched ? &marched->source : nullptr, settings.storage),
+                              result.directions);
+        result.report = iterate_to_steady_state(stepper, steady, "lighting");
+        stepper.fluence(result.total);
+        if (by_direction) stepper.directional_fluence(result.directional, {});
+        exchanged.halo_bytes_per_step = stepper.halo_bytes_per_step();
+        exchanged.seconds += stepper.communication_seconds();
     }
     if (marched) {
-        detail::add_marched_sun(result, *marched, sun_inflow, sun_directions);
-        result.seconds = since_start();
-        return std::move(result);  // plan.result
+        detail::add_marched_sun(result, *marched, plan.sun_inflow, plan.sun_directions);
+    } else if (settings.uncollided) {
+        // The sun along a lattice direction: its uncollided light carried through the lattice
+        // until exact. Nothing scatters it: only the directions the sun enters on carry it.
+        const auto start = std::chrono::steady_clock::now();
+        const auto uncollided = kernels.make(choose_uncollided_kernel(scene, device.backend), scene,
+                                             uncollided_medium(medium), device);
+        if (!result.directional.empty()) result.uncollided_directions = plan.sun_directions;
+        const bool by_sun_direction = !result.uncollided_directions.empty();
+        if (sweeps) {
+            // One sweep carries it through the lattice exactly.
+            const auto sweeper = uncollided->sweeper(uncollided->inflow(scene.sun, 0.0), nullptr, 0);
+            sweeper->iterate(nullptr);
+            result.uncollided_steps = 1;
+            sweeper->fluence(result.uncollided);
+            if (by_sun_direction)
+                sweeper->directional_fluence(result.uncollided_directional, result.uncollided_directions);
+        } else {
+            result.uncollided_steps = uncollided_steps(whole);
+            DomainStepper stepper(domain, uncollided->stepper(uncollided->inflow(scene.sun, 0.0)),
+                                  uncollided->lattice());
+            stepper.advance(result.uncollided_steps);
+            stepper.fluence(result.uncollided);
+            if (by_sun_direction)
+                stepper.directional_fluence(result.uncollided_directional, result.uncollided_directions);
+            exchanged.seconds += stepper.communication_seconds();
+        }
+        result.uncollided_seconds = since(start);
     }
-    if (!settings.uncollided) {
-        result.seconds = since_start();
-        return std::move(result);  // plan.result
-    }
-
-    const auto start = std::chrono::steady_clock::now();
-    const auto uncollided = kernels.make(choose_uncollided_kernel(scene, device.backend), scene,
-                                         uncollided_medium(medium), device);
-    // Nothing scatters the uncollided light: only the directions the sun enters on carry it.
-    if (!result.directional.empty()) result.uncollided_directions = sun_directions;
-    const bool by_sun_direction = !result.uncollided_directions.empty();
-    if (sweeps) {
-        // One sweep carries it through the lattice exactly.
-        const auto sweeper = uncollided->sweeper(uncollided->inflow(scene.sun, 0.0), nullptr, 0);
-        sweeper->iterate(nullptr);
-        result.uncollided_steps = 1;
-        sweeper->fluence(result.uncollided);
-        if (by_sun_direction) sweeper->directional_fluence(result.uncollided_directional, result.uncollided_directions);
-    } else {
-        result.uncollided_steps = uncollided_steps(scene.extents);
-        const auto stepper = uncollided->stepper(uncollided->inflow(scene.sun, 0.0));
-        stepper->advance(result.uncollided_steps);
-        stepper->fluence(result.uncollided);
-        if (by_sun_direction) stepper->directional_fluence(result.uncollided_directional, result.uncollided_directions);
-    }
-    result.uncollided_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    result.seconds = since_start();
+    if (communication) *communication = exchanged;
+    result.seconds = since(lighting_start);
     return std::move(result);  // plan.result
+}
+
+/// Lights the scene in one process with a kernel of `kernels` on `device`.
+inline Illumination light_scene(const Scene& scene, const LightingSettings& settings, const KernelTable& kernels,
+                                const Device& device = Device::cpu()) {
+    const float* rho = scene.density ? scene.density->data() : nullptr;
+    const DensityPart whole{Region::whole(scene.extents), rho};
+    return light_scene(OneProcess(scene.extents), scene, rho ? &whole : nullptr, settings, kernels, device);
 }
 
 }  // namespace lbl::scene

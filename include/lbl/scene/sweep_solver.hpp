@@ -104,24 +104,6 @@ struct SweepSettings {
 
 namespace detail {
 
-/// Per coarse cell, 1 where it takes part in the balance: where it or one of the 26 around it
-/// holds medium.
-inline std::vector<char> balanced_cells(const SceneSweeper& sweeper) {
-    const Extents c = sweeper.grid().cells;
-    const std::vector<char>& empty = sweeper.empty_cells();
-    std::vector<char> balanced(c.sites(), 0);
-    for (long long z = 0; z < c.nz; ++z)
-        for (long long y = 0; y < c.ny; ++y)
-            for (long long x = 0; x < c.nx; ++x) {
-                if (empty[c.site(x, y, z)]) continue;
-                for (long long bz = std::max(0LL, z - 1); bz <= std::min(c.nz - 1, z + 1); ++bz)
-                    for (long long by = std::max(0LL, y - 1); by <= std::min(c.ny - 1, y + 1); ++by)
-                        for (long long bx = std::max(0LL, x - 1); bx <= std::min(c.nx - 1, x + 1); ++bx)
-                            balanced[c.site(bx, by, bz)] = 1;
-            }
-    return balanced;
-}
-
 /// The light to add to each coarse cell, isotropically, that balances every cell at once; false
 /// if its linear solve failed.
 inline bool balance_correction(const SceneSweeper& sweeper, const std::vector<char>& balanced, const CoarseBalance& now,
@@ -221,6 +203,24 @@ inline bool balance_correction(const SceneSweeper& sweeper, const std::vector<ch
 
 }  // namespace detail
 
+/// Per coarse cell, 1 where it takes part in the balance: where it or one of the 26 around it
+/// holds medium.
+inline std::vector<char> balanced_cells(const SceneSweeper& sweeper) {
+    const Extents c = sweeper.grid().cells;
+    const std::vector<char>& empty = sweeper.empty_cells();
+    std::vector<char> balanced(c.sites(), 0);
+    for (long long z = 0; z < c.nz; ++z)
+        for (long long y = 0; y < c.ny; ++y)
+            for (long long x = 0; x < c.nx; ++x) {
+                if (empty[c.site(x, y, z)]) continue;
+                for (long long bz = std::max(0LL, z - 1); bz <= std::min(c.nz - 1, z + 1); ++bz)
+                    for (long long by = std::max(0LL, y - 1); by <= std::min(c.ny - 1, y + 1); ++by)
+                        for (long long bx = std::max(0LL, x - 1); bx <= std::min(c.nx - 1, x + 1); ++bx)
+                            balanced[c.site(bx, by, bz)] = 1;
+            }
+    return balanced;
+}
+
 /// Iterates `sweeper` to its steady state (its populations must start at 0).
 inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSettings& settings,
                                          const std::string& label = "sweeps") {
@@ -236,7 +236,7 @@ inline SteadyStateReport solve_by_sweeps(SceneSweeper& sweeper, const SweepSetti
     CoarseBalance now, stepped_from;  // of the field after the sweep, and of the one the step started from
     std::vector<double> stepped_mass, added;
     CoarseMultigrid multigrid;
-    const std::vector<char> balanced = accelerate ? detail::balanced_cells(sweeper) : std::vector<char>{};
+    const std::vector<char> balanced = accelerate ? balanced_cells(sweeper) : std::vector<char>{};
     double weight = 1.0;  // of the coarse corrections
     int falling = 0;
     std::vector<float> before, density;

@@ -101,20 +101,10 @@ public:
     [[nodiscard]] std::size_t sites() const override { return stepper_.sites(); }
     [[nodiscard]] Extents extents() const override { return stepper_.extents(); }
     [[nodiscard]] bool rounds_stochastically() const override { return stepper_.rounds_stochastically(); }
-    [[nodiscard]] long long steps_taken() const override { return lattice_.steps(); }
-    [[nodiscard]] bool stored_in_place() const override { return lattice_type::in_place; }
-    void read_plane(int axis, long long plane, std::span<const int> slots, std::vector<float>& out) const override {
-        require_float();
-        out.clear();
-        for (const int k : slots)
-            for_each_in_plane(lattice_.extents(), axis, plane,
-                              [&](std::size_t s) { out.push_back(float(lattice_.slot(s, k))); });
-    }
-    void write_plane(int axis, long long plane, std::span<const int> slots, std::span<const float> in) override {
-        require_float();
-        std::size_t n = 0;
-        for (const int k : slots)
-            for_each_in_plane(lattice_.extents(), axis, plane, [&](std::size_t s) { lattice_.slot(s, k) = in[n++]; });
+    [[nodiscard]] scene::PlaneAccess* planes() override {
+        // Half rescales each lattice on its own (keep_in_range): parts would disagree on the scale.
+        if constexpr (std::is_same_v<T, float>) return &planes_;
+        else return nullptr;
     }
     [[nodiscard]] lattice_type& lattice() { return lattice_; }
     /// Populations are kept at scale() times the light they carry.
@@ -123,11 +113,28 @@ public:
 private:
     static constexpr long long range_check_interval = 32;
 
-    // Half rescales each lattice on its own (keep_in_range): ranks would disagree on the scale.
-    static void require_float() {
-        if constexpr (!std::is_same_v<T, float>)
-            throw std::invalid_argument("a lattice stepped over MPI ranks stores float populations");
-    }
+    /// The float lattice's planes, for a halo exchange between parts.
+    class Planes final : public scene::PlaneAccess {
+    public:
+        explicit Planes(lattice_type& lattice) : lattice_(lattice) {}
+        [[nodiscard]] long long steps_taken() const override { return lattice_.steps(); }
+        [[nodiscard]] bool stored_in_place() const override { return lattice_type::in_place; }
+        void read_plane(int axis, long long plane, std::span<const int> slots, std::vector<float>& out) const override {
+            out.clear();
+            for (const int k : slots)
+                for_each_in_plane(lattice_.extents(), axis, plane,
+                                  [&](std::size_t s) { out.push_back(float(lattice_.slot(s, k))); });
+        }
+        void write_plane(int axis, long long plane, std::span<const int> slots, std::span<const float> in) override {
+            std::size_t n = 0;
+            for (const int k : slots)
+                for_each_in_plane(lattice_.extents(), axis, plane,
+                                  [&](std::size_t s) { lattice_.slot(s, k) = T(in[n++]); });
+        }
+
+    private:
+        lattice_type& lattice_;
+    };
     static double peak_of(std::span<const double> inflow, const Source* source) {
         double peak = 0.0;
         for (double f : inflow) peak = std::max(peak, std::abs(f));
@@ -168,6 +175,7 @@ private:
     double scale_;
     SourcedDensity<Density> density_;
     Stepper<Exec, lattice_type, C, SourcedDensity<Density>> stepper_;
+    Planes planes_{lattice_};
 };
 
 /// What a stepper is made of.

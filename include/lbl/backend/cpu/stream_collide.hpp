@@ -112,15 +112,6 @@ void fill_x_halo(Lat& lattice, bool swapped) {
 
 namespace detail {
 
-template <class Density>
-void check_density_extents(const Density& density, const Extents& e) {
-    if constexpr (!std::is_same_v<Density, UniformDensity>) {
-        const Extents de = density.extents();
-        if (de.nx != e.nx || de.ny != e.ny || de.nz != e.nz)
-            throw std::invalid_argument("density field size does not match the lattice size");
-    }
-}
-
 /// The first direction a step loads and stores: 1 when the collision leaves the rest direction out.
 template <class C>
 inline constexpr int first_direction = leaves_rest_out<C> ? 1 : 0;
@@ -387,6 +378,15 @@ void in_place_local_step(Lat& lattice, const C& collision, const Density& densit
 
 }  // namespace detail
 
+template <class Density>
+void check_density_extents(const Density& density, const Extents& e) {
+    if constexpr (!std::is_same_v<Density, UniformDensity>) {
+        const Extents de = density.extents();
+        if (de.nx != e.nx || de.ny != e.ny || de.nz != e.nz)
+            throw std::invalid_argument("density field size does not match the lattice size");
+    }
+}
+
 /// One lattice step: stream and collide every site, with the lattice's streaming pattern.
 template <class Exec = simd, Descriptor D, Layout L, PopulationType T, streaming::Pattern S, Collision C,
           class Density = UniformDensity>
@@ -394,7 +394,7 @@ requires std::is_same_v<typename C::descriptor, D>
 void stream_collide(Lattice<D, L, T, S>& lattice, const C& collision, const Density& density = {}) {
     using V = typename Exec::template value<compute_type_t<T>>;
     static_assert(lanes<V> <= static_cast<int>(RowGeometry::max_lanes), "SIMD groups wider than the row padding");
-    detail::check_density_extents(density, lattice.extents());
+    check_density_extents(density, lattice.extents());
     if constexpr (std::is_same_v<S, streaming::two_buffer>) detail::pull_step<V>(lattice, collision, density);
     else if (lattice.steps() % 2 == 0) detail::in_place_neighbour_step<V>(lattice, collision, density);
     else detail::in_place_local_step<V>(lattice, collision, density);

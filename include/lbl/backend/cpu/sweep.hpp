@@ -210,7 +210,7 @@ protected:
             throw std::invalid_argument("inflow for " + std::to_string(inflow.size()) + " directions; " +
                                         std::string(D::name) + " has " + std::to_string(q));
         if (source_) source_->validate(extents.sites(), q);
-        if constexpr (!std::is_same_v<Density, UniformDensity>) detail::check_density_extents(density, extents);
+        if constexpr (!std::is_same_v<Density, UniformDensity>) check_density_extents(density, extents);
         for (int a = 0; a < 3; ++a)
             if (boundaries.is_periodic(a) && extents[a] > 1)
                 throw std::invalid_argument("sweeps need open faces: axis " + std::to_string(a) + " is periodic over " +

@@ -214,7 +214,7 @@ inline std::string expression(const codegen::Bool& value) { return expression(va
 /// into a temporary.
 inline std::string integer_function(std::string_view signature, const std::vector<IntResult>& results) {
     std::vector<codegen::IntNodePtr> values;
-    for (const IntResult& r : results) values.push_back(codegen::detail::converted(r.value, r.type));
+    for (const IntResult& r : results) values.push_back(converted(r.value, r.type));
     std::map<const codegen::IntNode*, int> uses;
     std::vector<codegen::IntNodePtr> operands_first;
     auto visit = [&](auto& self, const codegen::IntNodePtr& n) -> void {

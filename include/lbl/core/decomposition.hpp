@@ -1,6 +1,6 @@
 #pragma once
-// A block decomposition of a lattice over ranks: the geometry alone, without MPI
-// (lbl/mpi/distributed_lattice.hpp runs it).
+// A block decomposition of a lattice over ranks: the geometry alone (core/domain.hpp
+// joins the blocks; lbl/mpi runs them over MPI ranks).
 //
 // The ranks form a grid of dims[0] x dims[1] x dims[2] blocks; along an axis of
 // n sites split in d, block k owns the sites [k n / d, (k + 1) n / d), so the
@@ -11,15 +11,17 @@
 // rank's lattice), nor is an axis of one site.
 #include <algorithm>
 #include <array>
+#include <cstddef>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <string>
-#include <cstddef>
 #include <tuple>
+#include <vector>
 
 #include "lbl/core/extents.hpp"
 
-namespace lbl::mpi {
+namespace lbl {
 
 /// The grid of blocks for `ranks` ranks: every factorisation d0 d1 d2 = ranks whose axes can be
 /// split (not periodic, at least d sites each) is weighed by the halo it exchanges, the sum over
@@ -69,8 +71,6 @@ inline std::array<int, 3> choose_dims(int ranks, const Extents& e, const Boundar
                                     "blocks are not split)");
     return best;
 }
-
-using lbl::Region;
 
 /// One rank's part of the lattice.
 struct Block {
@@ -126,4 +126,30 @@ struct Block {
     }
 };
 
-}  // namespace lbl::mpi
+/// Sites of a local lattice in a plane normal to axis a.
+inline std::size_t plane_sites(const Extents& e, int a) { return e.sites() / std::size_t(e[a]); }
+
+/// Per axis and face (0 low, 1 high), the directions whose velocity crosses it out of a block.
+using CrossingDirections = std::array<std::array<std::vector<int>, 2>, 3>;
+inline CrossingDirections crossing_directions(std::span<const std::array<int, 3>> velocities) {
+    CrossingDirections crossing;
+    for (std::size_t a = 0; a < 3; ++a)
+        for (std::size_t i = 0; i < velocities.size(); ++i) {
+            if (velocities[i][a] < 0) crossing[a][0].push_back(int(i));
+            if (velocities[i][a] > 0) crossing[a][1].push_back(int(i));
+        }
+    return crossing;
+}
+
+/// The values of the sites a part owns, in its owned extents' order, of a field on its local lattice.
+inline void owned_part(const Block& b, const std::vector<float>& local, std::vector<float>& out) {
+    const Extents o = b.owned_extents();
+    out.resize(o.sites());
+    for (long long z = 0; z < o.nz; ++z)
+        for (long long y = 0; y < o.ny; ++y) {
+            const std::size_t from = b.local_site(b.begin[0], y + b.begin[1], z + b.begin[2]);
+            std::copy_n(local.begin() + std::ptrdiff_t(from), o.nx, out.begin() + std::ptrdiff_t(o.site(0, y, z)));
+        }
+}
+
+}  // namespace lbl
