@@ -12,11 +12,9 @@
 
 #include "lbl/core/eigen.hpp"
 #include "lbl/descriptor/descriptor.hpp"
+#include "lbl/descriptor/matrix.hpp"
 
 namespace lbl {
-
-template <Descriptor D>
-using Matrix = Eigen::Matrix<double, D::q, D::q>;
 
 template <class C>
 concept Collision = Descriptor<typename C::descriptor> &&

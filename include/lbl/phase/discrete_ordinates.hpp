@@ -27,7 +27,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "lbl/collision/collision.hpp"
+#include "lbl/descriptor/matrix.hpp"
 #include "lbl/phase/henyey_greenstein.hpp"
 #include "lbl/phase/isotropic.hpp"
 
