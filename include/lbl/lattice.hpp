@@ -3,7 +3,6 @@
 #include "lbl/core/block_mask.hpp"
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/extents.hpp"
-#include "lbl/core/lattice.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/core/value.hpp"
 
@@ -18,6 +17,8 @@
 #include "lbl/layout/soa.hpp"
 
 #include "lbl/streaming/streaming.hpp"
+
+#include "lbl/populations/lattice.hpp"
 
 #include "lbl/phase/henyey_greenstein.hpp"
 #include "lbl/phase/isotropic.hpp"

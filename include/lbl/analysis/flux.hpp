@@ -13,7 +13,7 @@
 
 #include "lbl/backend/cpu/stream_collide.hpp"
 #include "lbl/collision/collision.hpp"
-#include "lbl/core/lattice.hpp"
+#include "lbl/populations/lattice.hpp"
 
 namespace lbl::analysis {
 

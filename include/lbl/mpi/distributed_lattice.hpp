@@ -26,8 +26,8 @@
 #include <vector>
 
 #include "lbl/backend/cpu/stream_collide.hpp"
-#include "lbl/core/lattice.hpp"
 #include "lbl/mpi/decomposition.hpp"
+#include "lbl/populations/lattice.hpp"
 
 namespace lbl::mpi {
 

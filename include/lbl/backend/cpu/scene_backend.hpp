@@ -18,13 +18,13 @@
 #include <vector>
 
 #include "lbl/backend/cpu/isa.hpp"
-#include "lbl/collision/physical.hpp"
 #include "lbl/backend/cpu/stepper.hpp"
 #include "lbl/backend/cpu/sweep.hpp"
+#include "lbl/collision/physical.hpp"
 #include "lbl/core/block_mask.hpp"
-#include "lbl/core/lattice.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/layout/soa.hpp"
+#include "lbl/populations/lattice.hpp"
 #include "lbl/scene/kernel.hpp"
 
 namespace lbl::cpu {

@@ -27,8 +27,8 @@
 #include "lbl/collision/collision.hpp"
 #include "lbl/core/block_mask.hpp"
 #include "lbl/core/density_field.hpp"
-#include "lbl/core/lattice.hpp"
 #include "lbl/layout/pull.hpp"
+#include "lbl/populations/lattice.hpp"
 #include "lbl/streaming/streaming.hpp"
 
 namespace lbl {

@@ -38,9 +38,9 @@
 #include "lbl/backend/cpu/stream_collide.hpp"
 #include "lbl/collision/collision.hpp"
 #include "lbl/core/density_field.hpp"
-#include "lbl/core/lattice.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/layout/soa.hpp"
+#include "lbl/populations/lattice.hpp"
 #include "lbl/scene/coarse_balance.hpp"
 
 #ifdef _OPENMP

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "lbl/backend/gl/stream_collide.hpp"
-#include "lbl/core/lattice.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/layout/soa.hpp"
+#include "lbl/populations/lattice.hpp"
 #include "lbl/scene/kernel.hpp"
 
 namespace lbl::gl {
