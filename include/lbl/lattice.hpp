@@ -1,6 +1,5 @@
 #pragma once
 // lbl: lattice-Boltzmann light transport. The umbrella header.
-#include "lbl/core/block_mask.hpp"
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/core/validate.hpp"
@@ -13,6 +12,7 @@
 
 #include "lbl/layout/aos.hpp"
 #include "lbl/layout/aosoa.hpp"
+#include "lbl/layout/block_mask.hpp"
 #include "lbl/layout/layout.hpp"
 #include "lbl/layout/soa.hpp"
 

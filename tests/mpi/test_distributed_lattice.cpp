@@ -17,10 +17,10 @@
 
 #include <lbl/backend/cpu/stepper.hpp>
 #include <lbl/collision/physical.hpp>
-#include <lbl/core/block_mask.hpp>
 #include <lbl/core/source.hpp>
 #include <lbl/descriptor/d3q19.hpp>
 #include <lbl/descriptor/d3q27.hpp>
+#include <lbl/layout/block_mask.hpp>
 #include <lbl/mpi/distributed_lattice.hpp>
 #include <lbl/phase/henyey_greenstein.hpp>
 #include <lbl/scene/cloud_generator.hpp>

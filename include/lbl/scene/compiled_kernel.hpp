@@ -19,10 +19,10 @@
 #include "lbl/collision/seed_anisotropic.hpp"
 #include "lbl/collision/seed_isotropic.hpp"
 #include "lbl/collision/uncollided.hpp"
-#include "lbl/core/block_mask.hpp"
 #include "lbl/core/density_field.hpp"
 #include "lbl/descriptor/d3q19.hpp"
 #include "lbl/descriptor/d3q27.hpp"
+#include "lbl/layout/block_mask.hpp"
 #include "lbl/scene/kernel.hpp"
 #include "lbl/scene/sun.hpp"
 

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "lbl/backend/cpu/scene_backend.hpp"
-#include "lbl/core/block_mask.hpp"
 #include "lbl/core/extents.hpp"
 #include "lbl/core/system_memory.hpp"
+#include "lbl/layout/block_mask.hpp"
 #include "lbl/scene/kernel.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/truncation.hpp"
