@@ -65,7 +65,7 @@ int run(const Options& o, const Collision& collision, std::optional<double> form
                      "(%lld sites); wrap-around biases D_measured. Use a larger --size or fewer --steps.\n",
                      spread, o.steps, n);
     auto measure = [&]<class L, class T>() {
-        if (o.backend == "cpu") return lbl::analysis::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps);
+        if (o.backend == "cpu") return lbl::cpu::measure_diffusion<L, T>(collision, extents, o.steps / 2, o.steps);
 #if LBL_WITH_GL
         if constexpr (std::is_same_v<T, float>) {
             if (!o.dump_shaders.empty()) {

@@ -9,7 +9,7 @@ TEST_CASE("D1Q2: measured D within 0.5% of formula (5)", "[diffusion]") {
         const collision::TwoStream<D1Q2> c(rho);
         const double formula = analysis::diffusion_formula(c);
         // Flux correlations decay as (2 rho - 1)^t: t1 = 400 leaves < 1e-18 of them at rho = 0.95.
-        const auto m = analysis::measure_diffusion<layout::SoA, float>(c, Extents{4096}, 400, 1200);
+        const auto m = cpu::measure_diffusion<layout::SoA, float>(c, Extents{4096}, 400, 1200);
         INFO("rho = " << rho << " measured " << m.mean_diffusion << " formula " << formula);
         CHECK(std::abs(m.mean_diffusion - formula) / formula < 0.005);
     }
@@ -29,7 +29,7 @@ TEST_CASE("D3Q19: measured D within 0.5% of formula (8)", "[diffusion]") {
         const collision::SeedIsotropic<D3Q19> c(s);
         const double formula = analysis::diffusion_formula(c);
         for (int a = 0; a < 3; ++a) {
-            const auto m = analysis::measure_diffusion<layout::SoA, float>(c, lines[a], 200, 600);
+            const auto m = cpu::measure_diffusion<layout::SoA, float>(c, lines[a], 200, 600);
             INFO("sigma_s = " << s.sigma_s << " sigma_a = " << s.sigma_a << " axis " << a << " measured "
                               << m.diffusion[a] << " formula " << formula);
             CHECK(std::abs(m.diffusion[a] - formula) / formula < 0.005);
@@ -39,7 +39,7 @@ TEST_CASE("D3Q19: measured D within 0.5% of formula (8)", "[diffusion]") {
     for (const ScatteringCoefficients s : {ScatteringCoefficients{0.9, 0.1}, ScatteringCoefficients{1.5, 0.1}}) {
         const collision::SeedIsotropic<D3Q19> c(s);
         const double formula = analysis::diffusion_formula(c);
-        const auto m = analysis::measure_diffusion<layout::AoS, float>(c, Extents{48, 48, 48}, 15, 45);
+        const auto m = cpu::measure_diffusion<layout::AoS, float>(c, Extents{48, 48, 48}, 15, 45);
         for (int a = 0; a < 3; ++a) CHECK(std::abs(m.diffusion[a] - formula) / formula < 0.005);
     }
 }
@@ -98,7 +98,7 @@ TEST_CASE("anisotropic HG: pulse D equals Green-Kubo, forward scattering diffuse
         const double numeric = analysis::diffusion_numeric(c);
         INFO("g = " << g);
         for (int a = 0; a < 3; ++a) {
-            const auto m = analysis::measure_diffusion<layout::AoS, double>(c, lines[a], 300, 800);
+            const auto m = cpu::measure_diffusion<layout::AoS, double>(c, lines[a], 300, 800);
             CHECK(m.diffusion[a] == Approx(numeric).epsilon(1e-6));
         }
         CHECK(numeric > previous);

@@ -249,7 +249,7 @@ TEST_CASE("A 1 x 1 x N periodic lattice: D along its axis is still formula (8)",
         const double formula = analysis::diffusion_formula(c);
         const long long n = 256;
         const long long t2 = std::max<long long>(200, static_cast<long long>(0.2 * n * n / (2 * formula) / 25));
-        const auto m = analysis::measure_diffusion<layout::SoA, double>(c, {1, 1, n}, t2 / 2, t2);
+        const auto m = cpu::measure_diffusion<layout::SoA, double>(c, {1, 1, n}, t2 / 2, t2);
         INFO("sigma_s " << s << ", sigma_a " << a << ", " << t2 << " steps");
         CHECK(m.diffusion[0] == 0.0);
         CHECK(m.diffusion[2] == Approx(formula).epsilon(1e-4));

@@ -54,7 +54,7 @@ TEST_CASE("a test-defined D3Q7: pulse diffusion equals the Green-Kubo D of its L
     const collision::SeedIsotropic<D3Q7> c({1.0, 0.0});
     // Seed model on D3Q7: flux decays by (1 - sigma_t); D = <c_x^2> (2 - sigma_t) / (2 sigma_t) = 1/6.
     CHECK(analysis::diffusion_numeric(c, 0) == Approx(1.0 / 6.0).epsilon(1e-12));
-    const auto m = analysis::measure_diffusion<layout::SoA, double>(c, Extents{40, 40, 40}, 10, 40);
+    const auto m = cpu::measure_diffusion<layout::SoA, double>(c, Extents{40, 40, 40}, 10, 40);
     for (int a = 0; a < 3; ++a) CHECK(m.diffusion[a] == Approx(1.0 / 6.0).epsilon(1e-6));
 }
 
@@ -62,11 +62,11 @@ TEST_CASE("a test-defined D2Q9 runs the seed models", "[descriptor][third]") {
     STATIC_REQUIRE(Descriptor<D2Q9>);
     const collision::SeedIsotropic<D2Q9> iso({1.2, 0.1});
     const collision::SeedAnisotropic<D2Q9> hg({0.9, 0.05}, phase::HenyeyGreenstein(0.4));
-    const auto cube = analysis::measure_diffusion<layout::AoS, double>(iso, Extents{64, 64, 1}, 30, 80);
+    const auto cube = cpu::measure_diffusion<layout::AoS, double>(iso, Extents{64, 64, 1}, 30, 80);
     for (int axis = 0; axis < 2; ++axis) {
         CHECK(cube.diffusion[axis] == Approx(analysis::diffusion_numeric(iso, axis)).epsilon(1e-6));
         const Extents line = axis == 0 ? Extents{800, 1, 1} : Extents{1, 800, 1};
-        const auto m2 = analysis::measure_diffusion<layout::SoA, double>(hg, line, 200, 600);
+        const auto m2 = cpu::measure_diffusion<layout::SoA, double>(hg, line, 200, 600);
         CHECK(m2.diffusion[axis] == Approx(analysis::diffusion_numeric(hg, axis)).epsilon(1e-6));
         CHECK(std::abs(m2.mass_end - m2.mass_start) < 1e-12);
     }

@@ -30,6 +30,7 @@
 #include "lbl/collision/two_stream.hpp"
 #include "lbl/collision/vacuum.hpp"
 
+#include "lbl/backend/cpu/diffusion.hpp"
 #include "lbl/backend/cpu/simd.hpp"
 #include "lbl/backend/cpu/stream_collide.hpp"
 

@@ -6,19 +6,21 @@
 //   measured      variance growth of a pulse on a periodic lattice,
 //                 D_aa = (Var_a(t2) - Var_a(t1)) / (2 (t2 - t1)).
 // All in lattice units (lambda = tau = 1); multiply by lambda^2 / tau.
+#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 #include <Eigen/Dense>
 
 #include "lbl/analysis/guard.hpp"
-#include "lbl/backend/cpu/stream_collide.hpp"
 #include "lbl/collision/seed_isotropic.hpp"
 #include "lbl/collision/two_stream.hpp"
 #include "lbl/descriptor/d1q2.hpp"
 #include "lbl/descriptor/d3q19.hpp"
+#include "lbl/populations/lattice.hpp"
 
 namespace lbl::analysis {
 
@@ -108,7 +110,8 @@ double pulse_variance(const Lat& lattice, int axis, long long centre) {
 /// and measures D from the variance growth along every axis longer than one site. The lattice
 /// should hold the pulse (sqrt(2 D t2) << n / 2) and t1 should outlast the flux correlations.
 /// An N x 1 x 1 periodic lattice measures D_xx exactly as a cube does, at a fraction of the cost.
-/// `advance(lattice, steps)` runs the steps on any backend; by default the CPU's.
+/// `advance(lattice, steps)` runs the steps on any backend (the CPU's: cpu::measure_diffusion,
+/// backend/cpu/diffusion.hpp).
 template <Layout L, std::floating_point T, Collision C, class Advance>
 PulseMeasurement measure_diffusion(const C& collision, Extents extents, long long t1, long long t2, Advance advance) {
     using D = typename C::descriptor;
@@ -141,13 +144,6 @@ PulseMeasurement measure_diffusion(const C& collision, Extents extents, long lon
     if (axes > 0) m.mean_diffusion /= axes;
     m.mass_end = lattice.total();
     return m;
-}
-
-template <Layout L, std::floating_point T, Collision C>
-PulseMeasurement measure_diffusion(const C& collision, Extents extents, long long t1, long long t2) {
-    return measure_diffusion<L, T>(collision, extents, t1, t2, [&](auto& lattice, long long steps) {
-        for (long long t = 0; t < steps; ++t) cpu::stream_collide(lattice, collision);
-    });
 }
 
 }  // namespace lbl::analysis

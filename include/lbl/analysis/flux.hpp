@@ -10,9 +10,10 @@
 // edge or corner (two or three open faces at once) is shared equally among them,
 // so the faces sum to the totals.
 #include <array>
+#include <type_traits>
 
-#include "lbl/backend/cpu/stream_collide.hpp"
 #include "lbl/collision/collision.hpp"
+#include "lbl/core/density_field.hpp"
 #include "lbl/populations/lattice.hpp"
 
 namespace lbl::analysis {
@@ -83,7 +84,9 @@ FluxBalance flux_balance(const Lat& lattice, const C& collision, const Density& 
                 }
                 double before = 0.0, after = 0.0;
                 for (double v : g) before += v;
-                collision.collide(g, static_cast<double>(cpu::density_of<double>(density, s, 1)));
+                double rho = 1.0;
+                if constexpr (!std::is_same_v<Density, UniformDensity>) rho = static_cast<double>(density[s]);
+                collision.collide(g, rho);
                 for (double v : g) after += v;
                 r.absorbed += before - after;
             }

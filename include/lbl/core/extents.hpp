@@ -46,6 +46,13 @@ struct Boundaries {
     [[nodiscard]] bool is_periodic(int a) const { return axis[a] == BoundaryKind::periodic; }
 };
 
+namespace detail {
+
+/// s on a periodic axis of n sites, in [0, n).
+constexpr long long wrap(long long s, long long n) { return ((s % n) + n) % n; }
+
+}  // namespace detail
+
 /// A box of sites [begin, end) in a lattice's coordinates, and its own site order (x fastest).
 struct Region {
     std::array<long long, 3> begin{0, 0, 0}, end{0, 0, 0};

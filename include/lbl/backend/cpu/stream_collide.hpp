@@ -40,8 +40,6 @@ constexpr int velocity(int i, int axis) {
     return axis < D::d ? D::c[i][axis] : 0;
 }
 
-constexpr long long wrap(long long s, long long n) { return ((s % n) + n) % n; }
-
 }  // namespace detail
 
 namespace cpu {
