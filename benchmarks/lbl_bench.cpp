@@ -20,7 +20,7 @@
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
-#include <lbl/backend/cpu/isa.hpp>
+#include <lbl/core/isa.hpp>
 #include <lbl/lattice.hpp>
 #if LBL_WITH_OPENVDB
 #include <lbl/io/openvdb.hpp>

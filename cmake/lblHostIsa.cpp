@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <string>
 
-#include <lbl/backend/cpu/isa.hpp>
+#include <lbl/core/isa.hpp>
 
 int main() {
     std::puts(std::string(lbl::cpu::token(lbl::cpu::choose_isa(lbl::cpu::x86_isas))).c_str());

@@ -19,7 +19,7 @@
 # each CPU kernel's stepper once per instruction set of LBL_KERNEL_ISAS (default:
 # all of SSE2, AVX2 + FMA and AVX-512; lbl_kernel_isas resolves "host" or "all"),
 # in files of their own (lbl_isa_library), and the kernels run the widest the CPU
-# has (backend/cpu/isa.hpp); without it the steppers take the library's own flags.
+# has (core/isa.hpp); without it the steppers take the library's own flags.
 set(LBL_KERNEL_LIST "${CMAKE_CURRENT_LIST_DIR}/../include/lbl/scene/kernel_list.inc"
     CACHE FILEPATH "The list of lbl's scene kernels (kernel_list.inc)")
 set(LBL_KERNEL_FILES 0 CACHE STRING "Translation units of each kind that lbl_add_kernels spreads the kernels over (0: this machine's cores shared among the kinds)")
@@ -49,7 +49,7 @@ function(lbl_kernel_isas out spec)
         else()
             if(NOT DEFINED LBL_HOST_ISA)
                 # The headers beside this file: the source tree's, or an installed package's.
-                find_path(LBL_ISA_HEADER_DIR lbl/backend/cpu/isa.hpp NO_DEFAULT_PATH
+                find_path(LBL_ISA_HEADER_DIR lbl/core/isa.hpp NO_DEFAULT_PATH
                     PATHS "${CMAKE_CURRENT_FUNCTION_LIST_DIR}/../include" "${CMAKE_CURRENT_FUNCTION_LIST_DIR}/../../../include")
                 try_run(run_status compile_ok "${CMAKE_BINARY_DIR}/lbl_host_isa" "${_LBL_HOST_ISA_SOURCE}"
                     CMAKE_FLAGS "-DINCLUDE_DIRECTORIES=${LBL_ISA_HEADER_DIR}" CXX_STANDARD 20

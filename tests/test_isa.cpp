@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include <lbl/backend/cpu/isa.hpp>
+#include <lbl/core/isa.hpp>
 #include <lbl/kernels/lbl_kernels.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/kernel.hpp>

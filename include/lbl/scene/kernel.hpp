@@ -26,9 +26,9 @@
 #include <Eigen/Core>
 
 #include "lbl/analysis/stability.hpp"
-#include "lbl/backend/cpu/isa.hpp"
 #include "lbl/core/buffer.hpp"
 #include "lbl/core/extents.hpp"
+#include "lbl/core/isa.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/scene/coarse_balance.hpp"
 #include "lbl/scene/scene.hpp"
@@ -242,7 +242,7 @@ public:
 struct Device {
     BackendKind backend = BackendKind::cpu;
     const gl::Context* gl_context = nullptr;
-    /// The CPU kernels' instruction set; none: LBL_ISA, else the widest this CPU runs (backend/cpu/isa.hpp).
+    /// The CPU kernels' instruction set; none: LBL_ISA, else the widest this CPU runs (core/isa.hpp).
     std::optional<cpu::Isa> isa;
 
     static Device cpu(std::optional<cpu::Isa> isa = std::nullopt) { return {BackendKind::cpu, nullptr, isa}; }
@@ -275,7 +275,7 @@ using StabilityAnalysis = analysis::StabilityReport (*)(const Eigen::MatrixXd& l
 class KernelTable {
 public:
     KernelTable() = default;
-    /// cpu_isas: the instruction sets its CPU kernels are built for, the widest first (backend/cpu/isa.hpp).
+    /// cpu_isas: the instruction sets its CPU kernels are built for, the widest first (core/isa.hpp).
     KernelTable(StabilityAnalysis analysis, std::initializer_list<std::span<const KernelEntry>> parts,
                 std::span<const cpu::Isa> cpu_isas)
         : analysis_(analysis), cpu_isas_(cpu_isas.begin(), cpu_isas.end()) {

@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "lbl/backend/cpu/isa.hpp"
 #include "lbl/backend/cpu/stepper.hpp"
 #include "lbl/backend/cpu/sweep.hpp"
 #include "lbl/collision/physical.hpp"
+#include "lbl/core/isa.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/layout/block_mask.hpp"
 #include "lbl/layout/soa.hpp"
