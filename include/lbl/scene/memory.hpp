@@ -14,10 +14,11 @@
 #include <utility>
 #include <vector>
 
-#include "lbl/backend/cpu/scene_backend.hpp"
 #include "lbl/core/extents.hpp"
+#include "lbl/core/half.hpp"
 #include "lbl/core/system_memory.hpp"
 #include "lbl/layout/block_mask.hpp"
+#include "lbl/scene/cpu_lattice.hpp"
 #include "lbl/scene/kernel.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/truncation.hpp"
@@ -60,7 +61,7 @@ inline double lattice_bytes(LatticeKind l, BackendKind backend, const Extents& e
     return with_descriptor(l, [&](auto d) {
         using D = decltype(d);
         if (backend == BackendKind::cpu)
-            return storage == Storage::float16 ? cpu::SceneLattice<D, half>::bytes(e) : cpu::SceneLattice<D>::bytes(e);
+            return storage == Storage::float16 ? CpuLattice<D, half>::bytes(e) : CpuLattice<D>::bytes(e);
         return double(sizeof(float)) * double(D::q) * e.site_count();
     });
 }

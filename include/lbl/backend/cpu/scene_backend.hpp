@@ -25,13 +25,14 @@
 #include "lbl/layout/block_mask.hpp"
 #include "lbl/layout/soa.hpp"
 #include "lbl/populations/lattice.hpp"
+#include "lbl/scene/cpu_lattice.hpp"
 #include "lbl/scene/kernel.hpp"
 
 namespace lbl::cpu {
 
 /// The lattice of a CPU scene kernel on descriptor D, storing T.
 template <Descriptor D, PopulationType T = float>
-using SceneLattice = Lattice<D, layout::SoA, T, streaming::in_place>;
+using SceneLattice = scene::CpuLattice<D, T>;
 
 /// Whether a collision's CPU kernels can store half: the physical model's.
 template <class C>
