@@ -22,9 +22,9 @@
 #include <omp.h>
 
 #include <lbl/io/atomic_file.hpp>
+#include <lbl/problems/slab.hpp>
 #include <lbl/reference/monte_carlo.hpp>
 #include <lbl/reference/slab_ordinates.hpp>
-#include <lbl/scene/slab.hpp>
 
 #include "../examples/tool.hpp"
 

@@ -1,6 +1,6 @@
 // lbl-slab: reflectance and transmittance of a plane-parallel slab under
 // collimated normal incidence, from the lattice's steady state
-// (scene/slab.hpp; docs/theory.md, section 14; docs/validation.md).
+// (problems/slab.hpp; docs/theory.md, section 14; docs/validation.md).
 //
 // stdout, one line: R=<diffuse reflectance> T=<total transmittance> T_direct=<unscattered part>
 // (--json: a JSON object with the same keys plus steps, seconds, cells, extrapolated and
@@ -24,7 +24,7 @@
 #include <CLI/CLI.hpp>
 
 #include <lbl/core/system_memory.hpp>
-#include <lbl/scene/slab.hpp>
+#include <lbl/problems/slab.hpp>
 
 #include "tool.hpp"
 

@@ -11,9 +11,9 @@
 #include <lbl/io/openvdb.hpp>
 #include <lbl/io/resample.hpp>
 #include <lbl/kernels/lbl_kernels.hpp>
+#include <lbl/problems/slab.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/lighting.hpp>
-#include <lbl/scene/slab.hpp>
 
 using namespace lbl;
 

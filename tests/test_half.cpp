@@ -12,10 +12,10 @@
 #include <lbl/collision/physical.hpp>
 #include <lbl/core/half.hpp>
 #include <lbl/kernels/lbl_kernels.hpp>
+#include <lbl/problems/slab.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/kernel.hpp>
 #include <lbl/scene/lighting.hpp>
-#include <lbl/scene/slab.hpp>
 
 #include "scene_helpers.hpp"
 

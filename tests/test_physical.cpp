@@ -4,7 +4,7 @@
 
 #include <lbl/analysis/chandrasekhar.hpp>
 #include <lbl/collision/physical.hpp>
-#include <lbl/scene/slab.hpp>
+#include <lbl/problems/slab.hpp>
 
 #include <cmath>
 

@@ -10,9 +10,9 @@
 #include <vector>
 
 #include <lbl/kernels/lbl_kernels.hpp>
+#include <lbl/problems/slab.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 #include <lbl/scene/lighting.hpp>
-#include <lbl/scene/slab.hpp>
 
 using namespace lbl;
 

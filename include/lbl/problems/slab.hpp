@@ -5,6 +5,10 @@
 // the z column matters. Collimated light enters through z = 0 along +z (unit
 // inflow per step); at steady state the outflow through each z face over the
 // inflow is the slab's reflectance and transmittance (analysis/flux.hpp).
+//
+// It steps the CPU lattice itself (cpu::Stepper, cpu::Sweeper) in double, on a
+// periodic and open lattice no scene kernel has, so it stands above the
+// backends; its names are the scene's, whose Model and settings it takes.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
