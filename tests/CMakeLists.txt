@@ -63,6 +63,13 @@ target_compile_definitions(lbl-tests PRIVATE LBL_SHARED_DATA="${LBL_SHARED_DATA}
 target_precompile_headers(lbl-tests PRIVATE <catch2/catch.hpp> <lbl/lattice.hpp>)
 lbl_discover_tests(lbl-tests LONG)
 
+# The headers include no layer above their own (cmake/lblLayers.cmake), and the check refuses a
+# copy of them that does.
+set(LBL_LAYER_CHECK ${PROJECT_SOURCE_DIR}/cmake/lblCheckLayers.cmake)
+add_test(NAME layers.include_direction COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}/include -P ${LBL_LAYER_CHECK})
+add_test(NAME layers.check_fails COMMAND ${CMAKE_COMMAND} -DCHECK=${LBL_LAYER_CHECK} -DROOT=${PROJECT_SOURCE_DIR}/include
+    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/layers_check_fails -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_fails.cmake)
+
 # A part the build did not find leaves its tests out; where the test preset requires every part
 # (LBL_TESTS_REQUIRE=all, CMakePresets.json) that is a failing test, not fewer tests.
 foreach(part IN ITEMS openvdb gl mpi)
