@@ -23,9 +23,13 @@ requires std::same_as<M, Eigen::MatrixXd> Eigen::VectorXcd eigenvalues(const M& 
     return eigen_decomposition(m, false).eigenvalues();
 }
 
-#ifdef LBL_EIGENVALUES_EXTERN
-extern template Eigen::EigenSolver<Eigen::MatrixXd> eigen_decomposition<Eigen::MatrixXd>(const Eigen::MatrixXd&, bool);
-extern template Eigen::VectorXcd eigenvalues<Eigen::MatrixXd>(const Eigen::MatrixXd&);
-#endif
-
 }  // namespace lbl
+
+// The solvers' one instantiation (the lbl_eigenvalues library; prefix extern elsewhere).
+#define LBL_EIGENVALUES(prefix)                                                                    \
+    prefix template Eigen::EigenSolver<Eigen::MatrixXd> lbl::eigen_decomposition<Eigen::MatrixXd>( \
+        const Eigen::MatrixXd&, bool);                                                             \
+    prefix template Eigen::VectorXcd lbl::eigenvalues<Eigen::MatrixXd>(const Eigen::MatrixXd&);
+#ifdef LBL_EIGENVALUES_EXTERN
+LBL_EIGENVALUES(extern)
+#endif

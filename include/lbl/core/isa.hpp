@@ -98,6 +98,14 @@ inline constexpr auto dispatch_isas = [] {
     return isas;
 }();
 
+/// The instruction set of a dispatching kernel library's sweepers, which lbl_add_kernels chooses
+/// (LBL_CPU_DISPATCH_SWEEPER) and builds them for; a CPU whose set is wider than SSE2 sweeps with it.
+#ifdef LBL_CPU_DISPATCH_SWEEPER
+inline constexpr Isa dispatch_sweeper_isa = Isa::LBL_CPU_DISPATCH_SWEEPER;
+#else
+inline constexpr Isa dispatch_sweeper_isa = Isa::sse2;  // no dispatching library here
+#endif
+
 /// The instruction sets of the CPU steppers of this file's kernels: those of a kernel library built
 /// with LBL_SIMD_ARCH=dispatch (LBL_CPU_DISPATCH=1) in its files, else this file's.
 constexpr std::span<const Isa> kernel_isas =

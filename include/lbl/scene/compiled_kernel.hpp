@@ -156,3 +156,19 @@ std::unique_ptr<SceneKernel> make_kernel(const Scene& scene, const Medium& mediu
 }
 
 }  // namespace lbl::scene
+
+// What the files of lbl_add_kernels (cmake/lblKernels.cmake) instantiate, from a kernel_list.inc
+// line's tokens (K...) or a lattice's; `prefix` is empty, or extern to leave it to another file.
+#define LBL_MAKE_KERNEL(prefix, ...)                                                                               \
+    prefix template std::unique_ptr<lbl::scene::SceneKernel> lbl::scene::make_kernel<LBL_KERNEL_KEY(__VA_ARGS__)>( \
+        const lbl::scene::Scene&, const lbl::scene::Medium&, const lbl::scene::Device&);
+#define LBL_KERNEL_ENTRY(...) \
+    lbl::scene::KernelEntry { LBL_KERNEL_KEY(__VA_ARGS__), &lbl::scene::make_kernel<LBL_KERNEL_KEY(__VA_ARGS__)> }
+/// The sun's split over a lattice's velocities, compiled once in the table's file.
+#define LBL_SUN_SPLIT(prefix, lattice)                                                                      \
+    prefix template lbl::scene::SunSplit<lbl::scene::descriptor_of<lbl::scene::LatticeKind::lattice>::type> \
+    lbl::scene::split_sun<lbl::scene::descriptor_of<lbl::scene::LatticeKind::lattice>::type>(const lbl::scene::Sun&);
+/// The collision and density types of a kernel's CPU steppers.
+#define LBL_KERNEL_TYPES(backend, lattice, collision, rest, density)                      \
+    lbl::scene::collision_of<LBL_KERNEL_KEY(backend, lattice, collision, rest, density)>, \
+        lbl::scene::density_of<lbl::scene::DensityKind::density>

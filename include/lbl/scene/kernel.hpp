@@ -91,11 +91,16 @@ inline std::string kernel_id(const KernelKey& k) {
     return id;
 }
 
+/// The key of a kernel_list.inc line's tokens.
+#define LBL_KERNEL_KEY(backend, lattice, collision, rest, density)                                                \
+    lbl::scene::KernelKey {                                                                                       \
+        lbl::scene::BackendKind::backend, lbl::scene::LatticeKind::lattice, lbl::scene::CollisionKind::collision, \
+            lbl::scene::RestKind::rest, lbl::scene::DensityKind::density                                          \
+    }
+
 /// Every kernel lbl compiles (kernel_list.inc).
 inline constexpr auto all_kernel_keys = std::to_array<KernelKey>({
-#define LBL_KERNEL(backend, lattice, collision, rest, density)                                      \
-    KernelKey{BackendKind::backend, LatticeKind::lattice, CollisionKind::collision, RestKind::rest, \
-              DensityKind::density},
+#define LBL_KERNEL(...) LBL_KERNEL_KEY(__VA_ARGS__),
 #include "lbl/scene/kernel_list.inc"
 #undef LBL_KERNEL
 });

@@ -39,3 +39,13 @@ scene::SceneSweeper* new_scene_sweeper(const StepperRequest<C, Density>& r, int 
 }
 
 }  // namespace lbl::cpu
+
+// The stepper of a kernel (kernel_list.inc's tokens K...) for instruction set `isa`, storing `storage`,
+// and its sweeper, as lbl_add_kernels instantiates them in a file built for that set.
+#define LBL_CPU_STEPPER(isa, storage, ...)                                                   \
+    template lbl::scene::SceneStepper*                                                       \
+    lbl::cpu::new_scene_stepper<lbl::cpu::Isa::isa, LBL_KERNEL_TYPES(__VA_ARGS__), storage>( \
+        const lbl::cpu::StepperRequest<LBL_KERNEL_TYPES(__VA_ARGS__)>&);
+#define LBL_CPU_SWEEPER(isa, ...)                                                                                      \
+    template lbl::scene::SceneSweeper* lbl::cpu::new_scene_sweeper<lbl::cpu::Isa::isa, LBL_KERNEL_TYPES(__VA_ARGS__)>( \
+        const lbl::cpu::StepperRequest<LBL_KERNEL_TYPES(__VA_ARGS__)>&, int, const lbl::cpu::DiffusionByDensity&);

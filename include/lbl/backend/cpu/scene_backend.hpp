@@ -226,21 +226,12 @@ struct BasicSceneBackend {
             const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
             // Computed here, in the baseline's file, once for every instruction set's sweeper.
             const DiffusionByDensity diffusion = [&collision](double rho) { return chain_diffusion_at(collision, rho); };
-            switch (isa_) {
-                // AVX-512 CPUs sweep with AVX2 where it is built (lbl_add_kernels, cmake/lblKernels.cmake).
-                case Isa::avx512:
-                    if constexpr (dispatch_has_avx512 && !dispatch_has_avx2)
-                        return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx512, C, Density>(request, block, diffusion));
-                    [[fallthrough]];
-                case Isa::avx2:
-                    if constexpr (dispatch_has_avx2)
-                        return std::unique_ptr<scene::SceneSweeper>(new_scene_sweeper<Isa::avx2, C, Density>(request, block, diffusion));
-                    break;
-                case Isa::sse2:
-                    return std::make_unique<Sweeper<D, C, Density, simd_on<xsimd::sse2>>>(
-                        scene.extents, Boundaries::open(), collision, density, inflow, source, block, diffusion);
-                case Isa::other: break;
-            }
+            if (isa_ == Isa::sse2)  // the baseline this file is built for: its own
+                return std::make_unique<Sweeper<D, C, Density, simd_on<xsimd::sse2>>>(
+                    scene.extents, Boundaries::open(), collision, density, inflow, source, block, diffusion);
+            if constexpr (dispatch_sweeper_isa != Isa::sse2)
+                return std::unique_ptr<scene::SceneSweeper>(
+                    new_scene_sweeper<dispatch_sweeper_isa, C, Density>(request, block, diffusion));
             throw std::logic_error("no CPU sweeper for " + std::string(token(isa_)));
         } else {
             return std::make_unique<Sweeper<D, C, Density, simd>>(scene.extents, Boundaries::open(), collision, density,
@@ -257,24 +248,26 @@ private:
                                                       const Source* source) const {
         if constexpr (dispatch) {
             const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
-            switch (isa_) {
-                case Isa::avx512:
-                    if constexpr (dispatch_has_avx512)
-                        return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx512, C, Density, T>(request));
-                    break;
-                case Isa::avx2:
-                    if constexpr (dispatch_has_avx2)
-                        return std::unique_ptr<scene::SceneStepper>(new_scene_stepper<Isa::avx2, C, Density, T>(request));
-                    break;
-                case Isa::sse2:  // the baseline this file is built for: its own
-                    return std::make_unique<SceneStepper<typename C::descriptor, C, Density, simd_on<xsimd::sse2>, T>>(
-                        scene.extents, collision, density, inflow, source);
-                case Isa::other: break;
-            }
-            throw std::logic_error("no CPU stepper for " + std::string(token(isa_)));
+            if (isa_ == Isa::sse2)  // the baseline this file is built for: its own
+                return std::make_unique<SceneStepper<typename C::descriptor, C, Density, simd_on<xsimd::sse2>, T>>(
+                    scene.extents, collision, density, inflow, source);
+            return wide_stepper<T>(request);
         } else {
             return std::make_unique<SceneStepper<typename C::descriptor, C, Density, simd, T>>(
                 scene.extents, collision, density, inflow, source);
+        }
+    }
+
+    /// The stepper of isa_, one of the wide sets built (dispatch_isas, widest first, sse2 last).
+    template <PopulationType T, class C, class Density, std::size_t k = 0>
+    std::unique_ptr<scene::SceneStepper> wide_stepper(const StepperRequest<C, Density>& request) const {
+        if constexpr (k + 1 < dispatch_isas.size()) {
+            if (isa_ == dispatch_isas[k])
+                return std::unique_ptr<scene::SceneStepper>(
+                    new_scene_stepper<dispatch_isas[k], C, Density, T>(request));
+            return wide_stepper<T, C, Density, k + 1>(request);
+        } else {
+            throw std::logic_error("no CPU stepper for " + std::string(token(isa_)));
         }
     }
 

@@ -124,3 +124,10 @@ template <>
 struct lbl::scene::backend_for<lbl::scene::BackendKind::gl> {
     using type = lbl::gl::SceneBackend;
 };
+
+// The GL runtime of a lattice, compiled once for all its kernels (lbl_add_kernels).
+#define LBL_GL_RUNTIME(prefix, lattice)                                                                         \
+    prefix template std::unique_ptr<lbl::scene::SceneStepper>                                                   \
+    lbl::gl::make_shader_stepper<lbl::scene::descriptor_of<lbl::scene::LatticeKind::lattice>::type>(            \
+        const lbl::gl::Context&, const lbl::gl::ShaderCollision&, const lbl::Extents&, std::span<const double>, \
+        const lbl::DensityField<float>&, const lbl::Source*);
