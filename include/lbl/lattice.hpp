@@ -1,9 +1,7 @@
 #pragma once
 // lbl: lattice-Boltzmann light transport. The umbrella header.
-#include "lbl/core/block_mask.hpp"
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/extents.hpp"
-#include "lbl/core/lattice.hpp"
 #include "lbl/core/validate.hpp"
 #include "lbl/core/value.hpp"
 
@@ -14,10 +12,13 @@
 
 #include "lbl/layout/aos.hpp"
 #include "lbl/layout/aosoa.hpp"
+#include "lbl/layout/block_mask.hpp"
 #include "lbl/layout/layout.hpp"
 #include "lbl/layout/soa.hpp"
 
 #include "lbl/streaming/streaming.hpp"
+
+#include "lbl/populations/lattice.hpp"
 
 #include "lbl/phase/henyey_greenstein.hpp"
 #include "lbl/phase/isotropic.hpp"
@@ -29,6 +30,7 @@
 #include "lbl/collision/two_stream.hpp"
 #include "lbl/collision/vacuum.hpp"
 
+#include "lbl/backend/cpu/diffusion.hpp"
 #include "lbl/backend/cpu/simd.hpp"
 #include "lbl/backend/cpu/stream_collide.hpp"
 

@@ -27,7 +27,7 @@
 
 #include "lbl/backend/cpu/stream_collide.hpp"
 #include "lbl/core/decomposition.hpp"
-#include "lbl/core/lattice.hpp"
+#include "lbl/populations/lattice.hpp"
 
 namespace lbl::mpi {
 

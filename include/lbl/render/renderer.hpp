@@ -401,8 +401,13 @@ inline constexpr double opaque_transmittance = 1e-4;
             if (t < opaque_transmittance) t = 0.0;  // one process ends the ray there
     }
     RayResults part = march_rays(camera, mine, medium, sun, settings, parts > 1 ? in_front.data() : nullptr);
-    std::vector<double> scattered(domain.part() == root ? pixels : 0);
-    domain.sum_into(root, part.scattered, scattered);
+    std::vector<double> scattered;  // summed over the parts on the root; one part's is the image's
+    if (parts > 1) {
+        scattered.resize(domain.part() == root ? pixels : 0);
+        domain.sum_into(root, part.scattered, scattered);
+    } else {
+        scattered = std::move(part.scattered);
+    }
     if (domain.part() != root) return Image{};
     RayResults whole{std::move(scattered), parts > 1 ? std::move(behind_all) : std::move(part.transmittance), {}};
     return compose(camera, sky, whole);

@@ -25,10 +25,10 @@
 #include "lbl/backend/cpu/simd.hpp"
 #include "lbl/collision/absorption.hpp"
 #include "lbl/collision/collision.hpp"
-#include "lbl/core/block_mask.hpp"
 #include "lbl/core/density_field.hpp"
-#include "lbl/core/lattice.hpp"
+#include "lbl/layout/block_mask.hpp"
 #include "lbl/layout/pull.hpp"
+#include "lbl/populations/lattice.hpp"
 #include "lbl/streaming/streaming.hpp"
 
 namespace lbl {
@@ -39,8 +39,6 @@ template <Descriptor D>
 constexpr int velocity(int i, int axis) {
     return axis < D::d ? D::c[i][axis] : 0;
 }
-
-constexpr long long wrap(long long s, long long n) { return ((s % n) + n) % n; }
 
 }  // namespace detail
 
