@@ -14,8 +14,7 @@
 #include <utility>
 #include <vector>
 
-#include <lbl/mpi/cloud.hpp>
-#include <lbl/mpi/domain.hpp>
+#include <lbl/mpi/rank_domain.hpp>
 #include <lbl/scene/cloud_generator.hpp>
 
 #include "cloud_parts.hpp"
@@ -45,7 +44,7 @@ public:
     }
 
     /// No rank holds the whole density: a generated cloud is made block by block, each rank its
-    /// own (mpi::generate_cloud), and each rank reads the voxels of a file that its block reads.
+    /// own (scene::generate_cloud_part), and each rank reads the voxels of a file that its block reads.
     /// Every rank learns the lattice's extents first (from rank 0's read of the file's header), so
     /// that the memory is checked before the density is made.
     DensityField<float> load_density(const VolumeOptions& o, std::string& source,
@@ -81,7 +80,7 @@ public:
         const Block& block = grid_->block();
         std::vector<float> values;
         if (generated) {
-            agree([&] { values = mpi::generate_cloud(*grid_, cloud); });
+            agree([&] { values = scene::generate_cloud_part(cloud, *domain_, 2); });
         } else {
             DensityFilePart part;
             agree([&] { part = read_density_part(o, file, block.grown(2)); });

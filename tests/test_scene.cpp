@@ -29,7 +29,7 @@ analysis::FluxBalance steady_budget(Extents e, const C& collision, const Density
                                     scene::SteadyStateReport* report = nullptr) {
     Lattice<D, layout::SoA, double> lattice(e, Boundaries::open());
     for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[i]);
-    cpu::Stepper<cpu::simd, decltype(lattice), C, Density> stepper(lattice, collision, density);
+    cpu::LatticeStepper<cpu::simd, decltype(lattice), C, Density> stepper(lattice, collision, density);
     scene::SteadyStateSettings s;
     s.tolerance = tolerance;
     s.max_steps = 100000;
@@ -159,7 +159,7 @@ TEST_CASE("the steady-state report: converged, its error estimate close to the t
     auto solve = [&](double tolerance, scene::SteadyStateReport& r) {
         Lattice<D, layout::SoA, double> lattice(e, Boundaries::open());
         for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[i]);
-        cpu::Stepper<cpu::simd, decltype(lattice), decltype(c), DensityField<float>> st(lattice, c, density);
+        cpu::LatticeStepper<cpu::simd, decltype(lattice), decltype(c), DensityField<float>> st(lattice, c, density);
         scene::SteadyStateSettings s;
         s.tolerance = tolerance;
         s.progress = 0;
@@ -328,7 +328,7 @@ TEST_CASE("steady state of a lattice: every check interval gives the same answer
     auto solve = [&](double tolerance, int interval, scene::SteadyStateReport& r) {
         Lattice<D, layout::SoA, double> lattice(e, Boundaries::open());
         for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[i]);
-        cpu::Stepper<cpu::simd, decltype(lattice), decltype(c), DensityField<float>> st(lattice, c, density);
+        cpu::LatticeStepper<cpu::simd, decltype(lattice), decltype(c), DensityField<float>> st(lattice, c, density);
         scene::SteadyStateSettings s;
         s.tolerance = tolerance;
         s.check_interval = interval;

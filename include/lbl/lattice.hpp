@@ -18,7 +18,7 @@
 
 #include "lbl/streaming/streaming.hpp"
 
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 
 #include "lbl/phase/henyey_greenstein.hpp"
 #include "lbl/phase/isotropic.hpp"
@@ -30,7 +30,7 @@
 #include "lbl/collision/two_stream.hpp"
 #include "lbl/collision/vacuum.hpp"
 
-#include "lbl/backend/cpu/diffusion.hpp"
+#include "lbl/backend/cpu/measure_diffusion.hpp"
 #include "lbl/backend/cpu/simd.hpp"
 #include "lbl/backend/cpu/stream_collide.hpp"
 

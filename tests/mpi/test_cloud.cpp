@@ -1,11 +1,13 @@
-// The cloud generated over ranks (lbl/mpi/cloud.hpp) is one rank's cloud bit for bit.
+// The cloud generated over ranks (scene::generate_cloud_part over an mpi::RankDomain) is one rank's
+// cloud bit for bit.
 #include <catch2/catch.hpp>
 
 #include <mpi.h>
 
 #include <vector>
 
-#include <lbl/mpi/cloud.hpp>
+#include <lbl/mpi/rank_domain.hpp>
+#include <lbl/scene/cloud_generator.hpp>
 
 using namespace lbl;
 
@@ -19,7 +21,7 @@ TEST_CASE("mpi: each rank generates its block of one rank's cloud", "[mpi]") {
             const auto alone = scene::generate_cloud(p);
             const mpi::CartesianGrid grid(MPI_COMM_WORLD, e, Boundaries::open());
             const Region region = grid.block().grown(2);
-            const std::vector<float> mine = mpi::generate_cloud(grid, p);
+            const std::vector<float> mine = scene::generate_cloud_part(p, mpi::RankDomain(grid), 2);
             REQUIRE(mine.size() == region.extents().sites());
             long long differing = 0, dense = 0;
             for (long long z = region.begin[2]; z < region.end[2]; ++z)
@@ -46,6 +48,6 @@ TEST_CASE("mpi: blocks thinner than the automaton's reach are refused", "[mpi]")
     // 3 sites along z only, split over every rank: blocks of one site, where the rules read two.
     const Extents e{1, 1, ranks};
     const mpi::CartesianGrid grid(MPI_COMM_WORLD, e, Boundaries::open());
-    CHECK_THROWS_WITH(mpi::generate_cloud(grid, scene::cumulus(e, 1)),
+    CHECK_THROWS_WITH(scene::generate_cloud_part(scene::cumulus(e, 1), mpi::RankDomain(grid), 2),
                       Catch::Matchers::Contains("thinner than a halo of 2"));
 }

@@ -188,15 +188,15 @@ TEST_CASE("mpi: the steady state over ranks is one rank's, with the residual sum
 
     Lat whole(e, open);
     for (int i = 0; i < D3Q19::q; ++i) whole.set_inflow(i, in[std::size_t(i)]);
-    cpu::Stepper<cpu::simd, Lat, std::remove_const_t<decltype(collision)>, SparseDensity<float>> one(whole, collision,
-                                                                                                     sparse);
+    cpu::LatticeStepper<cpu::simd, Lat, std::remove_const_t<decltype(collision)>, SparseDensity<float>> one(
+        whole, collision, sparse);
     const auto alone = scene::iterate_to_steady_state(one, settings);
 
     mpi::DistributedLattice<Lat> split(MPI_COMM_WORLD, e, open);
     for (int i = 0; i < D3Q19::q; ++i) split.set_inflow(i, in[std::size_t(i)]);
     const DensityField<float> local_field(split.block().local(), local_part(field.values(), split.block()));
     const SparseDensity<float> local_sparse(local_field);
-    mpi::Stepper stepper(split, collision, local_sparse);
+    mpi::DistributedLatticeStepper stepper(split, collision, local_sparse);
     const auto over_ranks = scene::iterate_to_steady_state(stepper, settings);
 
     INFO(alone.steps << " steps alone, " << over_ranks.steps << " over " << world_size() << " ranks");
@@ -233,7 +233,7 @@ TEST_CASE("mpi: a rank that fails ends every rank, with its message", "[mpi]") {
         split.lattice()(split.local_site(b.begin[0], b.begin[1], b.begin[2]),
                         3) = std::numeric_limits<float>::quiet_NaN();
     }
-    mpi::Stepper stepper(split, collision);
+    mpi::DistributedLatticeStepper stepper(split, collision);
     scene::SteadyStateSettings settings;
     settings.progress = 0;
     CHECK_THROWS_AS(scene::iterate_to_steady_state(stepper, settings), analysis::NumericalFailure);

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include <lbl/kernels/lbl_kernels.hpp>
-#include <lbl/mpi/domain.hpp>
+#include <lbl/mpi/rank_domain.hpp>
 #include <lbl/render/camera.hpp>
 #include <lbl/render/lit_scene.hpp>
 #include <lbl/render/renderer.hpp>

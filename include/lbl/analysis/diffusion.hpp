@@ -20,7 +20,7 @@
 #include "lbl/collision/two_stream.hpp"
 #include "lbl/descriptor/d1q2.hpp"
 #include "lbl/descriptor/d3q19.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 
 namespace lbl::analysis {
 
@@ -111,7 +111,7 @@ double pulse_variance(const Lat& lattice, int axis, long long centre) {
 /// should hold the pulse (sqrt(2 D t2) << n / 2) and t1 should outlast the flux correlations.
 /// An N x 1 x 1 periodic lattice measures D_xx exactly as a cube does, at a fraction of the cost.
 /// `advance(lattice, steps)` runs the steps on any backend (the CPU's: cpu::measure_diffusion,
-/// backend/cpu/diffusion.hpp).
+/// backend/cpu/measure_diffusion.hpp).
 template <Layout L, std::floating_point T, Collision C, class Advance>
 PulseMeasurement measure_diffusion(const C& collision, Extents extents, long long t1, long long t2, Advance advance) {
     using D = typename C::descriptor;

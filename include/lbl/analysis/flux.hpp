@@ -14,7 +14,7 @@
 
 #include "lbl/collision/collision.hpp"
 #include "lbl/core/density_field.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 
 namespace lbl::analysis {
 

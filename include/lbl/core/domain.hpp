@@ -1,6 +1,6 @@
 #pragma once
 // Where a lattice's sites live: the whole lattice in one process, or one block of
-// a lattice split over processes (MPI ranks: lbl/mpi/domain.hpp). The lighting,
+// a lattice split over processes (MPI ranks: lbl/mpi/rank_domain.hpp). The lighting,
 // the sun's march, the generated cloud and the renderer run the same code on
 // either; what joins the blocks goes through here: their geometry
 // (decomposition.hpp) and the collective operations over them. One process is

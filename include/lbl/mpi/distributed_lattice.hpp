@@ -27,7 +27,7 @@
 
 #include "lbl/backend/cpu/stream_collide.hpp"
 #include "lbl/core/decomposition.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 
 namespace lbl::mpi {
 
@@ -286,10 +286,10 @@ private:
 /// Time stepping over the ranks, as scene::iterate_to_steady_state drives it: the densities of
 /// the sites this rank owns, its sums taken over all ranks (scene::DistributedStepper).
 template <class Lat, class C, class Density = UniformDensity, class Exec = cpu::simd>
-class Stepper {
+class DistributedLatticeStepper {
 public:
     /// `lattice` and `density` (the rank's part, halos included) must outlive the stepper.
-    Stepper(DistributedLattice<Lat>& lattice, const C& collision, const Density& density = {})
+    DistributedLatticeStepper(DistributedLattice<Lat>& lattice, const C& collision, const Density& density = {})
         : lattice_(lattice), collision_(collision), density_(density) {}
 
     void advance(long long steps) {

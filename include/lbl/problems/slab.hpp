@@ -6,7 +6,7 @@
 // inflow per step); at steady state the outflow through each z face over the
 // inflow is the slab's reflectance and transmittance (analysis/flux.hpp).
 //
-// It steps the CPU lattice itself (cpu::Stepper, cpu::Sweeper) in double, on a
+// It steps the CPU lattice itself (cpu::LatticeStepper, cpu::Sweeper) in double, on a
 // periodic and open lattice no scene kernel has, so it stands above the
 // backends; its names are the scene's, whose Model and settings it takes.
 #include <algorithm>
@@ -30,7 +30,7 @@
 #include "lbl/collision/seed_isotropic.hpp"
 #include "lbl/collision/uncollided.hpp"
 #include "lbl/descriptor/d3q27.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 #include "lbl/scene/scene.hpp"
 #include "lbl/scene/steady_state.hpp"
 #include "lbl/scene/sweep_solver.hpp"
@@ -101,7 +101,7 @@ SlabResult slab_steady_state(const C& collision, long long cells, SteadyStateSet
     settings.guard.inflow_per_step = analysis::inflow_per_step<D>(e, b, inflow);
     // Nothing reaches the far face before one crossing.
     settings.min_steps = std::max(settings.min_steps, std::min(settings.max_steps, 2 * cells + 2));
-    cpu::Stepper<cpu::scalar, SlabLattice, C> stepper(lattice, collision);
+    cpu::LatticeStepper<cpu::scalar, SlabLattice, C> stepper(lattice, collision);
     SlabResult r;
     r.report = iterate_to_steady_state(stepper, settings, "slab of " + std::to_string(cells) + " cells");
     // Stochastically rounded storage fluctuates about the steady state by its noise: R, T and the

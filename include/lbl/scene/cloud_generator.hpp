@@ -21,9 +21,11 @@
 #include <cstdint>
 #include <functional>
 #include <span>
+#include <stdexcept>
 #include <vector>
 
 #include "lbl/core/density_field.hpp"
+#include "lbl/core/domain.hpp"
 #include "lbl/core/system_memory.hpp"
 #include "lbl/core/validate.hpp"
 
@@ -170,15 +172,6 @@ private:
     std::uint64_t stream_;
 };
 
-/// How the parts of a cloud generated on several ranks meet (lbl/mpi/cloud.hpp). Each fills a
-/// field over the part grown by `width` (Region::grown) with the values the other parts own
-/// there; `largest` is the largest of every part's value. Left empty, the part is the whole lattice.
-struct CloudExchange {
-    std::function<void(long long width, std::span<std::uint8_t> values)> bytes;
-    std::function<void(long long width, std::span<float> values)> floats;
-    std::function<float(float)> largest;
-};
-
 /// What generate_cloud_part holds while it runs, at the most: per site of the owned sites and the
 /// halos around them, the automaton's three states and the next one, the weights, the average and
 /// the result.
@@ -188,11 +181,17 @@ inline double generator_bytes(const CloudParameters& p, const Region& owned, lon
     return per_site * double(owned.grown(widest, p.extents).extents().sites());
 }
 
-/// The generated cloud's density over the sites of `owned` grown by `width` (Region::grown): the
-/// values the whole lattice's cloud has there, bit for bit, whichever parts the lattice is cut in.
-inline std::vector<float> generate_cloud_part(const CloudParameters& p, const Region& owned, long long width,
-                                              const CloudExchange& exchange = {}) {
+/// The generated cloud's density over this part's block of `domain` grown by `width`
+/// (Block::grown): the values the whole lattice's cloud has there, bit for bit, whichever parts the
+/// lattice is cut in. The parts meet through the domain: each fills the fields over its block grown
+/// by the rules' reach and the filter's radius with the values the other parts own there.
+inline std::vector<float> generate_cloud_part(const CloudParameters& p, const Domain& domain, long long width) {
     p.validate();
+    const Region owned = domain.block().owned_region();
+    const bool parts = !domain.whole();
+    if (domain.block().global.nx != p.extents.nx || domain.block().global.ny != p.extents.ny ||
+        domain.block().global.nz != p.extents.nz)
+        throw std::invalid_argument("a cloud of other extents than the domain's lattice");
     const Extents e = p.extents;
     const Region out = owned.grown(width, e);
     const long long r = p.smoothing_radius;
@@ -233,10 +232,10 @@ inline std::vector<float> generate_cloud_part(const CloudParameters& p, const Re
                 }
                 if (averaged && automaton.cld[s]) average[smoothed.site(x, y, z)] += 1.0f / float(p.time_window);
             });
-            if (exchange.bytes) exchange.bytes(CloudAutomaton::reach_width, automaton.act);
+            if (parts) domain.fill_halo(std::span<std::uint8_t>(automaton.act), 1, CloudAutomaton::reach_width);
         }
     }
-    if (exchange.floats) exchange.floats(r, average);
+    if (parts) domain.fill_halo(std::span<float>(average), 1, r);
 
     // Box filter, then scaled to a maximum of 1.
     std::vector<float> density(out.extents().sites(), 0.0f);
@@ -258,15 +257,15 @@ inline std::vector<float> generate_cloud_part(const CloudParameters& p, const Re
                 peak = std::max(peak, v);
             }
     average = {};
-    if (exchange.largest) peak = exchange.largest(peak);
+    peak = float(domain.largest(peak));
     if (peak > 0.0f)
         for (float& v : density) v = std::min(1.0f, v / peak);
-    if (exchange.floats) exchange.floats(width, density);
+    if (parts) domain.fill_halo(std::span<float>(density), 1, width);
     return density;
 }
 
 inline DensityField<float> generate_cloud(const CloudParameters& p) {
-    return DensityField<float>(p.extents, generate_cloud_part(p, Region::whole(p.extents), 0));
+    return DensityField<float>(p.extents, generate_cloud_part(p, OneProcess(p.extents), 0));
 }
 
 }  // namespace lbl::scene

@@ -56,14 +56,14 @@ using collision_of = decltype(make_collision<K>(std::declval<const Scene&>(), st
 
 /// The density a key's kernel reads: the field, or the field with its empty-block mask.
 template <DensityKind K>
-using density_of = std::conditional_t<K == DensityKind::masked, SparseDensity<float>, DensityField<float>>;
+using density_type = std::conditional_t<K == DensityKind::masked, SparseDensity<float>, DensityField<float>>;
 
 /// A backend of scene kernels: made from a Device, it makes steppers for a collision, a density
 /// and an inflow. (backend_for<kind> names it: backend/cpu/scene_backend.hpp, backend/gl/scene_backend.hpp.)
 template <class B>
 concept Backend = std::constructible_from<B, const Device&> &&
     requires(const B& b, const Scene& s, const collision::Physical<phase::Isotropic, D3Q19>& c,
-             const density_of<B::density>& d, std::span<const double> inflow, const Source* source) {
+             const density_type<B::density>& d, std::span<const double> inflow, const Source* source) {
     { B::kind } -> std::convertible_to<BackendKind>;
     { B::density } -> std::convertible_to<DensityKind>;
     { b.make_stepper(s, c, d, inflow, source, Storage::float32) } -> std::same_as<std::unique_ptr<SceneStepper>>;
@@ -171,4 +171,4 @@ std::unique_ptr<SceneKernel> make_kernel(const Scene& scene, const Medium& mediu
 /// The collision and density types of a kernel's CPU steppers.
 #define LBL_KERNEL_TYPES(backend, lattice, collision, rest, density)                      \
     lbl::scene::collision_of<LBL_KERNEL_KEY(backend, lattice, collision, rest, density)>, \
-        lbl::scene::density_of<lbl::scene::DensityKind::density>
+        lbl::scene::density_type<lbl::scene::DensityKind::density>

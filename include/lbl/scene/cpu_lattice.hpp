@@ -4,7 +4,7 @@
 // Named here, below the backend, so that the memory estimate (memory.hpp)
 // sizes what the backend allocates.
 #include "lbl/layout/soa.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 #include "lbl/streaming/streaming.hpp"
 
 namespace lbl::scene {

@@ -180,7 +180,7 @@ public:
     virtual void write_plane(int axis, long long plane, std::span<const int> slots, std::span<const float> in) = 0;
 };
 
-/// A running lattice behind one interface for every kernel (a Stepper, steady_state.hpp).
+/// A running lattice behind one interface for every kernel (a SteppingLattice, steady_state.hpp).
 class SceneStepper {
 public:
     virtual ~SceneStepper() = default;

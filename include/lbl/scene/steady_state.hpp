@@ -36,7 +36,7 @@ namespace lbl::scene {
 
 /// Something that advances a lattice and reports its site densities (CPU or GL).
 template <class S>
-concept Stepper = requires(S& s, long long n, std::vector<float>& rho) {
+concept SteppingLattice = requires(S& s, long long n, std::vector<float>& rho) {
     s.advance(n);
     s.density(rho);
     { s.sites() } -> std::convertible_to<std::size_t>;
@@ -113,7 +113,7 @@ concept DistributedStepper = requires(const S& s, std::span<double> values) {
 };
 
 /// Whether a stepper's stored populations carry rounding noise (stochastically rounded half).
-template <Stepper S>
+template <SteppingLattice S>
 bool rounds_stochastically(const S& stepper) {
     if constexpr (requires {
                       { stepper.rounds_stochastically() } -> std::convertible_to<bool>;
@@ -123,7 +123,7 @@ bool rounds_stochastically(const S& stepper) {
 }
 
 /// The stepper's extents where it has them; otherwise its sites as one row (the guard names site indices).
-template <Stepper S>
+template <SteppingLattice S>
 Extents stepper_extents(const S& stepper) {
     if constexpr (requires {
                       { stepper.extents() } -> std::convertible_to<Extents>;
@@ -132,7 +132,7 @@ Extents stepper_extents(const S& stepper) {
     else return Extents{static_cast<long long>(stepper.sites()), 1, 1};
 }
 
-template <Stepper S>
+template <SteppingLattice S>
 SteadyStateReport iterate_to_steady_state(S& stepper, const SteadyStateSettings& settings,
                                           const std::string& label = "steady state") {
     settings.validate();

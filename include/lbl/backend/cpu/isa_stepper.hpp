@@ -25,8 +25,8 @@ template <Isa I, class C, class Density, PopulationType T>
 scene::SceneStepper* new_scene_stepper(const StepperRequest<C, Density>& r) {
     static_assert(I == this_file_isa, "a stepper for an instruction set is built in a file compiled for it");
     using Exec = simd_on<typename isa_arch<I>::type>;
-    return new SceneStepper<typename C::descriptor, C, Density, Exec, T>(r.extents, r.collision, r.density,
-                                                                         r.inflow, r.source);
+    return new KernelStepper<typename C::descriptor, C, Density, Exec, T>(r.extents, r.collision, r.density, r.inflow,
+                                                                          r.source);
 }
 
 template <Isa I, class C, class Density>

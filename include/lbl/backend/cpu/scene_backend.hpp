@@ -24,7 +24,7 @@
 #include "lbl/core/source.hpp"
 #include "lbl/layout/block_mask.hpp"
 #include "lbl/layout/soa.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 #include "lbl/scene/cpu_lattice.hpp"
 #include "lbl/scene/kernel.hpp"
 
@@ -43,7 +43,7 @@ inline constexpr bool stores_half<collision::Physical<Phase, D>> = true;
 /// The scale a lattice storing T keeps its populations at: 1, except for half, whose 11 bits of
 /// precision hold from 6.1e-5 to 65504. There the largest inflow and source strength (`peak`)
 /// is put near 2^10, a power of two, so that scaling is exact and values 10^7 times smaller keep
-/// their full precision; SceneStepper lowers it when the light grows past 2^13.
+/// their full precision; KernelStepper lowers it when the light grows past 2^13.
 template <PopulationType T>
 double storage_scale(double peak) {
     if constexpr (!std::is_same_v<T, half>) {
@@ -56,12 +56,12 @@ double storage_scale(double peak) {
 
 /// A CPU lattice of a scene storing T, open on every face, and its stepper (SIMD batches of Exec).
 template <Descriptor D, class C, class Density, class Exec = simd, PopulationType T = float>
-class SceneStepper final : public scene::SceneStepper {
+class KernelStepper final : public scene::SceneStepper {
 public:
     using lattice_type = SceneLattice<D, T>;
 
-    SceneStepper(const Extents& extents, const C& collision, const Density& density, std::span<const double> inflow,
-                 const Source* source)
+    KernelStepper(const Extents& extents, const C& collision, const Density& density, std::span<const double> inflow,
+                  const Source* source)
         : lattice_(extents, Boundaries::open()),
           source_(source ? std::optional<Source>(*source) : std::nullopt),
           scale_(storage_scale<T>(peak_of(inflow, source_ ? &*source_ : nullptr))),
@@ -70,8 +70,8 @@ public:
         if (source_) source_->validate(extents.sites(), D::q);
         for (int i = 0; i < D::q; ++i) lattice_.set_inflow(i, inflow[std::size_t(i)] * scale_);
     }
-    SceneStepper(const SceneStepper&) = delete;
-    SceneStepper& operator=(const SceneStepper&) = delete;
+    KernelStepper(const KernelStepper&) = delete;
+    KernelStepper& operator=(const KernelStepper&) = delete;
 
     void advance(long long steps) override {
         if constexpr (std::is_same_v<T, half>) {
@@ -175,7 +175,7 @@ private:
     std::optional<Source> source_;
     double scale_;
     SourcedDensity<Density> density_;
-    Stepper<Exec, lattice_type, C, SourcedDensity<Density>> stepper_;
+    LatticeStepper<Exec, lattice_type, C, SourcedDensity<Density>> stepper_;
     Planes planes_{lattice_};
 };
 
@@ -257,11 +257,11 @@ private:
         if constexpr (dispatch) {
             const StepperRequest<C, Density> request{scene.extents, collision, density, inflow, source};
             if (isa_ == Isa::sse2)  // the baseline this file is built for: its own
-                return std::make_unique<SceneStepper<typename C::descriptor, C, Density, simd_on<xsimd::sse2>, T>>(
+                return std::make_unique<KernelStepper<typename C::descriptor, C, Density, simd_on<xsimd::sse2>, T>>(
                     scene.extents, collision, density, inflow, source);
             return wide_stepper<T>(request);
         } else {
-            return std::make_unique<SceneStepper<typename C::descriptor, C, Density, simd, T>>(
+            return std::make_unique<KernelStepper<typename C::descriptor, C, Density, simd, T>>(
                 scene.extents, collision, density, inflow, source);
         }
     }

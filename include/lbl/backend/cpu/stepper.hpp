@@ -1,5 +1,5 @@
 #pragma once
-// A CPU lattice as a scene::Stepper: advance n steps, read the site densities.
+// A CPU lattice as a scene::SteppingLattice: advance n steps, read the site densities.
 #include <type_traits>
 #include <vector>
 
@@ -8,9 +8,9 @@
 namespace lbl::cpu {
 
 template <class Exec, class Lat, class C, class Density = UniformDensity>
-class Stepper {
+class LatticeStepper {
 public:
-    Stepper(Lat& lattice, const C& collision, const Density& density = {})
+    LatticeStepper(Lat& lattice, const C& collision, const Density& density = {})
         : lattice_(&lattice), collision_(collision), density_(&density) {}
 
     void advance(long long steps) {

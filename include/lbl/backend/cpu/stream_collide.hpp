@@ -28,7 +28,7 @@
 #include "lbl/core/density_field.hpp"
 #include "lbl/layout/block_mask.hpp"
 #include "lbl/layout/pull.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 #include "lbl/streaming/streaming.hpp"
 
 namespace lbl {
@@ -46,7 +46,7 @@ namespace cpu {
 
 /// Medium density of `valid` consecutive sites from site0 as a V (lanes past `valid` are 0).
 template <class V, class Density>
-LBL_INLINE V density_of(const Density& density, std::size_t site0, int valid) {
+LBL_INLINE V density_lanes(const Density& density, std::size_t site0, int valid) {
     using T = typename value_traits<V>::scalar_type;
     if constexpr (std::is_same_v<Density, UniformDensity>) {
         return constant<V>(1.0);
@@ -135,7 +135,7 @@ LBL_INLINE void collide_group(const C& collision, std::array<V, C::q>& f, const 
     if constexpr (requires { density.mask(); })
         if (density.mask().empty(row, x0)) return;
     const std::size_t site0 = row_site + static_cast<std::size_t>(x0);
-    collision.collide(f, density_of<V>(density, site0, valid));
+    collision.collide(f, density_lanes<V>(density, site0, valid));
     if constexpr (requires { density.source(); })
         if (const float* source = density.source()) {
             const V strength = lanes_from<V>(source + site0, valid);

@@ -40,7 +40,7 @@
 #include "lbl/core/density_field.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/layout/soa.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 #include "lbl/scene/coarse_balance.hpp"
 
 #ifdef _OPENMP
@@ -664,7 +664,7 @@ private:
             const std::size_t row_site = std::size_t(r * e.nx);
             for (long long x0 = 0; x0 < e.nx; x0 += W) {
                 const int valid = static_cast<int>(std::min<long long>(W, e.nx - x0));
-                const auto d = diagonal(density_of<V>(density, row_site + std::size_t(x0), valid));
+                const auto d = diagonal(density_lanes<V>(density, row_site + std::size_t(x0), valid));
                 alignas(64) std::array<T, W> lane;
                 for (int k = 0; k < classes; ++k) {
                     const int i = representative[std::size_t(k)];

@@ -17,7 +17,7 @@
 #include "lbl/backend/gl/stream_collide.hpp"
 #include "lbl/core/source.hpp"
 #include "lbl/layout/soa.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 #include "lbl/scene/kernel.hpp"
 
 namespace lbl::gl {
@@ -37,17 +37,16 @@ ShaderCollision shader_collision(const C& collision) {
 
 /// A GL solver as a scene stepper.
 template <Layout L, Descriptor D>
-class Stepper final : public scene::SceneStepper {
+class KernelStepper final : public scene::SceneStepper {
 public:
     template <class Lat>
-    Stepper(const Context& context, const ShaderCollision& c, const Lat& lattice, const DensityField<float>* density,
-            const Source* source)
+    KernelStepper(const Context& context, const ShaderCollision& c, const Lat& lattice,
+                  const DensityField<float>* density, const Source* source)
         : host_(lattice.extents(), lattice.boundaries()),
           solver_(context,
-                  glsl::stream_collide_shader<L, D>(c.collide, c.first_direction, lattice.extents(),
-                                                    lattice.boundaries(), density != nullptr,
-                                                    source ? std::span<const double>(source->share)
-                                                           : std::span<const double>()),
+                  glsl::stream_collide_shader<L, D>(
+                      c.collide, c.first_direction, lattice.extents(), lattice.boundaries(), density != nullptr,
+                      source ? std::span<const double>(source->share) : std::span<const double>()),
                   lattice, density, source ? &source->strength : nullptr) {
         std::copy_n(c.fluence_weights.begin(), D::q, fluence_weights_.begin());
     }
@@ -92,7 +91,7 @@ std::unique_ptr<scene::SceneStepper> make_shader_stepper(const Context& context,
     Lattice<D, layout::SoA, float> lattice(extents, Boundaries::open());
     for (int i = 0; i < D::q; ++i) lattice.set_inflow(i, inflow[std::size_t(i)]);
     if (source) source->validate(extents.sites(), D::q);
-    return std::make_unique<Stepper<layout::SoA, D>>(context, collision, lattice, &density, source);
+    return std::make_unique<KernelStepper<layout::SoA, D>>(context, collision, lattice, &density, source);
 }
 
 struct SceneBackend {

@@ -13,7 +13,7 @@
 #include "lbl/backend/gl/context.hpp"
 #include "lbl/backend/gl/stream_collide_shader.hpp"
 #include "lbl/core/density_field.hpp"
-#include "lbl/populations/lattice.hpp"
+#include "lbl/populations/population_lattice.hpp"
 
 namespace lbl::gl {
 
