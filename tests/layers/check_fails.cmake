@@ -26,7 +26,7 @@ string(REGEX MATCHALL "\n" newlines "${text}")
 list(LENGTH newlines count)
 math(EXPR line "${count} + 1")
 expect_failure(upward core/extents.hpp "#include \"lbl/mpi/rank_domain.hpp\"\n"
-    "lbl/core/extents\\.hpp:${line}: core includes mpi \\(lbl/mpi/domain\\.hpp\\), a layer above it")
+    "lbl/core/extents\\.hpp:${line}: core includes mpi \\(lbl/mpi/rank_domain\\.hpp\\), a layer above it")
 expect_failure(angle_brackets phase/isotropic.hpp "  #  include <lbl/collision/collision.hpp>\n"
     "lbl/phase/isotropic\\.hpp:[0-9]+: phase includes collision \\(lbl/collision/collision\\.hpp\\)")
 expect_failure(unplaced_folder core/value.hpp "#include \"lbl/nowhere/thing.hpp\"\n"
