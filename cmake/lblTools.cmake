@@ -49,7 +49,9 @@ function(lbl_add_tool name)
     _lbl_tool_group(optimised ${name} parts ${sources})
     _lbl_tool_group(one_shot ${name} one-shot ${arg_ONE_SHOT})
     _lbl_tool_group(main ${name} main ${arg_MAIN})
-    add_executable(${name} ${main} ${one_shot} ${optimised})
+    # The optimised files before the one-shot ones: where both define an inline function the linker
+    # keeps the first definition, the -O3 one, and they start compiling first as well.
+    add_executable(${name} ${main} ${optimised} ${one_shot})
     add_dependencies(lbl-tools ${name})
     set(low ${main} ${one_shot})
     if(low AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
