@@ -298,7 +298,8 @@ int run(Options o, const Processes& where) {
                 load_bytes);
         };
         need = estimate();
-        const auto [on_machine, machine_ranks] = where.on_this_machine(need);
+        // (A pair, not a structured binding: the lambda below captures it, which clang 14 refuses.)
+        const std::pair<double, int> machine_need = where.on_this_machine(need);
         const std::string what = "lighting a " + dims(e) + " lattice over " + std::to_string(ranks) + " ranks";
         const std::string hint = "more machines, fewer ranks a machine, or a smaller --size";
         where.agree([&] {
@@ -309,9 +310,9 @@ int run(Options o, const Processes& where) {
             if (over_ranks) {
                 require_memory(what + " (a rank's part)", need, hint);
                 const double machine = machine_available_bytes();
-                if (machine_ranks > 1 && std::isfinite(machine))
-                    require_memory(what + " (the " + std::to_string(machine_ranks) + " ranks on this machine)",
-                                   on_machine, hint, machine);
+                if (machine_need.second > 1 && std::isfinite(machine))
+                    require_memory(what + " (the " + std::to_string(machine_need.second) + " ranks on this machine)",
+                                   machine_need.first, hint, machine);
             } else {
                 // --solver auto: time stepping where the sweeps' two buffers do not fit and its one does.
                 bool fits = false;

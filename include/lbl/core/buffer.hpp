@@ -73,7 +73,7 @@ struct BufferAllocator {
         if (!p) throw std::bad_alloc();
         return static_cast<T*>(p);
     }
-    void deallocate(T* p, std::size_t n) noexcept {
+    void deallocate(T* p, [[maybe_unused]] std::size_t n) noexcept {
 #if LBL_BUFFER_MAPPED
         if (n * sizeof(T) >= 2 * huge_page) {
             munmap(p, mapped_size(n * sizeof(T)));

@@ -108,11 +108,11 @@ void fill_x_halo(Lat& lattice, bool swapped) {
     }
 }
 
-namespace detail {
-
 /// The first direction a step loads and stores: 1 when the collision leaves the rest direction out.
 template <class C>
 inline constexpr int first_direction = leaves_rest_out<C> ? 1 : 0;
+
+namespace detail {
 
 /// `valid` consecutive floats from p as a V (lanes past `valid` are 0).
 template <class V>

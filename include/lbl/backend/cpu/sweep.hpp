@@ -87,7 +87,7 @@ double chain_diffusion_at(const C& collision, double rho) {
     constexpr int q = D::q;
     if (!(rho > 1e-6)) return std::numeric_limits<double>::infinity();
     Matrix<D> lambda = lambda_at_density(collision, rho);
-    if constexpr (detail::first_direction<C> == 1) {  // no light at rest: a chain that never enters it
+    if constexpr (first_direction<C> == 1) {  // no light at rest: a chain that never enters it
         lambda.col(0).setConstant(1.0 / (q - 1));
         lambda(0, 0) = 0.0;
     }
@@ -605,12 +605,12 @@ protected:
 /// A lattice of descriptor D solved by sweeps, storing T (float or double), with SIMD batches of
 /// Exec in its steps: a SweepCore and what is the collision's own, its steps and Lambda_ii.
 template <Descriptor D, class C, class Density, class Exec = simd, PopulationType T = float>
-class Sweeper final : public SweepCore<D, sweep_step_density<Density>, T, detail::first_direction<C>> {
-    using Core = SweepCore<D, sweep_step_density<Density>, T, detail::first_direction<C>>;
+class Sweeper final : public SweepCore<D, sweep_step_density<Density>, T, first_direction<C>> {
+    using Core = SweepCore<D, sweep_step_density<Density>, T, first_direction<C>>;
 
 public:
     static constexpr int q = D::q;
-    static constexpr int first = detail::first_direction<C>;
+    static constexpr int first = first_direction<C>;
 
     Sweeper(const Extents& extents, const Boundaries& boundaries, const C& collision, const Density& density,
             std::span<const double> inflow, const Source* source, int block)
